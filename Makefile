@@ -1,0 +1,43 @@
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: install test test-all reproduce figures bench lint format urdf clean
+
+install: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e '.[dev]'
+	touch $(STAMP)
+
+test: install
+	$(BIN)/pytest -m "not slow"
+
+test-all: install
+	$(BIN)/pytest
+
+reproduce: install
+	$(BIN)/cricket reproduce --config configs/paper.toml --out results
+
+figures: install
+	$(BIN)/cricket figures --results results --out results/figures
+
+bench: install
+	$(BIN)/python -m cricket_batch.bench --out results/bench.json
+
+lint: install
+	$(BIN)/ruff check cricket_batch tests
+	$(BIN)/ruff format --check cricket_batch tests
+
+format: install
+	$(BIN)/ruff format cricket_batch tests
+	$(BIN)/ruff check --fix cricket_batch tests
+
+urdf: install
+	$(BIN)/python -m cricket_batch.urdfgen --config configs/default.toml
+
+clean:
+	rm -rf results

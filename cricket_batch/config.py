@@ -1,0 +1,326 @@
+"""Typed, frozen, validated configuration loaded from TOML.
+
+Every number the simulation depends on lives here (with its unit in its name) and in
+``configs/*.toml``; nothing physical is a constant buried in code.  An unknown key or a
+wrong type is a :class:`ConfigError` that names the key and the file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+import tomllib
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+LEGS = ("fl", "fr", "rl", "rr")
+
+
+class ConfigError(ValueError):
+    """A configuration file is missing, malformed or invalid."""
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class DHLink(_Frozen):
+    """One row of a standard D-H table (metres, radians)."""
+
+    b_m: float
+    a_m: float
+    alpha_rad: float
+
+
+class LinkMass(_Frozen):
+    mass_kg: float = Field(gt=0)
+    width_m: float = Field(gt=0)
+    thickness_m: float = Field(gt=0)
+
+
+class RobotConfig(_Frozen):
+    """Geometry and mass of the robot (used by the URDF generator and the kinematics)."""
+
+    urdf: str = "urdf/cricket/cricket.urdf"
+    dh: tuple[DHLink, DHLink, DHLink, DHLink]
+    body_length_m: float = Field(gt=0)
+    body_width_m: float = Field(gt=0)
+    body_height_m: float = Field(gt=0)
+    body_mass_kg: float = Field(gt=0)
+    shoulder_x_m: float = Field(gt=0, description="|x| of the shoulders from the body centre")
+    shoulder_y_m: float = Field(gt=0, description="|y| of the shoulders from the body centre")
+    shoulder_z_m: float = Field(description="z of the shoulders from the body centre")
+    link1_mass_kg: float = Field(gt=0)
+    link2: LinkMass
+    link3: LinkMass
+    track_mass_kg: float = Field(gt=0, description="outer segment with track and drive")
+    track_height_m: float = Field(gt=0, description="h: height of the track pod")
+    track_width_m: float = Field(gt=0)
+    track_overhang_m: float = Field(
+        ge=0, description="how far the belt reaches past the D-H segment at each end"
+    )
+    # home configuration, D-H angles of the front-left leg (rad); others mirror it
+    home_front_rad: tuple[float, float, float, float]
+    home_rear_rad: tuple[float, float, float, float]
+    joint_range_rad: tuple[float, float, float, float] = Field(
+        description="half range of each joint about its home (central) position"
+    )
+
+    @property
+    def track_tip_radius_m(self) -> float:
+        return self.track_height_m / 2.0
+
+
+class MotorConfig(_Frozen):
+    """DC motor + gearbox.  ``kt_nm_per_a`` is the motor's own torque constant; the energy
+    meter uses the joint-side constant ``kt * gear_ratio`` (current = joint torque /
+    (kt * gear_ratio)), i.e. an ideal, lossless gearbox."""
+
+    kt_nm_per_a: float = Field(gt=0)
+    ra_ohm: float = Field(gt=0)
+    gear_ratio: float = Field(gt=0)
+    torque_limit_nm: float = Field(gt=0, description="joint-side torque limit")
+    speed_limit_rad_s: float = Field(gt=0, description="joint-side speed limit")
+
+    @property
+    def kt_joint_nm_per_a(self) -> float:
+        return self.kt_nm_per_a * self.gear_ratio
+
+
+class TrackDriveConfig(MotorConfig):
+    sprocket_radius_m: float = Field(gt=0)
+
+
+class MotorsConfig(_Frozen):
+    leg: MotorConfig
+    track: TrackDriveConfig
+    position_gain: float = Field(gt=0, description="PyBullet positionGain of the leg servos")
+    velocity_gain: float = Field(gt=0, description="PyBullet velocityGain of the leg servos")
+
+
+class TrackConfig(_Frozen):
+    """The track model: a rigid pod per leg plus traction forces applied at its contacts."""
+
+    model: Literal["traction"] = "traction"
+    speed_m_s: float = Field(gt=0, description="belt speed commanded in rolling")
+    friction: float = Field(gt=0, description="belt-ground friction coefficient mu")
+    slip_velocity_m_s: float = Field(
+        gt=0, description="slip at which traction saturates at mu*N (linear below)"
+    )
+    lateral_friction: float = Field(gt=0, description="engine friction across the belt")
+    along_friction_scale: float = Field(
+        gt=0, le=1, description="anisotropic scale of engine friction along the belt"
+    )
+
+
+class WorldConfig(_Frozen):
+    ground_friction: float = Field(gt=0)
+    step_distance_m: float = Field(
+        gt=0, description="gap from the robot's foremost point to the step face at start"
+    )
+    step_depth_m: float = Field(gt=0)
+    step_width_m: float = Field(gt=0)
+    max_step_height_m: float = Field(gt=0, description="larger heights are refused as absurd")
+
+
+class SimConfig(_Frozen):
+    dt_s: float = Field(gt=0, le=0.02)
+    solver_iterations: int = Field(ge=1, le=500)
+    sample_rate_hz: float = Field(gt=0)
+    settle_s: float = Field(ge=0, description="time at rest before the trial clock starts")
+
+
+class TrialConfig(_Frozen):
+    max_duration_s: float = Field(gt=0)
+    success_margin_m: float = Field(ge=0, description="track tips past the step edge by this")
+    stuck_window_s: float = Field(gt=0)
+    stuck_progress_m: float = Field(gt=0)
+    tip_angle_deg: float = Field(gt=0, lt=180, description="tilt that counts as tipped over")
+    upright_tilt_deg: float = Field(gt=0, lt=90, description="max tilt of a finished robot")
+    diverge_speed_m_s: float = Field(gt=0)
+
+
+class SeedConfig(_Frozen):
+    """Seed 0 is nominal; other seeds draw uniformly within these half ranges."""
+
+    friction_frac: float = Field(ge=0, lt=1)
+    payload_kg: float = Field(ge=0)
+    start_distance_m: float = Field(ge=0)
+
+
+class GaitConfig(_Frozen):
+    """Walking-gait parameters (see ``gaits``); lengths are metres, times seconds."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    stability_margin_m: float = Field(ge=0, default=0.02)
+    lift_clearance_m: float = Field(ge=0, default=0.04)
+    stride_m: float = Field(gt=0, default=0.12)
+    sway_m: float = Field(ge=0, default=0.08)
+    move_time_s: float = Field(gt=0, default=1.0)
+    settle_time_s: float = Field(ge=0, default=0.2)
+    backup_clearance_m: float = Field(ge=0, default=0.03)
+    backup_speed_m_s: float = Field(gt=0, default=0.1)
+    track_speed_m_s: float = Field(gt=0, default=0.1)
+
+
+class SweepConfig(_Frozen):
+    heights: list[str] = ["1h", "2h", "3h"]
+    gaits: list[str] = ["rolling"]
+    seeds: int = Field(ge=1, default=1)
+
+
+class TransitionConfig(_Frozen):
+    persistence_s: float = Field(ge=0, default=0.0)
+    sensor_range_m: float = Field(gt=0, default=1.5)
+    sense_distance_m: float = Field(gt=0, default=0.3)
+
+
+class Config(_Frozen):
+    robot: RobotConfig
+    motors: MotorsConfig
+    track: TrackConfig
+    world: WorldConfig
+    sim: SimConfig
+    trial: TrialConfig
+    seeds: SeedConfig
+    gait: GaitConfig = GaitConfig()
+    sweep: SweepConfig = SweepConfig()
+    transition: TransitionConfig = TransitionConfig()
+    # directory the relative paths (urdf) are resolved against; not part of the hash
+    base_dir: str = Field(default=".", exclude=True)
+
+    @property
+    def h_m(self) -> float:
+        return self.robot.track_height_m
+
+    @property
+    def urdf_path(self) -> Path:
+        p = Path(self.robot.urdf)
+        return p if p.is_absolute() else (Path(self.base_dir) / p).resolve()
+
+    def hash(self) -> str:
+        """Stable hash of the physics-relevant config and of the URDF file's bytes."""
+        payload = self.model_dump(mode="json", exclude={"sweep", "base_dir"})
+        blob = json.dumps(payload, sort_keys=True).encode()
+        digest = hashlib.sha256(blob)
+        try:
+            digest.update(self.urdf_path.read_bytes())
+        except OSError:
+            pass
+        return digest.hexdigest()[:16]
+
+
+def _format_loc(loc: tuple) -> str:
+    return ".".join(str(p) for p in loc)
+
+
+def _deep_merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _deep_merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def _read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
+    if not path.is_file():
+        raise ConfigError(f"config file not found: {path}")
+    try:
+        data = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"malformed config {path}: {exc}") from None
+    parent = data.pop("extends", None)
+    if parent is not None:
+        if not isinstance(parent, str):
+            raise ConfigError(f"{path}: 'extends' must be a file name")
+        ppath = (path.parent / parent).resolve()
+        if ppath in seen:
+            raise ConfigError(f"{path}: circular 'extends'")
+        data = _deep_merge(_read_toml(ppath, seen + (path.resolve(),)), data)
+    return data
+
+
+def default_config_path() -> Path:
+    return Path(__file__).resolve().parent.parent / "configs" / "default.toml"
+
+
+def load_config(path: str | Path | None = None) -> Config:
+    """Load and validate a config file (``extends = "default.toml"`` inherits another).
+
+    Relative paths inside it (the URDF) resolve against the project root, i.e. the parent of
+    the folder that holds the file.
+    """
+    path = Path(path) if path is not None else default_config_path()
+    data = _read_toml(path)
+    data["base_dir"] = str(path.resolve().parent.parent)
+    try:
+        return Config.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = _format_loc(err["loc"])
+        if err["type"] == "extra_forbidden":
+            raise ConfigError(f"{path}: unknown config key '{loc}'") from None
+        if err["type"] == "missing":
+            raise ConfigError(f"{path}: missing config key '{loc}'") from None
+        raise ConfigError(f"{path}: invalid value for '{loc}': {err['msg']}") from None
+
+
+_HEIGHT_RE = re.compile(r"^\s*([-+]?[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(h|m)?\s*$")
+
+
+def parse_height(text: str, h_m: float, max_m: float | None = None) -> float:
+    """Parse a step height: ``2h``, ``2.5h`` (multiples of the track height) or metres
+    (``0.12``, ``0.12m``).  Returns metres; raises ValueError naming the problem."""
+    if not isinstance(text, str):
+        text = str(text)
+    m = _HEIGHT_RE.match(text)
+    if not m:
+        raise ValueError(f"unparsable step height '{text}' (use e.g. 2h, 2.5h, 0.12 or 0.12m)")
+    value = float(m.group(1))
+    metres = value * h_m if m.group(2) == "h" else value
+    if not math.isfinite(metres) or metres <= 0:
+        raise ValueError(f"step height must be positive, got '{text}'")
+    if max_m is not None and metres > max_m:
+        raise ValueError(f"step height '{text}' = {metres:.3f} m is absurd (limit {max_m} m)")
+    return metres
+
+
+def parse_heights(text: str, h_m: float, max_m: float | None = None) -> list[float]:
+    """A comma list (``1h,2h,3h``) or a range ``start:stop:step`` (inclusive of stop)."""
+    text = text.strip()
+    if not text:
+        raise ValueError("empty list of step heights")
+    out: list[float] = []
+    for part in text.split(","):
+        part = part.strip()
+        if ":" in part:
+            pieces = part.split(":")
+            if len(pieces) != 3:
+                raise ValueError(f"height range '{part}' must be start:stop:step")
+            start, stop, step = (parse_height(p, h_m, None) for p in pieces)
+            if stop < start:
+                raise ValueError(f"height range '{part}' has stop below start")
+            n = int(math.floor((stop - start) / step + 1e-9)) + 1
+            vals = [start + i * step for i in range(n)]
+            for v in vals:
+                if max_m is not None and v > max_m:
+                    raise ValueError(f"step height {v:.3f} m in '{part}' is absurd")
+            out.extend(vals)
+        else:
+            out.append(parse_height(part, h_m, max_m))
+    return [round(v, 9) for v in out]
+
+
+def height_label(height_m: float, h_m: float) -> str:
+    """``2h``-style label when the height is a tidy multiple of h, else metres."""
+    k = height_m / h_m
+    if abs(k * 4 - round(k * 4)) < 1e-6:
+        return f"{round(k * 4) / 4:g}h"
+    return f"{height_m:.4g}m"
+

@@ -1,0 +1,218 @@
+"""Leg kinematics from the paper's D-H table (eq. 1, rotation typo fixed).
+
+Frame numbering follows the paper: frame 1 is the shoulder (where the j1 and j2 axes
+cross), frame 5 the track tip.  ``{}^iT_{i+1} = R_z(theta_i) T_z(b_i) T_x(a_i) R_x(alpha_i)``
+(standard D-H).  The front-left leg follows Table 1; every other leg mirrors it through
+the fixed shoulder rotation ``leg_base_rotation`` and the angle sign ``leg_angle_sign``
+("signs difference only").
+
+Body frame: x forward, y left, z up.  Leg frame 1 axes for each leg (x0 along the leg's
+reach at theta_1 = 0, the lateral offset b2+b3+b4 points outward along -y0):
+
+=====  ========  ========  ========  ======
+leg    x0        y0        z0        sign
+=====  ========  ========  ========  ======
+fl     +x        -y        -z        +1
+fr     +x        +y        +z        -1
+rl     -x        -y        +z        -1
+rr     -x        +y        -z        +1
+=====  ========  ========  ========  ======
+
+With this choice the same D-H angles, multiplied by ``sign``, give mirror-image poses.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from .config import LEGS, RobotConfig
+
+_BASE_ROT = {
+    "fl": np.diag([1.0, -1.0, -1.0]),
+    "fr": np.eye(3),
+    "rl": np.diag([-1.0, -1.0, 1.0]),
+    "rr": np.diag([-1.0, 1.0, -1.0]),
+}
+_ANGLE_SIGN = {"fl": 1.0, "fr": -1.0, "rl": -1.0, "rr": 1.0}
+_POS_SIGN = {"fl": (1, 1), "fr": (1, -1), "rl": (-1, 1), "rr": (-1, -1)}
+
+
+def leg_angle_sign(leg: str) -> float:
+    return _ANGLE_SIGN[leg]
+
+
+def leg_lateral_sign(leg: str) -> float:
+    """+1 where the leg's lateral axis z4 (outward) is the body's +y (left legs)."""
+    return 1.0 if leg in ("fl", "rl") else -1.0
+
+
+def is_front(leg: str) -> bool:
+    return leg[0] == "f"
+
+
+def leg_base_rotation(leg: str) -> np.ndarray:
+    return _BASE_ROT[leg].copy()
+
+
+def leg_base_position(robot: RobotConfig, leg: str) -> np.ndarray:
+    sx, sy = _POS_SIGN[leg]
+    return np.array([sx * robot.shoulder_x_m, sy * robot.shoulder_y_m, robot.shoulder_z_m])
+
+
+def leg_base_transform(robot: RobotConfig, leg: str) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = _BASE_ROT[leg]
+    T[:3, 3] = leg_base_position(robot, leg)
+    return T
+
+
+def dh_transform(theta: float, b: float, a: float, alpha: float) -> np.ndarray:
+    """Standard D-H: Rz(theta) Tz(b) Tx(a) Rx(alpha)."""
+    ct, st = math.cos(theta), math.sin(theta)
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    return np.array(
+        [
+            [ct, -st * ca, st * sa, a * ct],
+            [st, ct * ca, -ct * sa, a * st],
+            [0.0, sa, ca, b],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
+
+
+def dh_params(robot: RobotConfig) -> list[tuple[float, float, float]]:
+    return [(r.b_m, r.a_m, r.alpha_rad) for r in robot.dh]
+
+
+def leg_frames(robot: RobotConfig, q: Sequence[float]) -> list[np.ndarray]:
+    """Frames 1..5 of a leg, expressed in frame 1 (5 transforms; the first is identity)."""
+    frames = [np.eye(4)]
+    T = np.eye(4)
+    for theta, (b, a, alpha) in zip(q, dh_params(robot), strict=True):
+        T = T @ dh_transform(theta, b, a, alpha)
+        frames.append(T)
+    return frames
+
+
+def fk_tip(robot: RobotConfig, q: Sequence[float]) -> np.ndarray:
+    """``1T5``: frame 1 to the track tip (4x4), by chaining the D-H transforms."""
+    return leg_frames(robot, q)[-1]
+
+
+def fk_tip_closed_form(robot: RobotConfig, q: Sequence[float]) -> np.ndarray:
+    """Eq. (1) of the paper, with the third rotation row ``s234, c234, 0``.
+
+    Valid for the paper's table (alpha1 = pi/2, a1 = b1 = 0, alpha2..4 = 0)."""
+    t1, t2, t3, t4 = q
+    (_, _, _), (b2, a2, _), (b3, a3, _), (b4, a4, _) = dh_params(robot)
+    c1, s1 = math.cos(t1), math.sin(t1)
+    c2, s2 = math.cos(t2), math.sin(t2)
+    c23, s23 = math.cos(t2 + t3), math.sin(t2 + t3)
+    c234, s234 = math.cos(t2 + t3 + t4), math.sin(t2 + t3 + t4)
+    reach = a2 * c2 + a3 * c23 + a4 * c234
+    d = b2 + b3 + b4
+    return np.array(
+        [
+            [c1 * c234, -c1 * s234, s1, d * s1 + c1 * reach],
+            [s1 * c234, -s1 * s234, -c1, -d * c1 + s1 * reach],
+            [s234, c234, 0.0, a2 * s2 + a3 * s23 + a4 * s234],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
+
+
+def lateral_offset_m(robot: RobotConfig) -> float:
+    return sum(r.b_m for r in robot.dh[1:])
+
+
+class IKError(ValueError):
+    """The requested track-tip position is out of the leg's reach."""
+
+
+def ik_tip(
+    robot: RobotConfig, p: Sequence[float], phi: float, elbow: float = 1.0
+) -> np.ndarray:
+    """Joint angles putting the track tip at ``p`` (frame 1) with the outer segment at
+    angle ``phi = theta2 + theta3 + theta4`` in the leg plane.
+
+    The leg has four joints for a 3-D point, so the segment angle ``phi`` is the extra
+    input.  ``elbow`` (+1/-1) picks the sign of ``theta3``.  Raises :class:`IKError`."""
+    x, y, z = (float(v) for v in p)
+    (_, _, _), (_, a2, _), (_, a3, _), (_, a4, _) = dh_params(robot)
+    d = lateral_offset_m(robot)
+    rho2 = x * x + y * y - d * d
+    if rho2 < 0:
+        raise IKError(f"tip target {p} is inside the lateral offset")
+    rho = math.sqrt(rho2)
+    t1 = math.atan2(y, x) - math.atan2(-d, rho)
+    # wrist (frame 4 origin) in the leg plane
+    wx = rho - a4 * math.cos(phi)
+    wz = z - a4 * math.sin(phi)
+    c3 = (wx * wx + wz * wz - a2 * a2 - a3 * a3) / (2 * a2 * a3)
+    if c3 > 1 + 1e-12 or c3 < -1 - 1e-12:
+        raise IKError(f"tip target {p} with segment angle {phi:.3f} rad is out of reach")
+    c3 = max(-1.0, min(1.0, c3))
+    t3 = elbow * math.acos(c3)
+    t2 = math.atan2(wz, wx) - math.atan2(a3 * math.sin(t3), a2 + a3 * math.cos(t3))
+    t4 = phi - t2 - t3
+    q = np.array([t1, t2, t3, t4])
+    return (q + math.pi) % (2 * math.pi) - math.pi
+
+
+def home_angles(robot: RobotConfig, leg: str) -> np.ndarray:
+    """The leg's home (central) joint positions, as URDF joint positions."""
+    base = robot.home_front_rad if is_front(leg) else robot.home_rear_rad
+    return leg_angle_sign(leg) * np.asarray(base, dtype=float)
+
+
+def joint_limits(robot: RobotConfig, leg: str) -> tuple[np.ndarray, np.ndarray]:
+    home = home_angles(robot, leg)
+    half = np.asarray(robot.joint_range_rad, dtype=float)
+    return home - half, home + half
+
+
+def tip_in_body(robot: RobotConfig, leg: str, q: Sequence[float]) -> np.ndarray:
+    """Track-tip position in the body frame for URDF joint positions ``q``."""
+    T = leg_base_transform(robot, leg) @ fk_tip(robot, q)
+    return T[:3, 3]
+
+
+def body_to_leg(robot: RobotConfig, leg: str, p_body: Sequence[float]) -> np.ndarray:
+    R = _BASE_ROT[leg]
+    return R.T @ (np.asarray(p_body, dtype=float) - leg_base_position(robot, leg))
+
+
+def ik_tip_body(
+    robot: RobotConfig, leg: str, p_body: Sequence[float], pitch_body_rad: float
+) -> np.ndarray:
+    """URDF joint angles that put ``leg``'s track tip at ``p_body`` (body frame) with its
+    outer segment pitched ``pitch_body_rad`` in the body's x-z plane (positive: the tip end
+    raised for every leg, i.e. nose-up for front legs and tail-up for rear legs)."""
+    sign = leg_angle_sign(leg)
+    p_leg = body_to_leg(robot, leg, p_body)
+    # In frame 1, z0 points down for sign=+1 legs and up for sign=-1 legs; tip-raised is
+    # negative phi for sign=+1 legs.
+    phi = -sign * pitch_body_rad * (1.0)
+    elbow = float(np.sign(home_angles(robot, leg)[2]) or 1.0)
+    return ik_tip(robot, p_leg, phi, elbow=elbow)
+
+
+__all__ = [
+    "LEGS",
+    "IKError",
+    "body_to_leg",
+    "dh_transform",
+    "fk_tip",
+    "fk_tip_closed_form",
+    "home_angles",
+    "ik_tip",
+    "ik_tip_body",
+    "joint_limits",
+    "leg_angle_sign",
+    "leg_base_transform",
+    "leg_frames",
+    "tip_in_body",
+]

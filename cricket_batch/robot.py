@@ -1,0 +1,219 @@
+"""The robot in a :class:`~cricket_batch.sim.Sim`: joint and link indices, the home pose,
+the leg servos, the track drives and the names the energy meter reports.
+
+Naming convention a URDF must follow (any robot, no code changes): legs ``fl fr rl rr``,
+joints ``{leg}_j1`` .. ``{leg}_j4``, the track pod is the child link of ``{leg}_j4``, and a
+fixed link ``{leg}_track_tip`` marks the track tip.  With the ``rollers`` track model the
+rollers are continuous joints named ``{leg}_roller{k}_joint``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .config import LEGS, Config
+from .kinematics import home_angles, leg_lateral_sign
+from .sim import Sim
+
+
+def actuator_names() -> list[str]:
+    """The metered actuators: 16 leg joints then 4 track drives."""
+    return [f"{leg}_j{i}" for leg in LEGS for i in range(1, 5)] + [f"{leg}_track" for leg in LEGS]
+
+
+def actuator_groups() -> dict[str, list[str]]:
+    groups: dict[str, list[str]] = {}
+    for leg in LEGS:
+        groups[leg] = [f"{leg}_j{i}" for i in range(1, 5)] + [f"{leg}_track"]
+    groups["front"] = groups["fl"] + groups["fr"]
+    groups["rear"] = groups["rl"] + groups["rr"]
+    groups["joints"] = [f"{leg}_j{i}" for leg in LEGS for i in range(1, 5)]
+    groups["tracks"] = [f"{leg}_track" for leg in LEGS]
+    return groups
+
+
+class Robot:
+    """Binds a loaded URDF to the config: indices, home pose, servos, track drives."""
+
+    def __init__(self, sim: Sim, cfg: Config):
+        self.sim = sim
+        self.cfg = cfg
+        self.leg_joints = [sim.joint_index(f"{leg}_j{i}") for leg in LEGS for i in range(1, 5)]
+        self.pod_links = [sim.joint_index(f"{leg}_j4") for leg in LEGS]
+        self.tip_links = [sim.link_index(f"{leg}_track_tip") for leg in LEGS]
+        self.home_q = np.concatenate([home_angles(cfg.robot, leg) for leg in LEGS])
+        self.lateral_sign = [leg_lateral_sign(leg) for leg in LEGS]
+        self.rollers: list[list[int]] = [
+            [j.index for n, j in sorted(sim.joints.items()) if n.startswith(f"{leg}_roller")]
+            for leg in LEGS
+        ]
+        self.track_model = "rollers" if any(self.rollers) else "traction"
+        m = cfg.motors
+        self._forces = [m.leg.torque_limit_nm] * len(self.leg_joints)
+        sim.disable_default_motors(self.leg_joints)
+        for j in self.leg_joints:
+            sim.set_link_dynamics(j, maxJointVelocity=m.leg.speed_limit_rad_s,
+                                  lateralFriction=0.5)
+        sim.set_link_dynamics(-1, lateralFriction=0.5)
+        tr = cfg.track
+        s = tr.along_friction_scale
+        for link in self.pod_links:
+            if self.track_model == "traction":
+                sim.set_link_dynamics(
+                    link, lateralFriction=tr.lateral_friction, anisotropicFriction=[s, s, 1.0]
+                )
+        for rl in self.rollers:
+            for j in rl:
+                sim.set_link_dynamics(j, lateralFriction=tr.friction)
+        self.mass_kg = sim.total_mass_kg()
+
+    # --------------------------------------------------------------- servos
+    def hold(self, q_rad) -> None:
+        m = self.cfg.motors
+        self.sim.position_control(
+            self.leg_joints, list(map(float, q_rad)), self._forces, m.position_gain,
+            m.velocity_gain,
+        )
+
+    def reset_pose(self, q_rad) -> None:
+        self.sim.reset_joints(self.leg_joints, q_rad)
+
+    def leg_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.sim.joint_states(self.leg_joints)
+
+    def add_payload(self, payload_kg: float) -> None:
+        if payload_kg:
+            self.sim.set_link_mass_kg(-1, self.sim.link_mass_kg(-1) + payload_kg)
+            self.mass_kg = self.sim.total_mass_kg()
+
+    def tip_positions(self) -> np.ndarray:
+        return np.array([f[0] for f in self.sim.link_frames(self.tip_links)])
+
+    def pod_extremes_x(self) -> float:
+        """Foremost x of the robot's track pods (tip + cap), world frame."""
+        return float(self.tip_positions()[:2, 0].max() + self.cfg.robot.track_tip_radius_m)
+
+
+class TractionTracks:
+    """Rigid track pods plus traction forces applied at their contacts.
+
+    Each step, for every contact of a pod with the world: the belt's surface direction at
+    the contact is ``t = lateral x n`` (``n`` the pod's outward normal there, ``lateral``
+    the body's left axis), so the belt runs backward under the pod, forward over it, down
+    its front end and up its back end.  The belt slips on the surface at
+    ``s = v_point . t + v_belt``; the traction on the robot is ``-mu N sat(s / s0) t``
+    (``mu`` = belt friction x surface friction, ``s0`` the configured slip velocity).  A
+    drive's force sum is clipped to ``torque_limit / sprocket_radius``.  The drive torque
+    is that force times the sprocket radius and its speed ``v_belt / radius``, so the
+    drive's mechanical power is traction force times belt speed.
+    """
+
+    def __init__(self, robot: Robot, surface_friction: dict[int, float]):
+        self.robot = robot
+        self.sim = robot.sim
+        cfg = robot.cfg
+        self.mu = cfg.track.friction
+        self.s0 = cfg.track.slip_velocity_m_s
+        self.radius = cfg.motors.track.sprocket_radius_m
+        self.f_max = cfg.motors.track.torque_limit_nm / self.radius
+        self.surface_friction = dict(surface_friction)
+        self.slot = {link: k for k, link in enumerate(robot.pod_links)}
+        self.links = robot.pod_links
+        self.sign = robot.lateral_sign
+        self.drive_force_n = [0.0, 0.0, 0.0, 0.0]
+
+    def apply(self, belt_speed_m_s) -> tuple[np.ndarray, np.ndarray]:
+        """Apply this step's traction; returns drive torques (N m) and speeds (rad/s)."""
+        sim = self.sim
+        slot = self.slot
+        cps = [c for c in sim.contacts() if c[3] in slot]
+        force = [0.0, 0.0, 0.0, 0.0]
+        if cps:
+            kin = sim.link_kinematics(self.links)
+            pending = []
+            mu0, s0, sf = self.mu, self.s0, self.surface_friction
+            for c in cps:
+                k = slot[c[3]]
+                st = kin[k]
+                com, orn, v, w = st[0], st[1], st[6], st[7]
+                # lateral axis = link z axis (rotation matrix column 3) x side sign
+                x, y, z, qw = orn
+                lx = 2 * (x * z + qw * y)
+                ly = 2 * (y * z - qw * x)
+                lz = 1 - 2 * (x * x + y * y)
+                sg = self.sign[k]
+                lx, ly, lz = sg * lx, sg * ly, sg * lz
+                nb = c[7]
+                nx, ny, nz = -nb[0], -nb[1], -nb[2]
+                tx, ty, tz = ly * nz - lz * ny, lz * nx - lx * nz, lx * ny - ly * nx
+                tn = math.sqrt(tx * tx + ty * ty + tz * tz)
+                if tn < 0.5:
+                    continue
+                tx, ty, tz = tx / tn, ty / tn, tz / tn
+                pa = c[5]
+                rx, ry, rz = pa[0] - com[0], pa[1] - com[1], pa[2] - com[2]
+                vx = v[0] + w[1] * rz - w[2] * ry
+                vy = v[1] + w[2] * rx - w[0] * rz
+                vz = v[2] + w[0] * ry - w[1] * rx
+                s = vx * tx + vy * ty + vz * tz + belt_speed_m_s[k]
+                sat = s / s0
+                sat = 1.0 if sat > 1.0 else (-1.0 if sat < -1.0 else sat)
+                f = mu0 * sf.get(c[2], 1.0) * c[9] * sat
+                force[k] += f
+                pending.append((k, c[3], f, tx, ty, tz, pa))
+            scale = [1.0, 1.0, 1.0, 1.0]
+            for k in range(4):
+                if abs(force[k]) > self.f_max:
+                    scale[k] = self.f_max / abs(force[k])
+                    force[k] *= scale[k]
+            for k, link, f, tx, ty, tz, pa in pending:
+                f *= scale[k]
+                sim.apply_force(link, (-f * tx, -f * ty, -f * tz), pa)
+        self.drive_force_n = force
+        tau = np.array(force) * self.radius
+        omega = np.asarray(belt_speed_m_s, dtype=float) / self.radius
+        return tau, omega
+
+
+class RollerTracks:
+    """Comparison track model: rollers on the pod, velocity-controlled at belt speed.
+
+    The drive of a track is metered as one motor: torque = sum of roller torques, speed =
+    belt speed / roller radius."""
+
+    def __init__(self, robot: Robot):
+        self.robot = robot
+        self.sim = robot.sim
+        self.radius = robot.cfg.robot.track_tip_radius_m
+        lim = robot.cfg.motors.track.torque_limit_nm
+        self.flat = [j for rl in robot.rollers for j in rl]
+        self.counts = [len(rl) for rl in robot.rollers]
+        self.force = [lim / max(1, len(rl)) for rl in robot.rollers for _ in rl]
+        self.sim.disable_default_motors(self.flat)
+        self._last = None
+
+    def apply(self, belt_speed_m_s) -> tuple[np.ndarray, np.ndarray]:
+        vb = tuple(float(v) for v in belt_speed_m_s)
+        if vb != self._last:
+            # the roller z axis is outward; forward rolling is +y rotation: sign per side
+            tv = []
+            for k, rl in enumerate(self.robot.rollers):
+                tv += [self.robot.lateral_sign[k] * vb[k] / self.radius] * len(rl)
+            self.sim.velocity_control(self.flat, tv, self.force)
+            self._last = vb
+        _, qd, tau = self.sim.joint_states(self.flat)
+        out_tau = np.zeros(4)
+        i = 0
+        for k, n in enumerate(self.counts):
+            out_tau[k] = self.robot.lateral_sign[k] * tau[i : i + n].sum()
+            i += n
+        omega = np.asarray(vb) / self.radius
+        return out_tau, omega
+
+
+def make_tracks(robot: Robot, surface_friction: dict[int, float]):
+    if robot.track_model == "rollers":
+        return RollerTracks(robot)
+    return TractionTracks(robot, surface_friction)

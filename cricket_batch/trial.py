@@ -1,0 +1,289 @@
+"""One trial: a world, the robot, a controller, the energy meter, and the judge.
+
+A trial composes three separate parts (robot model, world, controller) and runs the
+simulation loop, metering every step and sampling the series at ``sim.sample_rate_hz``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from . import __version__
+from .config import Config, height_label
+from .controllers import Controller, make_controller
+from .energy import EnergyMeter
+from .kinematics import leg_base_transform, leg_frames
+from .robot import Robot, actuator_groups, actuator_names, make_tracks
+from .sim import Sim
+from .world import World, build_world
+
+SCHEMA_VERSION = 1
+GAITS = ("rolling", "whole_body", "rear_body")
+
+
+def trial_id(config_hash: str, gait: str, step_height_m: float, seed: int) -> str:
+    key = f"{config_hash}|{gait}|{step_height_m:.6f}|{seed}"
+    return hashlib.sha1(key.encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    friction: float
+    payload_kg: float
+    start_offset_m: float
+
+
+def perturbation(cfg: Config, seed: int) -> Perturbation:
+    """Seed 0 is nominal; other seeds draw within the configured ranges."""
+    if seed == 0:
+        return Perturbation(cfg.world.ground_friction, 0.0, 0.0)
+    rng = np.random.default_rng(seed)
+    s = cfg.seeds
+    f = cfg.world.ground_friction * (1 + rng.uniform(-s.friction_frac, s.friction_frac))
+    return Perturbation(
+        float(f),
+        float(rng.uniform(0.0, s.payload_kg)),
+        float(rng.uniform(-s.start_distance_m, s.start_distance_m)),
+    )
+
+
+@dataclass
+class TrialContext:
+    """What a controller may touch: the sim, the robot, the belt command, the clock.
+
+    ``world`` is for the judge and the sensors; controllers must not read the step
+    height from it (the transition supervisor senses it)."""
+
+    cfg: Config
+    sim: Sim
+    robot: Robot
+    world: World
+    meter: EnergyMeter
+    belt_speed_m_s: list[float] = field(default_factory=lambda: [0.0] * 4)
+    t_s: float = 0.0
+    phase: str = "approach"
+    extra: dict = field(default_factory=dict)  # per-sample scalars a controller records
+
+    def set_belts(self, speed_m_s: float | list[float]) -> None:
+        if isinstance(speed_m_s, int | float):
+            self.belt_speed_m_s = [float(speed_m_s)] * 4
+        else:
+            self.belt_speed_m_s = [float(v) for v in speed_m_s]
+
+
+@dataclass
+class TrialResult:
+    row: dict
+    series: pd.DataFrame
+    meta: dict
+
+
+def _tilt_deg(orn) -> float:
+    x, y, z, w = orn
+    czz = 1 - 2 * (x * x + y * y)  # body z axis . world z
+    return math.degrees(math.acos(max(-1.0, min(1.0, czz))))
+
+
+def setup(cfg: Config, step_height_m: float, seed: int, gui: bool = False):
+    """Build sim, world and robot at rest in the home pose in front of the step."""
+    pert = perturbation(cfg, seed)
+    sim = Sim(cfg.sim.dt_s, cfg.sim.solver_iterations, gui=gui)
+    sim.load_robot(str(cfg.urdf_path), (0.0, 0.0, 1.0))
+    robot = Robot(sim, cfg)
+    robot.reset_pose(robot.home_q)
+    robot.add_payload(pert.payload_kg)
+    # rest the robot on the ground: lowest pod point at z = 0
+    tips = robot.tip_positions()
+    pos, _ = sim.body_pose()
+    r = cfg.robot.track_tip_radius_m
+    # lowest belt point: from the ankle (frame 4) and tip (frame 5) heights
+    lowest = np.inf
+    for k, leg in enumerate(("fl", "fr", "rl", "rr")):
+        fr = leg_frames(cfg.robot, robot.home_q[4 * k : 4 * k + 4])
+        T = leg_base_transform(cfg.robot, leg)
+        for F in (fr[3], fr[4]):
+            lowest = min(lowest, (T @ F)[2, 3] - r)
+    z0 = -lowest + 1e-3
+    front_x = float(tips[:2, 0].max() - pos[0] + r)
+    sim.reset_base((0.0, 0.0, z0))
+    step_x = front_x + cfg.world.step_distance_m + pert.start_offset_m
+    world = build_world(sim, cfg, step_height_m, step_x, pert.friction)
+    robot.hold(robot.home_q)
+    return sim, robot, world, pert
+
+
+def run_trial(
+    cfg: Config,
+    gait: str,
+    step_height_m: float,
+    seed: int,
+    gui: bool = False,
+    controller: Controller | None = None,
+) -> TrialResult:
+    """Run one trial and return its result row, its series and its metadata."""
+    cfg_hash = cfg.hash()
+    sim, robot, world, pert = setup(cfg, step_height_m, seed, gui)
+    try:
+        return _run(cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert,
+                    controller)
+    finally:
+        sim.close()
+
+
+def _run(cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, controller):
+    names = actuator_names()
+    mot = cfg.motors
+    kt = [mot.leg.kt_joint_nm_per_a] * 16 + [mot.track.kt_joint_nm_per_a] * 4
+    ra = [mot.leg.ra_ohm] * 16 + [mot.track.ra_ohm] * 4
+    meter = EnergyMeter(names, kt, ra, actuator_groups())
+    tracks = make_tracks(robot, world.surface_friction)
+    ctx = TrialContext(cfg, sim, robot, world, meter)
+    ctrl = controller if controller is not None else make_controller(gait, cfg)
+
+    dt = cfg.sim.dt_s
+    # settle at rest, belts braked, legs holding home; not metered
+    for _ in range(int(round(cfg.sim.settle_s / dt))):
+        tracks.apply(ctx.belt_speed_m_s)
+        sim.step()
+
+    sample_every = max(1, int(round(1.0 / (cfg.sim.sample_rate_hz * dt))))
+    n_max = int(round(cfg.trial.max_duration_s / dt))
+    stuck_n = max(1, int(round(cfg.trial.stuck_window_s * cfg.sim.sample_rate_hz)))
+    tr = cfg.trial
+    r_tip = cfg.robot.track_tip_radius_m
+    edge_x = world.step_x_m
+    samples: list[tuple] = []
+    energy_rows: list[np.ndarray] = []
+    extras: list[dict] = []
+    xs: list[float] = []
+    tau_all = np.zeros(20)
+    om_all = np.zeros(20)
+    failure: str | None = None
+    success = False
+    touched_step = False
+    min_margin = math.inf
+    ctrl.start(ctx)
+    n = 0
+    while True:
+        ctx.t_s = n * dt
+        ctrl.update(ctx)
+        tau_d, om_d = tracks.apply(ctx.belt_speed_m_s)
+        sim.step()
+        _, qd, tau = robot.leg_state()
+        tau_all[:16] = tau
+        tau_all[16:] = tau_d
+        om_all[:16] = qd
+        om_all[16:] = om_d
+        meter.add(tau_all, om_all, dt)
+        n += 1
+        if n % sample_every:
+            continue
+        # ---- sample and judge at the sample rate
+        pos, orn = sim.body_pose()
+        eul = sim.euler(orn)
+        if not touched_step and sim.contacts(world.step):
+            touched_step = True
+            if ctx.phase == "approach":
+                ctx.phase = ctrl.phase_after_contact
+        t = n * dt
+        samples.append((t, ctx.phase, *pos, *eul))
+        energy_rows.append(meter.joint_j.copy())
+        extras.append(dict(ctx.extra))
+        xs.append(pos[0])
+        min_margin = min(min_margin, ctx.extra.get("stability_margin_m", math.inf))
+        v, w = sim.body_velocity()
+        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(v))) or (
+            np.linalg.norm(v) > tr.diverge_speed_m_s or np.linalg.norm(w) > 10 * tr.diverge_speed_m_s
+        ):
+            failure = "diverged"
+            break
+        if _tilt_deg(orn) > tr.tip_angle_deg:
+            failure = "tipped"
+            break
+        if ctrl.failure:
+            failure = ctrl.failure
+            break
+        tips = robot.tip_positions()
+        on_top = bool(
+            np.all(tips[:, 0] > edge_x + tr.success_margin_m)
+            and np.all(tips[:, 2] > world.step_height_m + 0.5 * r_tip)
+            and _tilt_deg(orn) < tr.upright_tilt_deg
+        )
+        if on_top and ctrl.finished(ctx):
+            success = True
+            break
+        if ctrl.done and not on_top:
+            failure = "stuck"
+            break
+        if len(xs) > stuck_n and ctrl.expects_progress(ctx):
+            if abs(xs[-1] - xs[-1 - stuck_n]) < tr.stuck_progress_m:
+                failure = "stuck"
+                break
+        if n >= n_max:
+            failure = "timeout"
+            break
+
+    duration = n * dt
+    snap = meter.snapshot()
+    row = {
+        "trial_id": trial_id(cfg_hash, gait, step_height_m, seed),
+        "gait": gait,
+        "step_height_m": float(step_height_m),
+        "step_height_h": float(step_height_m / cfg.h_m),
+        "step_label": height_label(step_height_m, cfg.h_m),
+        "seed": int(seed),
+        "success": bool(success),
+        "failure_reason": failure,
+        "duration_s": float(duration),
+        "energy_total_j": snap["energy_total_j"],
+        "energy_mech_j": snap["energy_mech_j"],
+        "energy_heat_j": snap["energy_heat_j"],
+        "energy_front_j": snap["energy_front_j"],
+        "energy_rear_j": snap["energy_rear_j"],
+        "energy_joints_j": snap["energy_joints_j"],
+        "energy_tracks_j": snap["energy_tracks_j"],
+        "energy_gait_j": float(ctrl.gait_energy_j(ctx)),
+        "stability_margin_min_m": float(min_margin) if math.isfinite(min_margin) else math.nan,
+        "robot_mass_kg": float(robot.mass_kg),
+        "ground_friction": float(pert.friction),
+        "payload_kg": float(pert.payload_kg),
+        "start_offset_m": float(pert.start_offset_m),
+        "final_x_m": float(xs[-1]) if xs else math.nan,
+        "config_hash": cfg_hash,
+    }
+    for leg in ("fl", "fr", "rl", "rr"):
+        row[f"energy_{leg}_j"] = snap[f"energy_{leg}_j"]
+    for nm in names:
+        row[f"energy_{nm}_j"] = snap[f"energy_{nm}_j"]
+    row.update(ctrl.summary(ctx))
+    series = _series_frame(samples, energy_rows, extras, names, row["trial_id"])
+    meta = {
+        "schema_version": str(SCHEMA_VERSION),
+        "config_hash": cfg_hash,
+        "package_version": __version__,
+        "engine": Sim.engine_version(),
+    }
+    return TrialResult(row, series, meta)
+
+
+def _series_frame(samples, energy_rows, extras, names, tid) -> pd.DataFrame:
+    cols = ["t_s", "phase", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"]
+    df = pd.DataFrame(samples, columns=cols)
+    E = np.array(energy_rows) if energy_rows else np.zeros((0, len(names)))
+    groups = actuator_groups()
+    idx = {nm: i for i, nm in enumerate(names)}
+    data = {f"energy_{nm}_j": E[:, i] for i, nm in enumerate(names)}
+    for g, members in groups.items():
+        data[f"energy_{g}_j"] = E[:, [idx[m] for m in members]].sum(axis=1)
+    data["energy_total_j"] = E.sum(axis=1)
+    df = pd.concat([df, pd.DataFrame(data)], axis=1)
+    if extras and any(extras):
+        ex = pd.DataFrame(extras)
+        df = pd.concat([df, ex.reset_index(drop=True)], axis=1)
+    df.insert(0, "trial_id", tid)
+    return df

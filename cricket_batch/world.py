@@ -1,0 +1,31 @@
+"""The world: a ground plane and one rigid step, built from the config (not in the URDF)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .config import Config
+from .sim import Sim
+
+
+@dataclass(frozen=True)
+class World:
+    ground: int
+    step: int
+    step_x_m: float  # x of the step's vertical face
+    step_height_m: float
+    step_depth_m: float
+    friction: float
+
+    @property
+    def surface_friction(self) -> dict[int, float]:
+        return {self.ground: self.friction, self.step: self.friction}
+
+
+def build_world(sim: Sim, cfg: Config, step_height_m: float, step_x_m: float,
+                friction: float) -> World:
+    w = cfg.world
+    ground = sim.add_ground(friction)
+    half = (w.step_depth_m / 2, w.step_width_m / 2, step_height_m / 2)
+    step = sim.add_box(half, (step_x_m + half[0], 0.0, half[2]), friction)
+    return World(ground, step, step_x_m, step_height_m, w.step_depth_m, friction)
