@@ -15,20 +15,20 @@ import numpy as np
 
 
 def _quiet_import():
-    """Import pybullet without its 'build time' banner on stdout."""
+    """Import pybullet without its "build time" banner on stderr."""
     try:
-        sys.stdout.flush()
-        saved = os.dup(1)
+        sys.stderr.flush()
+        saved = os.dup(2)
     except (OSError, ValueError, AttributeError):
         import pybullet
 
         return pybullet
     devnull = os.open(os.devnull, os.O_WRONLY)
     try:
-        os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
         import pybullet
     finally:
-        os.dup2(saved, 1)
+        os.dup2(saved, 2)
         os.close(saved)
         os.close(devnull)
     return pybullet
