@@ -190,8 +190,6 @@ class Config(_Frozen):
     gait: GaitConfig = GaitConfig()
     sweep: SweepConfig = SweepConfig()
     transition: TransitionConfig = TransitionConfig()
-    # directory the relative paths (urdf) are resolved against; not part of the hash
-    base_dir: str = Field(default=".", exclude=True)
 
     @property
     def h_m(self) -> float:
@@ -199,12 +197,11 @@ class Config(_Frozen):
 
     @property
     def urdf_path(self) -> Path:
-        p = Path(self.robot.urdf)
-        return p if p.is_absolute() else (Path(self.base_dir) / p).resolve()
+        return Path(self.robot.urdf)
 
     def hash(self) -> str:
         """Stable hash of the physics-relevant config and of the URDF file's bytes."""
-        payload = self.model_dump(mode="json", exclude={"sweep", "base_dir"})
+        payload = self.model_dump(mode="json", exclude={"sweep": True, "robot": {"urdf"}})
         blob = json.dumps(payload, sort_keys=True).encode()
         digest = hashlib.sha256(blob)
         try:
@@ -235,6 +232,12 @@ def _read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
         data = tomllib.loads(path.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(f"malformed config {path}: {exc}") from None
+    urdf = data.get("robot", {}).get("urdf") if isinstance(data.get("robot"), dict) else None
+    if isinstance(urdf, str) and not Path(urdf).is_absolute():
+        # relative to the file's folder, or to the project root above a configs/ folder
+        cands = [path.parent / urdf, path.parent.parent / urdf]
+        hit = next((c for c in cands if c.exists()), cands[0])
+        data["robot"]["urdf"] = str(hit.resolve())
     parent = data.pop("extends", None)
     if parent is not None:
         if not isinstance(parent, str):
@@ -253,12 +256,12 @@ def default_config_path() -> Path:
 def load_config(path: str | Path | None = None) -> Config:
     """Load and validate a config file (``extends = "default.toml"`` inherits another).
 
-    Relative paths inside it (the URDF) resolve against the project root, i.e. the parent of
-    the folder that holds the file.
+    A relative ``robot.urdf`` resolves against the folder of the file that sets it, or the
+    project root above it (the parent of a ``configs/`` folder).  The hash covers the
+    URDF's bytes, not its path.
     """
     path = Path(path) if path is not None else default_config_path()
     data = _read_toml(path)
-    data["base_dir"] = str(path.resolve().parent.parent)
     try:
         return Config.model_validate(data)
     except ValidationError as exc:
