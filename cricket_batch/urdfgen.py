@@ -70,7 +70,8 @@ def _inertial(m: float, xyz: tuple[float, float, float], inertia: tuple) -> str:
 
 
 def _shape(kind: str, geom: str, xyz, color: str | None = None) -> str:
-    mat = f'<material name="c"><color rgba="{color}"/></material>' if color else ""
+    name = next((k for k, v in _COLORS.items() if v == color), "c")
+    mat = f'<material name="{name}"><color rgba="{color}"/></material>' if color else ""
     return f'    <{kind}><origin xyz="{_f(*xyz)}" rpy="0 0 0"/><geometry>{geom}</geometry>{mat}</{kind}>\n'
 
 
