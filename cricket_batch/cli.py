@@ -116,6 +116,162 @@ def trial(
     )
 
 
+def _sweep_exit(code: int) -> None:
+    """Leave with ``code``.  ``main()`` cannot pass a non-zero status through yet (its
+    ``except click.exceptions.Abort``/``Exit`` clauses name attributes that typer's
+    vendored click lacks, so any SystemExit becomes an AttributeError traceback): flush
+    and leave at once instead.  Everything (files, workers, Ray) is closed by then."""
+    import os
+
+    if code == 0:
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
+@app.command()
+def sweep(
+    heights: Annotated[
+        str | None,
+        typer.Option(help="step heights: 1h,2h,3h or a range 0.5h:3.5h:0.25h "
+                     "(default: the config's [sweep] heights)"),
+    ] = None,
+    gaits: Annotated[
+        str | None,
+        typer.Option(help="comma list of rolling, whole_body, rear_body "
+                     "(default: the config's [sweep] gaits)"),
+    ] = None,
+    seeds: Annotated[
+        int | None, typer.Option(help="seeds 0 .. N-1 (default: the config's [sweep] seeds)")
+    ] = None,
+    config: ConfigOpt = None,
+    out: Annotated[Path, typer.Option(help="output folder")] = Path("results/sweep"),
+    jobs: Annotated[
+        int | None, typer.Option(help="worker processes / local Ray CPUs (default: cores)")
+    ] = None,
+    executor: Annotated[str, typer.Option(help="local (process pool) or ray")] = "local",
+    ray_address: Annotated[
+        str | None,
+        typer.Option("--ray-address", envvar="RAY_ADDRESS",
+                     help="Ray cluster to run on (default: RAY_ADDRESS, else a local Ray)"),
+    ] = None,
+    fresh: Annotated[bool, typer.Option(help="discard the results in OUT, start over")] = False,
+    retry_failed: Annotated[
+        bool, typer.Option(help="run again the trials recorded as errored or crashed")
+    ] = False,
+    quiet: Annotated[bool, typer.Option(help="no progress bar, no summary table")] = False,
+) -> None:
+    """Run step heights x gaits x seeds in parallel into OUT (resumable).
+
+    Writes OUT/trials.parquet (one row per trial), OUT/series/<trial_id>.parquet and
+    OUT/manifest.json.  A trial already in OUT is not run again (--fresh starts over).
+    Exit status: 0 every trial ran, 1 some trial errored or crashed, 2 bad input.
+
+    Example: cricket sweep --heights 0.5h:3.5h:0.25h --gaits rolling --seeds 3 --jobs 2
+    """
+    from .executors import EXECUTORS, ray_available
+    from .sweep import SweepInputError, check_out, make_grid, run_sweep, summarize
+
+    cfg = _config(config)
+    try:
+        grid = make_grid(cfg, heights, gaits, seeds)
+    except SweepInputError as exc:
+        fail(str(exc))
+    if jobs is not None and jobs < 1:
+        fail(f"--jobs must be >= 1, got {jobs}")
+    if executor not in EXECUTORS:
+        fail(f"unknown executor '{executor}' (choose {', '.join(EXECUTORS)})")
+    if executor == "ray" and not ray_available():
+        fail("--executor ray needs Ray, which is not installed (pip install 'cricket-batch[ray]')")
+    if not cfg.urdf_path.is_file():
+        fail(f"the robot's URDF {cfg.urdf_path} does not exist (run `make urdf`)")
+    _check_out_dir(out)
+    try:
+        check_out(out, cfg.hash(), fresh)
+    except SweepInputError as exc:
+        fail(str(exc))
+
+    show = not quiet and sys.stderr.isatty()
+    bar = task = None
+    if show:
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+
+        bar = Progress(
+            TextColumn("sweep"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[note]}"),
+            TimeElapsedColumn(),
+            TextColumn("eta"),
+            TimeRemainingColumn(),
+            console=Console(stderr=True),
+            transient=False,
+        )
+
+    def on_progress(p) -> None:
+        nonlocal task
+        if bar is None:
+            return
+        note = f"{p.successes} ok, {p.failures} failed, {p.broken} errors/crashes"
+        if task is None:
+            task = bar.add_task("sweep", total=p.total, completed=p.done, note=note)
+        else:
+            bar.update(task, completed=p.done, note=note)
+
+    try:
+        if bar is not None:
+            bar.start()
+        try:
+            res = run_sweep(
+                cfg, grid, out, executor=executor, jobs=jobs, ray_address=ray_address,
+                fresh=fresh, retry_failed=retry_failed, progress=on_progress,
+            )
+        finally:
+            if bar is not None:
+                bar.stop()
+    except SweepInputError as exc:
+        fail(str(exc))
+    except KeyboardInterrupt:
+        print(f"interrupted: finished trials are kept in {out}; run again to resume",
+              file=sys.stderr)
+        _sweep_exit(130)
+
+    if not quiet:
+        from rich.console import Console
+        from rich.table import Table
+
+        def _j(v: float) -> str:
+            return "-" if v != v else f"{v:.1f}"
+
+        tab = Table(title=f"{out}: config {res.manifest['config_hash']}")
+        for col in ("gait", "height", "m", "trials", "success", "errors",
+                    "E success (J)", "E all (J)"):
+            tab.add_column(col, justify="left" if col == "gait" else "right")
+        for r in summarize(res.table).itertuples():
+            tab.add_row(
+                r.gait, r.step_label, f"{r.step_height_m:.3f}", str(r.trials),
+                str(r.successes), str(r.broken), _j(r.mean_energy_success_j),
+                _j(r.mean_energy_j),
+            )
+        Console().print(tab)
+    c = res.manifest["counts"]
+    typer.echo(
+        f"{c['total']} trials ({res.ran} run, {res.resumed} resumed): {c['successes']} "
+        f"succeeded, {c['failures']} failed, {c['errors']} errors, {c['crashed']} crashed "
+        f"-> {out}/trials.parquet"
+    )
+    _sweep_exit(res.exit_status)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: one-line errors with exit status 2 for bad input."""
     try:

@@ -85,6 +85,12 @@ class MotorConfig(_Frozen):
     gear_ratio: float = Field(gt=0)
     torque_limit_nm: float = Field(gt=0, description="joint-side torque limit")
     speed_limit_rad_s: float = Field(gt=0, description="joint-side speed limit")
+    rotor_inertia_kg_m2: float = Field(ge=0, default=0.0, description="motor side")
+
+    @property
+    def reflected_inertia_kg_m2(self) -> float:
+        """Rotor inertia seen at the joint: J_rotor * G^2."""
+        return self.rotor_inertia_kg_m2 * self.gear_ratio**2
 
     @property
     def kt_joint_nm_per_a(self) -> float:
@@ -98,8 +104,8 @@ class TrackDriveConfig(MotorConfig):
 class MotorsConfig(_Frozen):
     leg: MotorConfig
     track: TrackDriveConfig
-    position_gain: float = Field(gt=0, description="PyBullet positionGain of the leg servos")
-    velocity_gain: float = Field(gt=0, description="PyBullet velocityGain of the leg servos")
+    kp_nm_per_rad: float = Field(gt=0, description="leg servo stiffness (PD, torque mode)")
+    kd_nm_s_per_rad: float = Field(ge=0, description="leg servo damping (PD, torque mode)")
 
 
 class TrackConfig(_Frozen):

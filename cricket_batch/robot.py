@@ -51,11 +51,15 @@ class Robot:
         ]
         self.track_model = "rollers" if any(self.rollers) else "traction"
         m = cfg.motors
-        self._forces = [m.leg.torque_limit_nm] * len(self.leg_joints)
+        self.kp = m.kp_nm_per_rad
+        self.kd = m.kd_nm_s_per_rad
+        self.tau_max = m.leg.torque_limit_nm
+        self.speed_max = m.leg.speed_limit_rad_s
+        self.q_target = self.home_q.copy()
+        self.qd_target = np.zeros_like(self.home_q)
         sim.disable_default_motors(self.leg_joints)
         for j in self.leg_joints:
-            sim.set_link_dynamics(j, maxJointVelocity=m.leg.speed_limit_rad_s,
-                                  lateralFriction=0.5)
+            sim.set_link_dynamics(j, lateralFriction=0.5, linearDamping=0.0, angularDamping=0.0)
         sim.set_link_dynamics(-1, lateralFriction=0.5)
         tr = cfg.track
         s = tr.along_friction_scale
@@ -70,12 +74,25 @@ class Robot:
         self.mass_kg = sim.total_mass_kg()
 
     # --------------------------------------------------------------- servos
-    def hold(self, q_rad) -> None:
-        m = self.cfg.motors
-        self.sim.position_control(
-            self.leg_joints, list(map(float, q_rad)), self._forces, m.position_gain,
-            m.velocity_gain,
+    def hold(self, q_rad, qd_rad_s=None) -> None:
+        """Set the servo targets (positions, and velocities for trajectory tracking)."""
+        self.q_target = np.asarray(q_rad, dtype=float).copy()
+        self.qd_target = (
+            np.zeros_like(self.q_target) if qd_rad_s is None else np.asarray(qd_rad_s, float)
         )
+
+    def servo(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Apply this step's PD servo torques (torque mode) and return them (N m).
+
+        Clipped to the torque limit; above the speed limit a joint gets no torque that
+        would speed it up further."""
+        tau = self.kp * (self.q_target - q) + self.kd * (self.qd_target - qd)
+        np.clip(tau, -self.tau_max, self.tau_max, out=tau)
+        over = (np.abs(qd) > self.speed_max) & (tau * qd > 0)
+        if over.any():
+            tau[over] = 0.0
+        self.sim.torque_control(self.leg_joints, tau)
+        return tau
 
     def reset_pose(self, q_rad) -> None:
         self.sim.reset_joints(self.leg_joints, q_rad)

@@ -148,6 +148,8 @@ def _run(cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, cont
     dt = cfg.sim.dt_s
     # settle at rest, belts braked, legs holding home; not metered
     for _ in range(int(round(cfg.sim.settle_s / dt))):
+        q, qd, _ = robot.leg_state()
+        robot.servo(q, qd)
         tracks.apply(ctx.belt_speed_m_s)
         sim.step()
 
@@ -172,9 +174,10 @@ def _run(cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, cont
     while True:
         ctx.t_s = n * dt
         ctrl.update(ctx)
+        q, qd, _ = robot.leg_state()
+        tau = robot.servo(q, qd)
         tau_d, om_d = tracks.apply(ctx.belt_speed_m_s)
         sim.step()
-        _, qd, tau = robot.leg_state()
         tau_all[:16] = tau
         tau_all[16:] = tau_d
         om_all[:16] = qd

@@ -60,8 +60,14 @@ def _f(*v: float) -> str:
     return " ".join(f"{x:.9g}" for x in v)
 
 
-def _inertial(m: float, xyz: tuple[float, float, float], inertia: tuple) -> str:
+def _inertial(
+    m: float, xyz: tuple[float, float, float], inertia: tuple, rotor_kg_m2: float = 0.0
+) -> str:
+    """``rotor_kg_m2`` adds a motor's reflected rotor inertia about the link's z axis (the
+    joint axis of every leg link), as a thin disc (J about z, J/2 about x and y, which keeps
+    the triangle inequality): PyBullet has no joint armature."""
     ixx, iyy, izz = inertia
+    ixx, iyy, izz = ixx + rotor_kg_m2 / 2, iyy + rotor_kg_m2 / 2, izz + rotor_kg_m2
     return (
         f'    <inertial><origin xyz="{_f(*xyz)}" rpy="0 0 0"/><mass value="{m:.9g}"/>'
         f'<inertia ixx="{ixx:.9g}" ixy="0" ixz="0" iyy="{iyy:.9g}" iyz="0" izz="{izz:.9g}"/>'
@@ -101,6 +107,7 @@ def build_urdf(cfg: Config, track_model: str = "traction", n_rollers: int = 6) -
     out.append(_shape("collision", geom, (0, 0, 0)))
     out.append("  </link>\n")
 
+    jr = cfg.motors.leg.reflected_inertia_kg_m2
     r_pod = rb.track_tip_radius_m
     w_pod = rb.track_width_m
     for leg in LEGS:
@@ -113,7 +120,7 @@ def build_urdf(cfg: Config, track_model: str = "traction", n_rollers: int = 6) -
         links.append(
             (
                 f"{leg}_l1",
-                _inertial(m1, (0, 0, 0), _cyl_inertia_z(m1, 0.03, 0.06))
+                _inertial(m1, (0, 0, 0), _cyl_inertia_z(m1, 0.03, 0.06), jr)
                 + _shape("visual", _cyl(0.03, 0.06), (0, 0, 0), _COLORS["leg"]),
             )
         )
@@ -127,6 +134,7 @@ def build_urdf(cfg: Config, track_model: str = "traction", n_rollers: int = 6) -
                         lm.mass_kg,
                         (a / 2, 0, b),
                         _box_inertia(lm.mass_kg, a, lm.thickness_m, lm.width_m),
+                        jr,
                     )
                     + _shape("visual", beam, (a / 2, 0, b), _COLORS["leg"])
                     + _shape("visual", _box(0.03, 0.03, abs(b) + 1e-3), (0, 0, b / 2), _COLORS["leg"])
@@ -137,7 +145,9 @@ def build_urdf(cfg: Config, track_model: str = "traction", n_rollers: int = 6) -
         ov = rb.track_overhang_m
         mt = rb.track_mass_kg
         pod_len = a4 + 2 * ov
-        pod = _inertial(mt, (a4 / 2, 0, b4), _box_inertia(mt, pod_len + 2 * r_pod, 2 * r_pod, w_pod))
+        pod = _inertial(
+            mt, (a4 / 2, 0, b4), _box_inertia(mt, pod_len + 2 * r_pod, 2 * r_pod, w_pod), jr
+        )
         pod += _shape("visual", _box(pod_len, 2 * r_pod, w_pod), (a4 / 2, 0, b4), _COLORS["track"])
         for xe in (-ov, a4 + ov):
             pod += _shape("visual", _cyl(r_pod, w_pod), (xe, 0, b4), _COLORS["track"])

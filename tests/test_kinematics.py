@@ -234,16 +234,17 @@ def test_ik_tip_body_round_trip(cfg, leg, u):
 @pytest.mark.parametrize("leg", LEGS)
 @pytest.mark.parametrize("pitch_deg", [-30.0, 0.0, 20.0, 40.0])
 def test_ik_tip_body_pitch_raises_the_tip_end(cfg, leg, pitch_deg):
-    """Positive pitch raises the tip end: the frame-4 to frame-5 segment climbs toward the
-    tip by ``pitch`` in the body frame."""
+    """Positive pitch raises the tip end: the outer segment (frame 5's x axis, from the
+    ankle toward the tip) climbs by ``pitch`` in the body frame."""
     rb = cfg.robot
-    p_body = tip_in_body(rb, leg, home_angles(rb, leg))
-    qi = ik_tip_body(rb, leg, p_body, math.radians(pitch_deg))
-    base = leg_base_transform(rb, leg)
-    fr = leg_frames(rb, qi)
-    seg = (base @ fr[4])[:3, 3] - (base @ fr[3])[:3, 3]
-    elevation = math.degrees(math.asin(seg[2] / np.linalg.norm(seg)))
-    assert elevation == pytest.approx(pitch_deg, abs=1e-6)
+    pitch = math.radians(pitch_deg)
+    q = home_angles(rb, leg)  # home with the ankle turned to give that pitch: reachable
+    q[3] = -leg_angle_sign(leg) * pitch - q[1] - q[2]
+    p_body = tip_in_body(rb, leg, q)
+    qi = ik_tip_body(rb, leg, p_body, pitch)
+    np.testing.assert_allclose(tip_in_body(rb, leg, qi), p_body, rtol=0, atol=1e-9)
+    x5 = (leg_base_transform(rb, leg) @ fk_tip(rb, qi))[:3, 0]
+    assert math.degrees(math.asin(x5[2])) == pytest.approx(pitch_deg, abs=1e-6)
 
 
 def test_home_pose_matches_the_configured_pitch(cfg):
@@ -287,18 +288,43 @@ def test_ik_tip_body_out_of_reach_raises(cfg):
 
 
 # --------------------------------------------------------------------------- mirrors
+def _mirror_signs(leg) -> np.ndarray:
+    """Per-joint signs taking fl's D-H angles to the mirrored leg's URDF angles: theta1
+    keeps its sign (its axis flips with the mirror), theta2..4 take the leg's sign."""
+    s = leg_angle_sign(leg)
+    return np.array([1.0, s, s, s])
+
+
 @pytest.mark.parametrize("leg", LEGS)
 @given(q=st.tuples(ANGLE, ANGLE, ANGLE, ANGLE))
 def test_legs_mirror_fl_with_signs_only(cfg, leg, q):
-    """The same D-H angles times the leg's sign give fl's frames, mirrored."""
+    """fl's D-H angles with per-joint signs give fl's frames, mirrored, on every leg."""
     rb = cfg.robot
     q = np.asarray(q)
     M = MIRROR[leg]
-    q_leg = leg_angle_sign(leg) * q
     fl = [leg_base_transform(rb, "fl") @ F for F in leg_frames(rb, q)]
-    other = [leg_base_transform(rb, leg) @ F for F in leg_frames(rb, q_leg)]
+    other = [leg_base_transform(rb, leg) @ F for F in leg_frames(rb, _mirror_signs(leg) * q)]
     for F_fl, F_leg in zip(fl, other, strict=True):
         np.testing.assert_allclose(F_leg[:3, 3], M @ F_fl[:3, 3], rtol=0, atol=1e-12)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="kinematics.home_angles multiplies theta1 by leg_angle_sign too: with a non-zero "
+    "home theta1 the fr/rl home poses are not mirror images of fl/rr (theta1 must keep "
+    "its sign, only theta2..4 flip)",
+)
+def test_home_with_splayed_shoulders_is_still_mirrored(cfg):
+    rb = cfg.robot.model_copy(
+        update={
+            "home_front_rad": (0.2, *cfg.robot.home_front_rad[1:]),
+            "home_rear_rad": (0.2, *cfg.robot.home_rear_rad[1:]),
+        }
+    )
+    tip = {leg: tip_in_body(rb, leg, home_angles(rb, leg)) for leg in LEGS}
+    Y = np.diag([1.0, -1.0, 1.0])
+    np.testing.assert_allclose(tip["fr"], Y @ tip["fl"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(tip["rr"], Y @ tip["rl"], rtol=0, atol=1e-9)
 
 
 def test_home_tips_are_mirror_images(cfg):

@@ -6,23 +6,23 @@
     <collision><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.46 0.2 0.1"/></geometry></collision>
   </link>
   <link name="fl_l1">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.4"/><inertia ixx="0.00021" ixy="0" ixz="0" iyy="0.00021" iyz="0" izz="0.00018"/></inertial>
+    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.4"/><inertia ixx="0.02021" ixy="0" ixz="0" iyy="0.02021" iyz="0" izz="0.04018"/></inertial>
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.06"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
   </link>
   <link name="fl_l2">
-    <inertial><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><mass value="0.5"/><inertia ixx="0.000133333333" ixy="0" ixz="0" iyy="0.000803708333" iyz="0" izz="0.000803708333"/></inertial>
+    <inertial><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><mass value="0.5"/><inertia ixx="0.0201333333" ixy="0" ixz="0" iyy="0.0208037083" iyz="0" izz="0.0408037083"/></inertial>
     <visual><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><geometry><box size="0.133 0.04 0.04"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <visual><origin xyz="0 0 0.051" rpy="0 0 0"/><geometry><box size="0.03 0.03 0.103"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <collision><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><geometry><box size="0.133 0.04 0.04"/></geometry></collision>
   </link>
   <link name="fl_l3">
-    <inertial><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><mass value="0.6"/><inertia ixx="0.00016" ixy="0" ixz="0" iyy="0.00179125" iyz="0" izz="0.00179125"/></inertial>
+    <inertial><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><mass value="0.6"/><inertia ixx="0.02016" ixy="0" ixz="0" iyy="0.02179125" iyz="0" izz="0.04179125"/></inertial>
     <visual><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><geometry><box size="0.185 0.04 0.04"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <visual><origin xyz="0 0 0.00925" rpy="0 0 0"/><geometry><box size="0.03 0.03 0.0195"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <collision><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><geometry><box size="0.185 0.04 0.04"/></geometry></collision>
   </link>
   <link name="fl_l4">
-    <inertial><origin xyz="0.1098 0 0.0285" rpy="0 0 0"/><mass value="1.2"/><inertia ixx="0.00061" ixy="0" ixz="0" iyy="0.008067616" iyz="0" izz="0.008177616"/></inertial>
+    <inertial><origin xyz="0.1098 0 0.0285" rpy="0 0 0"/><mass value="1.2"/><inertia ixx="0.02061" ixy="0" ixz="0" iyy="0.028067616" iyz="0" izz="0.048177616"/></inertial>
     <visual><origin xyz="0.1098 0 0.0285" rpy="0 0 0"/><geometry><box size="0.2196 0.06 0.05"/></geometry><material name="track"><color rgba="0.08 0.08 0.08 1"/></material></visual>
     <visual><origin xyz="-0 0 0.0285" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.05"/></geometry><material name="track"><color rgba="0.08 0.08 0.08 1"/></material></visual>
     <visual><origin xyz="0.2196 0 0.0285" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.05"/></geometry><material name="track"><color rgba="0.08 0.08 0.08 1"/></material></visual>
@@ -37,23 +37,23 @@
   <link name="fl_track_tip"><inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.0001"/><inertia ixx="1e-08" ixy="0" ixz="0" iyy="1e-08" iyz="0" izz="1e-08"/></inertial></link>
   <joint name="fl_track_tip_joint" type="fixed"><parent link="fl_l4"/><child link="fl_track_tip"/><origin xyz="0.2196 0 0.0285" rpy="0 0 0"/></joint>
   <link name="fr_l1">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.4"/><inertia ixx="0.00021" ixy="0" ixz="0" iyy="0.00021" iyz="0" izz="0.00018"/></inertial>
+    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.4"/><inertia ixx="0.02021" ixy="0" ixz="0" iyy="0.02021" iyz="0" izz="0.04018"/></inertial>
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.06"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
   </link>
   <link name="fr_l2">
-    <inertial><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><mass value="0.5"/><inertia ixx="0.000133333333" ixy="0" ixz="0" iyy="0.000803708333" iyz="0" izz="0.000803708333"/></inertial>
+    <inertial><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><mass value="0.5"/><inertia ixx="0.0201333333" ixy="0" ixz="0" iyy="0.0208037083" iyz="0" izz="0.0408037083"/></inertial>
     <visual><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><geometry><box size="0.133 0.04 0.04"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <visual><origin xyz="0 0 0.051" rpy="0 0 0"/><geometry><box size="0.03 0.03 0.103"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <collision><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><geometry><box size="0.133 0.04 0.04"/></geometry></collision>
   </link>
   <link name="fr_l3">
-    <inertial><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><mass value="0.6"/><inertia ixx="0.00016" ixy="0" ixz="0" iyy="0.00179125" iyz="0" izz="0.00179125"/></inertial>
+    <inertial><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><mass value="0.6"/><inertia ixx="0.02016" ixy="0" ixz="0" iyy="0.02179125" iyz="0" izz="0.04179125"/></inertial>
     <visual><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><geometry><box size="0.185 0.04 0.04"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <visual><origin xyz="0 0 0.00925" rpy="0 0 0"/><geometry><box size="0.03 0.03 0.0195"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <collision><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><geometry><box size="0.185 0.04 0.04"/></geometry></collision>
   </link>
   <link name="fr_l4">
-    <inertial><origin xyz="0.1098 0 0.0285" rpy="0 0 0"/><mass value="1.2"/><inertia ixx="0.00061" ixy="0" ixz="0" iyy="0.008067616" iyz="0" izz="0.008177616"/></inertial>
+    <inertial><origin xyz="0.1098 0 0.0285" rpy="0 0 0"/><mass value="1.2"/><inertia ixx="0.02061" ixy="0" ixz="0" iyy="0.028067616" iyz="0" izz="0.048177616"/></inertial>
     <visual><origin xyz="0.1098 0 0.0285" rpy="0 0 0"/><geometry><box size="0.2196 0.06 0.05"/></geometry><material name="track"><color rgba="0.08 0.08 0.08 1"/></material></visual>
     <visual><origin xyz="-0 0 0.0285" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.05"/></geometry><material name="track"><color rgba="0.08 0.08 0.08 1"/></material></visual>
     <visual><origin xyz="0.2196 0 0.0285" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.05"/></geometry><material name="track"><color rgba="0.08 0.08 0.08 1"/></material></visual>
@@ -68,23 +68,23 @@
   <link name="fr_track_tip"><inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.0001"/><inertia ixx="1e-08" ixy="0" ixz="0" iyy="1e-08" iyz="0" izz="1e-08"/></inertial></link>
   <joint name="fr_track_tip_joint" type="fixed"><parent link="fr_l4"/><child link="fr_track_tip"/><origin xyz="0.2196 0 0.0285" rpy="0 0 0"/></joint>
   <link name="rl_l1">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.4"/><inertia ixx="0.00021" ixy="0" ixz="0" iyy="0.00021" iyz="0" izz="0.00018"/></inertial>
+    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.4"/><inertia ixx="0.02021" ixy="0" ixz="0" iyy="0.02021" iyz="0" izz="0.04018"/></inertial>
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.06"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
   </link>
   <link name="rl_l2">
-    <inertial><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><mass value="0.5"/><inertia ixx="0.000133333333" ixy="0" ixz="0" iyy="0.000803708333" iyz="0" izz="0.000803708333"/></inertial>
+    <inertial><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><mass value="0.5"/><inertia ixx="0.0201333333" ixy="0" ixz="0" iyy="0.0208037083" iyz="0" izz="0.0408037083"/></inertial>
     <visual><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><geometry><box size="0.133 0.04 0.04"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <visual><origin xyz="0 0 0.051" rpy="0 0 0"/><geometry><box size="0.03 0.03 0.103"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <collision><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><geometry><box size="0.133 0.04 0.04"/></geometry></collision>
   </link>
   <link name="rl_l3">
-    <inertial><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><mass value="0.6"/><inertia ixx="0.00016" ixy="0" ixz="0" iyy="0.00179125" iyz="0" izz="0.00179125"/></inertial>
+    <inertial><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><mass value="0.6"/><inertia ixx="0.02016" ixy="0" ixz="0" iyy="0.02179125" iyz="0" izz="0.04179125"/></inertial>
     <visual><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><geometry><box size="0.185 0.04 0.04"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <visual><origin xyz="0 0 0.00925" rpy="0 0 0"/><geometry><box size="0.03 0.03 0.0195"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <collision><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><geometry><box size="0.185 0.04 0.04"/></geometry></collision>
   </link>
   <link name="rl_l4">
-    <inertial><origin xyz="0.1098 0 0.0285" rpy="0 0 0"/><mass value="1.2"/><inertia ixx="0.00061" ixy="0" ixz="0" iyy="0.008067616" iyz="0" izz="0.008177616"/></inertial>
+    <inertial><origin xyz="0.1098 0 0.0285" rpy="0 0 0"/><mass value="1.2"/><inertia ixx="0.02061" ixy="0" ixz="0" iyy="0.028067616" iyz="0" izz="0.048177616"/></inertial>
     <visual><origin xyz="0.1098 0 0.0285" rpy="0 0 0"/><geometry><box size="0.2196 0.06 0.05"/></geometry><material name="track"><color rgba="0.08 0.08 0.08 1"/></material></visual>
     <visual><origin xyz="-0 0 0.0285" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.05"/></geometry><material name="track"><color rgba="0.08 0.08 0.08 1"/></material></visual>
     <visual><origin xyz="0.2196 0 0.0285" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.05"/></geometry><material name="track"><color rgba="0.08 0.08 0.08 1"/></material></visual>
@@ -99,23 +99,23 @@
   <link name="rl_track_tip"><inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.0001"/><inertia ixx="1e-08" ixy="0" ixz="0" iyy="1e-08" iyz="0" izz="1e-08"/></inertial></link>
   <joint name="rl_track_tip_joint" type="fixed"><parent link="rl_l4"/><child link="rl_track_tip"/><origin xyz="0.2196 0 0.0285" rpy="0 0 0"/></joint>
   <link name="rr_l1">
-    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.4"/><inertia ixx="0.00021" ixy="0" ixz="0" iyy="0.00021" iyz="0" izz="0.00018"/></inertial>
+    <inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.4"/><inertia ixx="0.02021" ixy="0" ixz="0" iyy="0.02021" iyz="0" izz="0.04018"/></inertial>
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.06"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
   </link>
   <link name="rr_l2">
-    <inertial><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><mass value="0.5"/><inertia ixx="0.000133333333" ixy="0" ixz="0" iyy="0.000803708333" iyz="0" izz="0.000803708333"/></inertial>
+    <inertial><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><mass value="0.5"/><inertia ixx="0.0201333333" ixy="0" ixz="0" iyy="0.0208037083" iyz="0" izz="0.0408037083"/></inertial>
     <visual><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><geometry><box size="0.133 0.04 0.04"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <visual><origin xyz="0 0 0.051" rpy="0 0 0"/><geometry><box size="0.03 0.03 0.103"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <collision><origin xyz="0.0665 0 0.102" rpy="0 0 0"/><geometry><box size="0.133 0.04 0.04"/></geometry></collision>
   </link>
   <link name="rr_l3">
-    <inertial><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><mass value="0.6"/><inertia ixx="0.00016" ixy="0" ixz="0" iyy="0.00179125" iyz="0" izz="0.00179125"/></inertial>
+    <inertial><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><mass value="0.6"/><inertia ixx="0.02016" ixy="0" ixz="0" iyy="0.02179125" iyz="0" izz="0.04179125"/></inertial>
     <visual><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><geometry><box size="0.185 0.04 0.04"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <visual><origin xyz="0 0 0.00925" rpy="0 0 0"/><geometry><box size="0.03 0.03 0.0195"/></geometry><material name="leg"><color rgba="0.85 0.55 0.15 1"/></material></visual>
     <collision><origin xyz="0.0925 0 0.0185" rpy="0 0 0"/><geometry><box size="0.185 0.04 0.04"/></geometry></collision>
   </link>
   <link name="rr_l4">
-    <inertial><origin xyz="0.1098 0 0.0285" rpy="0 0 0"/><mass value="1.2"/><inertia ixx="0.00061" ixy="0" ixz="0" iyy="0.008067616" iyz="0" izz="0.008177616"/></inertial>
+    <inertial><origin xyz="0.1098 0 0.0285" rpy="0 0 0"/><mass value="1.2"/><inertia ixx="0.02061" ixy="0" ixz="0" iyy="0.028067616" iyz="0" izz="0.048177616"/></inertial>
     <visual><origin xyz="0.1098 0 0.0285" rpy="0 0 0"/><geometry><box size="0.2196 0.06 0.05"/></geometry><material name="track"><color rgba="0.08 0.08 0.08 1"/></material></visual>
     <visual><origin xyz="-0 0 0.0285" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.05"/></geometry><material name="track"><color rgba="0.08 0.08 0.08 1"/></material></visual>
     <visual><origin xyz="0.2196 0 0.0285" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.05"/></geometry><material name="track"><color rgba="0.08 0.08 0.08 1"/></material></visual>

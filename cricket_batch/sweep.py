@@ -1,0 +1,483 @@
+"""Sweeps: step heights x gaits x seeds, run in parallel, resumable, into Parquet.
+
+Layout of an output folder ``OUT``::
+
+    OUT/manifest.json       config, config hash, grid, versions, times, counts
+    OUT/trials.parquet      one row per trial of the grid (the columns of `cricket trial`),
+                            sorted by gait, step_height_m, seed
+    OUT/rows/<id>.parquet   the row of each finished trial, written as it finishes
+    OUT/series/<id>.parquet the series of each finished trial (none for errors, crashes)
+
+Every file is written whole or not at all (temporary file, then rename); a trial counts
+as done once its row file exists (its series is written first).  Resume is the default: a
+trial of the grid whose row is already in ``OUT`` is not run again.  ``fresh=True``
+removes the sweep's files first.  A folder holding results of another config hash is
+refused.  Library code never prints: pass ``progress`` to hear about each trial.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as _dt
+import json
+import math
+import os
+import platform
+import shutil
+import time
+from collections import Counter
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from . import __version__
+from .config import Config, height_label, parse_heights
+from .executors import Outcome, TrialSpec, is_broken, make_executor
+from .io import atomic_write_json, read_parquet_meta, write_parquet
+from .trial import GAITS, SCHEMA_VERSION, trial_id
+
+SORT_KEYS = ["gait", "step_height_m", "seed"]
+MANIFEST = "manifest.json"
+TABLE = "trials.parquet"
+ROWS = "rows"
+SERIES = "series"
+LOCK = ".sweep.lock"
+
+
+class SweepInputError(ValueError):
+    """Bad input to a sweep (grid, jobs, output folder): nothing has been written."""
+
+
+# --------------------------------------------------------------------------- the grid
+@dataclass(frozen=True)
+class Grid:
+    heights_m: tuple[float, ...]
+    gaits: tuple[str, ...]
+    seeds: int
+
+    @property
+    def size(self) -> int:
+        return len(self.heights_m) * len(self.gaits) * self.seeds
+
+    def specs(self, config_hash: str) -> list[TrialSpec]:
+        return [
+            TrialSpec(trial_id(config_hash, g, h, s), g, h, s)
+            for g in self.gaits
+            for h in self.heights_m
+            for s in range(self.seeds)
+        ]
+
+    def describe(self, h_m: float) -> dict:
+        return {
+            "heights_m": list(self.heights_m),
+            "height_labels": [height_label(h, h_m) for h in self.heights_m],
+            "gaits": list(self.gaits),
+            "seeds": self.seeds,
+            "n_trials": self.size,
+        }
+
+
+def _split(text: str) -> list[str]:
+    return [p.strip() for p in text.split(",")]
+
+
+def make_grid(
+    cfg: Config,
+    heights: str | None = None,
+    gaits: str | None = None,
+    seeds: int | None = None,
+    check_available: bool = True,
+) -> Grid:
+    """The grid from the command line (``heights="1h,2h"`` or ``"0.5h:3.5h:0.25h"``,
+    ``gaits="rolling,whole_body"``, ``seeds=N`` for seeds 0..N-1), each falling back to
+    the config's ``[sweep]`` section.  Duplicates are dropped (first one kept).
+
+    With ``check_available``, a gait that is not implemented yet is bad input too.
+    Raises :class:`SweepInputError` naming the problem."""
+    sw = cfg.sweep
+    if heights is not None:
+        h_items, h_from = [heights], "--heights"
+    else:
+        h_items, h_from = list(sw.heights), "config [sweep] heights"
+    hs: list[float] = []
+    for item in h_items:
+        try:
+            hs.extend(parse_heights(str(item), cfg.h_m, cfg.world.max_step_height_m))
+        except ValueError as exc:
+            raise SweepInputError(f"{h_from}: {exc}") from None
+    hs = list(dict.fromkeys(hs))
+    if not hs:
+        raise SweepInputError(f"{h_from}: no step heights")
+
+    if gaits is not None:
+        g_items, g_from = _split(gaits), "--gaits"
+    else:
+        g_items, g_from = [g.strip() for g in sw.gaits], "config [sweep] gaits"
+    gs = list(dict.fromkeys(g_items))
+    if not gs or any(not g for g in gs):
+        raise SweepInputError(f"{g_from}: empty gait name in '{','.join(g_items)}'")
+    for g in gs:
+        if g not in GAITS:
+            raise SweepInputError(f"{g_from}: unknown gait '{g}' (choose {', '.join(GAITS)})")
+    if check_available:
+        from .controllers import GaitUnavailable, make_controller
+
+        for g in gs:
+            try:
+                make_controller(g, cfg)
+            except GaitUnavailable as exc:
+                raise SweepInputError(f"{g_from}: {exc}") from None
+
+    n = sw.seeds if seeds is None else seeds
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise SweepInputError(f"seeds must be >= 1, got {n}")
+    return Grid(tuple(hs), tuple(gs), int(n))
+
+
+# --------------------------------------------------------------------------- the folder
+def _read_manifest(out: Path) -> dict | None:
+    path = out / MANIFEST
+    if not path.exists():
+        return None
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError, UnicodeDecodeError):
+        raise SweepInputError(f"{path} is not a sweep manifest (unreadable)") from None
+    if not isinstance(data, dict):
+        raise SweepInputError(f"{path} is not a sweep manifest")
+    return data
+
+
+def _folder_hash(out: Path) -> str | None:
+    """The config hash of results already in ``out`` (None when there are none)."""
+    man = _read_manifest(out)
+    if man is not None:
+        return str(man.get("config_hash"))
+    candidates = [out / TABLE]
+    rows = out / ROWS
+    if rows.is_dir():
+        candidates += sorted(rows.glob("*.parquet"))[:1]
+    for path in candidates:
+        if path.is_file():
+            try:
+                return read_parquet_meta(path).get("config_hash")
+            except Exception:  # noqa: BLE001 - not ours; the check below names it
+                raise SweepInputError(f"{path} is not a results file (unreadable)") from None
+    return None
+
+
+def check_out(out: Path, config_hash: str, fresh: bool = False) -> None:
+    """Refuse an output folder holding results of another config (unless ``fresh``),
+    or one that is a file.  Writes nothing."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise SweepInputError(f"output path {out} is a file, not a folder")
+    if fresh or not out.is_dir():
+        return
+    found = _folder_hash(out)
+    if found is not None and found != config_hash:
+        raise SweepInputError(
+            f"{out} holds results of another config (hash {found}, this one is "
+            f"{config_hash}): use another --out, or --fresh to discard them"
+        )
+
+
+@contextlib.contextmanager
+def _locked(out: Path) -> Iterator[None]:
+    """One sweep at a time in a folder (the lock dies with its process)."""
+    import fcntl
+
+    fh = open(out / LOCK, "a")  # noqa: SIM115
+    try:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise SweepInputError(f"another sweep is running into {out}") from None
+        yield
+    finally:
+        fh.close()
+
+
+def _clear(out: Path) -> None:
+    for name in (ROWS, SERIES):
+        shutil.rmtree(out / name, ignore_errors=True)
+    for name in (TABLE, MANIFEST):
+        (out / name).unlink(missing_ok=True)
+
+
+def _drop_temporaries(out: Path) -> None:
+    """Temporary files left by a killed writer (``.<name>.<random>.tmp``)."""
+    for folder in (out, out / ROWS, out / SERIES):
+        if folder.is_dir():
+            for tmp in folder.glob(".*.tmp"):
+                tmp.unlink(missing_ok=True)
+
+
+def done_ids(out: Path) -> set[str]:
+    rows = Path(out) / ROWS
+    return {p.stem for p in rows.glob("*.parquet")} if rows.is_dir() else set()
+
+
+def _read_row(out: Path, tid: str) -> dict:
+    df = pd.read_parquet(out / ROWS / f"{tid}.parquet")
+    return df.iloc[0].to_dict()
+
+
+# --------------------------------------------------------------------------- running
+@dataclass
+class Progress:
+    """Passed to the ``progress`` callback: once before the first trial (``outcome`` is
+    None; ``done`` counts resumed trials) and once after each trial."""
+
+    done: int
+    total: int
+    successes: int
+    failures: int  # physical failures: stuck, tipped, timeout, ...
+    broken: int  # errored or crashed
+    outcome: Outcome | None = None
+
+
+@dataclass
+class SweepResult:
+    out: Path
+    table: pd.DataFrame
+    manifest: dict
+    ran: int
+    resumed: int
+    outcomes: list[Outcome] = field(default_factory=list)
+
+    @property
+    def errors(self) -> int:
+        fr = self.table["failure_reason"]
+        return int(fr.map(lambda r: isinstance(r, str) and r.startswith("error:")).sum())
+
+    @property
+    def crashed(self) -> int:
+        return int((self.table["failure_reason"] == "crashed").sum())
+
+    @property
+    def successes(self) -> int:
+        return int(self.table["success"].astype(bool).sum())
+
+    @property
+    def exit_status(self) -> int:
+        """0 when every trial ran, 1 when any trial errored or crashed."""
+        return 1 if self.errors or self.crashed else 0
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+
+
+def table_meta(config_hash: str) -> dict:
+    from .sim import Sim
+
+    return {
+        "schema_version": str(SCHEMA_VERSION),
+        "config_hash": config_hash,
+        "package_version": __version__,
+        "engine": Sim.engine_version(),
+    }
+
+
+def _versions() -> dict:
+    from importlib import metadata
+
+    from .sim import Sim
+
+    out = {"cricket_batch": __version__, "engine": Sim.engine_version(),
+           "python": platform.python_version()}
+    for dist in ("pybullet", "numpy", "pandas", "pyarrow", "ray"):
+        with contextlib.suppress(metadata.PackageNotFoundError):
+            out[dist] = metadata.version(dist)
+    return out
+
+
+def assemble(rows: list[dict]) -> pd.DataFrame:
+    """One table from trial rows, sorted by gait, step height and seed.  Column order:
+    that of the first complete row (a row from a trial that produced a result), then any
+    other columns as first met; rows without a column get NaN."""
+    if not rows:
+        return pd.DataFrame(columns=["trial_id", *SORT_KEYS, "success", "failure_reason"])
+    rows = sorted(rows, key=lambda r: (r["gait"], r["step_height_m"], r["seed"]))
+    full = max(rows, key=len)
+    cols = list(dict.fromkeys([*full.keys(), *(k for r in rows for k in r)]))
+    df = pd.DataFrame.from_records(rows, columns=cols)
+    return df.reset_index(drop=True)
+
+
+def read_table(out: Path) -> pd.DataFrame:
+    return pd.read_parquet(Path(out) / TABLE)
+
+
+def run_sweep(
+    cfg: Config,
+    grid: Grid,
+    out: str | Path,
+    *,
+    executor: str | object = "local",
+    jobs: int | None = None,
+    ray_address: str | None = None,
+    fresh: bool = False,
+    retry_failed: bool = False,
+    progress: Callable[[Progress], None] | None = None,
+) -> SweepResult:
+    """Run the grid's trials that are not yet in ``out`` and assemble ``out/trials.parquet``.
+
+    ``executor`` is ``"local"`` (a pool of ``jobs`` processes, default one per core),
+    ``"ray"`` (Ray tasks on ``ray_address``, ``RAY_ADDRESS`` or a local Ray), or an object
+    with ``run(cfg, config_hash, specs) -> iterator of Outcome``.  ``retry_failed`` runs
+    again the trials recorded as errored or crashed.  Raises :class:`SweepInputError` for
+    bad input before anything is written."""
+    out = Path(out)
+    if jobs is not None and jobs < 1:
+        raise SweepInputError(f"--jobs must be >= 1, got {jobs}")
+    config_hash = cfg.hash()
+    check_out(out, config_hash, fresh)
+    ex = make_executor(executor, jobs, ray_address) if isinstance(executor, str) else executor
+    out.mkdir(parents=True, exist_ok=True)
+    with _locked(out):
+        return _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress,
+                           jobs)
+
+
+def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, jobs):
+    check_out(out, config_hash, fresh)  # again, now that we hold the lock
+    if fresh:
+        _clear(out)
+    _drop_temporaries(out)
+    previous = _read_manifest(out) or {}
+    specs = grid.specs(config_hash)
+    have = done_ids(out)
+    rows: dict[str, dict] = {s.trial_id: _read_row(out, s.trial_id)
+                             for s in specs if s.trial_id in have}
+    if retry_failed:
+        for tid in [t for t, r in rows.items() if is_broken(r.get("failure_reason"))]:
+            del rows[tid]
+    pending = [s for s in specs if s.trial_id not in rows]
+    started = _now()
+    t0 = time.perf_counter()
+    meta = table_meta(config_hash)
+    manifest = {
+        "kind": "cricket sweep",
+        "schema_version": SCHEMA_VERSION,
+        "config_hash": config_hash,
+        "config": cfg.model_dump(mode="json"),
+        "grid": grid.describe(cfg.h_m),
+        "versions": _versions(),
+        "executor": getattr(ex, "name", type(ex).__name__),
+        "jobs": getattr(ex, "jobs", jobs),
+        "created_at": previous.get("created_at", started),
+        "started_at": started,
+        "finished_at": None,
+        "status": "running",
+        "counts": {"total": grid.size, "resumed": len(rows), "to_run": len(pending)},
+        "history": list(previous.get("history", [])),
+    }
+    atomic_write_json(out / MANIFEST, manifest)
+
+    counts = Counter()
+    for r in rows.values():
+        counts[_kind(r)] += 1
+
+    def tell(outcome=None):
+        if progress is not None:
+            progress(Progress(len(rows), grid.size, counts["success"], counts["failure"],
+                              counts["broken"], outcome))
+
+    tell()
+    outcomes: list[Outcome] = []
+    peak_rss = 0.0
+    status = "running"
+    try:
+        for oc in ex.run(cfg, config_hash, pending):
+            tid = oc.spec.trial_id
+            if oc.series is not None:
+                write_parquet(out / SERIES / f"{tid}.parquet", oc.series, oc.meta or meta)
+            write_parquet(out / ROWS / f"{tid}.parquet", pd.DataFrame([oc.row]),
+                          oc.meta or meta)
+            rows[tid] = oc.row
+            outcomes.append(oc)
+            counts[_kind(oc.row)] += 1
+            peak_rss = max(peak_rss, float(oc.stats.get("peak_rss_mb") or 0.0))
+            tell(oc)
+        missing = [s.trial_id for s in specs if s.trial_id not in rows]
+        if missing:
+            raise RuntimeError(f"the executor returned no result for {len(missing)} trials")
+        # from the files, so a resumed sweep's table is built exactly like a fresh one's
+        table = assemble([_read_row(out, s.trial_id) for s in specs])
+        write_parquet(out / TABLE, table, meta)
+        status = "complete"
+    except KeyboardInterrupt:
+        status = "interrupted"
+        raise
+    except BaseException:
+        status = "failed"
+        raise
+    finally:
+        finished = _now()
+        reasons = Counter(
+            str(r.get("failure_reason")) for r in rows.values() if not r.get("success")
+        )
+        manifest.update(
+            finished_at=finished,
+            status=status,
+            counts={
+                "total": grid.size,
+                "done": len(rows),
+                "resumed": len(rows) - len(outcomes),
+                "ran": len(outcomes),
+                "successes": counts["success"],
+                "failures": counts["failure"],
+                "errors": sum(n for k, n in reasons.items() if k.startswith("error:")),
+                "crashed": reasons.get("crashed", 0),
+                "failure_reasons": dict(sorted(reasons.items())),
+            },
+        )
+        manifest["history"].append({
+            "started_at": started,
+            "finished_at": finished,
+            "status": status,
+            "ran": len(outcomes),
+            "executor": manifest["executor"],
+            "jobs": manifest["jobs"],
+            "wall_s": round(time.perf_counter() - t0, 3),
+            "worker_peak_rss_mb": round(peak_rss, 1) if peak_rss else None,
+        })
+        atomic_write_json(out / MANIFEST, manifest)
+    return SweepResult(out, table, manifest, len(outcomes), len(rows) - len(outcomes),
+                       outcomes)
+
+
+def _kind(row: dict) -> str:
+    if row.get("success"):
+        return "success"
+    return "broken" if is_broken(row.get("failure_reason")) else "failure"
+
+
+# --------------------------------------------------------------------------- summary
+def summarize(table: pd.DataFrame) -> pd.DataFrame:
+    """Per gait and step height: trials, successes, errors + crashes, mean total energy
+    of the successful trials (J, NaN when none) and of all trials that ran."""
+    out = []
+    for (gait, h), g in table.groupby(["gait", "step_height_m"], sort=True):
+        ok = g["success"].astype(bool)
+        broken = g["failure_reason"].map(is_broken)
+        e = g["energy_total_j"] if "energy_total_j" in g else pd.Series(math.nan, g.index)
+        out.append({
+            "gait": gait,
+            "step_height_m": float(h),
+            "step_label": g["step_label"].iloc[0],
+            "trials": len(g),
+            "successes": int(ok.sum()),
+            "broken": int(broken.sum()),
+            "mean_energy_success_j": float(e[ok].mean()) if ok.any() else math.nan,
+            "mean_energy_j": float(e[~broken].mean()) if (~broken).any() else math.nan,
+        })
+    return pd.DataFrame(out)
+
+
+def default_jobs() -> int:
+    return os.cpu_count() or 1
