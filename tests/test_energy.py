@@ -22,8 +22,9 @@ OMEGA = st.floats(-20.0, 20.0, allow_nan=False, allow_infinity=False)
 
 def _meter(kt=1.5, ra=0.8, names=NAMES, groups=GROUPS) -> EnergyMeter:
     n = len(names)
-    return EnergyMeter(names, [kt] * n if np.isscalar(kt) else kt,
-                       [ra] * n if np.isscalar(ra) else ra, groups)
+    return EnergyMeter(
+        names, [kt] * n if np.isscalar(kt) else kt, [ra] * n if np.isscalar(ra) else ra, groups
+    )
 
 
 def _run(meter, tau, omega, dt, steps):
@@ -64,8 +65,12 @@ def test_negative_power_is_not_credited():
 
 def test_mixed_signs_per_joint():
     # four joints, one step of 0.5 s: (tau, omega) = (2, 3), (-2, 3), (-2, -3), (0, 5)
-    m = EnergyMeter(["a", "b", "c", "d"], [1.0, 2.0, 0.5, 1.0], [1.0, 1.0, 2.0, 3.0],
-                    {"ab": ["a", "b"], "cd": ["c", "d"]})
+    m = EnergyMeter(
+        ["a", "b", "c", "d"],
+        [1.0, 2.0, 0.5, 1.0],
+        [1.0, 1.0, 2.0, 3.0],
+        {"ab": ["a", "b"], "cd": ["c", "d"]},
+    )
     m.add(np.array([2.0, -2.0, -2.0, 0.0]), np.array([3.0, 3.0, -3.0, 5.0]), 0.5)
     np.testing.assert_allclose(m.mech_j, [3.0, 0.0, 3.0, 0.0], rtol=1e-15)
     # heat = (tau / kt)^2 ra dt: 4*1*.5, 1*1*.5, 16*2*.5, 0
@@ -114,8 +119,7 @@ def _traces(n_steps: int):
     )
 
 
-@given(data=st.integers(1, 30).flatmap(_traces),
-       dt=st.floats(1e-4, 0.05, allow_nan=False))
+@given(data=st.integers(1, 30).flatmap(_traces), dt=st.floats(1e-4, 0.05, allow_nan=False))
 def test_parts_sum_to_the_total_exactly(cfg, data, dt):
     tau, om = data
     mot = cfg.motors
@@ -146,9 +150,7 @@ def test_groups_partition_the_actuators():
 
 
 @given(
-    data=st.integers(2, 40).flatmap(
-        lambda n: st.tuples(st.just(n), _traces(n), st.integers(0, n))
-    ),
+    data=st.integers(2, 40).flatmap(lambda n: st.tuples(st.just(n), _traces(n), st.integers(0, n))),
     dt=st.floats(1e-4, 0.05, allow_nan=False),
 )
 def test_split_window_equals_the_whole(data, dt):

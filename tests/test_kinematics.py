@@ -45,9 +45,7 @@ def _in_limits(cfg, leg, u) -> np.ndarray:
 def _reach(cfg, q) -> float:
     """In-plane reach of the track tip from the j1 axis (a2 c2 + a3 c23 + a4 c234)."""
     a2, a3, a4 = (cfg.robot.dh[i].a_m for i in (1, 2, 3))
-    return (
-        a2 * math.cos(q[1]) + a3 * math.cos(q[1] + q[2]) + a4 * math.cos(q[1] + q[2] + q[3])
-    )
+    return a2 * math.cos(q[1]) + a3 * math.cos(q[1] + q[2]) + a4 * math.cos(q[1] + q[2] + q[3])
 
 
 def _wrap(x):
@@ -116,12 +114,12 @@ def test_fk_matches_pybullet_link_frames(cfg, loaded_sim, leg, u):
     base = leg_base_transform(cfg.robot, leg)
     frames = leg_frames(cfg.robot, q)
 
-    (tip_pos, tip_orn), = sim.link_frames([sim.link_index(f"{leg}_track_tip")])
+    ((tip_pos, tip_orn),) = sim.link_frames([sim.link_index(f"{leg}_track_tip")])
     np.testing.assert_allclose(tip_pos, (base @ fk_tip(cfg.robot, q))[:3, 3], rtol=0, atol=1e-6)
 
     # {leg}_j{i}'s child link frame sits at D-H frame i, turned by theta_i about its z axis
     for i in (1, 2, 3, 4):
-        (pos, orn), = sim.link_frames([sim.joint_index(f"{leg}_j{i}")])
+        ((pos, orn),) = sim.link_frames([sim.joint_index(f"{leg}_j{i}")])
         F = base @ frames[i - 1]
         np.testing.assert_allclose(pos, F[:3, 3], rtol=0, atol=1e-6, err_msg=f"{leg}_j{i}")
         R_link = (F @ dh_transform(q[i - 1], 0.0, 0.0, 0.0))[:3, :3]
@@ -129,9 +127,7 @@ def test_fk_matches_pybullet_link_frames(cfg, loaded_sim, leg, u):
             Sim.rotation(orn), R_link, rtol=0, atol=1e-6, err_msg=f"{leg}_j{i} rotation"
         )
     # the track-tip frame is D-H frame 5 (same orientation as frame 5)
-    np.testing.assert_allclose(
-        Sim.rotation(tip_orn), (base @ frames[4])[:3, :3], rtol=0, atol=1e-6
-    )
+    np.testing.assert_allclose(Sim.rotation(tip_orn), (base @ frames[4])[:3, :3], rtol=0, atol=1e-6)
 
 
 @pytest.mark.parametrize("leg", LEGS)
@@ -144,7 +140,7 @@ def test_urdf_joint_axes_and_positions_are_the_dh_ones(cfg, loaded_sim, leg):
         q2 = q.copy()
         q2[i] += 0.25
         _pose(sim, leg, q2)
-        (tip, _), = sim.link_frames([sim.link_index(f"{leg}_track_tip")])
+        ((tip, _),) = sim.link_frames([sim.link_index(f"{leg}_track_tip")])
         expected = (leg_base_transform(cfg.robot, leg) @ fk_tip(cfg.robot, q2))[:3, 3]
         np.testing.assert_allclose(tip, expected, rtol=0, atol=1e-6)
 

@@ -26,8 +26,8 @@ def _inertials(urdf_text: str) -> dict[str, tuple[float, dict[str, float]]]:
         if inert is None:
             continue
         mass = float(inert.find("mass").get("value"))
-        I = {k: float(v) for k, v in inert.find("inertia").attrib.items()}
-        out[link.get("name")] = (mass, I)
+        J = {k: float(v) for k, v in inert.find("inertia").attrib.items()}
+        out[link.get("name")] = (mass, J)
     return out
 
 
@@ -88,21 +88,24 @@ def test_legs_weigh_more_than_60_percent(cfg, urdf_path):
 def test_inertias_positive_and_physical(urdf):
     inert = _inertials(urdf.read_text())
     assert inert
-    for name, (m, I) in inert.items():
+    for name, (m, J) in inert.items():
         assert m > 0, name
         M = np.array(
             [
-                [I["ixx"], I.get("ixy", 0.0), I.get("ixz", 0.0)],
-                [I.get("ixy", 0.0), I["iyy"], I.get("iyz", 0.0)],
-                [I.get("ixz", 0.0), I.get("iyz", 0.0), I["izz"]],
+                [J["ixx"], J.get("ixy", 0.0), J.get("ixz", 0.0)],
+                [J.get("ixy", 0.0), J["iyy"], J.get("iyz", 0.0)],
+                [J.get("ixz", 0.0), J.get("iyz", 0.0), J["izz"]],
             ]
         )
         ev = np.linalg.eigvalsh(M)
         assert np.all(ev > 0), (name, ev)
         a, b, c = sorted(ev)
         assert a + b >= c * (1 - 1e-9), (name, ev)  # triangle inequality
-        for x, y, z in ((I["ixx"], I["iyy"], I["izz"]), (I["iyy"], I["izz"], I["ixx"]),
-                        (I["izz"], I["ixx"], I["iyy"])):
+        for x, y, z in (
+            (J["ixx"], J["iyy"], J["izz"]),
+            (J["iyy"], J["izz"], J["ixx"]),
+            (J["izz"], J["ixx"], J["iyy"]),
+        ):
             assert x + y >= z * (1 - 1e-9), name
 
 
@@ -111,19 +114,22 @@ def test_inertias_come_from_the_geometry(cfg, urdf_path):
     solid box of the configured size and mass)."""
     rb = cfg.robot
     inert = _inertials(Path(urdf_path).read_text())
-    m, I = inert["body"]
+    m, J = inert["body"]
     x, y, z = rb.body_length_m, rb.body_width_m, rb.body_height_m
     assert m == pytest.approx(rb.body_mass_kg)
-    assert I["ixx"] == pytest.approx(m * (y * y + z * z) / 12, rel=1e-6)
-    assert I["iyy"] == pytest.approx(m * (x * x + z * z) / 12, rel=1e-6)
-    assert I["izz"] == pytest.approx(m * (x * x + y * y) / 12, rel=1e-6)
+    assert J["ixx"] == pytest.approx(m * (y * y + z * z) / 12, rel=1e-6)
+    assert J["iyy"] == pytest.approx(m * (x * x + z * z) / 12, rel=1e-6)
+    assert J["izz"] == pytest.approx(m * (x * x + y * y) / 12, rel=1e-6)
     for leg in LEGS:
         for k, lm in ((2, rb.link2), (3, rb.link3)):
             mk, Ik = inert[f"{leg}_l{k}"]
             a = rb.dh[k - 1].a_m
             assert mk == pytest.approx(lm.mass_kg)
-            # a beam of length a along x: its largest moments are about y and z
-            assert Ik["izz"] == pytest.approx(mk * (a * a + lm.thickness_m**2) / 12, rel=1e-6)
+            # a beam of length a along x (thickness t along y): Iyy - Ixx = m (a^2 - t^2) / 12
+            # (difference taken so that a motor rotor added about z, the joint axis, as a
+            # thin disc - J/2 on x and y - does not matter)
+            t = lm.thickness_m
+            assert Ik["iyy"] - Ik["ixx"] == pytest.approx(mk * (a * a - t * t) / 12, rel=1e-6)
 
 
 def test_committed_urdf_is_up_to_date_with_the_generator(cfg, urdf_path):
@@ -166,8 +172,12 @@ def test_urdf_joint_limits_are_the_configs(cfg, urdf_path, make_sim):
 
 def test_dh_table_is_the_published_one(cfg):
     """Paper Table 1 / AIM 2016 Table I, front-left leg (metres, radians)."""
-    published = [(0.0, 0.0, math.pi / 2), (0.1020, 0.1330, 0.0), (0.0185, 0.1850, 0.0),
-                 (0.0285, 0.2196, 0.0)]
+    published = [
+        (0.0, 0.0, math.pi / 2),
+        (0.1020, 0.1330, 0.0),
+        (0.0185, 0.1850, 0.0),
+        (0.0285, 0.2196, 0.0),
+    ]
     for row, (b, a, alpha) in zip(cfg.robot.dh, published, strict=True):
         assert (row.b_m, row.a_m) == pytest.approx((b, a), abs=1e-12)
         assert row.alpha_rad == pytest.approx(alpha, abs=1e-12)

@@ -32,16 +32,13 @@ MEASURE_S = 0.2
 
 
 def _step_metered(sim: Sim, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """One simulation step with the leg servos on; returns the torque the energy meter
-    integrates for the 16 leg joints, and their speeds (as ``trial._run`` does: the
-    commanded PD torque in torque mode, else ``appliedJointMotorTorque``)."""
-    if hasattr(robot, "servo"):
-        q, qd, _ = robot.leg_state()
-        tau = np.asarray(robot.servo(q, qd), dtype=float)
-        sim.step()
-        return tau, qd
+    """One simulation step with the leg servos on, as ``trial._run`` does it; returns the
+    torque the energy meter integrates for the 16 leg joints (the PD servo's commanded
+    torque: under torque control PyBullet's ``appliedJointMotorTorque`` reads 0) and the
+    joint speeds."""
+    q, qd, _ = robot.leg_state()
+    tau = np.asarray(robot.servo(q, qd), dtype=float)
     sim.step()
-    _, qd, tau = robot.leg_state()
     return tau, qd
 
 
@@ -124,8 +121,10 @@ def _check_static_hold(cfg, sim, robot, pedestal, pose):
     # the world is as intended: only the body touches anything (the pedestal), at rest
     cps = sim.contacts()
     assert cps and all(c[3] == -1 and c[2] == pedestal for c in cps)
-    q, qd, _ = robot.leg_state()
+    q, qd, applied = robot.leg_state()
     assert np.abs(qd).max() < 1e-2
+    # torque mode: the engine reports no motor torque, so the meter must use the command
+    assert np.all(applied == 0.0)
     v, w = sim.body_velocity()
     assert np.linalg.norm(v) < 1e-2 and np.linalg.norm(w) < 1e-2
 
