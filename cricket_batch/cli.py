@@ -134,13 +134,17 @@ def _sweep_exit(code: int) -> None:
 def sweep(
     heights: Annotated[
         str | None,
-        typer.Option(help="step heights: 1h,2h,3h or a range 0.5h:3.5h:0.25h "
-                     "(default: the config's [sweep] heights)"),
+        typer.Option(
+            help="step heights: 1h,2h,3h or a range 0.5h:3.5h:0.25h "
+            "(default: the config's [sweep] heights)"
+        ),
     ] = None,
     gaits: Annotated[
         str | None,
-        typer.Option(help="comma list of rolling, whole_body, rear_body "
-                     "(default: the config's [sweep] gaits)"),
+        typer.Option(
+            help="comma list of rolling, whole_body, rear_body "
+            "(default: the config's [sweep] gaits)"
+        ),
     ] = None,
     seeds: Annotated[
         int | None, typer.Option(help="seeds 0 .. N-1 (default: the config's [sweep] seeds)")
@@ -153,8 +157,11 @@ def sweep(
     executor: Annotated[str, typer.Option(help="local (process pool) or ray")] = "local",
     ray_address: Annotated[
         str | None,
-        typer.Option("--ray-address", envvar="RAY_ADDRESS",
-                     help="Ray cluster to run on (default: RAY_ADDRESS, else a local Ray)"),
+        typer.Option(
+            "--ray-address",
+            envvar="RAY_ADDRESS",
+            help="Ray cluster to run on (default: RAY_ADDRESS, else a local Ray)",
+        ),
     ] = None,
     fresh: Annotated[bool, typer.Option(help="discard the results in OUT, start over")] = False,
     retry_failed: Annotated[
@@ -232,8 +239,15 @@ def sweep(
             bar.start()
         try:
             res = run_sweep(
-                cfg, grid, out, executor=executor, jobs=jobs, ray_address=ray_address,
-                fresh=fresh, retry_failed=retry_failed, progress=on_progress,
+                cfg,
+                grid,
+                out,
+                executor=executor,
+                jobs=jobs,
+                ray_address=ray_address,
+                fresh=fresh,
+                retry_failed=retry_failed,
+                progress=on_progress,
             )
         finally:
             if bar is not None:
@@ -241,8 +255,9 @@ def sweep(
     except SweepInputError as exc:
         fail(str(exc))
     except KeyboardInterrupt:
-        print(f"interrupted: finished trials are kept in {out}; run again to resume",
-              file=sys.stderr)
+        print(
+            f"interrupted: finished trials are kept in {out}; run again to resume", file=sys.stderr
+        )
         _sweep_exit(130)
 
     if not quiet:
@@ -253,13 +268,26 @@ def sweep(
             return "-" if v != v else f"{v:.1f}"
 
         tab = Table(title=f"{out}: config {res.manifest['config_hash']}")
-        for col in ("gait", "height", "m", "trials", "success", "errors",
-                    "E success (J)", "E all (J)"):
+        for col in (
+            "gait",
+            "height",
+            "m",
+            "trials",
+            "success",
+            "errors",
+            "E success (J)",
+            "E all (J)",
+        ):
             tab.add_column(col, justify="left" if col == "gait" else "right")
         for r in summarize(res.table).itertuples():
             tab.add_row(
-                r.gait, r.step_label, f"{r.step_height_m:.3f}", str(r.trials),
-                str(r.successes), str(r.broken), _j(r.mean_energy_success_j),
+                r.gait,
+                r.step_label,
+                f"{r.step_height_m:.3f}",
+                str(r.trials),
+                str(r.successes),
+                str(r.broken),
+                _j(r.mean_energy_success_j),
                 _j(r.mean_energy_j),
             )
         Console().print(tab)

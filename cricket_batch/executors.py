@@ -206,7 +206,9 @@ class _Worker:
     def __init__(self, ctx, cfg: Config, config_hash: str):
         self.conn, child = ctx.Pipe(duplex=True)
         self.proc = ctx.Process(
-            target=_worker_main, args=(child, cfg, config_hash), daemon=True,
+            target=_worker_main,
+            args=(child, cfg, config_hash),
+            daemon=True,
             name="cricket-worker",
         )
         self.proc.start()
@@ -326,8 +328,14 @@ class LocalPool:
                     w.spec = None
                     if out is None:  # the worker died with this trial in flight
                         w.proc.join(5.0)
-                        out = crashed(cfg, config_hash, spec, wall_s=wall,
-                                      exitcode=w.proc.exitcode, pid=w.proc.pid)
+                        out = crashed(
+                            cfg,
+                            config_hash,
+                            spec,
+                            wall_s=wall,
+                            exitcode=w.proc.exitcode,
+                            pid=w.proc.pid,
+                        )
                         retire(w)
                         w = None
                     yield out
@@ -343,8 +351,7 @@ def import_ray():
         import ray
     except ImportError:
         raise ExecutorUnavailable(
-            "the ray executor needs Ray, which is not installed "
-            "(pip install 'cricket-batch[ray]')"
+            "the ray executor needs Ray, which is not installed (pip install 'cricket-batch[ray]')"
         ) from None
     return ray
 
@@ -376,9 +383,7 @@ class RayExecutor:
             return
         started = False
         if not ray.is_initialized():
-            kw = dict(
-                include_dashboard=False, log_to_driver=False, logging_level=logging.ERROR
-            )
+            kw = dict(include_dashboard=False, log_to_driver=False, logging_level=logging.ERROR)
             if self.address:
                 ray.init(address=self.address, **kw)
             else:

@@ -287,8 +287,11 @@ def _versions() -> dict:
 
     from .sim import Sim
 
-    out = {"cricket_batch": __version__, "engine": Sim.engine_version(),
-           "python": platform.python_version()}
+    out = {
+        "cricket_batch": __version__,
+        "engine": Sim.engine_version(),
+        "python": platform.python_version(),
+    }
     for dist in ("pybullet", "numpy", "pandas", "pyarrow", "ray"):
         with contextlib.suppress(metadata.PackageNotFoundError):
             out[dist] = metadata.version(dist)
@@ -339,8 +342,7 @@ def run_sweep(
     ex = make_executor(executor, jobs, ray_address) if isinstance(executor, str) else executor
     out.mkdir(parents=True, exist_ok=True)
     with _locked(out):
-        return _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress,
-                           jobs)
+        return _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, jobs)
 
 
 def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, jobs):
@@ -351,8 +353,9 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
     previous = _read_manifest(out) or {}
     specs = grid.specs(config_hash)
     have = done_ids(out)
-    rows: dict[str, dict] = {s.trial_id: _read_row(out, s.trial_id)
-                             for s in specs if s.trial_id in have}
+    rows: dict[str, dict] = {
+        s.trial_id: _read_row(out, s.trial_id) for s in specs if s.trial_id in have
+    }
     if retry_failed:
         for tid in [t for t, r in rows.items() if is_broken(r.get("failure_reason"))]:
             del rows[tid]
@@ -384,8 +387,16 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
 
     def tell(outcome=None):
         if progress is not None:
-            progress(Progress(len(rows), grid.size, counts["success"], counts["failure"],
-                              counts["broken"], outcome))
+            progress(
+                Progress(
+                    len(rows),
+                    grid.size,
+                    counts["success"],
+                    counts["failure"],
+                    counts["broken"],
+                    outcome,
+                )
+            )
 
     tell()
     outcomes: list[Outcome] = []
@@ -396,8 +407,7 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
             tid = oc.spec.trial_id
             if oc.series is not None:
                 write_parquet(out / SERIES / f"{tid}.parquet", oc.series, oc.meta or meta)
-            write_parquet(out / ROWS / f"{tid}.parquet", pd.DataFrame([oc.row]),
-                          oc.meta or meta)
+            write_parquet(out / ROWS / f"{tid}.parquet", pd.DataFrame([oc.row]), oc.meta or meta)
             rows[tid] = oc.row
             outcomes.append(oc)
             counts[_kind(oc.row)] += 1
@@ -436,19 +446,20 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
                 "failure_reasons": dict(sorted(reasons.items())),
             },
         )
-        manifest["history"].append({
-            "started_at": started,
-            "finished_at": finished,
-            "status": status,
-            "ran": len(outcomes),
-            "executor": manifest["executor"],
-            "jobs": manifest["jobs"],
-            "wall_s": round(time.perf_counter() - t0, 3),
-            "worker_peak_rss_mb": round(peak_rss, 1) if peak_rss else None,
-        })
+        manifest["history"].append(
+            {
+                "started_at": started,
+                "finished_at": finished,
+                "status": status,
+                "ran": len(outcomes),
+                "executor": manifest["executor"],
+                "jobs": manifest["jobs"],
+                "wall_s": round(time.perf_counter() - t0, 3),
+                "worker_peak_rss_mb": round(peak_rss, 1) if peak_rss else None,
+            }
+        )
         atomic_write_json(out / MANIFEST, manifest)
-    return SweepResult(out, table, manifest, len(outcomes), len(rows) - len(outcomes),
-                       outcomes)
+    return SweepResult(out, table, manifest, len(outcomes), len(rows) - len(outcomes), outcomes)
 
 
 def _kind(row: dict) -> str:
@@ -466,16 +477,18 @@ def summarize(table: pd.DataFrame) -> pd.DataFrame:
         ok = g["success"].astype(bool)
         broken = g["failure_reason"].map(is_broken)
         e = g["energy_total_j"] if "energy_total_j" in g else pd.Series(math.nan, g.index)
-        out.append({
-            "gait": gait,
-            "step_height_m": float(h),
-            "step_label": g["step_label"].iloc[0],
-            "trials": len(g),
-            "successes": int(ok.sum()),
-            "broken": int(broken.sum()),
-            "mean_energy_success_j": float(e[ok].mean()) if ok.any() else math.nan,
-            "mean_energy_j": float(e[~broken].mean()) if (~broken).any() else math.nan,
-        })
+        out.append(
+            {
+                "gait": gait,
+                "step_height_m": float(h),
+                "step_label": g["step_label"].iloc[0],
+                "trials": len(g),
+                "successes": int(ok.sum()),
+                "broken": int(broken.sum()),
+                "mean_energy_success_j": float(e[ok].mean()) if ok.any() else math.nan,
+                "mean_energy_j": float(e[~broken].mean()) if (~broken).any() else math.nan,
+            }
+        )
     return pd.DataFrame(out)
 
 
