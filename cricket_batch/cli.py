@@ -300,6 +300,12 @@ def sweep(
     _sweep_exit(res.exit_status)
 
 
+def _register() -> None:
+    from . import cli_study  # noqa: F401 - registers build-table, lookup, run-transition
+
+_register()
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: one-line errors with exit status 2 for bad input."""
     try:

@@ -180,9 +180,12 @@ class SweepConfig(_Frozen):
 
 
 class TransitionConfig(_Frozen):
-    persistence_s: float = Field(ge=0, default=0.0)
-    sensor_range_m: float = Field(gt=0, default=1.5)
-    sense_distance_m: float = Field(gt=0, default=0.3)
+    persistence_s: float = Field(ge=0, default=0.0, description="excess must last this long")
+    sensor_range_m: float = Field(gt=0, default=1.5, description="range sensor reach ahead")
+    sense_distance_m: float = Field(
+        gt=0, default=0.15, description="negotiation starts when the step face is this near"
+    )
+    table: str | None = Field(default=None, description="threshold table (set by the CLI)")
 
 
 class Config(_Frozen):
@@ -205,13 +208,27 @@ class Config(_Frozen):
     def urdf_path(self) -> Path:
         return Path(self.robot.urdf)
 
-    def hash(self) -> str:
-        """Stable hash of the physics-relevant config and of the URDF file's bytes."""
-        payload = self.model_dump(mode="json", exclude={"sweep": True, "robot": {"urdf"}})
+    def model_hash(self) -> str:
+        """Stable hash of the physics-relevant config and of the URDF file's bytes (not of
+        its path, not of the sweep grid, not of a threshold table)."""
+        payload = self.model_dump(
+            mode="json", exclude={"sweep": True, "robot": {"urdf"}, "transition": {"table"}}
+        )
         blob = json.dumps(payload, sort_keys=True).encode()
         digest = hashlib.sha256(blob)
         try:
             digest.update(self.urdf_path.read_bytes())
+        except OSError:
+            pass
+        return digest.hexdigest()[:16]
+
+    def hash(self) -> str:
+        """:meth:`model_hash`, plus the threshold table's bytes when one is set."""
+        if self.transition.table is None:
+            return self.model_hash()
+        digest = hashlib.sha256(self.model_hash().encode())
+        try:
+            digest.update(Path(self.transition.table).read_bytes())
         except OSError:
             pass
         return digest.hexdigest()[:16]

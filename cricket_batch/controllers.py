@@ -62,11 +62,11 @@ class Rolling(Controller):
         ctx.phase = "approach"
 
 
-def make_controller(gait: str, cfg: Config) -> Controller:
+def make_controller(gait: str, cfg: Config, step_height_m: float | None = None) -> Controller:
     if gait == "rolling":
         return Rolling(cfg)
     if gait in ("whole_body", "rear_body"):
         from . import gaits
 
-        return gaits.make_gait(gait, cfg)
+        return gaits.make_gait(gait, cfg, step_height_m)
     raise GaitUnavailable(f"unknown gait '{gait}' (choose rolling, whole_body or rear_body)")

@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -143,7 +144,18 @@ def _run(cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, cont
     meter = EnergyMeter(names, kt, ra, actuator_groups())
     tracks = make_tracks(robot, world.surface_friction)
     ctx = TrialContext(cfg, sim, robot, world, meter)
-    ctrl = controller if controller is not None else make_controller(gait, cfg)
+    if controller is not None:
+        ctrl = controller
+    elif gait == "transition":
+        from .table import Thresholds, read_table
+        from .transition import TransitionSupervisor
+
+        if cfg.transition.table is None:
+            raise ValueError("a transition trial needs transition.table")
+        table, _ = read_table(Path(cfg.transition.table), cfg.model_hash())
+        ctrl = TransitionSupervisor(cfg, Thresholds(table).at)
+    else:
+        ctrl = make_controller(gait, cfg, step_height_m)
 
     dt = cfg.sim.dt_s
     # settle at rest, belts braked, legs holding home; not metered

@@ -1,0 +1,171 @@
+"""``cricket build-table``, ``lookup``, ``run-transition`` and ``reproduce`` (registered on
+the app of :mod:`cricket_batch.cli`)."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .cli import ConfigOpt, _check_out_dir, _config, app, fail
+from .config import height_label, parse_height, parse_heights
+
+
+@app.command("build-table")
+def build_table_cmd(
+    sweep: Annotated[list[Path], typer.Option("--sweep", help="sweep folder (repeatable)")],
+    out: Annotated[Path, typer.Option(help="table file (.parquet; a .csv is written beside)")] = Path(
+        "results/table.parquet"
+    ),
+    config: ConfigOpt = None,
+) -> None:
+    """Build the height-indexed threshold lookup table from sweep results.
+
+    Example: cricket build-table --sweep results/paper --sweep results/dense --out results/table.parquet
+    """
+    from .table import TableError, build_table, load_sweep_rows, write_table
+
+    cfg = _config(config)
+    try:
+        rows, chash = load_sweep_rows(list(sweep))
+    except TableError as exc:
+        fail(str(exc))
+    if chash != cfg.model_hash():
+        fail(f"sweeps are of config {chash}, not of this config ({cfg.model_hash()})")
+    _check_out_dir(out.parent)
+    table = build_table(rows, cfg.h_m)
+    write_table(out, table, chash, cfg.h_m)
+    with __import__("pandas").option_context("display.width", 160, "display.max_columns", 20):
+        typer.echo(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    typer.echo(f"-> {out} and {out.with_suffix('.csv')}")
+
+
+@app.command()
+def lookup(
+    table: Annotated[Path, typer.Option(help="threshold table from build-table")],
+    height: Annotated[str, typer.Option(help="step height: 2.3h or 0.14m")],
+    config: ConfigOpt = None,
+) -> None:
+    """Print the thresholds T_wb and T_rb at a step height (PCHIP between rows).
+
+    Example: cricket lookup --table results/table.parquet --height 2.3h
+    """
+    from .table import OutOfRange, TableError, Thresholds, read_table
+
+    cfg = _config(config)
+    try:
+        h_m = parse_height(height, cfg.h_m, cfg.world.max_step_height_m)
+        tab, _ = read_table(table, cfg.model_hash())
+        th = Thresholds(tab)
+        vals = {k: th.value(k, h_m) for k in ("T_wb", "T_rb")}
+    except (ValueError, TableError, OutOfRange) as exc:
+        fail(str(exc))
+    typer.echo(f"{height_label(h_m, cfg.h_m)} ({h_m:.4f} m): T_wb = {vals['T_wb']:.2f} J, "
+               f"T_rb = {vals['T_rb']:.2f} J")
+
+
+def _table_or_fail(table: Path, cfg, heights_m):
+    from .table import OutOfRange, TableError, Thresholds, read_table
+
+    try:
+        tab, _ = read_table(table, cfg.model_hash())
+    except TableError as exc:
+        fail(str(exc))
+    th = Thresholds(tab)
+    for h in heights_m:
+        try:
+            th.value("T_rb", h)
+        except OutOfRange as exc:
+            fail(str(exc))
+
+
+@app.command("run-transition")
+def run_transition_cmd(
+    table: Annotated[Path, typer.Option(help="threshold table from build-table")],
+    heights: Annotated[str, typer.Option(help="1h,2h,3h or a range")] = "1h,2h,3h",
+    seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1")] = 1,
+    config: ConfigOpt = None,
+    out: Annotated[Path, typer.Option(help="output folder")] = Path("results/transition"),
+    jobs: Annotated[int | None, typer.Option(help="worker processes")] = None,
+    executor: Annotated[str, typer.Option(help="local or ray")] = "local",
+    baseline: Annotated[bool, typer.Option(help="run the rolling-only baseline too")] = True,
+    fresh: Annotated[bool, typer.Option(help="start over")] = False,
+) -> None:
+    """Autonomous rolling-to-walking trials against the table, beside rolling-only baselines.
+
+    Example: cricket run-transition --table results/table.parquet --heights 1h,2h,3h --out results/transition
+    """
+    from .sweep import SweepInputError
+    from .transition import run_transitions
+
+    cfg = _config(config)
+    try:
+        hs = parse_heights(heights, cfg.h_m, cfg.world.max_step_height_m)
+    except ValueError as exc:
+        fail(str(exc))
+    if seeds < 1:
+        fail(f"--seeds must be >= 1, got {seeds}")
+    if jobs is not None and jobs < 1:
+        fail(f"--jobs must be >= 1, got {jobs}")
+    _table_or_fail(table, cfg, hs)
+    _check_out_dir(out)
+    try:
+        res, merged = run_transitions(cfg, table, hs, seeds, out, baseline=baseline,
+                                      executor=executor, jobs=jobs, fresh=fresh)
+    except SweepInputError as exc:
+        fail(str(exc))
+    cols = ["step_height_h", "seed", "perceived_height_m", "switched", "switch_gait",
+            "switch_time_s", "success", "energy_total_j", "duration_s"]
+    if baseline:
+        cols += ["baseline_success", "baseline_energy_j", "baseline_duration_s",
+                 "energy_saving_frac"]
+    typer.echo(merged[[c for c in cols if c in merged]].to_string(index=False,
+               float_format=lambda v: f"{v:.3g}"))
+    typer.echo(f"-> {out}/trials.parquet")
+    sys.exit(res.exit_status)
+
+
+@app.command()
+def reproduce(
+    config: ConfigOpt = None,
+    out: Annotated[Path, typer.Option(help="results folder")] = Path("results"),
+    jobs: Annotated[int | None, typer.Option(help="worker processes")] = None,
+) -> None:
+    """The paper's study end to end: the sweep of the config's grid, the threshold table,
+    the transition trials and docs/RESULTS.md.
+
+    Example: cricket reproduce --config configs/paper.toml --out results
+    """
+    from .sweep import make_grid, run_sweep
+    from .table import build_table, write_table
+    from .controllers import GaitUnavailable, make_controller
+
+    cfg = _config(config)
+    _check_out_dir(out)
+    t0 = time.perf_counter()
+    gaits = []
+    for g in cfg.sweep.gaits:
+        try:
+            make_controller(g, cfg)
+            gaits.append(g)
+        except GaitUnavailable:
+            typer.echo(f"note: gait {g} is not available; skipped", err=True)
+    grid = make_grid(cfg, None, ",".join(gaits), None)
+    res = run_sweep(cfg, grid, out / "paper", jobs=jobs)
+    typer.echo(f"sweep: {res.manifest['counts']} -> {out / 'paper'}")
+    if {"whole_body", "rear_body"} <= set(gaits):
+        from .transition import run_transitions
+
+        table = build_table(res.table, cfg.h_m)
+        tpath = write_table(out / "table.parquet", table, cfg.model_hash(), cfg.h_m)
+        heights = [float(h) for h in grid.heights_m]
+        tres, merged = run_transitions(cfg, tpath, heights, 1, out / "transition", jobs=jobs)
+        from .report import write_results
+
+        write_results(out, Path("docs/RESULTS.md"), cfg)
+    else:
+        typer.echo("walking gaits unavailable: no table, no transitions", err=True)
+    typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s -> {out}")

@@ -1,0 +1,272 @@
+"""The autonomous rolling-to-walking transition (the paper's contribution).
+
+Three separate parts:
+
+* :class:`StepSensor` - a simulated range sensor on the body (a fan of ray casts ahead and
+  down) that estimates the step height and the distance to its face.  The supervisor
+  never reads the world's configured height.
+* :class:`EnergyCriterion` - the decision logic, pure and unit-tested on synthetic traces:
+  switch to the rear-body gait when the rear legs' rolling energy ``E_Rr`` passes ``T_rb``,
+  to the whole-body gait when the whole robot's ``E_Rw`` passes ``T_wb`` while the front is
+  still below; an optional persistence window (CLAWAR 2016) guards against chattering.
+* :class:`TransitionSupervisor` - a controller: rolls, senses, accumulates energy from the
+  start of the step negotiation, and hands over to a walking gait when the criterion says.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import Config
+from .controllers import Controller, Rolling, make_controller
+
+
+@dataclass(frozen=True)
+class Decision:
+    gait: str  # "rear_body" or "whole_body"
+    reason: str  # "E_Rr>T_rb" or "E_Rw>T_wb"
+    t_s: float
+    threshold_j: float
+
+
+class EnergyCriterion:
+    """Online energy criterion with a persistence window.
+
+    ``update`` is called with the time and the energies accumulated since the start of the
+    step negotiation; it returns a :class:`Decision` the first time a threshold has been
+    exceeded continuously for ``persistence_s``, else ``None``.  A NaN threshold never
+    fires."""
+
+    def __init__(self, t_wb_j: float, t_rb_j: float, persistence_s: float = 0.0):
+        self.t_wb = t_wb_j
+        self.t_rb = t_rb_j
+        self.persistence_s = persistence_s
+        self._since: dict[str, float | None] = {"rb": None, "wb": None}
+        self.decision: Decision | None = None
+
+    def _held(self, key: str, exceeded: bool, t_s: float) -> bool:
+        if not exceeded:
+            self._since[key] = None
+            return False
+        if self._since[key] is None:
+            self._since[key] = t_s
+        return t_s - self._since[key] >= self.persistence_s - 1e-12
+
+    def update(self, t_s: float, e_rw_j: float, e_rr_j: float, front_up: bool) -> Decision | None:
+        if self.decision is not None:
+            return self.decision
+        rb = self._held("rb", bool(e_rr_j > self.t_rb), t_s)
+        wb = self._held("wb", bool(e_rw_j > self.t_wb) and not front_up, t_s)
+        if rb:
+            self.decision = Decision("rear_body", "E_Rr>T_rb", t_s, self.t_rb)
+        elif wb:
+            self.decision = Decision("whole_body", "E_Rw>T_wb", t_s, self.t_wb)
+        return self.decision
+
+
+class StepSensor:
+    """A fan of rays from a sensor at the body's front, pitched down at the terrain ahead.
+
+    Returns the step height (top hits minus ground hits, medians) and the distance from the
+    sensor to the step face along x, or ``None`` where no step is seen."""
+
+    def __init__(self, cfg: Config, n_rays: int = 64):
+        self.range_m = cfg.transition.sensor_range_m
+        # just ahead of the body's front face, at its top edge
+        self.mount = np.array([cfg.robot.body_length_m / 2 + 0.01, 0.0, cfg.robot.body_height_m / 2])
+        # rays hit the ground plane between 0.05 m and range ahead of the sensor
+        self.n = n_rays
+        self.tip_links: list[int] | None = None
+        self.tip_radius_m = cfg.robot.track_tip_radius_m
+
+    def sense(self, sim) -> tuple[float, float] | None:
+        if self.tip_links is None:
+            self.tip_links = [sim.link_index(f"{leg}_track_tip") for leg in ("fl", "fr", "rl", "rr")]
+        pos, orn = sim.body_pose()
+        R = sim.rotation(orn)
+        origin = pos + R @ self.mount
+        yaw = math.atan2(R[1, 0], R[0, 0])
+        fwd = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+        # aim each ray at the robot's own support plane (from its track tips: proprioception)
+        # d metres ahead, and extend it 3x so raised terrain is hit too
+        r = sim_support_z(sim, self.tip_links)
+        drop = max(origin[2] - r, 0.05)
+        starts, ends = [], []
+        for d in np.linspace(0.05, self.range_m, self.n):
+            target = origin + 3.0 * (d * fwd + np.array([0.0, 0.0, -drop]))
+            starts.append(origin.tolist())
+            ends.append(target.tolist())
+        hits = sim.ray_test(starts, ends)
+        pts = np.array([h[2] for h in hits if h[0] >= 0 and h[0] != sim.robot])
+        if len(pts) < 4:
+            return None
+        z = pts[:, 2]
+        ground = np.median(z[z < z.min() + 0.005])
+        top = z > z.max() - 0.005  # the step's top surface (face hits lie between)
+        height = float(np.median(z[top]) - ground)
+        if height < 0.01:
+            return None
+        dist = float(np.min((pts[top] - origin) @ fwd))
+        return height, dist
+
+
+def sim_support_z(sim, tip_links) -> float:
+    """Lowest track-tip height of the robot (its own support plane, roughly)."""
+    frames = sim.link_frames(tip_links)
+    return float(min(f[0][2] for f in frames))
+
+
+class TransitionSupervisor(Controller):
+    """Roll; sense the step; accumulate E_Rw, E_Rr from the start of the negotiation; switch
+    to walking when the :class:`EnergyCriterion` fires; else rolling finishes the step.
+
+    ``lookup(height_m) -> {"T_wb": J, "T_rb": J}`` comes from the threshold table."""
+
+    name = "transition"
+
+    def __init__(self, cfg: Config, lookup):
+        super().__init__(cfg)
+        self.lookup = lookup
+        self.sensor = StepSensor(cfg)
+        self.rolling = Rolling(cfg)
+        self.active: Controller = self.rolling
+        self.perceived_height_m: float | None = None
+        self.thresholds = {"T_wb": math.nan, "T_rb": math.nan}
+        self.criterion: EnergyCriterion | None = None
+        self.e0_total = self.e0_rear = None
+        self.decision: Decision | None = None
+        self._n = 0
+        self._sense_every = max(1, int(round(0.02 / cfg.sim.dt_s)))
+
+    def start(self, ctx) -> None:
+        self.rolling.start(ctx)
+        ctx.phase = "approach"
+
+    @property
+    def phase_after_contact(self) -> str:  # the runner's hint on first contact
+        return "rolling" if self.decision is None else self.active.phase_after_contact
+
+    def update(self, ctx) -> None:
+        self._n += 1
+        if self.decision is not None:
+            self.active.update(ctx)
+            self.done, self.failure = self.active.done, self.active.failure
+            self._record(ctx)
+            return
+        if self.criterion is None and self._n % self._sense_every == 0:
+            seen = self.sensor.sense(ctx.sim)
+            if seen is not None:
+                h, dist = seen
+                self.perceived_height_m = h
+                if dist < self.cfg.transition.sense_distance_m:
+                    self.thresholds = self.lookup(h)
+                    self.criterion = EnergyCriterion(
+                        self.thresholds["T_wb"],
+                        self.thresholds["T_rb"],
+                        self.cfg.transition.persistence_s,
+                    )
+                    self.e0_total = ctx.meter.total_j
+                    self.e0_rear = ctx.meter.group_j("rear")
+                    ctx.phase = "rolling"
+        if self.criterion is not None:
+            e_rw = ctx.meter.total_j - self.e0_total
+            e_rr = ctx.meter.group_j("rear") - self.e0_rear
+            tips = ctx.robot.tip_positions()
+            ground = float(tips[2:, 2].min())
+            front_up = bool(tips[:2, 2].min() > ground + 0.8 * (self.perceived_height_m or 0))
+            d = self.criterion.update(ctx.t_s, e_rw, e_rr, front_up)
+            if d is not None:
+                self.decision = d
+                self.active = make_controller(d.gait, self.cfg, self.perceived_height_m)
+                self.active.start(ctx)
+        self._record(ctx)
+
+    def _record(self, ctx) -> None:
+        if self.criterion is None:
+            e_rw = e_rr = 0.0
+        else:
+            e_rw = ctx.meter.total_j - self.e0_total
+            e_rr = ctx.meter.group_j("rear") - self.e0_rear
+        ctx.extra["E_Rw_j"] = e_rw
+        ctx.extra["E_Rr_j"] = e_rr
+        ctx.extra["T_wb_j"] = self.thresholds["T_wb"]
+        ctx.extra["T_rb_j"] = self.thresholds["T_rb"]
+        ctx.extra["mode"] = "rolling" if self.decision is None else self.decision.gait
+
+    def finished(self, ctx) -> bool:
+        return self.active.finished(ctx)
+
+    def expects_progress(self, ctx) -> bool:
+        return self.active.expects_progress(ctx)
+
+    def gait_energy_j(self, ctx) -> float:
+        return ctx.meter.total_j
+
+    def summary(self, ctx) -> dict:
+        d = self.decision
+        return {
+            "perceived_height_m": (
+                float(self.perceived_height_m) if self.perceived_height_m is not None else math.nan
+            ),
+            "switched": d is not None,
+            "switch_gait": d.gait if d else None,
+            "switch_reason": d.reason if d else None,
+            "switch_time_s": float(d.t_s) if d else math.nan,
+            "threshold_j": float(d.threshold_j) if d else math.nan,
+            "T_wb_j": float(self.thresholds["T_wb"]),
+            "T_rb_j": float(self.thresholds["T_rb"]),
+        }
+
+
+# --------------------------------------------------------------------------- batch runs
+BASELINE_COLUMNS = {
+    "success": "baseline_success",
+    "energy_total_j": "baseline_energy_j",
+    "duration_s": "baseline_duration_s",
+}
+
+
+def merge_baseline(rows):
+    """Transition rows beside their rolling-only baselines (same height and seed)."""
+    import pandas as pd
+
+    tr = rows[rows["gait"] == "transition"].copy()
+    base = rows[rows["gait"] == "rolling"]
+    tr["h_key"] = tr["step_height_m"].round(6)
+    if len(base):
+        b = base[["step_height_m", "seed", *BASELINE_COLUMNS]].rename(columns=BASELINE_COLUMNS)
+        b["h_key"] = b.pop("step_height_m").round(6)
+        tr = tr.merge(b, on=["h_key", "seed"], how="left")
+    else:
+        for c in BASELINE_COLUMNS.values():
+            tr[c] = pd.NA
+    tr["energy_saving_frac"] = (tr["baseline_energy_j"] - tr["energy_total_j"]) / tr[
+        "baseline_energy_j"
+    ]
+    tr = tr.drop(columns=["h_key"]).sort_values(["step_height_m", "seed"], ignore_index=True)
+    return tr
+
+
+def run_transitions(cfg: Config, table_path, heights_m, seeds: int, out, *, baseline=True,
+                    executor="local", jobs=None, ray_address=None, fresh=False, progress=None):
+    """Transition trials (and rolling baselines) at every height and seed, in parallel and
+    resumable like a sweep; writes ``out/trials.parquet`` with the baseline columns."""
+    from pathlib import Path
+
+    from .io import write_parquet
+    from .sweep import Grid, read_table, run_sweep, table_meta
+
+    tcfg = cfg.model_copy(
+        update={"transition": cfg.transition.model_copy(update={"table": str(Path(table_path).resolve())})}
+    )
+    gaits = ("transition", "rolling") if baseline else ("transition",)
+    grid = Grid(tuple(heights_m), gaits, seeds)
+    res = run_sweep(tcfg, grid, out, executor=executor, jobs=jobs, ray_address=ray_address,
+                    fresh=fresh, progress=progress)
+    rows = read_table(Path(out))
+    merged = merge_baseline(rows)
+    write_parquet(Path(out) / "trials.parquet", merged, table_meta(tcfg.hash()))
+    return res, merged
