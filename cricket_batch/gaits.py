@@ -6,5 +6,5 @@ from .config import Config
 from .controllers import GaitUnavailable
 
 
-def make_gait(gait: str, cfg: Config):
+def make_gait(gait: str, cfg: Config, step_height_m: float | None = None):
     raise GaitUnavailable(f"gait '{gait}' is not available yet")
