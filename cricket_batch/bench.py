@@ -1,0 +1,245 @@
+"""Benchmark: ``python -m cricket_batch.bench --out results/bench.json`` (``make bench``).
+
+Measures, on the default config unless ``--config`` says otherwise:
+
+- ``overhead_ratio``: wall time of a whole trial (``run_trial``: build, settle, control,
+  meter, judge, series) divided by the time its own engine steps took (``Sim.step``,
+  the same model and number of steps, nothing else).  ``overhead_ratio_vs_bare_model``
+  divides by bare ``sim.step()`` calls on the freshly built model instead (see
+  :func:`measure_overhead` for why that one flatters).
+- ``real_time_factor``: simulated seconds (settle + trial) per wall second, one core.
+- ``parallel_speedup_2``: a sweep of ``--trials`` (>= 8) trials with ``--jobs 2`` against
+  ``--jobs 1`` (whole sweeps: pool start-up and file writes included).
+- ``peak_rss_mb``: the largest peak resident set of a worker process (MB).
+- ``series_bytes_per_sim_s``: bytes of series Parquet per simulated (sampled) second.
+
+A benchmark, not a test: it reports the figures and the targets, and exits 0 either way.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+TARGETS = {
+    "overhead_ratio": ("<=", 1.25),
+    "real_time_factor": (">=", 10.0),
+    "parallel_speedup_2": (">=", 1.7),
+    "peak_rss_mb": ("<=", 300.0),
+}
+
+
+def _steps(cfg, row) -> int:
+    dt = cfg.sim.dt_s
+    return int(round(cfg.sim.settle_s / dt)) + int(round(row["duration_s"] / dt))
+
+
+def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple[float, float, dict]:
+    """Run one trial, timing the whole of it and, separately, every engine step inside it
+    (``Sim.step`` wrapped: two clock reads a step, charged to the overhead)."""
+    from . import sim as simmod
+    from .trial import run_trial
+
+    orig = simmod.Sim.step
+    engine = [0.0]
+    clock = time.perf_counter
+
+    def step(self) -> None:
+        t = clock()
+        orig(self)
+        engine[0] += clock() - t
+
+    simmod.Sim.step = step
+    try:
+        t0 = clock()
+        res = run_trial(cfg, gait, height_m, seed)
+        wall = clock() - t0
+    finally:
+        simmod.Sim.step = orig
+    return wall, engine[0], res.row
+
+
+def measure_overhead(cfg, gait: str, height_m: float, seed: int, repeats: int) -> dict:
+    """A whole trial against the engine steps of that same trial (same model, same
+    states, same number of steps), ``repeats`` times (medians kept).
+
+    Also, as a second baseline, the same number of bare ``sim.step()`` calls on the model
+    as ``setup`` leaves it; with torque-mode servos nobody commands, that robot slumps
+    onto the ground and its steps are dearer than the trial's, so this ratio flatters."""
+    from .trial import setup
+
+    walls, engines = [], []
+    row = None
+    for _ in range(repeats):
+        wall, engine, row = _timed_trial(cfg, gait, height_m, seed)
+        walls.append(wall)
+        engines.append(engine)
+    n = _steps(cfg, row)
+    setup_s, bare_s = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        sim, _robot, _world, _pert = setup(cfg, height_m, seed)
+        t1 = time.perf_counter()
+        step = sim.step
+        for _ in range(n):
+            step()
+        t2 = time.perf_counter()
+        sim.close()
+        setup_s.append(t1 - t0)
+        bare_s.append(t2 - t1)
+    trial, engine = statistics.median(walls), statistics.median(engines)
+    su, bare = statistics.median(setup_s), statistics.median(bare_s)
+    sim_s = n * cfg.sim.dt_s
+    return {
+        "trial": {
+            "gait": gait,
+            "step_height_m": height_m,
+            "seed": seed,
+            "success": bool(row["success"]),
+            "failure_reason": row["failure_reason"],
+            "duration_s": row["duration_s"],
+        },
+        "steps": n,
+        "simulated_s": sim_s,
+        "trial_wall_s": trial,
+        "engine_steps_in_trial_s": engine,
+        "setup_wall_s": su,
+        "bare_steps_wall_s": bare,
+        "trial_wall_s_all": walls,
+        "engine_steps_in_trial_s_all": engines,
+        "bare_steps_wall_s_all": bare_s,
+        "overhead_ratio": statistics.median(w / e for w, e in zip(walls, engines, strict=True)),
+        "overhead_ratio_vs_bare_model": trial / bare,
+        "real_time_factor": sim_s / trial,
+        "engine_real_time_factor": sim_s / engine,
+        "us_per_step_trial": 1e6 * trial / n,
+        "us_per_step_engine_in_trial": 1e6 * engine / n,
+        "us_per_step_bare_model": 1e6 * bare / n,
+    }
+
+
+def measure_sweeps(cfg, heights: str, seeds: int, workdir: Path) -> dict:
+    from .sweep import make_grid, run_sweep
+
+    grid = make_grid(cfg, heights=heights, gaits="rolling", seeds=seeds)
+    out = {"grid": grid.describe(cfg.h_m)}
+    runs = {}
+    for jobs in (1, 2):
+        folder = workdir / f"jobs{jobs}"
+        t0 = time.perf_counter()
+        res = run_sweep(cfg, grid, folder, jobs=jobs, fresh=True)
+        wall = time.perf_counter() - t0
+        rss = [float(o.stats.get("peak_rss_mb") or 0.0) for o in res.outcomes]
+        series_bytes = sum(p.stat().st_size for p in (folder / "series").glob("*.parquet"))
+        sampled_s = float(res.table["duration_s"].sum())
+        runs[jobs] = {
+            "wall_s": wall,
+            "trials": len(res.outcomes),
+            "successes": res.successes,
+            "broken": res.errors + res.crashed,
+            "worker_peak_rss_mb": max(rss) if rss else None,
+            "worker_peak_rss_mb_median": statistics.median(rss) if rss else None,
+            "series_bytes": series_bytes,
+            "sampled_sim_s": sampled_s,
+            "sim_s_per_wall_s": (sampled_s + len(res.outcomes) * cfg.sim.settle_s) / wall,
+        }
+    out["jobs1"], out["jobs2"] = runs[1], runs[2]
+    out["parallel_speedup_2"] = runs[1]["wall_s"] / runs[2]["wall_s"]
+    out["peak_rss_mb"] = max(r["worker_peak_rss_mb"] or 0.0 for r in runs.values())
+    out["series_bytes_per_sim_s"] = runs[1]["series_bytes"] / runs[1]["sampled_sim_s"]
+    return out
+
+
+def _verdict(figures: dict) -> dict:
+    out = {}
+    for key, (op, target) in TARGETS.items():
+        v = figures[key]
+        ok = v <= target if op == "<=" else v >= target
+        out[key] = {"value": round(v, 3), "target": f"{op} {target:g}", "met": bool(ok)}
+    return out
+
+
+def run(config: Path | None, repeats: int, trials: int, workdir: Path | None) -> dict:
+    from importlib import metadata
+
+    from . import __version__
+    from .config import load_config
+
+    cfg = load_config(config)
+    h_m = cfg.h_m
+    started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+    load_before = os.getloadavg()
+    over = measure_overhead(cfg, "rolling", h_m, 0, repeats)
+    seeds = max(1, -(-trials // 2))  # two heights
+    with tempfile.TemporaryDirectory(prefix="cricket-bench-", dir=workdir) as tmp:
+        sw = measure_sweeps(cfg, "1h,2h", seeds, Path(tmp))
+    figures = {
+        "overhead_ratio": over["overhead_ratio"],
+        "real_time_factor": over["real_time_factor"],
+        "parallel_speedup_2": sw["parallel_speedup_2"],
+        "peak_rss_mb": sw["peak_rss_mb"],
+        "series_bytes_per_sim_s": sw["series_bytes_per_sim_s"],
+    }
+    return {
+        **{k: round(v, 4) for k, v in figures.items()},
+        "overhead_ratio_vs_bare_model": round(over["overhead_ratio_vs_bare_model"], 4),
+        "targets": _verdict(figures),
+        "overhead": over,
+        "sweeps": sw,
+        "config_hash": cfg.hash(),
+        "machine": {
+            "cpu_count": os.cpu_count(),
+            "python": platform.python_version(),
+            "platform": platform.platform(),
+            "pybullet": metadata.version("pybullet"),
+            "cricket_batch": __version__,
+            # other work on the machine skews every figure, the speed-up most
+            "load_average_1m_before": round(load_before[0], 2),
+            "load_average_1m_after": round(os.getloadavg()[0], 2),
+        },
+        "started_at": started,
+        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m cricket_batch.bench",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    ap.add_argument("--out", type=Path, default=Path("results/bench.json"))
+    ap.add_argument("--config", type=Path, default=None, help="default: configs/default.toml")
+    ap.add_argument("--repeats", type=int, default=3, help="runs of each single-trial timing")
+    ap.add_argument("--trials", type=int, default=8, help="trials of each timed sweep (>= 8)")
+    args = ap.parse_args(argv)
+    if args.repeats < 1 or args.trials < 1:
+        print("error: --repeats and --trials must be >= 1", file=sys.stderr)
+        return 2
+    from .config import ConfigError
+    from .io import atomic_write_json
+
+    try:
+        report = run(args.config, args.repeats, args.trials, None)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    atomic_write_json(args.out, report)
+    for key, v in report["targets"].items():
+        print(
+            f"{key:24s} {v['value']:>10.3f}  (target {v['target']}: "
+            f"{'met' if v['met'] else 'NOT met'})"
+        )
+    print(f"{'series_bytes_per_sim_s':24s} {report['series_bytes_per_sim_s']:>10.0f}")
+    print(f"-> {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
