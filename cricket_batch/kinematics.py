@@ -164,8 +164,11 @@ def ik_tip(
 
 def home_angles(robot: RobotConfig, leg: str) -> np.ndarray:
     """The leg's home (central) joint positions, as URDF joint positions."""
-    base = robot.home_front_rad if is_front(leg) else robot.home_rear_rad
-    return leg_angle_sign(leg) * np.asarray(base, dtype=float)
+    base = np.asarray(robot.home_front_rad if is_front(leg) else robot.home_rear_rad, float)
+    # mirroring flips the pitch joints (z0 flips); the yaw angle keeps its sign
+    out = leg_angle_sign(leg) * base
+    out[0] = base[0]
+    return out
 
 
 def joint_limits(robot: RobotConfig, leg: str) -> tuple[np.ndarray, np.ndarray]:
@@ -196,8 +199,11 @@ def ik_tip_body(
     # In frame 1, z0 points down for sign=+1 legs and up for sign=-1 legs; tip-raised is
     # negative phi for sign=+1 legs.
     phi = -sign * pitch_body_rad * (1.0)
-    elbow = float(np.sign(home_angles(robot, leg)[2]) or 1.0)
-    return ik_tip(robot, p_leg, phi, elbow=elbow)
+    home = home_angles(robot, leg)
+    elbow = float(np.sign(home[2]) or 1.0)
+    q = ik_tip(robot, p_leg, phi, elbow=elbow)
+    # the branch of each angle nearest home (limits are centred on home)
+    return home + (q - home + math.pi) % (2 * math.pi) - math.pi
 
 
 __all__ = [

@@ -252,12 +252,6 @@ def test_home_pose_matches_the_configured_pitch(cfg):
         np.testing.assert_allclose(_wrap(qi - q), 0.0, atol=1e-9, err_msg=leg)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="kinematics.ik_tip wraps its angles to (-pi, pi] instead of into the joint "
-    "limits: near the front legs' home (theta4 = -/+3.04 rad) ik_tip_body returns theta4 "
-    "on the wrong side of +-pi, outside the URDF limits",
-)
 @settings(derandomize=True, max_examples=200)
 @given(leg=st.sampled_from(LEGS), u=st.tuples(UNIT, UNIT, UNIT, UNIT))
 def test_ik_tip_body_stays_within_joint_limits(cfg, leg, u):
@@ -304,12 +298,6 @@ def test_legs_mirror_fl_with_signs_only(cfg, leg, q):
         np.testing.assert_allclose(F_leg[:3, 3], M @ F_fl[:3, 3], rtol=0, atol=1e-12)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="kinematics.home_angles multiplies theta1 by leg_angle_sign too: with a non-zero "
-    "home theta1 the fr/rl home poses are not mirror images of fl/rr (theta1 must keep "
-    "its sign, only theta2..4 flip)",
-)
 def test_home_with_splayed_shoulders_is_still_mirrored(cfg):
     rb = cfg.robot.model_copy(
         update={
