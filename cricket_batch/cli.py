@@ -177,7 +177,7 @@ def sweep(
 
     Example: cricket sweep --heights 0.5h:3.5h:0.25h --gaits rolling --seeds 3 --jobs 2
     """
-    from .executors import EXECUTORS, ray_available
+    from .executors import EXECUTORS, ray_available, stop_helpers
     from .sweep import SweepInputError, check_out, make_grid, run_sweep, summarize
 
     cfg = _config(config)
@@ -252,6 +252,7 @@ def sweep(
         finally:
             if bar is not None:
                 bar.stop()
+            stop_helpers()
     except SweepInputError as exc:
         fail(str(exc))
     except KeyboardInterrupt:

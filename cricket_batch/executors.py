@@ -345,6 +345,25 @@ class LocalPool:
                 w.stop()
 
 
+def stop_helpers() -> None:
+    """Stop (and reap) multiprocessing's fork server and resource tracker, if running.
+
+    They would otherwise outlive a process that exits right after a sweep, as orphans
+    that an init which does not reap leaves as zombies.  Best effort: uses the
+    standard library's private ``_stop`` where it exists; a later pool restarts them."""
+    import contextlib
+    from multiprocessing import forkserver, resource_tracker
+
+    for helper in (
+        getattr(forkserver, "_forkserver", None),
+        getattr(resource_tracker, "_resource_tracker", None),
+    ):
+        stop = getattr(helper, "_stop", None)
+        if stop is not None:
+            with contextlib.suppress(Exception):
+                stop()
+
+
 # --------------------------------------------------------------------------- ray
 def import_ray():
     try:

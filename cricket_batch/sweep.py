@@ -417,7 +417,10 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
         if missing:
             raise RuntimeError(f"the executor returned no result for {len(missing)} trials")
         # from the files, so a resumed sweep's table is built exactly like a fresh one's
-        table = assemble([_read_row(out, s.trial_id) for s in specs])
+        ran = {oc.spec.trial_id for oc in outcomes}
+        table = assemble(
+            [_read_row(out, s.trial_id) if s.trial_id in ran else rows[s.trial_id] for s in specs]
+        )
         write_parquet(out / TABLE, table, meta)
         status = "complete"
     except KeyboardInterrupt:
