@@ -21,7 +21,10 @@ def test_bench_writes_every_figure(tmp_path, capsys):
         "[trial]\nmax_duration_s = 1.0\n[sim]\nsettle_s = 0.1\n"
     )
     out = tmp_path / "bench.json"
-    assert bench.main(["--out", str(out), "--config", str(cfg), "--repeats", "1"]) == 0
+    assert (
+        bench.main(["--out", str(out), "--config", str(cfg), "--repeats", "1", "--trials", "8"])
+        == 0
+    )
     report = json.loads(out.read_text())
     for key in (
         "overhead_ratio",
