@@ -159,18 +159,36 @@ class SeedConfig(_Frozen):
 
 
 class GaitConfig(_Frozen):
-    """Walking-gait parameters (see ``gaits``); lengths are metres, times seconds."""
+    """Walking-gait parameters (see ``gaits``); lengths are metres, times seconds, angles
+    degrees.  Step-dependent targets are derived from the sensed step height and the
+    model's dimensions (pod length a4, pod radius h/2) plus these margins."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
-    stability_margin_m: float = Field(ge=0, default=0.02)
-    lift_clearance_m: float = Field(ge=0, default=0.04)
+    stability_margin_m: float = Field(
+        ge=0, default=0.02, description="least planned CoM distance to the support edge"
+    )
+    lift_clearance_m: float = Field(
+        ge=0, default=0.04, description="a lifted pod's lowest point above the step top"
+    )
+    press_m: float = Field(
+        ge=0, default=0.01, description="a pod is set down this far into the surface"
+    )
     stride_m: float = Field(gt=0, default=0.12)
     sway_m: float = Field(ge=0, default=0.08)
-    move_time_s: float = Field(gt=0, default=1.0)
-    settle_time_s: float = Field(ge=0, default=0.2)
-    backup_clearance_m: float = Field(ge=0, default=0.03)
-    backup_speed_m_s: float = Field(gt=0, default=0.1)
-    track_speed_m_s: float = Field(gt=0, default=0.1)
+    move_time_s: float = Field(gt=0, default=1.0, description="duration of a keyframe move")
+    settle_time_s: float = Field(ge=0, default=0.2, description="hold after a keyframe")
+    backup_clearance_m: float = Field(
+        ge=0, default=0.03, description="rear pods' front ends this far behind the face"
+    )
+    backup_speed_m_s: float = Field(gt=0, default=0.1, description="belt speed backing up")
+    track_speed_m_s: float = Field(gt=0, default=0.2, description="belt speed rolling")
+    rear_on_step_m: float = Field(
+        gt=0, default=0.06, description="a rear pod lands with its front end this far past the face"
+    )
+    rear_land_pitch_deg: float = Field(
+        default=-20.0, description="world pitch of a rear pod landing (tail end up positive)"
+    )
+    phase_timeout_s: float = Field(gt=0, default=12.0, description="a rolling phase fails stuck after this")
 
 
 class SweepConfig(_Frozen):

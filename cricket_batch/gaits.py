@@ -1,10 +1,478 @@
-"""Walking gaits (whole_body, rear_body)."""
+"""Walking gaits over a step: ``rear_body`` and ``whole_body``.
+
+The gait engine (:class:`WalkingGait`) moves the legs from keyframe to keyframe along
+quintic joint trajectories (:mod:`~cricket_batch.trajectory`).  A keyframe is given in
+track-tip space - the world position of a leg's track tip and the world pitch of its pod,
+or a shift of the body with the standing pods kept where they are - and inverse
+kinematics (:func:`~cricket_batch.kinematics.ik_tip_body`) turns it into joint angles.
+Before a keyframe is executed the engine predicts the centre of mass there (the config's
+mass model at the planned joint angles and body pose) and checks it against the support
+polygon of the pods that stay on the ground (:mod:`~cricket_batch.stability`); a keyframe
+closer to the polygon's edge than ``gait.stability_margin_m`` ends the trial as
+``unstable``.  A keyframe out of the legs' reach or joint range ends it as
+``unreachable``.  The measured margin (simulated links' CoM, pods in contact) is recorded
+at every sample as ``stability_margin_m``.
+
+Everything the gaits need to know about the step comes from the robot's own state: the
+step height is given (the trial passes the true one, the transition supervisor a sensed
+one) and the step face is found with a forward ray cast at half the step height along the
+body's centre line, where no part of the robot hangs.  Lengths come from ``[gait]`` in the
+config and from the model's dimensions (pod length a4, pod radius h/2).
+
+A gait is a script (a generator) advanced once per simulation step; each phase names
+itself in ``ctx.phase``.  A script may be started mid-trial (by the transition
+supervisor): its phases test the robot's state, not the clock.
+"""
 
 from __future__ import annotations
 
-from .config import Config
-from .controllers import GaitUnavailable
+import math
+
+import numpy as np
+
+from .config import LEGS, Config
+from .controllers import Controller, GaitUnavailable
+from .kinematics import IKError, ik_tip_body, joint_limits, leg_base_transform, leg_frames
+from .stability import MeasuredCoM, com_body_model, pod_support_points, support_margin
+from .trajectory import Quintic
+
+FRONT = ("fl", "fr")
+REAR = ("rl", "rr")
+_IDX = {leg: k for k, leg in enumerate(LEGS)}
+_FWD = {"fl": 1.0, "fr": 1.0, "rl": -1.0, "rr": -1.0}  # which way a pod's tip points
+
+
+def _wrap_near(q, ref):
+    return ref + (np.asarray(q) - ref + math.pi) % (2 * math.pi) - math.pi
+
+
+class WalkingGait(Controller):
+    """Keyframe engine shared by the walking gaits (see the module docstring)."""
+
+    name = "walking"
+    phase_after_contact = "climb_front"
+
+    def __init__(self, cfg: Config, step_height_m: float | None):
+        super().__init__(cfg)
+        if step_height_m is None or not step_height_m > 0:
+            raise GaitUnavailable(f"gait '{self.name}' needs the step height")
+        self.H = float(step_height_m)
+        self.g = cfg.gait
+        rb = cfg.robot
+        self.r = rb.track_tip_radius_m
+        self.a4 = rb.dh[3].a_m
+        self.limits = {leg: joint_limits(rb, leg) for leg in LEGS}
+        self.moving = False
+        self.face_x: float | None = None
+        self.planned_margin_min_m = math.inf
+        self.e_gait0: float | None = None
+        self.keyframes = 0
+        self.ik_error_max_m = 0.0
+        self.failure_detail = ""
+        self._still_t = -math.inf
+        self._script = None
+
+    # ------------------------------------------------------------------ controller API
+    def start(self, ctx) -> None:
+        self.q_cmd = ctx.robot.q_target.copy()
+        ctx.robot.hold(self.q_cmd)
+        self.com = MeasuredCoM(ctx.sim)
+        self.payload_kg = max(0.0, ctx.robot.mass_kg - self._model_mass())
+        self._script = self.script(ctx)
+
+    def update(self, ctx) -> None:
+        ctx.extra["stability_margin_m"] = self.measured_margin(ctx)
+        if self.moving:
+            self._still_t = ctx.t_s
+        if self._script is None or self.done or self.failure:
+            return
+        try:
+            next(self._script)
+        except StopIteration:
+            self._script = None
+            self.done = True
+
+    def finished(self, ctx) -> bool:
+        return ctx.phase == "finish"
+
+    def expects_progress(self, ctx) -> bool:
+        """Not during leg moves, nor until a whole stuck window of rolling has passed
+        since the last one (the runner's window would otherwise span the leg moves)."""
+        if self.moving:
+            return False
+        return ctx.t_s - self._still_t > self.cfg.trial.stuck_window_s
+
+    def gait_energy_j(self, ctx) -> float:
+        return ctx.meter.total_j
+
+    def summary(self, ctx) -> dict:
+        pm = self.planned_margin_min_m
+        return {
+            "planned_margin_min_m": float(pm) if math.isfinite(pm) else math.nan,
+            "keyframes": int(self.keyframes),
+            "sensed_step_x_m": float(self.face_x) if self.face_x is not None else math.nan,
+            "failure_detail": self.failure_detail,
+        }
+
+    def script(self, ctx):  # pragma: no cover - overridden
+        yield
+
+    # ------------------------------------------------------------------ state
+    def _model_mass(self) -> float:
+        rb = self.cfg.robot
+        leg = rb.link1_mass_kg + rb.link2.mass_kg + rb.link3.mass_kg + rb.track_mass_kg
+        return rb.body_mass_kg + 4 * leg
+
+    def pose(self, ctx):
+        pos, orn = ctx.sim.body_pose()
+        return pos, ctx.sim.rotation(orn)
+
+    @staticmethod
+    def nose_up(R) -> float:
+        return math.atan2(R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+
+    def ends(self, ctx) -> tuple[np.ndarray, np.ndarray]:
+        """World centres of each pod's ankle (frame 4) and tip (frame 5) caps (4x3 each)."""
+        ank = np.array([f[0] for f in ctx.sim.link_frames(ctx.robot.pod_links)])
+        return ank, ctx.robot.tip_positions()
+
+    def pod_contacts(self, ctx) -> dict[str, list[np.ndarray]]:
+        slot = {link: leg for link, leg in zip(ctx.robot.pod_links, LEGS, strict=True)}
+        out: dict[str, list[np.ndarray]] = {leg: [] for leg in LEGS}
+        for c in ctx.sim.contacts():
+            if c[3] in slot and c[2] != ctx.sim.robot:
+                out[slot[c[3]]].append(np.asarray(c[5]))
+        return out
+
+    def support_points(self, ctx, legs) -> np.ndarray:
+        ank, tip = self.ends(ctx)
+        cps = self.pod_contacts(ctx)
+        pts = [
+            pod_support_points(np.stack([ank[_IDX[leg]], tip[_IDX[leg]]]), cps[leg], self.r)
+            for leg in legs
+        ]
+        pts = [p for p in pts if len(p)]
+        return np.concatenate(pts) if pts else np.zeros((0, 2))
+
+    def measured_margin(self, ctx) -> float:
+        return support_margin(self.com.world()[:2], self.support_points(ctx, LEGS))
+
+    def elevation_world(self, ctx, leg) -> float:
+        """World pitch of a pod: elevation of its tip end over its ankle end (rad)."""
+        ank, tip = self.ends(ctx)
+        pos, R = self.pose(ctx)
+        h = np.array([R[0, 0], R[1, 0], 0.0])
+        h /= np.linalg.norm(h)
+        d = tip[_IDX[leg]] - ank[_IDX[leg]]
+        return math.atan2(d[2], _FWD[leg] * float(d @ h))
+
+    def sense_face(self, ctx) -> float | None:
+        """x of the step face, from a forward ray along the body's centre line at half the
+        step height; None if nothing is hit within the range."""
+        pos, _ = self.pose(ctx)
+        z = 0.5 * self.H
+        x0 = pos[0] - 0.6
+        for _ in range(4):
+            (hit, frac, p), = ctx.sim.ray_test([[x0, pos[1], z]], [[x0 + 3.0, pos[1], z]])
+            if hit < 0:
+                return None
+            if hit != ctx.sim.robot:
+                return float(p[0])
+            x0 = float(p[0]) + 0.01
+        return None
+
+    # ------------------------------------------------------------------ planning
+    def _leg_body(self, leg: str, q4) -> tuple[np.ndarray, float]:
+        """Body-frame tip position and pod pitch (tip end raised) of a leg at ``q4``."""
+        rb = self.cfg.robot
+        T = leg_base_transform(rb, leg)
+        fr = leg_frames(rb, q4)
+        ank = (T @ fr[3])[:3, 3]
+        tip = (T @ fr[4])[:3, 3]
+        d = tip - ank
+        return tip, math.atan2(d[2], _FWD[leg] * d[0])
+
+    def _ik(self, leg: str, p_body, pitch_body: float) -> np.ndarray:
+        k = _IDX[leg]
+        q = ik_tip_body(self.cfg.robot, leg, p_body, pitch_body)
+        q = _wrap_near(q, self.q_cmd[4 * k : 4 * k + 4])
+        lo, hi = self.limits[leg]
+        if np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9):
+            raise IKError(f"{leg}: joint angles {np.round(q, 3)} outside the joint limits")
+        tip, _ = self._leg_body(leg, q)
+        self.ik_error_max_m = max(self.ik_error_max_m, float(np.linalg.norm(tip - p_body)))
+        return q
+
+    def plan_q(self, ctx, targets: dict | None = None, shift=(0.0, 0.0, 0.0)):
+        """Joint angles and predicted world CoM of a keyframe.
+
+        ``targets``: leg -> (tip world position, pod world elevation rad) for moving legs;
+        ``shift``: a world translation of the body, the other legs' pods staying put."""
+        targets = targets or {}
+        pos, R = self.pose(ctx)
+        theta = self.nose_up(R)
+        shift = np.asarray(shift, dtype=float)
+        pos_new = pos + shift
+        q1 = self.q_cmd.copy()
+        for leg in LEGS:
+            k = _IDX[leg]
+            if leg in targets:
+                p_w, elev = targets[leg]
+                p_b = R.T @ (np.asarray(p_w, float) - pos_new)
+                pitch_b = elev - _FWD[leg] * theta
+            elif np.any(shift != 0):
+                tip_b, pitch_b = self._leg_body(leg, self.q_cmd[4 * k : 4 * k + 4])
+                p_b = tip_b - R.T @ shift
+            else:
+                continue
+            q1[4 * k : 4 * k + 4] = self._ik(leg, p_b, pitch_b)
+        com = pos_new + R @ com_body_model(self.cfg.robot, q1, self.payload_kg)
+        return q1, com
+
+    def plan(self, ctx, targets: dict | None = None, shift=(0.0, 0.0, 0.0), support=None):
+        """Joint angles of a keyframe and its predicted stability margin over the pods of
+        ``support`` (default: the legs not in ``targets``), where they are now."""
+        targets = targets or {}
+        q1, com = self.plan_q(ctx, targets, shift)
+        if support is None:
+            support = [leg for leg in LEGS if leg not in targets]
+        return q1, support_margin(com[:2], self.support_points(ctx, support))
+
+    def best_shift(self, ctx, lifting: str, radius_m: float, n: int = 9):
+        """The body shift (horizontal, within ``radius_m``) that maximises the predicted
+        margin over the pods that stay down when ``lifting`` leaves the ground (a small
+        penalty on the shift's length prefers short sways)."""
+        stay = [leg for leg in LEGS if leg != lifting]
+        pts = self.support_points(ctx, stay)
+        best, best_score = np.zeros(3), -np.inf
+        for dx in np.linspace(-radius_m, radius_m, n):
+            for dy in np.linspace(-radius_m, radius_m, n):
+                if math.hypot(dx, dy) > radius_m + 1e-12:
+                    continue
+                shift = np.array([dx, dy, 0.0])
+                try:
+                    _, com = self.plan_q(ctx, {}, shift)
+                except IKError:
+                    continue
+                score = support_margin(com[:2], pts) - 0.05 * math.hypot(dx, dy)
+                if score > best_score:
+                    best, best_score = shift, score
+        return best
+
+    def sway(self, ctx, lifting: str, radius_m: float | None = None, belts=0.0):
+        """Shift the body over the pods that will carry it while ``lifting`` swings."""
+        shift = self.best_shift(ctx, lifting, self.g.sway_m if radius_m is None else radius_m)
+        if not np.any(shift):
+            return True
+        stance = [leg for leg in LEGS if self.pod_contacts(ctx)[leg]]
+        ok = yield from self.keyframe(ctx, shift=shift, support=stance, belts=belts)
+        return ok
+
+    # ------------------------------------------------------------------ script pieces
+    def wait(self, ctx, seconds: float, belts=0.0):
+        t0 = ctx.t_s
+        self.moving = True
+        while ctx.t_s - t0 < seconds - 1e-9:
+            ctx.set_belts(belts)
+            yield
+        self.moving = False
+
+    def roll_until(self, ctx, belts, cond, max_s: float, fail: str = "stuck"):
+        """Drive the belts until ``cond(ctx)``; fail with ``fail`` after ``max_s``."""
+        t0 = ctx.t_s
+        while not cond(ctx):
+            if ctx.t_s - t0 > max_s:
+                self.failure = fail
+                yield
+                return False
+            ctx.set_belts(belts)
+            yield
+        return True
+
+    def execute(self, ctx, q1, margin: float, belts=0.0, duration_s: float | None = None,
+                settle_s: float | None = None):
+        """Move to keyframe ``q1`` along a quintic (zero velocity and acceleration at both
+        ends), after checking its planned stability margin."""
+        self.keyframes += 1
+        self.planned_margin_min_m = min(self.planned_margin_min_m, margin)
+        ctx.extra["planned_margin_m"] = margin
+        if margin < self.g.stability_margin_m:
+            self.failure = "unstable"
+            yield
+            return False
+        q0 = self.q_cmd.copy()
+        T = self.g.move_time_s if duration_s is None else duration_s
+        # stretch the move so that no joint exceeds half its speed limit (peak 15/8 dq/T)
+        vmax = 0.5 * self.cfg.motors.leg.speed_limit_rad_s
+        T = max(T, 15 / 8 * float(np.max(np.abs(q1 - q0))) / vmax)
+        tr = Quintic(q0, q1, T)
+        t0 = ctx.t_s
+        self.moving = True
+        while True:
+            t = ctx.t_s - t0
+            q, qd, _ = tr.eval(t)
+            ctx.robot.hold(q, qd)
+            ctx.set_belts(belts)
+            if t >= T:
+                break
+            yield
+        self.q_cmd = np.asarray(q1, dtype=float).copy()
+        ctx.robot.hold(self.q_cmd)
+        yield from self.wait(ctx, self.g.settle_time_s if settle_s is None else settle_s, belts)
+        self.moving = True
+        return True
+
+    def keyframe(self, ctx, targets=None, shift=(0.0, 0.0, 0.0), support=None, belts=0.0,
+                 duration_s=None):
+        """Plan and execute one keyframe; False (with ``failure`` set) if it cannot."""
+        try:
+            q1, margin = self.plan(ctx, targets, shift, support)
+        except IKError as exc:
+            self.failure = "unreachable"
+            self.failure_detail = f"{ctx.phase}: {exc}"
+            yield
+            return False
+        if margin < self.g.stability_margin_m:
+            self.failure_detail = f"{ctx.phase}: planned margin {margin:.4f} m"
+        ok = yield from self.execute(ctx, q1, margin, belts, duration_s)
+        return ok
+
+    # ------------------------------------------------------------------ conditions
+    def front_up(self, ctx) -> bool:
+        """Both front pods on the step top: their contacts all above the top, and the
+        pods past the face."""
+        ank, tip = self.ends(ctx)
+        cps = self.pod_contacts(ctx)
+        for leg in FRONT:
+            k = _IDX[leg]
+            if not cps[leg]:
+                return False
+            if min(float(c[2]) for c in cps[leg]) < self.H - 0.01:
+                return False
+            if self.face_x is not None and ank[k, 0] < self.face_x + 0.5 * self.r:
+                return False
+        return True
+
+    def rear_front_x(self, ctx) -> float:
+        """Foremost x of the rear pods (their ankle caps)."""
+        ank, _ = self.ends(ctx)
+        return float(max(ank[_IDX[leg], 0] for leg in REAR) + self.r)
+
+    def rear_touching_step(self, ctx) -> bool:
+        cps = self.pod_contacts(ctx)
+        for leg in REAR:
+            for c in cps[leg]:
+                if c[2] > 0.01:
+                    return True
+        return self.face_x is not None and self.rear_front_x(ctx) >= self.face_x - 0.005
+
+    # ------------------------------------------------------------------ rear legs up
+    def tip_from_ankle(self, ctx, leg: str, ankle_w, elev: float) -> np.ndarray:
+        """World track-tip position of a pod with its ankle cap centre at ``ankle_w`` and
+        world pitch ``elev`` (tip end raised positive), in the body's heading plane."""
+        _, R = self.pose(ctx)
+        h = np.array([R[0, 0], R[1, 0], 0.0])
+        h /= np.linalg.norm(h)
+        d = self.a4 * (_FWD[leg] * math.cos(elev) * h + np.array([0.0, 0.0, math.sin(elev)]))
+        return np.asarray(ankle_w, dtype=float) + d
+
+    def lift_rear_leg(self, ctx, leg: str):
+        """Put a rear pod's front end onto the step top: sway the body over the other three
+        pods, raise the pod's front (ankle) end ``lift_clearance_m`` above the top edge,
+        carry it ``rear_on_step_m`` past the face, pitched ``rear_land_pitch_deg`` (tail
+        down), and lower it until the pod rests on the step's edge and top."""
+        g = self.g
+        k = _IDX[leg]
+        ok = yield from self.sway(ctx, leg)
+        if not ok:
+            return False
+        ank, _ = self.ends(ctx)
+        e0 = self.elevation_world(ctx, leg)
+        e = math.radians(g.rear_land_pitch_deg)
+        e1 = min(e0, e)
+        z_clear = self.H + self.r + g.lift_clearance_m
+        # 1: front end up over the step's top edge (the tail may stay low)
+        a1 = np.array([ank[k, 0], ank[k, 1], z_clear])
+        ok = yield from self.keyframe(ctx, {leg: (self.tip_from_ankle(ctx, leg, a1, e1), e1)})
+        if not ok:
+            return False
+        # 2: forward over the top, pitched for landing; the pod's axis will pass one pod
+        # radius above the edge when it is down
+        d = g.rear_on_step_m
+        z_land = self.H + self.r / math.cos(e) + max(0.0, d * math.tan(-e))
+        a2 = np.array([self.face_x + d, ank[k, 1], z_land + g.lift_clearance_m])
+        ok = yield from self.keyframe(ctx, {leg: (self.tip_from_ankle(ctx, leg, a2, e), e)})
+        if not ok:
+            return False
+        # 3: down onto the edge and top (pressed in by press_m so it takes load)
+        a3 = a2 - np.array([0.0, 0.0, g.lift_clearance_m + g.press_m])
+        p3 = self.tip_from_ankle(ctx, leg, a3, e)
+        ok = yield from self.keyframe(ctx, {leg: (p3, e)}, support=list(LEGS))
+        return ok
+
+
+class RearBody(WalkingGait):
+    """Rear-body gait: roll the front legs and body up the step, back up until the rear
+    tracks are clear of the step face by ``backup_clearance_m``, lift the rear legs onto
+    the step one at a time (left first), then roll on until the robot is on top.
+
+    Phases: ``approach`` (rolling to the step), ``climb_front`` (rolling, front pods
+    climbing, until they are on the top and the rear pods reach the face), ``prepare``
+    (backing up), ``lift_rl``, ``lift_rr`` (keyframed leg moves, belts braked),
+    ``finish`` (rolling).  ``energy_gait_j`` is the energy from the start of the back-up
+    to the end."""
+
+    name = "rear_body"
+
+    def script(self, ctx):
+        g = self.g
+        v = g.track_speed_m_s
+        self.face_x = self.sense_face(ctx)
+        if self.face_x is None:
+            self.failure = "no_step"
+            yield
+            return
+        if not self.front_up(ctx):
+            if ctx.phase not in ("approach", "climb_front"):
+                ctx.phase = "climb_front"
+            ok = yield from self.roll_until(ctx, v, self.front_up, g.phase_timeout_s)
+            if not ok:
+                return
+        ctx.phase = "climb_front"
+        ok = yield from self.roll_until(ctx, v, self.rear_touching_step, g.phase_timeout_s)
+        if not ok:
+            return
+        # ---- back up until the rear pods are clear of the face
+        ctx.phase = "prepare"
+        self.e_gait0 = ctx.meter.total_j
+        face = self.sense_face(ctx)
+        if face is not None:
+            self.face_x = face
+
+        def clear(c):
+            return self.rear_front_x(c) <= self.face_x - g.backup_clearance_m
+
+        ok = yield from self.roll_until(ctx, -g.backup_speed_m_s, clear, g.phase_timeout_s)
+        if not ok:
+            return
+        yield from self.wait(ctx, g.settle_time_s)
+        for leg in ("rl", "rr"):
+            ctx.phase = f"lift_{leg}"
+            ok = yield from self.lift_rear_leg(ctx, leg)
+            if not ok:
+                return
+        ctx.phase = "finish"
+        self.moving = False
+        while True:
+            ctx.set_belts(v)
+            yield
+
+    def gait_energy_j(self, ctx) -> float:
+        e0 = self.e_gait0 if self.e_gait0 is not None else ctx.meter.total_j
+        return ctx.meter.total_j - e0
 
 
 def make_gait(gait: str, cfg: Config, step_height_m: float | None = None):
+    if gait == "rear_body":
+        return RearBody(cfg, step_height_m)
     raise GaitUnavailable(f"gait '{gait}' is not available yet")

@@ -1,0 +1,150 @@
+"""Static stability: the centre of mass against the support polygon.
+
+The static stability margin is the signed distance from the centre of mass's ground
+projection to the edge of the support polygon: positive inside (the distance to the
+nearest edge), negative outside (minus the distance to the polygon).  The support
+polygon is the convex hull of the ground points of the track pods in contact.  A pod
+contributes both of its ends (the ankle, D-H frame 4, and the track tip, frame 5) when
+it lies on the surface, and only the end that touches when it is tilted (a pod resting on
+one end supports the robot there only), plus its contact points (a pod lying across a
+step edge carries load on the edge).
+
+Two CoM sources: :func:`com_world_measured` sums the simulated links (what the trial
+records), :func:`com_body_model` is the kinematic mass model of the config (what the gait
+planner checks a keyframe with before it moves).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .config import LEGS, RobotConfig
+from .kinematics import dh_transform, leg_base_transform, leg_frames
+
+
+# ----------------------------------------------------------------------------- geometry
+def convex_hull(points) -> np.ndarray:
+    """2-D convex hull, counter-clockwise, without collinear points (Andrew's chain)."""
+    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, float).reshape(-1, 2)})
+    if len(pts) <= 2:
+        return np.array(pts, dtype=float).reshape(-1, 2)
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-15:
+            lower.pop()
+        lower.append(p)
+    upper: list = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-15:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1], dtype=float)
+
+
+def _segment_distance(p, a, b) -> float:
+    ab = b - a
+    L2 = float(ab @ ab)
+    t = 0.0 if L2 == 0 else min(1.0, max(0.0, float((p - a) @ ab) / L2))
+    return float(np.linalg.norm(p - (a + t * ab)))
+
+
+def support_margin(com_xy, points_xy) -> float:
+    """Signed distance (m) from ``com_xy`` to the edge of the convex hull of
+    ``points_xy``: positive inside, negative outside.  Fewer than three non-collinear
+    points make a degenerate polygon: the result is minus the distance to it."""
+    p = np.asarray(com_xy, dtype=float)[:2]
+    hull = convex_hull(points_xy)
+    if len(hull) == 0:
+        return -np.inf
+    if len(hull) == 1:
+        return -float(np.linalg.norm(p - hull[0]))
+    n = len(hull)
+    edges = [(hull[i], hull[(i + 1) % n]) for i in range(n if n > 2 else 1)]
+    dist = min(_segment_distance(p, a, b) for a, b in edges)
+    if n < 3:
+        return -dist
+    inside = all(
+        (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) >= 0 for a, b in edges
+    )
+    return dist if inside else -dist
+
+
+# ----------------------------------------------------------------------------- CoM
+def leg_link_coms(robot: RobotConfig, leg: str, q: Sequence[float]):
+    """(mass kg, COM in the body frame) of a leg's links, as the URDF generator places
+    them (link 1 at the shoulder, link k's COM at (a_k/2, 0, b_k) in its own frame)."""
+    T0 = leg_base_transform(robot, leg)
+    frames = leg_frames(robot, q)
+    out = [(robot.link1_mass_kg, T0[:3, 3].copy())]
+    masses = {2: robot.link2.mass_kg, 3: robot.link3.mass_kg, 4: robot.track_mass_kg}
+    for k, m in masses.items():
+        row = robot.dh[k - 1]
+        link = frames[k - 1] @ dh_transform(q[k - 1], 0.0, 0.0, 0.0)
+        c = T0 @ link @ np.array([row.a_m / 2, 0.0, row.b_m, 1.0])
+        out.append((m, c[:3]))
+    return out
+
+
+def com_body_model(robot: RobotConfig, q16: Sequence[float], payload_kg: float = 0.0):
+    """Centre of mass in the body frame for the 16 URDF joint angles (legs fl fr rl rr)
+    from the config's mass model (a payload sits at the body origin)."""
+    q16 = np.asarray(q16, dtype=float)
+    m_tot = robot.body_mass_kg + payload_kg
+    acc = np.zeros(3)
+    for k, leg in enumerate(LEGS):
+        for m, c in leg_link_coms(robot, leg, q16[4 * k : 4 * k + 4]):
+            m_tot += m
+            acc += m * c
+    return acc / m_tot
+
+
+class MeasuredCoM:
+    """Whole-robot centre of mass from the simulated links (masses read once)."""
+
+    def __init__(self, sim):
+        self.sim = sim
+        self.links = sorted(j.index for j in sim.joints.values())
+        self.m_base = sim.link_mass_kg(-1)
+        self.m = np.array([sim.link_mass_kg(i) for i in self.links])
+        self.total = self.m_base + float(self.m.sum())
+
+    def world(self) -> np.ndarray:
+        pos, _ = self.sim.body_pose()
+        st = self.sim.link_kinematics(self.links)
+        coms = np.array([s[0] for s in st])
+        return (self.m_base * pos + self.m @ coms) / self.total
+
+
+def pod_support_points(
+    ends_world: np.ndarray, contacts_world: Sequence[np.ndarray], radius_m: float,
+    tol_m: float = 0.012,
+) -> np.ndarray:
+    """Ground points (x, y) of one pod in contact: its ends (2x3 world centres of the end
+    caps) that touch (a contact within ``radius + tol`` of the end centre), and its contact
+    points (a pod lying across a step edge carries load there too).  Empty when the pod has
+    no contact."""
+    if len(contacts_world) == 0:
+        return np.zeros((0, 2))
+    cps = np.asarray(contacts_world, dtype=float).reshape(-1, 3)
+    out = []
+    for e in np.asarray(ends_world, dtype=float):
+        if np.min(np.linalg.norm(cps - e, axis=1)) <= radius_m + tol_m:
+            out.append(e[:2])
+    out.extend(cps[:, :2])
+    return np.array(out)
+
+
+__all__ = [
+    "MeasuredCoM",
+    "com_body_model",
+    "convex_hull",
+    "leg_link_coms",
+    "pod_support_points",
+    "support_margin",
+]
