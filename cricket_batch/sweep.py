@@ -34,7 +34,7 @@ import pandas as pd
 
 from . import __version__
 from .config import Config, height_label, parse_heights
-from .executors import Outcome, TrialSpec, is_broken, make_executor
+from .executors import ExecutorUnavailable, Outcome, TrialSpec, is_broken, make_executor
 from .io import atomic_write_json, read_parquet_meta, write_parquet
 from .trial import GAITS, SCHEMA_VERSION, trial_id
 
@@ -339,7 +339,13 @@ def run_sweep(
         raise SweepInputError(f"--jobs must be >= 1, got {jobs}")
     config_hash = cfg.hash()
     check_out(out, config_hash, fresh)
-    ex = make_executor(executor, jobs, ray_address) if isinstance(executor, str) else executor
+    if isinstance(executor, str):
+        try:
+            ex = make_executor(executor, jobs, ray_address)
+        except (ValueError, ExecutorUnavailable) as exc:
+            raise SweepInputError(str(exc)) from None
+    else:
+        ex = executor
     out.mkdir(parents=True, exist_ok=True)
     with _locked(out):
         return _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, jobs)
@@ -413,6 +419,7 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
             counts[_kind(oc.row)] += 1
             peak_rss = max(peak_rss, float(oc.stats.get("peak_rss_mb") or 0.0))
             tell(oc)
+            oc.series = None  # written; a long sweep must not hold every series in memory
         missing = [s.trial_id for s in specs if s.trial_id not in rows]
         if missing:
             raise RuntimeError(f"the executor returned no result for {len(missing)} trials")
