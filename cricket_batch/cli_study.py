@@ -169,3 +169,29 @@ def reproduce(
     else:
         typer.echo("walking gaits unavailable: no table, no transitions", err=True)
     typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s -> {out}")
+
+
+@app.command()
+def figures(
+    results: Annotated[Path, typer.Option(help="folder `cricket reproduce` wrote")] = Path("results"),
+    out: Annotated[Path, typer.Option(help="folder for the PNG and PDF figures")] = Path(
+        "results/figures"
+    ),
+    filmstrips: Annotated[bool, typer.Option(help="render side-view filmstrips (slower)")] = True,
+) -> None:
+    """Draw the paper's Figs. 9-13 and more from result files (PNG and PDF).
+
+    Example: cricket figures --results results --out results/figures
+    """
+    from .figures import make_figures
+
+    if not results.is_dir():
+        fail(f"results folder {results} does not exist (run `make reproduce` first)")
+    _check_out_dir(out)
+    made = make_figures(results, out, filmstrips=filmstrips)
+    n = 0
+    for name, paths in made.items():
+        pngs = [p for p in paths if p.suffix == ".png"]
+        n += len(pngs)
+        typer.echo(f"{name}: " + (", ".join(p.name for p in pngs) if pngs else "skipped (no input)"))
+    typer.echo(f"{n} figures -> {out}")

@@ -125,18 +125,22 @@ def run_trial(
     seed: int,
     gui: bool = False,
     controller: Controller | None = None,
+    observer=None,
 ) -> TrialResult:
-    """Run one trial and return its result row, its series and its metadata."""
+    """Run one trial and return its result row, its series and its metadata.
+
+    ``observer(ctx)``, when given, is called at every sample (e.g. to render frames)."""
     cfg_hash = cfg.hash()
     sim, robot, world, pert = setup(cfg, step_height_m, seed, gui)
     try:
         return _run(cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert,
-                    controller)
+                    controller, observer)
     finally:
         sim.close()
 
 
-def _run(cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, controller):
+def _run(cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, controller,
+         observer=None):
     names = actuator_names()
     mot = cfg.motors
     kt = [mot.leg.kt_joint_nm_per_a] * 16 + [mot.track.kt_joint_nm_per_a] * 4
@@ -210,6 +214,8 @@ def _run(cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, cont
         energy_rows.append(meter.joint_j.copy())
         extras.append(dict(ctx.extra))
         xs.append(pos[0])
+        if observer is not None:
+            observer(ctx)
         min_margin = min(min_margin, ctx.extra.get("stability_margin_m", math.inf))
         v, w = sim.body_velocity()
         if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(v))) or (

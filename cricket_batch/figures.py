@@ -1,0 +1,220 @@
+"""Figures from result files: the paper's Figs. 9-13 and more (PNG and PDF).
+
+``make_figures(results_dir, out_dir)`` reads what ``cricket reproduce`` wrote:
+``RESULTS/paper`` and ``RESULTS/dense`` (sweeps), ``RESULTS/table.parquet`` and
+``RESULTS/transition``; a figure whose inputs are missing is skipped and reported.
+Sized for a paper's column (3.5 in wide), 8 pt text.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+COL_W_IN = 3.5
+GAIT_LABEL = {"rolling": "rolling", "whole_body": "whole-body gait", "rear_body": "rear-body gait"}
+GAIT_COLOR = {"rolling": "#1f77b4", "whole_body": "#d62728", "rear_body": "#2ca02c"}
+
+plt.rcParams.update(
+    {
+        "font.size": 8,
+        "axes.titlesize": 8,
+        "axes.labelsize": 8,
+        "legend.fontsize": 7,
+        "xtick.labelsize": 7,
+        "ytick.labelsize": 7,
+        "axes.grid": True,
+        "grid.alpha": 0.3,
+        "savefig.dpi": 200,
+        "figure.dpi": 100,
+    }
+)
+
+
+def _save(fig, out: Path, name: str) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext in ("png", "pdf"):
+        p = out / f"{name}.{ext}"
+        fig.savefig(p, bbox_inches="tight")
+        paths.append(p)
+    plt.close(fig)
+    return paths
+
+
+def _trials(folder: Path) -> pd.DataFrame | None:
+    f = folder / "trials.parquet"
+    return pd.read_parquet(f) if f.is_file() else None
+
+
+def _series(folder: Path, trial_id: str) -> pd.DataFrame | None:
+    f = folder / "series" / f"{trial_id}.parquet"
+    return pd.read_parquet(f) if f.is_file() else None
+
+
+def _label(row) -> str:
+    return row.get("step_label") or f"{row['step_height_h']:g}h"
+
+
+def fig_gait_energy(sweep: Path, gait: str, out: Path, name: str, title: str, gait_phase=False):
+    """Cumulative energy over time of one gait, one line per height (seed 0)."""
+    t = _trials(sweep)
+    if t is None:
+        return []
+    rows = t[(t.gait == gait) & (t.seed == 0)].sort_values("step_height_m")
+    if rows.empty:
+        return []
+    fig, ax = plt.subplots(figsize=(COL_W_IN, 2.4))
+    cmap = plt.get_cmap("viridis")
+    for i, (_, r) in enumerate(rows.iterrows()):
+        s = _series(sweep, r.trial_id)
+        if s is None:
+            continue
+        e = s["energy_total_j"].to_numpy()
+        tt = s["t_s"].to_numpy()
+        if gait_phase and "gait_phase" in s:
+            m = s["gait_phase"].astype(bool).to_numpy()
+            if m.any():
+                e = e - e[m.argmax()]
+                tt = tt - tt[m.argmax()]
+                e, tt = e[m], tt[m]
+        style = "-" if r.success else ":"
+        lab = f"{_label(r)}" + ("" if r.success else f" ({r.failure_reason})")
+        ax.plot(tt, e, style, color=cmap(0.85 * i / max(1, len(rows) - 1)), label=lab, lw=1.2)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("cumulative energy (J)")
+    ax.set_title(title)
+    ax.legend(title="step height", loc="upper left", frameon=False)
+    return _save(fig, out, name)
+
+
+def fig_table(table_path: Path, out: Path) -> list[Path]:
+    """Energy against step height for every gait, seed spread as a band, failures marked."""
+    if not table_path.is_file():
+        return []
+    tab = pd.read_parquet(table_path)
+    fig, ax = plt.subplots(figsize=(COL_W_IN, 2.5))
+    for gait, g in tab.groupby("gait"):
+        g = g.sort_values("step_height_h")
+        ok = g[g.usable]
+        c = GAIT_COLOR.get(gait, None)
+        col = "energy_gait_mean_j" if gait == "rear_body" else "energy_mean_j"
+        sd = "energy_gait_std_j" if gait == "rear_body" else "energy_std_j"
+        lab = GAIT_LABEL.get(gait, gait) + (" (gait phase)" if gait == "rear_body" else "")
+        ax.plot(ok.step_height_h, ok[col], "o-", ms=3, color=c, label=lab)
+        ax.fill_between(ok.step_height_h, ok[col] - ok[sd], ok[col] + ok[sd], color=c, alpha=0.2)
+        bad = g[g.success_rate < 1]
+        if len(bad):
+            y = np.interp(bad.step_height_h, ok.step_height_h, ok[col]) if len(ok) else 0 * bad.step_height_h
+            ax.scatter(bad.step_height_h, y, marker="x", color=c, s=25, zorder=5)
+    ax.set_xlabel("step height (multiples of track height h)")
+    ax.set_ylabel("energy (J)")
+    ax.set_title("Threshold table: energy per gait and step height\n(band: +-1 s.d. over seeds; x: some seeds failed)")
+    ax.legend(frameon=False)
+    return _save(fig, out, "table_energy_vs_height")
+
+
+def fig_breakdown(sweep: Path, out: Path) -> list[Path]:
+    """Energy per joint group (leg joints vs tracks, front vs rear) and mech vs heat."""
+    t = _trials(sweep)
+    if t is None or t.empty:
+        return []
+    ok = t[t.success.astype(bool)]
+    if ok.empty:
+        return []
+    parts = {}
+    for side in ("front", "rear"):
+        legs = ("fl", "fr") if side == "front" else ("rl", "rr")
+        parts[f"{side} joints"] = sum(
+            ok[[f"energy_{leg}_j{i}_j" for i in range(1, 5)]].sum(axis=1) for leg in legs
+        )
+        parts[f"{side} tracks"] = sum(ok[f"energy_{leg}_track_j"] for leg in legs)
+    df = pd.DataFrame(parts)
+    df["gait"], df["h"] = ok.gait.values, ok.step_height_h.values
+    df["mech"], df["heat"] = ok.energy_mech_j.values, ok.energy_heat_j.values
+    m = df.groupby(["gait", "h"]).mean().reset_index()
+    labels = [f"{GAIT_LABEL.get(g, g).split()[0]}\n{h:g}h" for g, h in zip(m.gait, m.h, strict=True)]
+    x = np.arange(len(m))
+    fig, axs = plt.subplots(2, 1, figsize=(COL_W_IN * 1.4, 4.2), sharex=True)
+    bottom = np.zeros(len(m))
+    colors = ["#d62728", "#ff9896", "#1f77b4", "#aec7e8"]
+    for k, c in zip(("front joints", "front tracks", "rear joints", "rear tracks"), colors, strict=True):
+        axs[0].bar(x, m[k], bottom=bottom, color=c, label=k, width=0.7)
+        bottom += m[k].to_numpy()
+    axs[0].set_ylabel("energy (J)")
+    axs[0].set_title("Energy by joint group (mean over successful seeds)")
+    axs[0].legend(frameon=False, ncol=2)
+    axs[1].bar(x, m.mech, color="#555555", label="mechanical (positive work)", width=0.7)
+    axs[1].bar(x, m.heat, bottom=m.mech, color="#ffbb78", label="copper loss (heat)", width=0.7)
+    axs[1].set_ylabel("energy (J)")
+    axs[1].set_title("Mechanical work vs heat")
+    axs[1].legend(frameon=False)
+    axs[1].set_xticks(x, labels)
+    return _save(fig, out, "energy_breakdown")
+
+
+def fig_transition(trans: Path, out: Path) -> list[Path]:
+    """Figs. 11-13: E_Rw, E_Rr against the thresholds, the baseline and the switch."""
+    t = _trials(trans)
+    if t is None or t.empty:
+        return []
+    paths = []
+    rows = t[t.seed == 0].sort_values("step_height_m")
+    for _, r in rows.iterrows():
+        s = _series(trans, r.trial_id)
+        if s is None or "E_Rw_j" not in s:
+            continue
+        fig, ax = plt.subplots(figsize=(COL_W_IN, 2.5))
+        ax.plot(s.t_s, s.E_Rw_j, color="#d62728", label="$E_{Rw}$ (whole robot, online)")
+        ax.plot(s.t_s, s.E_Rr_j, color="#2ca02c", label="$E_{Rr}$ (rear legs, online)")
+        twb, trb = r.get("T_wb_j", np.nan), r.get("T_rb_j", np.nan)
+        if np.isfinite(twb):
+            ax.axhline(twb, color="#d62728", ls="--", lw=0.8, label="$T_{wb}$")
+        if np.isfinite(trb):
+            ax.axhline(trb, color="#2ca02c", ls="--", lw=0.8, label="$T_{rb}$")
+        base = t[(t.step_height_m == r.step_height_m)]
+        if "baseline_energy_j" in r and np.isfinite(r.get("baseline_energy_j", np.nan)):
+            ax.axhline(r.baseline_energy_j, color="#1f77b4", ls=":", lw=1.0,
+                       label=f"rolling only: {r.baseline_energy_j:.0f} J")
+        if r.get("switched", False):
+            ax.axvline(r.switch_time_s, color="k", lw=0.8)
+            ax.annotate(f"switch to {r.switch_gait}", (r.switch_time_s, ax.get_ylim()[1] * 0.9),
+                        fontsize=7, ha="left")
+        del base
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("energy since negotiation start (J)")
+        status = "success" if r.success else f"failed ({r.failure_reason})"
+        ax.set_title(f"Transition at {_label(r)}: {status}, {r.energy_total_j:.0f} J, "
+                     f"{r.duration_s:.1f} s")
+        ax.legend(frameon=False, loc="upper left")
+        paths += _save(fig, out, f"transition_{_label(r)}")
+    return paths
+
+
+def make_figures(results: Path, out: Path, filmstrips: bool = True) -> dict[str, list[Path]]:
+    results, out = Path(results), Path(out)
+    paper = results / "paper"
+    made = {
+        "fig09_whole_body": fig_gait_energy(
+            paper, "whole_body", out, "fig09_whole_body_energy",
+            "Whole-body climbing gait: cumulative energy"),
+        "fig10_rear_body": fig_gait_energy(
+            paper, "rear_body", out, "fig10_rear_body_energy",
+            "Rear-body climbing gait: cumulative energy"),
+        "rolling": fig_gait_energy(
+            paper, "rolling", out, "rolling_energy", "Rolling only: cumulative energy"),
+        "table": fig_table(results / "table.parquet", out),
+        "breakdown": fig_breakdown(paper, out),
+        "transition": fig_transition(results / "transition", out),
+    }
+    if filmstrips:
+        from .filmstrip import filmstrips_for
+
+        made["filmstrips"] = filmstrips_for(results, out)
+    return made
