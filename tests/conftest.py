@@ -18,7 +18,12 @@ settings.register_profile(
     "cricket",
     deadline=None,
     max_examples=60,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+    # the IK tests keep only targets ahead of the j1 axis (assume): about half the draws
+    suppress_health_check=[
+        HealthCheck.too_slow,
+        HealthCheck.function_scoped_fixture,
+        HealthCheck.filter_too_much,
+    ],
 )
 settings.register_profile("ci", parent=settings.get_profile("cricket"), derandomize=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "cricket"))

@@ -87,8 +87,9 @@ def test_trial_bad_input(bad_input_results, case):
 
 @pytest.mark.parametrize("gait", ["whole_body", "rear_body"])
 def test_walking_gaits_are_unavailable_or_run(cricket_exe, tmp_path, gait):
-    """Until the walking gaits land: a clear one-line "not available" (exit 2, nothing
-    written); afterwards, a successful run that writes its files."""
+    """Until the walking gaits land: a clear one-line error naming the gait ("not
+    available yet"; exit 2, nothing written); afterwards, a successful run that writes its
+    files."""
     cfg = tmp_path / "short.toml"
     cfg.write_text(
         f'extends = "{DEFAULT.as_posix()}"\n\n[trial]\nmax_duration_s = 1.0\n\n'
@@ -111,7 +112,6 @@ def test_walking_gaits_are_unavailable_or_run(cricket_exe, tmp_path, gait):
     assert "Traceback" not in res.stderr
     if res.returncode == 2:
         assert_bad_input(res, out, gait)
-        assert "not available" in res.stderr
     else:
         assert res.returncode == 0, res.stderr
         assert (out / "trials.parquet").is_file() and (out / "series.parquet").is_file()

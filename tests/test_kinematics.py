@@ -203,14 +203,14 @@ def test_ik_reaches_every_pose_within_the_limits(cfg, u):
     np.testing.assert_allclose(fk_tip(rb, qi)[:3, 3], p, rtol=0, atol=1e-9)
 
 
-def _near_home(cfg, leg, u):
-    """Joint angles within the limits, on the home pose's elbow branch, tip ahead."""
+def _tip_ahead(cfg, leg, u) -> tuple[np.ndarray, bool]:
+    """Joint angles within the limits with the tip ahead of the j1 axis, and whether they
+    are on the home pose's elbow branch (the one ``ik_tip_body`` picks)."""
     q = _in_limits(cfg, leg, u)
+    assume(_reach(cfg, q) > 1e-2)
     home3 = home_angles(cfg.robot, leg)[2]
     q3 = float(_wrap(q[2]))  # the elbow branch is the sign of theta3 in (-pi, pi]
-    assume(np.sign(q3) == np.sign(home3) and abs(q3) > 1e-2)
-    assume(_reach(cfg, q) > 1e-2)
-    return q
+    return q, bool(np.sign(q3) == np.sign(home3) and abs(q3) > 1e-2)
 
 
 @pytest.mark.parametrize("leg", LEGS)
@@ -218,13 +218,14 @@ def _near_home(cfg, leg, u):
 @given(u=st.tuples(UNIT, UNIT, UNIT, UNIT))
 def test_ik_tip_body_round_trip(cfg, leg, u):
     rb = cfg.robot
-    q = _near_home(cfg, leg, u)
+    q, home_branch = _tip_ahead(cfg, leg, u)
     p_body = tip_in_body(rb, leg, q)
     # ik_tip_body's pitch: positive raises the tip end, for every leg
     pitch = -leg_angle_sign(leg) * float(q[1] + q[2] + q[3])
     qi = ik_tip_body(rb, leg, p_body, pitch)
     np.testing.assert_allclose(tip_in_body(rb, leg, qi), p_body, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(_wrap(qi - q), 0.0, atol=1e-7)
+    if home_branch:
+        np.testing.assert_allclose(_wrap(qi - q), 0.0, atol=1e-7)
 
 
 @pytest.mark.parametrize("leg", LEGS)
@@ -256,7 +257,8 @@ def test_home_pose_matches_the_configured_pitch(cfg):
 @given(leg=st.sampled_from(LEGS), u=st.tuples(UNIT, UNIT, UNIT, UNIT))
 def test_ik_tip_body_stays_within_joint_limits(cfg, leg, u):
     rb = cfg.robot
-    q = _near_home(cfg, leg, u)
+    q, home_branch = _tip_ahead(cfg, leg, u)
+    assume(home_branch)
     pitch = -leg_angle_sign(leg) * float(q[1] + q[2] + q[3])
     qi = ik_tip_body(rb, leg, tip_in_body(rb, leg, q), pitch)
     lo, hi = joint_limits(rb, leg)
