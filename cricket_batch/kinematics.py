@@ -18,7 +18,8 @@ rl     -x        -y        +z        -1
 rr     -x        +y        -z        +1
 =====  ========  ========  ========  ======
 
-With this choice the same D-H angles, multiplied by ``sign``, give mirror-image poses.
+With this choice the same D-H angles, theta2..4 multiplied by ``sign`` (theta1 unchanged),
+give mirror-image poses.
 """
 
 from __future__ import annotations
