@@ -96,7 +96,7 @@ def trial(
     if gui and not display_available():
         fail("--gui needs a display, and none is available (DISPLAY is unset)")
     try:
-        make_controller(gait, cfg)
+        make_controller(gait, cfg, h_m)
     except GaitUnavailable as exc:
         fail(str(exc))
     _check_out_dir(out)

@@ -132,43 +132,74 @@ def run_transition_cmd(
 def reproduce(
     config: ConfigOpt = None,
     out: Annotated[Path, typer.Option(help="results folder")] = Path("results"),
+    dense: Annotated[str, typer.Option(help="dense height grid for the table ('' for none)")] = (
+        "0.5h:3.5h:0.25h"
+    ),
     jobs: Annotated[int | None, typer.Option(help="worker processes")] = None,
+    report: Annotated[Path, typer.Option(help="where to write the results report")] = Path(
+        "docs/RESULTS.md"
+    ),
 ) -> None:
-    """The paper's study end to end: the sweep of the config's grid, the threshold table,
-    the transition trials and docs/RESULTS.md.
+    """The paper's study end to end: the sweep of the config's grid (OUT/paper), a dense
+    sweep (OUT/dense), the threshold table (OUT/table.parquet), the transition trials beside
+    rolling-only baselines (OUT/transition) and the report (docs/RESULTS.md).
 
     Example: cricket reproduce --config configs/paper.toml --out results
     """
+    from .controllers import GaitUnavailable, make_controller
+    from .report import write_results
     from .sweep import make_grid, run_sweep
     from .table import build_table, write_table
-    from .controllers import GaitUnavailable, make_controller
+    from .transition import run_transitions
 
     cfg = _config(config)
+    try:
+        dense_m = parse_heights(dense, cfg.h_m, cfg.world.max_step_height_m) if dense else []
+    except ValueError as exc:
+        fail(str(exc))
     _check_out_dir(out)
     t0 = time.perf_counter()
     gaits = []
     for g in cfg.sweep.gaits:
         try:
-            make_controller(g, cfg)
+            make_controller(g, cfg, cfg.h_m)
             gaits.append(g)
         except GaitUnavailable:
             typer.echo(f"note: gait {g} is not available; skipped", err=True)
     grid = make_grid(cfg, None, ",".join(gaits), None)
     res = run_sweep(cfg, grid, out / "paper", jobs=jobs)
-    typer.echo(f"sweep: {res.manifest['counts']} -> {out / 'paper'}")
-    if {"whole_body", "rear_body"} <= set(gaits):
-        from .transition import run_transitions
+    typer.echo(f"paper grid: {_counts(res)} -> {out / 'paper'}")
+    sweeps = [out / "paper"]
+    if dense_m:
+        dgrid = make_grid(cfg, dense, ",".join(gaits), None)
+        dres = run_sweep(cfg, dgrid, out / "dense", jobs=jobs)
+        typer.echo(f"dense grid: {_counts(dres)} -> {out / 'dense'}")
+        sweeps.append(out / "dense")
+    from .table import load_sweep_rows
 
-        table = build_table(res.table, cfg.h_m)
-        tpath = write_table(out / "table.parquet", table, cfg.model_hash(), cfg.h_m)
+    rows, chash = load_sweep_rows(sweeps)
+    table = build_table(rows, cfg.h_m)
+    tpath = write_table(out / "table.parquet", table, chash, cfg.h_m)
+    typer.echo(f"table: {len(table)} rows -> {tpath}")
+    if {"whole_body", "rear_body"} <= set(gaits):
         heights = [float(h) for h in grid.heights_m]
         tres, merged = run_transitions(cfg, tpath, heights, 1, out / "transition", jobs=jobs)
-        from .report import write_results
-
-        write_results(out, Path("docs/RESULTS.md"), cfg)
+        typer.echo(f"transitions: {_counts(tres)} -> {out / 'transition'}")
+        cols = ["step_label", "switched", "switch_gait", "success", "energy_total_j",
+                "baseline_energy_j", "duration_s", "baseline_duration_s"]
+        typer.echo(merged[[c for c in cols if c in merged]].to_string(
+            index=False, float_format=lambda v: f"{v:.1f}"))
     else:
-        typer.echo("walking gaits unavailable: no table, no transitions", err=True)
-    typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s -> {out}")
+        typer.echo("walking gaits unavailable: no transition trials", err=True)
+    write_results(out, report, cfg)
+    typer.echo(f"report -> {report}")
+    typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
+
+
+def _counts(res) -> str:
+    c = res.manifest["counts"]
+    return (f"{c['total']} trials ({res.ran} run, {res.resumed} resumed), {c['successes']} "
+            f"succeeded, {c['failures']} failed, {c['errors']} errors, {c['crashed']} crashed")
 
 
 @app.command()

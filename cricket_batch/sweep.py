@@ -126,7 +126,7 @@ def make_grid(
 
         for g in gs:
             try:
-                make_controller(g, cfg)
+                make_controller(g, cfg, cfg.h_m)
             except GaitUnavailable as exc:
                 raise SweepInputError(f"{g_from}: {exc}") from None
 
