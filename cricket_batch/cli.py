@@ -330,5 +330,7 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(exc.exit_code)
 
 
-if __name__ == "__main__":
-    main()
+if __name__ == "__main__":  # python -m cricket_batch.cli: use the registered app
+    from cricket_batch.cli import main as _main
+
+    _main()

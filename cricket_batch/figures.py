@@ -126,7 +126,9 @@ def fig_breakdown(sweep: Path, out: Path) -> list[Path]:
     if t is None or t.empty:
         return []
     ok = t[t.success.astype(bool)]
-    if ok.empty:
+    need = [f"energy_{leg}_{j}_j" for leg in ("fl", "fr", "rl", "rr")
+            for j in ("j1", "j2", "j3", "j4", "track")]
+    if ok.empty or not set(need) <= set(ok.columns):
         return []
     parts = {}
     for side in ("front", "rear"):

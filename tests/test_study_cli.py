@@ -1,0 +1,87 @@
+"""build-table, lookup, run-transition (bad input), figures and the report."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from cricket_batch.config import load_config
+from cricket_batch.figures import make_figures
+from cricket_batch.io import write_parquet
+from cricket_batch.report import results_markdown
+
+ROOT = Path(__file__).resolve().parent.parent
+CRICKET = [sys.executable, "-m", "cricket_batch.cli"]
+
+
+def run(*args):
+    return subprocess.run([*CRICKET, *args], cwd=ROOT, capture_output=True, text=True)
+
+
+def _fake_sweep(folder: Path, chash: str) -> None:
+    recs = []
+    for gait, base in (("whole_body", 300.0), ("rear_body", 120.0), ("rolling", 60.0)):
+        for k in (1, 2, 3):
+            recs.append(dict(trial_id=f"{gait}{k}", gait=gait, step_height_m=0.06 * k,
+                             step_height_h=float(k), step_label=f"{k}h", seed=0,
+                             success=True, failure_reason=None, duration_s=10.0 + k,
+                             energy_total_j=base + 5 * k, energy_gait_j=base / 2 + 5 * k,
+                             energy_mech_j=base / 2, energy_heat_j=base / 2 + 5 * k,
+                             **{f"energy_{leg}_{j}_j": base / 20 for leg in ("fl", "fr", "rl", "rr")
+                                for j in ("j1", "j2", "j3", "j4", "track")}))
+    write_parquet(folder / "trials.parquet", pd.DataFrame(recs), {"config_hash": chash})
+
+
+@pytest.fixture(scope="module")
+def table(tmp_path_factory):
+    d = tmp_path_factory.mktemp("study")
+    _fake_sweep(d / "sweep", load_config().model_hash())
+    r = run("build-table", "--sweep", str(d / "sweep"), "--out", str(d / "table.parquet"))
+    assert r.returncode == 0, r.stderr
+    assert (d / "table.csv").is_file()
+    return d / "table.parquet"
+
+
+def test_lookup_inside_and_outside(table):
+    r = run("lookup", "--table", str(table), "--height", "2.5h")
+    assert r.returncode == 0, r.stderr
+    assert "T_wb" in r.stdout and "T_rb" in r.stdout
+    r = run("lookup", "--table", str(table), "--height", "4h")
+    assert r.returncode == 2
+    assert r.stderr.count("\n") == 1 and "outside the table" in r.stderr
+
+
+def test_build_table_refuses_other_config(tmp_path):
+    _fake_sweep(tmp_path / "s", "0123456789abcdef")
+    r = run("build-table", "--sweep", str(tmp_path / "s"), "--out", str(tmp_path / "t.parquet"))
+    assert r.returncode == 2 and "config" in r.stderr
+    assert not (tmp_path / "t.parquet").exists()
+
+
+@pytest.mark.parametrize("case", ["missing", "not_a_table", "outside"])
+def test_run_transition_bad_input(table, tmp_path, case):
+    out = tmp_path / "out"
+    tab = {"missing": tmp_path / "nope.parquet", "not_a_table": ROOT / "README.md",
+           "outside": table}[case]
+    heights = "5h" if case == "outside" else "1h"
+    r = run("run-transition", "--table", str(tab), "--heights", heights, "--out", str(out))
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.startswith("error:") and r.stderr.count("\n") == 1
+    assert "Traceback" not in r.stderr
+    assert not out.exists()
+
+
+def test_figures_and_report_from_result_files(table, tmp_path):
+    res = table.parent
+    (res / "paper").mkdir(exist_ok=True)
+    _fake_sweep(res / "paper", "x")
+    made = make_figures(res, tmp_path / "figs", filmstrips=False)
+    assert made["table"] and made["breakdown"]
+    for paths in made.values():
+        for p in paths:
+            assert p.stat().st_size > 1000
+    md = results_markdown(res, load_config())
+    assert "| highest step rolling climbs | 3h" in md
+    assert "T_wb (J)" in md
