@@ -174,7 +174,10 @@ class GaitConfig(_Frozen):
         ge=0, default=0.01, description="a pod is set down this far into the surface"
     )
     stride_m: float = Field(gt=0, default=0.12)
-    sway_m: float = Field(ge=0, default=0.08)
+    sway_m: float = Field(ge=0, default=0.08, description="largest body shift over the pods")
+    sway_target_margin_m: float = Field(
+        ge=0, default=0.06, description="a sway seeks this margin for the coming leg lift"
+    )
     move_time_s: float = Field(gt=0, default=1.0, description="duration of a keyframe move")
     settle_time_s: float = Field(ge=0, default=0.2, description="hold after a keyframe")
     backup_clearance_m: float = Field(

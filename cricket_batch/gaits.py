@@ -70,6 +70,7 @@ class WalkingGait(Controller):
         self.ik_error_max_m = 0.0
         self.failure_detail = ""
         self._still_t = -math.inf
+        self.sway_offset = np.zeros(3)
         self._script = None
 
     # ------------------------------------------------------------------ controller API
@@ -81,7 +82,9 @@ class WalkingGait(Controller):
         self._script = self.script(ctx)
 
     def update(self, ctx) -> None:
-        ctx.extra["stability_margin_m"] = self.measured_margin(ctx)
+        m = self.measured_margin(ctx)
+        ctx.extra["support_margin_m"] = m
+        ctx.extra["stability_margin_m"] = m if self.moving else math.nan
         if self.moving:
             self._still_t = ctx.t_s
         if self._script is None or self.done or self.failure:
@@ -192,10 +195,9 @@ class WalkingGait(Controller):
         d = tip - ank
         return tip, math.atan2(d[2], _FWD[leg] * d[0])
 
-    def _ik(self, leg: str, p_body, pitch_body: float) -> np.ndarray:
-        k = _IDX[leg]
+    def _ik(self, leg: str, p_body, pitch_body: float, q_ref) -> np.ndarray:
         q = ik_tip_body(self.cfg.robot, leg, p_body, pitch_body)
-        q = _wrap_near(q, self.q_cmd[4 * k : 4 * k + 4])
+        q = _wrap_near(q, q_ref)
         lo, hi = self.limits[leg]
         if np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9):
             raise IKError(f"{leg}: joint angles {np.round(q, 3)} outside the joint limits")
@@ -203,17 +205,23 @@ class WalkingGait(Controller):
         self.ik_error_max_m = max(self.ik_error_max_m, float(np.linalg.norm(tip - p_body)))
         return q
 
-    def plan_q(self, ctx, targets: dict | None = None, shift=(0.0, 0.0, 0.0)):
+    def plan_q(self, ctx, targets: dict | None = None, shift=(0.0, 0.0, 0.0), base=None):
         """Joint angles and predicted world CoM of a keyframe.
 
         ``targets``: leg -> (tip world position, pod world elevation rad) for moving legs;
-        ``shift``: a world translation of the body, the other legs' pods staying put."""
+        ``shift``: a world translation of the body, the other legs' pods staying put;
+        ``base``: (joint angles, body position, body rotation) to plan from, for
+        keyframes further ahead (default: the commanded angles and the body now)."""
         targets = targets or {}
-        pos, R = self.pose(ctx)
+        if base is None:
+            q_base = self.q_cmd
+            pos, R = self.pose(ctx)
+        else:
+            q_base, pos, R = base
         theta = self.nose_up(R)
         shift = np.asarray(shift, dtype=float)
         pos_new = pos + shift
-        q1 = self.q_cmd.copy()
+        q1 = np.array(q_base, dtype=float)
         for leg in LEGS:
             k = _IDX[leg]
             if leg in targets:
@@ -221,11 +229,11 @@ class WalkingGait(Controller):
                 p_b = R.T @ (np.asarray(p_w, float) - pos_new)
                 pitch_b = elev - _FWD[leg] * theta
             elif np.any(shift != 0):
-                tip_b, pitch_b = self._leg_body(leg, self.q_cmd[4 * k : 4 * k + 4])
+                tip_b, pitch_b = self._leg_body(leg, q1[4 * k : 4 * k + 4])
                 p_b = tip_b - R.T @ shift
             else:
                 continue
-            q1[4 * k : 4 * k + 4] = self._ik(leg, p_b, pitch_b)
+            q1[4 * k : 4 * k + 4] = self._ik(leg, p_b, pitch_b, q1[4 * k : 4 * k + 4])
         com = pos_new + R @ com_body_model(self.cfg.robot, q1, self.payload_kg)
         return q1, com
 
@@ -238,35 +246,66 @@ class WalkingGait(Controller):
             support = [leg for leg in LEGS if leg not in targets]
         return q1, support_margin(com[:2], self.support_points(ctx, support))
 
-    def best_shift(self, ctx, lifting: str, radius_m: float, n: int = 9):
-        """The body shift (horizontal, within ``radius_m``) that maximises the predicted
-        margin over the pods that stay down when ``lifting`` leaves the ground (a small
-        penalty on the shift's length prefers short sways)."""
+    def best_shift(self, ctx, lifting: str, radius_m: float, prefer=(0.0, 0.0), n: int = 9):
+        """The shortest body shift (horizontal, the total sway within ``radius_m``) that brings the
+        predicted margin over the pods that stay down when ``lifting`` leaves the ground
+        to ``sway_target_margin_m``, or else the one that maximises it.  Among shifts that
+        reach the target, those along the unit vector ``prefer`` win (the direction that
+        also helps the swing leg's reach)."""
+        pv = np.asarray(prefer, dtype=float)
         stay = [leg for leg in LEGS if leg != lifting]
         pts = self.support_points(ctx, stay)
+        target = self.g.sway_target_margin_m
         best, best_score = np.zeros(3), -np.inf
-        for dx in np.linspace(-radius_m, radius_m, n):
-            for dy in np.linspace(-radius_m, radius_m, n):
-                if math.hypot(dx, dy) > radius_m + 1e-12:
+        o = self.sway_offset  # the body's total sway stays within radius_m
+        for dx in np.linspace(-radius_m, radius_m, n) - o[0]:
+            for dy in np.linspace(-radius_m, radius_m, n) - o[1]:
+                if math.hypot(dx + o[0], dy + o[1]) > radius_m + 1e-12:
                     continue
                 shift = np.array([dx, dy, 0.0])
                 try:
                     _, com = self.plan_q(ctx, {}, shift)
                 except IKError:
                     continue
-                score = support_margin(com[:2], pts) - 0.05 * math.hypot(dx, dy)
+                m = support_margin(com[:2], pts)
+                along = dx * pv[0] + dy * pv[1]
+                across = abs(dx * pv[1] - dy * pv[0])
+                score = min(m, target) + 0.2 * along - 0.2 * across - 0.01 * math.hypot(dx, dy)
                 if score > best_score:
                     best, best_score = shift, score
         return best
 
     def sway(self, ctx, lifting: str, radius_m: float | None = None, belts=0.0):
-        """Shift the body over the pods that will carry it while ``lifting`` swings."""
-        shift = self.best_shift(ctx, lifting, self.g.sway_m if radius_m is None else radius_m)
+        """Shift the body over the pods that will carry it while ``lifting`` swings
+        (preferring forward for a rear leg, backward for a front leg)."""
+        prefer = (1.0, 0.0) if lifting in REAR else (-1.0, 0.0)
+        shift = self.best_shift(ctx, lifting, self.g.sway_m if radius_m is None else radius_m,
+                                prefer)
         if not np.any(shift):
             return True
         stance = [leg for leg in LEGS if self.pod_contacts(ctx)[leg]]
         ok = yield from self.keyframe(ctx, shift=shift, support=stance, belts=belts)
+        if ok:
+            self.sway_offset = self.sway_offset + shift
         return ok
+
+    def unsway(self, ctx, belts=0.0):
+        """Shift the body back by the sway accumulated since the last unsway (or by as
+        large a part of it as the legs reach)."""
+        if not np.any(self.sway_offset):
+            return True
+        stance = [leg for leg in LEGS if self.pod_contacts(ctx)[leg]]
+        for frac in (1.0, 0.75, 0.5, 0.25):
+            shift = -frac * self.sway_offset
+            try:
+                q1, margin = self.plan(ctx, shift=shift, support=stance)
+            except IKError:
+                continue
+            ok = yield from self.execute(ctx, q1, margin, belts)
+            if ok:
+                self.sway_offset = self.sway_offset + shift
+            return ok
+        return True
 
     # ------------------------------------------------------------------ script pieces
     def wait(self, ctx, seconds: float, belts=0.0):
@@ -376,38 +415,102 @@ class WalkingGait(Controller):
         d = self.a4 * (_FWD[leg] * math.cos(elev) * h + np.array([0.0, 0.0, math.sin(elev)]))
         return np.asarray(ankle_w, dtype=float) + d
 
-    def lift_rear_leg(self, ctx, leg: str):
-        """Put a rear pod's front end onto the step top: sway the body over the other three
-        pods, raise the pod's front (ankle) end ``lift_clearance_m`` above the top edge,
-        carry it ``rear_on_step_m`` past the face, pitched ``rear_land_pitch_deg`` (tail
-        down), and lower it until the pod rests on the step's edge and top."""
+    def rear_lift_keyframes(self, ctx, leg: str) -> list[dict]:
+        """World keyframes that put a rear pod's front end onto the step top: raise its
+        front (ankle) end ``lift_clearance_m`` over the top edge (its tail just off the
+        ground), carry it ``rear_on_step_m`` past the face pitched ``rear_land_pitch_deg``
+        (tail down; less steep if the tail would touch the ground), lower it until the
+        pod's axis passes one pod radius (less ``press_m``) over the edge."""
         g = self.g
         k = _IDX[leg]
-        ok = yield from self.sway(ctx, leg)
-        if not ok:
-            return False
-        ank, _ = self.ends(ctx)
+        ank, tip = self.ends(ctx)
         e0 = self.elevation_world(ctx, leg)
-        e = math.radians(g.rear_land_pitch_deg)
-        e1 = min(e0, e)
+        ground_z = float(tip[k, 2]) - self.r  # the pod stands on its tail now
+        tail_min = ground_z + self.r + 0.5 * g.lift_clearance_m  # tail centre kept above
         z_clear = self.H + self.r + g.lift_clearance_m
-        # 1: front end up over the step's top edge (the tail may stay low)
-        a1 = np.array([ank[k, 0], ank[k, 1], z_clear])
-        ok = yield from self.keyframe(ctx, {leg: (self.tip_from_ankle(ctx, leg, a1, e1), e1)})
-        if not ok:
-            return False
-        # 2: forward over the top, pitched for landing; the pod's axis will pass one pod
-        # radius above the edge when it is down
         d = g.rear_on_step_m
-        z_land = self.H + self.r / math.cos(e) + max(0.0, d * math.tan(-e))
+        e = math.radians(g.rear_land_pitch_deg)
+        for _ in range(3):
+            z_land = self.H + self.r / math.cos(e) + max(0.0, d * math.tan(-e))
+            e = max(math.radians(g.rear_land_pitch_deg),
+                    math.asin(max(-1.0, min(1.0, (tail_min - z_land) / self.a4))))
+        e1 = min(e0, e)
+        e1 = max(e1, math.asin(max(-1.0, min(1.0, (tail_min - z_clear) / self.a4))))
+        a1 = np.array([ank[k, 0], ank[k, 1], z_clear])
         a2 = np.array([self.face_x + d, ank[k, 1], z_land + g.lift_clearance_m])
-        ok = yield from self.keyframe(ctx, {leg: (self.tip_from_ankle(ctx, leg, a2, e), e)})
-        if not ok:
-            return False
-        # 3: down onto the edge and top (pressed in by press_m so it takes load)
         a3 = a2 - np.array([0.0, 0.0, g.lift_clearance_m + g.press_m])
-        p3 = self.tip_from_ankle(ctx, leg, a3, e)
-        ok = yield from self.keyframe(ctx, {leg: (p3, e)}, support=list(LEGS))
+        return [{leg: (self.tip_from_ankle(ctx, leg, a, el), el)}
+                for a, el in ((a1, e1), (a2, e), (a3, e))]
+
+    def best_lift_shift(self, ctx, leg: str, keys: list[dict], prefer, n: int = 9):
+        """The body shift (within ``sway_m``) before a leg's keyframes ``keys`` that keeps
+        every keyframe reachable and brings their least predicted margin over the other
+        three pods to ``sway_target_margin_m`` (or as close as it gets); among shifts
+        that reach the target, the one furthest along ``prefer``.  Returns (shift,
+        least margin), or None when no shift makes the keyframes reachable."""
+        radius, target = self.g.sway_m, self.g.sway_target_margin_m
+        stay = [x for x in LEGS if x != leg]
+        pts_stay = self.support_points(ctx, stay)
+        pts_all = self.support_points(ctx, [x for x in LEGS if self.pod_contacts(ctx)[x]])
+        pos, R = self.pose(ctx)
+        pv = np.asarray(prefer, dtype=float)
+        best, best_score = None, -np.inf
+        for dx in np.linspace(-radius, radius, n):
+            for dy in np.linspace(-radius, radius, n):
+                if math.hypot(dx, dy) > radius + 1e-12:
+                    continue
+                shift = np.array([dx, dy, 0.0])
+                try:
+                    q, com = self.plan_q(ctx, {}, shift)
+                    m_min = support_margin(com[:2], pts_all)
+                    for tg in keys:
+                        q, com = self.plan_q(ctx, tg, base=(q, pos + shift, R))
+                        m_min = min(m_min, support_margin(com[:2], pts_stay))
+                except IKError:
+                    continue
+                along = dx * pv[0] + dy * pv[1]
+                across = abs(dx * pv[1] - dy * pv[0])
+                score = min(m_min, target) + 0.2 * along - 0.2 * across
+                if score > best_score:
+                    best, best_score = (shift, m_min), score
+        return best
+
+    def lift_leg(self, ctx, leg: str, keys: list[dict], prefer, sway_back: bool = True):
+        """Sway the body (the best shift for ``keys``), move ``leg`` through its
+        keyframes, then (``sway_back``) shift the body back as far as the legs reach."""
+        found = self.best_lift_shift(ctx, leg, keys, prefer)
+        if found is None:
+            self.failure = "unreachable"
+            self.failure_detail = f"{ctx.phase}: no body shift within sway_m reaches"
+            yield
+            return False
+        shift, m_min = found
+        if m_min < self.g.stability_margin_m:
+            self.planned_margin_min_m = min(self.planned_margin_min_m, m_min)
+            self.failure = "unstable"
+            self.failure_detail = f"{ctx.phase}: best sway leaves margin {m_min:.4f} m"
+            yield
+            return False
+        if np.any(shift):
+            stance = [x for x in LEGS if self.pod_contacts(ctx)[x]]
+            ok = yield from self.keyframe(ctx, shift=shift, support=stance)
+            if not ok:
+                return False
+            self.sway_offset = self.sway_offset + shift
+        for i, tg in enumerate(keys):
+            last = i == len(keys) - 1
+            ok = yield from self.keyframe(ctx, tg, support=list(LEGS) if last else None)
+            if not ok:
+                return False
+        if sway_back:
+            ok = yield from self.unsway(ctx)
+        return ok
+
+    def lift_rear_leg(self, ctx, leg: str):
+        """Put a rear pod's front end onto the step top (see
+        :meth:`rear_lift_keyframes`), swaying the body forward over the other pods."""
+        keys = self.rear_lift_keyframes(ctx, leg)
+        ok = yield from self.lift_leg(ctx, leg, keys, prefer=(1.0, 0.0), sway_back=False)
         return ok
 
 
