@@ -40,7 +40,7 @@ def _steps(cfg, row) -> int:
     return int(round(cfg.sim.settle_s / dt)) + int(round(row["duration_s"] / dt))
 
 
-def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple[float, float, dict]:
+def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple[float, float, float, dict]:
     """Run one trial, timing the whole of it and, separately, every engine step inside it
     (``Sim.step`` wrapped: two clock reads a step, charged to the overhead)."""
     from . import sim as simmod
@@ -57,12 +57,12 @@ def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple[float, flo
 
     simmod.Sim.step = step
     try:
-        t0 = clock()
+        c0, t0 = time.process_time(), clock()
         res = run_trial(cfg, gait, height_m, seed)
-        wall = clock() - t0
+        wall, cpu = clock() - t0, time.process_time() - c0
     finally:
         simmod.Sim.step = orig
-    return wall, engine[0], res.row
+    return wall, engine[0], cpu, res.row
 
 
 def measure_overhead(cfg, gait: str, height_m: float, seed: int, repeats: int) -> dict:
@@ -74,12 +74,13 @@ def measure_overhead(cfg, gait: str, height_m: float, seed: int, repeats: int) -
     onto the ground and its steps are dearer than the trial's, so this ratio flatters."""
     from .trial import setup
 
-    walls, engines = [], []
+    walls, engines, cpus = [], [], []
     row = None
     for _ in range(repeats):
-        wall, engine, row = _timed_trial(cfg, gait, height_m, seed)
+        wall, engine, cpu, row = _timed_trial(cfg, gait, height_m, seed)
         walls.append(wall)
         engines.append(engine)
+        cpus.append(cpu)
     n = _steps(cfg, row)
     setup_s, bare_s = [], []
     for _ in range(repeats):
@@ -117,6 +118,7 @@ def measure_overhead(cfg, gait: str, height_m: float, seed: int, repeats: int) -
         "overhead_ratio": statistics.median(w / e for w, e in zip(walls, engines, strict=True)),
         "overhead_ratio_vs_bare_model": trial / bare,
         "real_time_factor": sim_s / trial,
+        "real_time_factor_cpu": sim_s / statistics.median(cpus),
         "engine_real_time_factor": sim_s / engine,
         "us_per_step_trial": 1e6 * trial / n,
         "us_per_step_engine_in_trial": 1e6 * engine / n,
@@ -124,31 +126,37 @@ def measure_overhead(cfg, gait: str, height_m: float, seed: int, repeats: int) -
     }
 
 
-def measure_sweeps(cfg, heights: str, seeds: int, workdir: Path) -> dict:
+def measure_sweeps(cfg, heights: str, seeds: int, workdir: Path, repeats: int) -> dict:
+    """Whole sweeps with ``--jobs 1`` and ``--jobs 2``, alternated ``repeats`` times; the
+    fastest of each is kept (the least disturbed by other work on the machine)."""
     from .sweep import make_grid, run_sweep
 
     grid = make_grid(cfg, heights=heights, gaits="rolling", seeds=seeds)
     out = {"grid": grid.describe(cfg.h_m)}
-    runs = {}
-    for jobs in (1, 2):
-        folder = workdir / f"jobs{jobs}"
-        t0 = time.perf_counter()
-        res = run_sweep(cfg, grid, folder, jobs=jobs, fresh=True)
-        wall = time.perf_counter() - t0
-        rss = [float(o.stats.get("peak_rss_mb") or 0.0) for o in res.outcomes]
-        series_bytes = sum(p.stat().st_size for p in (folder / "series").glob("*.parquet"))
-        sampled_s = float(res.table["duration_s"].sum())
-        runs[jobs] = {
-            "wall_s": wall,
-            "trials": len(res.outcomes),
-            "successes": res.successes,
-            "broken": res.errors + res.crashed,
-            "worker_peak_rss_mb": max(rss) if rss else None,
-            "worker_peak_rss_mb_median": statistics.median(rss) if rss else None,
-            "series_bytes": series_bytes,
-            "sampled_sim_s": sampled_s,
-            "sim_s_per_wall_s": (sampled_s + len(res.outcomes) * cfg.sim.settle_s) / wall,
-        }
+    runs: dict[int, dict] = {}
+    for _ in range(repeats):
+        for jobs in (1, 2):
+            folder = workdir / f"jobs{jobs}"
+            t0 = time.perf_counter()
+            res = run_sweep(cfg, grid, folder, jobs=jobs, fresh=True)
+            wall = time.perf_counter() - t0
+            rss = [float(o.stats.get("peak_rss_mb") or 0.0) for o in res.outcomes]
+            series_bytes = sum(p.stat().st_size for p in (folder / "series").glob("*.parquet"))
+            sampled_s = float(res.table["duration_s"].sum())
+            prev = runs.get(jobs)
+            runs[jobs] = {
+                "wall_s": min(wall, prev["wall_s"]) if prev else wall,
+                "wall_s_all": [*(prev["wall_s_all"] if prev else []), wall],
+                "trials": len(res.outcomes),
+                "successes": res.successes,
+                "broken": res.errors + res.crashed,
+                "worker_peak_rss_mb": max(rss + [prev["worker_peak_rss_mb"] if prev else 0.0]),
+                "worker_peak_rss_mb_median": statistics.median(rss) if rss else None,
+                "series_bytes": series_bytes,
+                "sampled_sim_s": sampled_s,
+            }
+    for r in runs.values():
+        r["sim_s_per_wall_s"] = (r["sampled_sim_s"] + r["trials"] * cfg.sim.settle_s) / r["wall_s"]
     out["jobs1"], out["jobs2"] = runs[1], runs[2]
     out["parallel_speedup_2"] = runs[1]["wall_s"] / runs[2]["wall_s"]
     out["peak_rss_mb"] = max(r["worker_peak_rss_mb"] or 0.0 for r in runs.values())
@@ -165,7 +173,9 @@ def _verdict(figures: dict) -> dict:
     return out
 
 
-def run(config: Path | None, repeats: int, trials: int, workdir: Path | None) -> dict:
+def run(
+    config: Path | None, repeats: int, trials: int, workdir: Path | None, sweep_repeats: int = 2
+) -> dict:
     from importlib import metadata
 
     from . import __version__
@@ -178,7 +188,7 @@ def run(config: Path | None, repeats: int, trials: int, workdir: Path | None) ->
     over = measure_overhead(cfg, "rolling", h_m, 0, repeats)
     seeds = max(1, -(-trials // 2))  # two heights
     with tempfile.TemporaryDirectory(prefix="cricket-bench-", dir=workdir) as tmp:
-        sw = measure_sweeps(cfg, "1h,2h", seeds, Path(tmp))
+        sw = measure_sweeps(cfg, "1h,2h", seeds, Path(tmp), sweep_repeats)
     figures = {
         "overhead_ratio": over["overhead_ratio"],
         "real_time_factor": over["real_time_factor"],
@@ -189,6 +199,7 @@ def run(config: Path | None, repeats: int, trials: int, workdir: Path | None) ->
     return {
         **{k: round(v, 4) for k, v in figures.items()},
         "overhead_ratio_vs_bare_model": round(over["overhead_ratio_vs_bare_model"], 4),
+        "real_time_factor_cpu": round(over["real_time_factor_cpu"], 4),
         "targets": _verdict(figures),
         "overhead": over,
         "sweeps": sw,
@@ -218,15 +229,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--config", type=Path, default=None, help="default: configs/default.toml")
     ap.add_argument("--repeats", type=int, default=3, help="runs of each single-trial timing")
     ap.add_argument("--trials", type=int, default=16, help="trials of each timed sweep (>= 8)")
+    ap.add_argument(
+        "--sweep-repeats", type=int, default=2, help="alternated jobs-1/jobs-2 sweep pairs"
+    )
     args = ap.parse_args(argv)
-    if args.repeats < 1 or args.trials < 1:
-        print("error: --repeats and --trials must be >= 1", file=sys.stderr)
+    if min(args.repeats, args.trials, args.sweep_repeats) < 1:
+        print("error: --repeats, --trials and --sweep-repeats must be >= 1", file=sys.stderr)
         return 2
     from .config import ConfigError
     from .io import atomic_write_json
 
     try:
-        report = run(args.config, args.repeats, args.trials, None)
+        report = run(args.config, args.repeats, args.trials, None, args.sweep_repeats)
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -22,7 +22,20 @@ def test_bench_writes_every_figure(tmp_path, capsys):
     )
     out = tmp_path / "bench.json"
     assert (
-        bench.main(["--out", str(out), "--config", str(cfg), "--repeats", "1", "--trials", "8"])
+        bench.main(
+            [
+                "--out",
+                str(out),
+                "--config",
+                str(cfg),
+                "--repeats",
+                "1",
+                "--trials",
+                "8",
+                "--sweep-repeats",
+                "1",
+            ]
+        )
         == 0
     )
     report = json.loads(out.read_text())
