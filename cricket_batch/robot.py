@@ -195,39 +195,89 @@ class TractionTracks:
 
 
 class RollerTracks:
-    """Comparison track model: rollers on the pod, velocity-controlled at belt speed.
+    """Comparison track model: a row of driven rollers on each pod, velocity-controlled at
+    belt speed (PyBullet has no belt and no surface velocity).
 
-    The drive of a track is metered as one motor: torque = sum of roller torques, speed =
-    belt speed / roller radius."""
+    Every roller of a track gets a velocity motor at ``v_belt / r`` (signed per side: the
+    roller joint axis is the leg's link z axis, which points to the robot's left on the
+    left legs and to its right on the right legs).  One drive motor powers a real belt, so
+    its torque limit is shared, not multiplied: each step the limit of a track,
+    ``torque_limit`` (joint side, at a roller of the sprocket's radius), is split evenly
+    among the rollers that carried torque on the previous step (at least one), so a pod
+    standing on one roller can push with the whole drive and the sum over a track stays
+    at the drive's limit.
+
+    The drive of a track is metered as one motor: torque = sum of its roller torques
+    (``appliedJointMotorTorque``, read before the step, i.e. one step old), speed = the
+    power-equivalent roller speed ``sum(tau_i w_i) / sum(tau_i)`` (the belt speed over the
+    roller radius while no roller is loaded)."""
+
+    LOADED_FRAC = 0.02  # a roller carrying > 2 % of the drive limit counts as loaded
 
     def __init__(self, robot: Robot):
         self.robot = robot
         self.sim = robot.sim
         self.radius = robot.cfg.robot.track_tip_radius_m
-        lim = robot.cfg.motors.track.torque_limit_nm
+        self.limit = robot.cfg.motors.track.torque_limit_nm
         self.flat = [j for rl in robot.rollers for j in rl]
         self.counts = [len(rl) for rl in robot.rollers]
-        self.force = [lim / max(1, len(rl)) for rl in robot.rollers for _ in rl]
+        self.spans = []
+        i = 0
+        for n in self.counts:
+            self.spans.append((i, i + n))
+            i += n
+        self.sign = np.concatenate(
+            [np.full(n, float(robot.lateral_sign[k])) for k, n in enumerate(self.counts)]
+        )
         self.sim.disable_default_motors(self.flat)
-        self._last = None
+        # The drive's reflected rotor inertia (J_rotor G^2, config motors.track) turns with
+        # the belt: shared evenly among the rollers of a track, added about each roller's
+        # axis (thin-disc convention of urdfgen).  Without it a roller is a part of a few
+        # grams and ~1e-6 kg m^2 against a 17 kg robot, and the solver (50 iterations)
+        # cannot drive it: it stalls on a step edge below its torque limit (see
+        # urdf/cricket/TRACK_MODELS.md).
+        j_drive = robot.cfg.motors.track.reflected_inertia_kg_m2
+        r, w = self.radius, robot.cfg.robot.track_width_m
+        for k, rl in enumerate(robot.rollers):
+            for j in rl:
+                m = self.sim.link_mass_kg(j)  # a solid cylinder, as urdfgen writes it
+                ixx, izz = m * (3 * r * r + w * w) / 12, m * r * r / 2
+                extra = j_drive / max(1, self.counts[k])
+                self.sim.set_link_dynamics(
+                    j, localInertiaDiagonal=[ixx + extra / 2, ixx + extra / 2, izz + extra]
+                )
+        self.n_loaded = [1] * len(self.counts)
+        self._last: tuple | None = None
+        self.drive_torque_nm = np.zeros(len(self.counts))
 
     def apply(self, belt_speed_m_s) -> tuple[np.ndarray, np.ndarray]:
-        vb = tuple(float(v) for v in belt_speed_m_s)
-        if vb != self._last:
-            # the roller z axis is outward; forward rolling is +y rotation: sign per side
-            tv = []
-            for k, rl in enumerate(self.robot.rollers):
-                tv += [self.robot.lateral_sign[k] * vb[k] / self.radius] * len(rl)
-            self.sim.velocity_control(self.flat, tv, self.force)
-            self._last = vb
+        """Command this step's roller motors; returns drive torques (N m), speeds (rad/s)."""
+        vb = np.asarray(belt_speed_m_s, dtype=float)
         _, qd, tau = self.sim.joint_states(self.flat)
-        out_tau = np.zeros(4)
-        i = 0
-        for k, n in enumerate(self.counts):
-            out_tau[k] = self.robot.lateral_sign[k] * tau[i : i + n].sum()
-            i += n
-        omega = np.asarray(vb) / self.radius
-        return out_tau, omega
+        tau = tau * self.sign  # forward-positive
+        w = qd * self.sign
+        eps = self.LOADED_FRAC * self.limit
+        out_tau = np.zeros(len(self.counts))
+        out_om = vb / self.radius
+        loaded = []
+        for k, (a, b) in enumerate(self.spans):
+            tk = tau[a:b]
+            loaded.append(max(1, int(np.count_nonzero(np.abs(tk) > eps))))
+            s = float(tk.sum())
+            out_tau[k] = s
+            if abs(s) > 1e-6:
+                out_om[k] = float(tk @ w[a:b]) / s
+        key = (tuple(vb.tolist()), tuple(loaded))
+        if key != self._last:
+            tv, fm = [], []
+            for k, n in enumerate(self.counts):
+                tv += [self.robot.lateral_sign[k] * vb[k] / self.radius] * n
+                fm += [self.limit / loaded[k]] * n
+            self.sim.velocity_control(self.flat, tv, fm)
+            self._last = key
+        self.n_loaded = loaded
+        self.drive_torque_nm = out_tau
+        return out_tau, out_om
 
 
 def make_tracks(robot: Robot, surface_friction: dict[int, float]):
