@@ -173,13 +173,18 @@ class GaitConfig(_Frozen):
     press_m: float = Field(
         ge=0, default=0.01, description="a pod is set down this far into the surface"
     )
-    stride_m: float = Field(gt=0, default=0.12)
+    stride_m: float = Field(
+        gt=0, default=0.08, description="whole_body: a front pod's tip lands this far past the face"
+    )
     sway_m: float = Field(ge=0, default=0.08, description="largest body shift over the pods")
     sway_target_margin_m: float = Field(
         ge=0, default=0.06, description="a sway seeks this margin for the coming leg lift"
     )
     move_time_s: float = Field(gt=0, default=1.0, description="duration of a keyframe move")
     settle_time_s: float = Field(ge=0, default=0.2, description="hold after a keyframe")
+    settle_max_s: float = Field(
+        ge=0, default=1.0, description="wait at most this for all pods to touch before a lift"
+    )
     backup_clearance_m: float = Field(
         ge=0, default=0.03, description="rear pods' front ends this far behind the face"
     )
@@ -188,8 +193,11 @@ class GaitConfig(_Frozen):
     rear_on_step_m: float = Field(
         gt=0, default=0.06, description="a rear pod lands with its front end this far past the face"
     )
-    rear_land_pitch_deg: float = Field(
-        default=-20.0, description="world pitch of a rear pod landing (tail end up positive)"
+    land_pitch_deg: float = Field(
+        default=20.0, description="a landing pod's leading end is this much higher (world)"
+    )
+    approach_gap_m: float = Field(
+        ge=0, default=0.03, description="whole_body: front pods stop this short of the face"
     )
     phase_timeout_s: float = Field(gt=0, default=12.0, description="a rolling phase fails stuck after this")
 

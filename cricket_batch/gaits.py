@@ -329,14 +329,19 @@ class WalkingGait(Controller):
         return True
 
     def execute(self, ctx, q1, margin: float, belts=0.0, duration_s: float | None = None,
-                settle_s: float | None = None):
+                settle_s: float | None = None, free=()):
         """Move to keyframe ``q1`` along a quintic (zero velocity and acceleration at both
-        ends), after checking its planned stability margin."""
+        ends), after checking its planned stability margin.  The belts of the legs in
+        ``free`` follow their pods (belt speed = the pod's measured speed along the
+        heading, so the belt rolls on the ground without slip and without traction):
+        a standing pod can then be moved along its length by its leg."""
         self.keyframes += 1
         self.planned_margin_min_m = min(self.planned_margin_min_m, margin)
-        ctx.extra["planned_margin_m"] = margin
+        if math.isfinite(margin):
+            ctx.extra["planned_margin_m"] = margin
         if margin < self.g.stability_margin_m:
             self.failure = "unstable"
+            self.failure_detail = f"{ctx.phase}: planned margin {margin:.4f} m"
             yield
             return False
         q0 = self.q_cmd.copy()
@@ -351,7 +356,7 @@ class WalkingGait(Controller):
             t = ctx.t_s - t0
             q, qd, _ = tr.eval(t)
             ctx.robot.hold(q, qd)
-            ctx.set_belts(belts)
+            ctx.set_belts(self._free_belts(ctx, belts, free) if free else belts)
             if t >= T:
                 break
             yield
@@ -360,6 +365,23 @@ class WalkingGait(Controller):
         yield from self.wait(ctx, self.g.settle_time_s if settle_s is None else settle_s, belts)
         self.moving = True
         return True
+
+    def _free_belts(self, ctx, belts, free) -> list[float]:
+        """Belt speeds with the ``free`` legs' belts matching their pods' motion at the
+        contact (the pod's velocity at its mean contact point, along the heading)."""
+        out = [float(belts)] * 4 if isinstance(belts, int | float) else list(belts)
+        _, R = self.pose(ctx)
+        hv = np.array([R[0, 0], R[1, 0], 0.0])
+        hv /= np.linalg.norm(hv)
+        cps = self.pod_contacts(ctx)
+        kin = ctx.sim.link_kinematics([ctx.robot.pod_links[_IDX[leg]] for leg in free])
+        for leg, st in zip(free, kin, strict=True):
+            v, w = np.asarray(st[6]), np.asarray(st[7])
+            if cps[leg]:
+                rel = np.mean(cps[leg], axis=0) - np.asarray(st[0])
+                v = v + np.cross(w, rel)
+            out[_IDX[leg]] = float(v @ hv)
+        return out
 
     def keyframe(self, ctx, targets=None, shift=(0.0, 0.0, 0.0), support=None, belts=0.0,
                  duration_s=None):
@@ -415,32 +437,48 @@ class WalkingGait(Controller):
         d = self.a4 * (_FWD[leg] * math.cos(elev) * h + np.array([0.0, 0.0, math.sin(elev)]))
         return np.asarray(ankle_w, dtype=float) + d
 
-    def rear_lift_keyframes(self, ctx, leg: str) -> list[dict]:
-        """World keyframes that put a rear pod's front end onto the step top: raise its
-        front (ankle) end ``lift_clearance_m`` over the top edge (its tail just off the
-        ground), carry it ``rear_on_step_m`` past the face pitched ``rear_land_pitch_deg``
-        (tail down; less steep if the tail would touch the ground), lower it until the
-        pod's axis passes one pod radius (less ``press_m``) over the edge."""
+    def step_on_keyframes(self, ctx, leg: str, overhang_m: float) -> list[dict]:
+        """World keyframes that put a pod's leading end (the tip of a front pod, the
+        ankle of a rear pod) onto the step top.
+
+        1. raise the leading end ``lift_clearance_m`` over the top edge, the trailing end
+           just off the ground (half the clearance);
+        2. carry the leading end ``overhang_m`` past the face, the pod's leading end up
+           by ``land_pitch_deg`` (less if the trailing end would touch the ground), its
+           cap ``lift_clearance_m`` higher than where it will land;
+        3. lower it until the pod's axis passes one pod radius (less ``press_m``) over
+           the step's edge: the pod rests on the edge and presses its leading end down.
+        """
         g = self.g
         k = _IDX[leg]
+        front = leg in FRONT
         ank, tip = self.ends(ctx)
-        e0 = self.elevation_world(ctx, leg)
-        ground_z = float(tip[k, 2]) - self.r  # the pod stands on its tail now
-        tail_min = ground_z + self.r + 0.5 * g.lift_clearance_m  # tail centre kept above
+        lead, trail = (tip[k], ank[k]) if front else (ank[k], tip[k])
+        _, R = self.pose(ctx)
+        hv = np.array([R[0, 0], R[1, 0], 0.0])
+        hv /= np.linalg.norm(hv)
+        lam0 = math.atan2(lead[2] - trail[2], abs(float((lead - trail) @ hv)))
+        ground_z = float(trail[2]) - self.r  # the pod stands on its trailing end now
+        trail_min = ground_z + self.r + 0.5 * g.lift_clearance_m
         z_clear = self.H + self.r + g.lift_clearance_m
-        d = g.rear_on_step_m
-        e = math.radians(g.rear_land_pitch_deg)
+        d = overhang_m
+        lam = math.radians(g.land_pitch_deg)
         for _ in range(3):
-            z_land = self.H + self.r / math.cos(e) + max(0.0, d * math.tan(-e))
-            e = max(math.radians(g.rear_land_pitch_deg),
-                    math.asin(max(-1.0, min(1.0, (tail_min - z_land) / self.a4))))
-        e1 = min(e0, e)
-        e1 = max(e1, math.asin(max(-1.0, min(1.0, (tail_min - z_clear) / self.a4))))
-        a1 = np.array([ank[k, 0], ank[k, 1], z_clear])
-        a2 = np.array([self.face_x + d, ank[k, 1], z_land + g.lift_clearance_m])
-        a3 = a2 - np.array([0.0, 0.0, g.lift_clearance_m + g.press_m])
-        return [{leg: (self.tip_from_ankle(ctx, leg, a, el), el)}
-                for a, el in ((a1, e1), (a2, e), (a3, e))]
+            z_land = self.H + self.r / math.cos(lam) + max(0.0, d * math.tan(lam))
+            lam = min(math.radians(g.land_pitch_deg),
+                      math.asin(max(-1.0, min(1.0, (z_land - trail_min) / self.a4))))
+        lam1 = max(lam0, lam)
+        lam1 = min(lam1, math.asin(max(-1.0, min(1.0, (z_clear - trail_min) / self.a4))))
+        p1 = np.array([lead[0], lead[1], z_clear])
+        p2 = np.array([self.face_x + d, lead[1], z_land + g.lift_clearance_m])
+        p3 = p2 - np.array([0.0, 0.0, g.lift_clearance_m + g.press_m])
+        keys = []
+        for p, la in ((p1, lam1), (p2, lam), (p3, lam)):
+            if front:
+                keys.append({leg: (p, la)})
+            else:
+                keys.append({leg: (self.tip_from_ankle(ctx, leg, p, -la), -la)})
+        return keys
 
     def best_lift_shift(self, ctx, leg: str, keys: list[dict], prefer, n: int = 9):
         """The body shift (within ``sway_m``) before a leg's keyframes ``keys`` that keeps
@@ -475,10 +513,21 @@ class WalkingGait(Controller):
                     best, best_score = (shift, m_min), score
         return best
 
-    def lift_leg(self, ctx, leg: str, keys: list[dict], prefer, sway_back: bool = True):
-        """Sway the body (the best shift for ``keys``), move ``leg`` through its
-        keyframes, then (``sway_back``) shift the body back as far as the legs reach."""
-        found = self.best_lift_shift(ctx, leg, keys, prefer)
+    def lift_leg(self, ctx, leg: str, overhang_m: float, prefer, sway_back: bool = True):
+        """Set ``leg``'s pod onto the step (:meth:`step_on_keyframes`): sway the body
+        (the best shift for the keyframes), move the leg through them, then
+        (``sway_back``) shift the body back as far as the legs reach.  First every pod is
+        brought into contact (:meth:`touch_down`).  If no sway makes the keyframes
+        reachable with ``overhang_m``, or a keyframe turns out of reach once the body has
+        moved, shorter overhangs (3/4, 1/2) are tried."""
+        yield from self.touch_down(ctx)
+        fracs = (1.0, 0.75, 0.5)
+        options = [self.step_on_keyframes(ctx, leg, f * overhang_m) for f in fracs]
+        found, j0 = None, 0
+        for j0, keys in enumerate(options):
+            found = self.best_lift_shift(ctx, leg, keys, prefer)
+            if found is not None:
+                break
         if found is None:
             self.failure = "unreachable"
             self.failure_detail = f"{ctx.phase}: no body shift within sway_m reaches"
@@ -497,20 +546,92 @@ class WalkingGait(Controller):
             if not ok:
                 return False
             self.sway_offset = self.sway_offset + shift
-        for i, tg in enumerate(keys):
-            last = i == len(keys) - 1
-            ok = yield from self.keyframe(ctx, tg, support=list(LEGS) if last else None)
+        j = j0
+        for i in range(len(options[0])):
+            support = list(LEGS) if i == len(options[0]) - 1 else None
+            planned, err = None, None
+            for jj in range(j, len(options)):
+                try:
+                    planned = self.plan(ctx, options[jj][i], support=support)
+                    j = jj
+                    break
+                except IKError as exc:
+                    err = exc
+            if planned is None:
+                self.failure = "unreachable"
+                self.failure_detail = f"{ctx.phase}: {err}"
+                yield
+                return False
+            ok = yield from self.execute(ctx, *planned)
             if not ok:
                 return False
         if sway_back:
             ok = yield from self.unsway(ctx)
         return ok
 
+    def touch_down(self, ctx, max_m: float = 0.05, step_m: float = 0.01):
+        """Bring every pod into contact: wait (up to ``settle_max_s``), then lower a pod
+        that still hangs (stiff legs on a step and the ground can leave one pod just off
+        its surface) by ``step_m`` at a time, at most ``max_m``."""
+        t0 = ctx.t_s
+        self.moving = True
+        while not all(self.pod_contacts(ctx).values()) and ctx.t_s - t0 < self.g.settle_max_s:
+            ctx.set_belts(0.0)
+            yield
+        for _ in range(int(round(max_m / step_m))):
+            cps = self.pod_contacts(ctx)
+            missing = [leg for leg in LEGS if not cps[leg]]
+            if not missing:
+                return True
+            _, tip = self.ends(ctx)
+            targets = {leg: (tip[_IDX[leg]] - np.array([0.0, 0.0, step_m]),
+                             self.elevation_world(ctx, leg)) for leg in missing}
+            try:
+                q1, _ = self.plan(ctx, targets)
+            except IKError:
+                return False
+            # lowering a pod only adds support: no margin to check
+            yield from self.execute(ctx, q1, math.inf, duration_s=0.25)
+        return all(self.pod_contacts(ctx).values())
+
+    def pods_home(self, ctx, legs):
+        """Bring ``legs``' pods back to their home place and pitch in the body frame while
+        they stand on the ground, rolling along with free belts (body kept).  Their
+        sideways place is kept, so the pods only roll along their length."""
+        yield from self.touch_down(ctx)
+        q1 = self.q_cmd.copy()
+        try:
+            for leg in legs:
+                k = _IDX[leg]
+                home_tip, home_pitch = self._leg_body(leg, ctx.robot.home_q[4 * k : 4 * k + 4])
+                tip_now, _ = self._leg_body(leg, self.q_cmd[4 * k : 4 * k + 4])
+                target = np.array([home_tip[0], tip_now[1], home_tip[2]])
+                q1[4 * k : 4 * k + 4] = self._ik(leg, target, home_pitch, q1[4 * k : 4 * k + 4])
+        except IKError as exc:
+            self.failure = "unreachable"
+            self.failure_detail = f"{ctx.phase}: {exc}"
+            yield
+            return False
+        pos, R = self.pose(ctx)
+        com = pos + R @ com_body_model(self.cfg.robot, q1, self.payload_kg)
+        stance = [x for x in LEGS if self.pod_contacts(ctx)[x]]
+        margin = support_margin(com[:2], self.support_points(ctx, stance))
+        ok = yield from self.execute(ctx, q1, margin, free=tuple(legs))
+        return ok
+
     def lift_rear_leg(self, ctx, leg: str):
-        """Put a rear pod's front end onto the step top (see
-        :meth:`rear_lift_keyframes`), swaying the body forward over the other pods."""
-        keys = self.rear_lift_keyframes(ctx, leg)
-        ok = yield from self.lift_leg(ctx, leg, keys, prefer=(1.0, 0.0), sway_back=False)
+        """Put a rear pod's front end ``rear_on_step_m`` onto the step top (see
+        :meth:`step_on_keyframes`), swaying the body forward over the other pods."""
+        ok = yield from self.lift_leg(ctx, leg, self.g.rear_on_step_m, prefer=(1.0, 0.0),
+                                      sway_back=False)
+        return ok
+
+    def lift_front_leg(self, ctx, leg: str):
+        """Put a front pod's tip ``stride_m`` onto the step top (see
+        :meth:`step_on_keyframes`), swaying the body back over the other pods, and
+        forward again after."""
+        ok = yield from self.lift_leg(ctx, leg, self.g.stride_m, prefer=(-1.0, 0.0),
+                                      sway_back=True)
         return ok
 
 
@@ -575,7 +696,95 @@ class RearBody(WalkingGait):
         return ctx.meter.total_j - e0
 
 
+class WholeBody(WalkingGait):
+    """Whole-body gait, in the three phases of AIM 2016 with its stepping order.
+
+    1. front legs up (``lift_fr`` then ``lift_fl``): for each, the whole body sways
+       back (and sideways, as the support triangle asks) over the three standing pods,
+       the leg lifts its pod over the edge and sets its tip on the step top, and the
+       body sways forward again;
+    2. forward on the step (``forward``): the tracks drive - this gait rolls between its
+       leg moves - until the front pods are on the top and the rear pods' front ends are
+       ``backup_clearance_m`` short of the face;
+    3. rear legs up (``lift_rl`` then ``lift_rr``): the body sways forward over the
+       standing pods and each rear pod is set onto the step;
+    then ``finish`` rolls on until the robot is on top.  Before phase 1 the robot rolls
+    from rest (``approach``) until its front pods are ``approach_gap_m`` short of the
+    face.  ``energy_gait_j`` is the trial total."""
+
+    name = "whole_body"
+    phase_after_contact = "approach"
+
+    def front_x(self, ctx) -> float:
+        _, tip = self.ends(ctx)
+        return float(tip[:2, 0].max() + self.r)
+
+    def front_touching(self, ctx) -> bool:
+        cps = self.pod_contacts(ctx)
+        return any(float(c[0]) > self.face_x - 0.005 for leg in FRONT for c in cps[leg])
+
+    def script(self, ctx):
+        g = self.g
+        v = g.track_speed_m_s
+        self.face_x = self.sense_face(ctx)
+        if self.face_x is None:
+            self.failure = "no_step"
+            yield
+            return
+        if not self.front_up(ctx):
+            ctx.phase = "approach"
+            # front pods down flat on the ground (ankles kept): both their ends support,
+            # which widens the triangles the front-leg lifts stand on
+            ank, _ = self.ends(ctx)
+            flat = {leg: (self.tip_from_ankle(ctx, leg, ank[_IDX[leg]], 0.0), 0.0)
+                    for leg in FRONT}
+            ok = yield from self.keyframe(ctx, flat, support=list(LEGS))
+            if not ok:
+                return
+
+            def near(c):
+                return self.front_x(c) >= self.face_x - g.approach_gap_m or self.front_touching(c)
+
+            ok = yield from self.roll_until(ctx, v, near, g.phase_timeout_s)
+            if not ok:
+                return
+            yield from self.wait(ctx, g.settle_time_s)
+            for leg in ("fr", "fl"):
+                ctx.phase = f"lift_{leg}"
+                ok = yield from self.lift_front_leg(ctx, leg)
+                if not ok:
+                    return
+        ctx.phase = "forward"
+
+        def ready(c):
+            return self.front_up(c) and (
+                self.rear_front_x(c) >= self.face_x - g.backup_clearance_m
+                or self.rear_touching_step(c)
+            )
+
+        ok = yield from self.roll_until(ctx, v, ready, g.phase_timeout_s)
+        if not ok:
+            return
+        yield from self.wait(ctx, g.settle_time_s)
+        # front legs back to home on the top (their pods rolling along)
+        ok = yield from self.pods_home(ctx, FRONT)
+        if not ok:
+            return
+        for leg in ("rl", "rr"):
+            ctx.phase = f"lift_{leg}"
+            ok = yield from self.lift_rear_leg(ctx, leg)
+            if not ok:
+                return
+        ctx.phase = "finish"
+        self.moving = False
+        while True:
+            ctx.set_belts(v)
+            yield
+
+
 def make_gait(gait: str, cfg: Config, step_height_m: float | None = None):
     if gait == "rear_body":
         return RearBody(cfg, step_height_m)
+    if gait == "whole_body":
+        return WholeBody(cfg, step_height_m)
     raise GaitUnavailable(f"gait '{gait}' is not available yet")
