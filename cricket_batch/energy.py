@@ -52,8 +52,12 @@ class EnergyMeter:
         """Integrate one step of joint torques and velocities."""
         power = torque_nm * omega_rad_s
         np.maximum(power, 0.0, out=power)
-        self.mech_j += power * dt_s
-        self.heat_j += torque_nm * torque_nm * self._heat_coeff * dt_s
+        power *= dt_s
+        self.mech_j += power
+        heat = torque_nm * torque_nm
+        heat *= self._heat_coeff
+        heat *= dt_s
+        self.heat_j += heat
 
     @property
     def joint_j(self) -> np.ndarray:

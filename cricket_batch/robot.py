@@ -94,6 +94,20 @@ class Robot:
         self.sim.torque_control(self.leg_joints, tau)
         return tau
 
+    def servo_step(self) -> tuple[np.ndarray, np.ndarray]:
+        """Read the leg joints, apply this step's PD torques; returns (torques N m,
+        velocities rad/s).  The per-step fast path of :meth:`servo`, same law."""
+        q, qd = self.sim.joint_pos_vel(self.leg_joints)
+        qd = np.array(qd)
+        tau = self.kp * (self.q_target - np.array(q))
+        tau += self.kd * (self.qd_target - qd)
+        np.minimum(tau, self.tau_max, out=tau)
+        np.maximum(tau, -self.tau_max, out=tau)
+        if np.abs(qd).max() > self.speed_max:
+            tau[(np.abs(qd) > self.speed_max) & (tau * qd > 0)] = 0.0
+        self.sim.torque_control_fast(self.leg_joints, tau.tolist())
+        return tau, qd
+
     def reset_pose(self, q_rad) -> None:
         self.sim.reset_joints(self.leg_joints, q_rad)
 
@@ -185,9 +199,10 @@ class TractionTracks:
                 if abs(force[k]) > self.f_max:
                     scale[k] = self.f_max / abs(force[k])
                     force[k] *= scale[k]
+            apply = sim.apply_force
             for k, link, f, tx, ty, tz, pa in pending:
                 f *= scale[k]
-                sim.apply_force(link, (-f * tx, -f * ty, -f * tz), pa)
+                apply(link, (-f * tx, -f * ty, -f * tz), pa)
         self.drive_force_n = force
         tau = np.array(force) * self.radius
         omega = np.asarray(belt_speed_m_s, dtype=float) / self.radius

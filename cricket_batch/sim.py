@@ -259,6 +259,17 @@ class Sim:
         tau = np.fromiter((s[3] for s in st), float, len(st))
         return q, qd, tau
 
+    def joint_pos_vel(self, indices) -> tuple[list[float], list[float]]:
+        """Positions (rad) and velocities (rad/s) as lists: the per-step fast path."""
+        st = p.getJointStates(self.robot, indices, physicsClientId=self.client)
+        return [s[0] for s in st], [s[1] for s in st]
+
+    def torque_control_fast(self, indices, torques_nm) -> None:
+        """Torque command without argument checks (a list of floats), per step."""
+        p.setJointMotorControlArray(
+            self.robot, indices, p.TORQUE_CONTROL, forces=torques_nm, physicsClientId=self.client
+        )
+
     def body_pose(self) -> tuple[np.ndarray, np.ndarray]:
         pos, orn = p.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)
         return np.array(pos), np.array(orn)

@@ -164,8 +164,7 @@ def _run(cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, cont
     dt = cfg.sim.dt_s
     # settle at rest, belts braked, legs holding home; not metered
     for _ in range(int(round(cfg.sim.settle_s / dt))):
-        q, qd, _ = robot.leg_state()
-        robot.servo(q, qd)
+        robot.servo_step()
         tracks.apply(ctx.belt_speed_m_s)
         sim.step()
 
@@ -190,8 +189,7 @@ def _run(cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, cont
     while True:
         ctx.t_s = n * dt
         ctrl.update(ctx)
-        q, qd, _ = robot.leg_state()
-        tau = robot.servo(q, qd)
+        tau, qd = robot.servo_step()
         tau_d, om_d = tracks.apply(ctx.belt_speed_m_s)
         sim.step()
         tau_all[:16] = tau
