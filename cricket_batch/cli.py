@@ -268,18 +268,14 @@ def sweep(
         def _j(v: float) -> str:
             return "-" if v != v else f"{v:.1f}"
 
-        tab = Table(title=f"{out}: config {res.manifest['config_hash']}")
-        for col in (
-            "gait",
-            "height",
-            "m",
-            "trials",
-            "success",
-            "errors",
-            "E success (J)",
-            "E all (J)",
-        ):
-            tab.add_column(col, justify="left" if col == "gait" else "right")
+        tab = Table(
+            title=f"{out}: config {res.manifest['config_hash']}",
+            caption="ok: successes; err: errors + crashes; mean energy (J) of the successes "
+            "and of every trial that ran",
+        )
+        tab.add_column("gait", no_wrap=True, min_width=10)
+        for col in ("height", "m", "trials", "ok", "err", "mean J ok", "mean J all"):
+            tab.add_column(col, justify="right", no_wrap=True)
         for r in summarize(res.table).itertuples():
             tab.add_row(
                 r.gait,

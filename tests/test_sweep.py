@@ -35,16 +35,6 @@ CRASH = "rolling:0.5h:1"
 RAISE = "rolling:1h:2"
 
 
-def _gait_unavailable(gait: str) -> bool:
-    from cricket_batch.controllers import GaitUnavailable, make_controller
-
-    try:
-        make_controller(gait, load_config(None))
-    except GaitUnavailable:
-        return True
-    return False
-
-
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory) -> Path:
     d = tmp_path_factory.mktemp("tiny")
@@ -300,12 +290,6 @@ BAD_ARGS = [
     ["--heights", "100h"],
     ["--gaits", "walking"],
     ["--gaits", "rolling,"],
-    pytest.param(
-        ["--gaits", "whole_body"],
-        marks=pytest.mark.skipif(
-            not _gait_unavailable("whole_body"), reason="whole_body is implemented"
-        ),
-    ),
     ["--jobs", "0"],
     ["--jobs", "-2"],
     ["--seeds", "0"],
@@ -321,6 +305,24 @@ def test_bad_arguments_exit_2_nothing_written(tiny, tmp_path, capsys, args):
     assert code == 2
     assert err.startswith("error: ") and err.count("\n") == 1 and "Traceback" not in err
     assert not out.exists()
+
+
+def test_unavailable_gait_exit_2_nothing_written(tiny, tmp_path, capsys, monkeypatch):
+    import cricket_batch.controllers as controllers
+
+    real = controllers.make_controller
+
+    def make(gait, cfg, step_height_m=None):
+        if gait == "rear_body":
+            raise controllers.GaitUnavailable("gait 'rear_body' is not available yet")
+        return real(gait, cfg, step_height_m)
+
+    monkeypatch.setattr(controllers, "make_controller", make)
+    out = tmp_path / "o"
+    argv = ["sweep", "--config", str(tiny), "--out", str(out), "--gaits", "rolling,rear_body"]
+    code, err = _main(argv, capsys)
+    assert code == 2 and "rear_body" in err and "not available" in err
+    assert err.count("\n") == 1 and not out.exists()
 
 
 BAD_CONFIGS = {
