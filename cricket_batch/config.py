@@ -199,7 +199,9 @@ class GaitConfig(_Frozen):
     approach_gap_m: float = Field(
         ge=0, default=0.03, description="whole_body: front pods stop this short of the face"
     )
-    phase_timeout_s: float = Field(gt=0, default=12.0, description="a rolling phase fails stuck after this")
+    phase_timeout_s: float = Field(
+        gt=0, default=12.0, description="a rolling phase fails stuck after this"
+    )
 
 
 class SweepConfig(_Frozen):
@@ -378,4 +380,3 @@ def height_label(height_m: float, h_m: float) -> str:
     if abs(k * 4 - round(k * 4)) < 1e-6:
         return f"{round(k * 4) / 4:g}h"
     return f"{height_m:.4g}m"
-

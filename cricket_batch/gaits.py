@@ -71,6 +71,9 @@ class WalkingGait(Controller):
         self.failure_detail = ""
         self._still_t = -math.inf
         self.sway_offset = np.zeros(3)
+        self._pending: dict = {}
+        self._contact_mem: dict = {}
+        self.tracking: list[tuple[str, str, bool, float, float]] = []
         self._script = None
 
     # ------------------------------------------------------------------ controller API
@@ -115,7 +118,15 @@ class WalkingGait(Controller):
             "keyframes": int(self.keyframes),
             "sensed_step_x_m": float(self.face_x) if self.face_x is not None else math.nan,
             "failure_detail": self.failure_detail,
+            "tip_error_air_max_m": self._track_max(in_contact=False),
+            "tip_error_contact_max_m": self._track_max(in_contact=True),
         }
+
+    def _track_max(self, in_contact: bool) -> float:
+        """Largest body-frame tip error after a keyframe, for tips in the air (the swing
+        phase) or touching (landing, pressed by ``press_m`` into the surface)."""
+        errs = [e for _, _, c, e, _ in self.tracking if c == in_contact]
+        return float(max(errs)) if errs else math.nan
 
     def script(self, ctx):  # pragma: no cover - overridden
         yield
@@ -148,13 +159,26 @@ class WalkingGait(Controller):
         return out
 
     def support_points(self, ctx, legs) -> np.ndarray:
+        """Ground points of the pods of ``legs`` in contact.  A pod that lost contact
+        less than 0.2 s ago without moving (1 cm) still counts with its last contacts:
+        a pod resting on an edge chatters in and out of contact."""
         ank, tip = self.ends(ctx)
         cps = self.pod_contacts(ctx)
-        pts = [
-            pod_support_points(np.stack([ank[_IDX[leg]], tip[_IDX[leg]]]), cps[leg], self.r)
-            for leg in legs
-        ]
-        pts = [p for p in pts if len(p)]
+        pts = []
+        for leg in legs:
+            k = _IDX[leg]
+            ends = np.stack([ank[k], tip[k]])
+            c = cps[leg]
+            if c:
+                self._contact_mem[leg] = (ctx.t_s, c, ends)
+            else:
+                mem = self._contact_mem.get(leg)
+                if mem is not None and ctx.t_s - mem[0] <= 0.2 and np.max(
+                    np.linalg.norm(mem[2] - ends, axis=1)) < 0.01:
+                    c = mem[1]
+            p = pod_support_points(ends, c, self.r)
+            if len(p):
+                pts.append(p)
         return np.concatenate(pts) if pts else np.zeros((0, 2))
 
     def measured_margin(self, ctx) -> float:
@@ -242,6 +266,12 @@ class WalkingGait(Controller):
         ``support`` (default: the legs not in ``targets``), where they are now."""
         targets = targets or {}
         q1, com = self.plan_q(ctx, targets, shift)
+        # what the moving legs' tips should reach: for the tracking record of execute()
+        self._pending = {
+            leg: (self._leg_body(leg, q1[4 * _IDX[leg] : 4 * _IDX[leg] + 4])[0],
+                  np.asarray(tg[0], dtype=float))
+            for leg, tg in targets.items()
+        }
         if support is None:
             support = [leg for leg in LEGS if leg not in targets]
         return q1, support_margin(com[:2], self.support_points(ctx, support))
@@ -364,7 +394,23 @@ class WalkingGait(Controller):
         ctx.robot.hold(self.q_cmd)
         yield from self.wait(ctx, self.g.settle_time_s if settle_s is None else settle_s, belts)
         self.moving = True
+        self._record_tracking(ctx)
         return True
+
+    def _record_tracking(self, ctx) -> None:
+        """After a keyframe: how far each moved tip is from its target, in the body frame
+        (IK and servo tracking) and in the world (also the body's own sag)."""
+        pending, self._pending = self._pending, {}
+        if not pending:
+            return
+        pos, R = self.pose(ctx)
+        tips = ctx.robot.tip_positions()
+        cps = self.pod_contacts(ctx)
+        for leg, (p_b, p_w) in pending.items():
+            tip_w = tips[_IDX[leg]]
+            err_b = float(np.linalg.norm(R.T @ (tip_w - pos) - p_b))
+            err_w = float(np.linalg.norm(tip_w - p_w))
+            self.tracking.append((ctx.phase, leg, bool(cps[leg]), err_b, err_w))
 
     def _free_belts(self, ctx, belts, free) -> list[float]:
         """Belt speeds with the ``free`` legs' belts matching their pods' motion at the
@@ -413,6 +459,10 @@ class WalkingGait(Controller):
             if self.face_x is not None and ank[k, 0] < self.face_x + 0.5 * self.r:
                 return False
         return True
+
+    def on_step(self, ctx, leg: str) -> bool:
+        """Does the pod touch the step (a contact above the ground)?"""
+        return any(float(c[2]) > 0.5 * self.H for c in self.pod_contacts(ctx)[leg])
 
     def rear_front_x(self, ctx) -> float:
         """Foremost x of the rear pods (their ankle caps)."""
@@ -469,8 +519,14 @@ class WalkingGait(Controller):
                       math.asin(max(-1.0, min(1.0, (z_land - trail_min) / self.a4))))
         lam1 = max(lam0, lam)
         lam1 = min(lam1, math.asin(max(-1.0, min(1.0, (z_clear - trail_min) / self.a4))))
-        p1 = np.array([lead[0], lead[1], z_clear])
-        p2 = np.array([self.face_x + d, lead[1], z_land + g.lift_clearance_m])
+        # sideways, the swinging pod goes back to its home place (body frame): sways and
+        # drift may have moved it in or out
+        pos, R = self.pose(ctx)
+        home_tip, _ = self._leg_body(leg, ctx.robot.home_q[4 * k : 4 * k + 4])
+        y_home = float((pos + R @ np.array([0.0, home_tip[1], 0.0]))[1])
+        y_lead = y_home + (float(lead[1]) - float(tip[k, 1]))  # lead vs tip offset
+        p1 = np.array([lead[0], y_lead, z_clear])
+        p2 = np.array([self.face_x + d, y_lead, z_land + g.lift_clearance_m])
         p3 = p2 - np.array([0.0, 0.0, g.lift_clearance_m + g.press_m])
         keys = []
         for p, la in ((p1, lam1), (p2, lam), (p3, lam)):
@@ -480,7 +536,8 @@ class WalkingGait(Controller):
                 keys.append({leg: (self.tip_from_ankle(ctx, leg, p, -la), -la)})
         return keys
 
-    def best_lift_shift(self, ctx, leg: str, keys: list[dict], prefer, n: int = 9):
+    def best_lift_shift(self, ctx, leg: str, keys: list[dict], prefer, n: int = 9,
+                        lateral: bool = True):
         """The body shift (within ``sway_m``) before a leg's keyframes ``keys`` that keeps
         every keyframe reachable and brings their least predicted margin over the other
         three pods to ``sway_target_margin_m`` (or as close as it gets); among shifts
@@ -493,8 +550,9 @@ class WalkingGait(Controller):
         pos, R = self.pose(ctx)
         pv = np.asarray(prefer, dtype=float)
         best, best_score = None, -np.inf
-        for dx in np.linspace(-radius, radius, n):
-            for dy in np.linspace(-radius, radius, n):
+        dys = np.linspace(-radius, radius, n) if lateral else np.zeros(1)
+        for dx in np.linspace(-radius, radius, 2 * n - 1 if not lateral else n):
+            for dy in dys:
                 if math.hypot(dx, dy) > radius + 1e-12:
                     continue
                 shift = np.array([dx, dy, 0.0])
@@ -513,7 +571,8 @@ class WalkingGait(Controller):
                     best, best_score = (shift, m_min), score
         return best
 
-    def lift_leg(self, ctx, leg: str, overhang_m: float, prefer, sway_back: bool = True):
+    def lift_leg(self, ctx, leg: str, overhang_m: float, prefer, sway_back: bool = True,
+                 lateral: bool = True):
         """Set ``leg``'s pod onto the step (:meth:`step_on_keyframes`): sway the body
         (the best shift for the keyframes), move the leg through them, then
         (``sway_back``) shift the body back as far as the legs reach.  First every pod is
@@ -524,8 +583,8 @@ class WalkingGait(Controller):
         fracs = (1.0, 0.75, 0.5)
         options = [self.step_on_keyframes(ctx, leg, f * overhang_m) for f in fracs]
         found, j0 = None, 0
-        for j0, keys in enumerate(options):
-            found = self.best_lift_shift(ctx, leg, keys, prefer)
+        for j0 in range(len(options)):  # noqa: B007 - j0 is the option used below
+            found = self.best_lift_shift(ctx, leg, options[j0], prefer, lateral=lateral)
             if found is not None:
                 break
         if found is None:
@@ -557,9 +616,25 @@ class WalkingGait(Controller):
                     break
                 except IKError as exc:
                     err = exc
+            if planned is None or planned[1] < self.g.stability_margin_m:
+                # the body did not end where the sway planned (compliant legs): sway
+                # again for the rest of the keyframes
+                planned = None
+                again = self.best_lift_shift(ctx, leg, options[j][i:], prefer,
+                                             lateral=lateral)
+                if again is not None and again[1] >= self.g.stability_margin_m:
+                    stance = [x for x in LEGS if self.pod_contacts(ctx)[x]]
+                    ok = yield from self.keyframe(ctx, shift=again[0], support=stance)
+                    if not ok:
+                        return False
+                    self.sway_offset = self.sway_offset + again[0]
+                    try:
+                        planned = self.plan(ctx, options[j][i], support=support)
+                    except IKError as exc:
+                        err = exc
             if planned is None:
-                self.failure = "unreachable"
-                self.failure_detail = f"{ctx.phase}: {err}"
+                self.failure = "unreachable" if err is not None else "unstable"
+                self.failure_detail = f"{ctx.phase}: {err or 'no sway keeps the margin'}"
                 yield
                 return False
             ok = yield from self.execute(ctx, *planned)
@@ -595,18 +670,14 @@ class WalkingGait(Controller):
         return all(self.pod_contacts(ctx).values())
 
     def pods_home(self, ctx, legs):
-        """Bring ``legs``' pods back to their home place and pitch in the body frame while
-        they stand on the ground, rolling along with free belts (body kept).  Their
-        sideways place is kept, so the pods only roll along their length."""
+        """Bring ``legs`` back to their home joint angles while their pods stand on the
+        ground, rolling along with free belts (body kept); sideways the pods slide."""
         yield from self.touch_down(ctx)
         q1 = self.q_cmd.copy()
         try:
             for leg in legs:
                 k = _IDX[leg]
-                home_tip, home_pitch = self._leg_body(leg, ctx.robot.home_q[4 * k : 4 * k + 4])
-                tip_now, _ = self._leg_body(leg, self.q_cmd[4 * k : 4 * k + 4])
-                target = np.array([home_tip[0], tip_now[1], home_tip[2]])
-                q1[4 * k : 4 * k + 4] = self._ik(leg, target, home_pitch, q1[4 * k : 4 * k + 4])
+                q1[4 * k : 4 * k + 4] = ctx.robot.home_q[4 * k : 4 * k + 4]
         except IKError as exc:
             self.failure = "unreachable"
             self.failure_detail = f"{ctx.phase}: {exc}"
@@ -619,11 +690,30 @@ class WalkingGait(Controller):
         ok = yield from self.execute(ctx, q1, margin, free=tuple(legs))
         return ok
 
+    def centre_body(self, ctx):
+        """Shift the body sideways (pods kept) so that the tips' mean sideways offset from
+        their home places is zero."""
+        off = []
+        for leg in LEGS:
+            k = _IDX[leg]
+            home_tip, _ = self._leg_body(leg, ctx.robot.home_q[4 * k : 4 * k + 4])
+            tip_now, _ = self._leg_body(leg, self.q_cmd[4 * k : 4 * k + 4])
+            off.append(tip_now[1] - home_tip[1])
+        _, R = self.pose(ctx)
+        dy = float(np.mean(off))
+        if abs(dy) < 1e-3:
+            return True
+        shift = R @ np.array([0.0, dy, 0.0])
+        shift[2] = 0.0
+        stance = [x for x in LEGS if self.pod_contacts(ctx)[x]]
+        ok = yield from self.keyframe(ctx, shift=shift, support=stance)
+        return ok
+
     def lift_rear_leg(self, ctx, leg: str):
         """Put a rear pod's front end ``rear_on_step_m`` onto the step top (see
         :meth:`step_on_keyframes`), swaying the body forward over the other pods."""
         ok = yield from self.lift_leg(ctx, leg, self.g.rear_on_step_m, prefer=(1.0, 0.0),
-                                      sway_back=False)
+                                      sway_back=False, lateral=False)
         return ok
 
     def lift_front_leg(self, ctx, leg: str):
@@ -766,10 +856,20 @@ class WholeBody(WalkingGait):
         if not ok:
             return
         yield from self.wait(ctx, g.settle_time_s)
-        # front legs back to home on the top (their pods rolling along)
-        ok = yield from self.pods_home(ctx, FRONT)
+        # all legs back to their home places (pods rolling along): the sways of phase 1
+        # moved them; then back up until the rear pods are clear of the face again
+        ok = yield from self.pods_home(ctx, LEGS)
         if not ok:
             return
+        self.moving = False
+
+        def clear(c):
+            return self.rear_front_x(c) <= self.face_x - g.backup_clearance_m
+
+        ok = yield from self.roll_until(ctx, -g.backup_speed_m_s, clear, g.phase_timeout_s)
+        if not ok:
+            return
+        yield from self.wait(ctx, g.settle_time_s)
         for leg in ("rl", "rr"):
             ctx.phase = f"lift_{leg}"
             ok = yield from self.lift_rear_leg(ctx, leg)
