@@ -300,6 +300,7 @@ def sweep(
 def _register() -> None:
     from . import cli_study  # noqa: F401 - registers build-table, lookup, run-transition
 
+
 _register()
 
 

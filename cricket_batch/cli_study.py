@@ -17,14 +17,14 @@ from .config import height_label, parse_height, parse_heights
 @app.command("build-table")
 def build_table_cmd(
     sweep: Annotated[list[Path], typer.Option("--sweep", help="sweep folder (repeatable)")],
-    out: Annotated[Path, typer.Option(help="table file (.parquet; a .csv is written beside)")] = Path(
-        "results/table.parquet"
-    ),
+    out: Annotated[
+        Path, typer.Option(help="table file (.parquet; a .csv is written beside)")
+    ] = Path("results/table.parquet"),
     config: ConfigOpt = None,
 ) -> None:
     """Build the height-indexed threshold lookup table from sweep results.
 
-    Example: cricket build-table --sweep results/paper --sweep results/dense --out results/table.parquet
+    Example: cricket build-table --sweep results/paper --out results/table.parquet
     """
     from .table import TableError, build_table, load_sweep_rows, write_table
 
@@ -63,8 +63,10 @@ def lookup(
         vals = {k: th.value(k, h_m) for k in ("T_wb", "T_rb")}
     except (ValueError, TableError, OutOfRange) as exc:
         fail(str(exc))
-    typer.echo(f"{height_label(h_m, cfg.h_m)} ({h_m:.4f} m): T_wb = {vals['T_wb']:.2f} J, "
-               f"T_rb = {vals['T_rb']:.2f} J")
+    typer.echo(
+        f"{height_label(h_m, cfg.h_m)} ({h_m:.4f} m): T_wb = {vals['T_wb']:.2f} J, "
+        f"T_rb = {vals['T_rb']:.2f} J"
+    )
 
 
 def _table_or_fail(table: Path, cfg, heights_m):
@@ -96,7 +98,7 @@ def run_transition_cmd(
 ) -> None:
     """Autonomous rolling-to-walking trials against the table, beside rolling-only baselines.
 
-    Example: cricket run-transition --table results/table.parquet --heights 1h,2h,3h --out results/transition
+    Example: cricket run-transition --table results/table.parquet --heights 1h,2h,3h
     """
     from .sweep import SweepInputError
     from .transition import run_transitions
@@ -113,17 +115,34 @@ def run_transition_cmd(
     _table_or_fail(table, cfg, hs)
     _check_out_dir(out)
     try:
-        res, merged = run_transitions(cfg, table, hs, seeds, out, baseline=baseline,
-                                      executor=executor, jobs=jobs, fresh=fresh)
+        res, merged = run_transitions(
+            cfg, table, hs, seeds, out, baseline=baseline, executor=executor, jobs=jobs, fresh=fresh
+        )
     except SweepInputError as exc:
         fail(str(exc))
-    cols = ["step_height_h", "seed", "perceived_height_m", "switched", "switch_gait",
-            "switch_time_s", "success", "energy_total_j", "duration_s"]
+    cols = [
+        "step_height_h",
+        "seed",
+        "perceived_height_m",
+        "switched",
+        "switch_gait",
+        "switch_time_s",
+        "success",
+        "energy_total_j",
+        "duration_s",
+    ]
     if baseline:
-        cols += ["baseline_success", "baseline_energy_j", "baseline_duration_s",
-                 "energy_saving_frac"]
-    typer.echo(merged[[c for c in cols if c in merged]].to_string(index=False,
-               float_format=lambda v: f"{v:.3g}"))
+        cols += [
+            "baseline_success",
+            "baseline_energy_j",
+            "baseline_duration_s",
+            "energy_saving_frac",
+        ]
+    typer.echo(
+        merged[[c for c in cols if c in merged]].to_string(
+            index=False, float_format=lambda v: f"{v:.3g}"
+        )
+    )
     typer.echo(f"-> {out}/trials.parquet")
     sys.exit(res.exit_status)
 
@@ -185,10 +204,21 @@ def reproduce(
         heights = [float(h) for h in grid.heights_m]
         tres, merged = run_transitions(cfg, tpath, heights, 1, out / "transition", jobs=jobs)
         typer.echo(f"transitions: {_counts(tres)} -> {out / 'transition'}")
-        cols = ["step_label", "switched", "switch_gait", "success", "energy_total_j",
-                "baseline_energy_j", "duration_s", "baseline_duration_s"]
-        typer.echo(merged[[c for c in cols if c in merged]].to_string(
-            index=False, float_format=lambda v: f"{v:.1f}"))
+        cols = [
+            "step_label",
+            "switched",
+            "switch_gait",
+            "success",
+            "energy_total_j",
+            "baseline_energy_j",
+            "duration_s",
+            "baseline_duration_s",
+        ]
+        typer.echo(
+            merged[[c for c in cols if c in merged]].to_string(
+                index=False, float_format=lambda v: f"{v:.1f}"
+            )
+        )
     else:
         typer.echo("walking gaits unavailable: no transition trials", err=True)
     write_results(out, report, cfg)
@@ -198,13 +228,17 @@ def reproduce(
 
 def _counts(res) -> str:
     c = res.manifest["counts"]
-    return (f"{c['total']} trials ({res.ran} run, {res.resumed} resumed), {c['successes']} "
-            f"succeeded, {c['failures']} failed, {c['errors']} errors, {c['crashed']} crashed")
+    return (
+        f"{c['total']} trials ({res.ran} run, {res.resumed} resumed), {c['successes']} "
+        f"succeeded, {c['failures']} failed, {c['errors']} errors, {c['crashed']} crashed"
+    )
 
 
 @app.command()
 def figures(
-    results: Annotated[Path, typer.Option(help="folder `cricket reproduce` wrote")] = Path("results"),
+    results: Annotated[Path, typer.Option(help="folder `cricket reproduce` wrote")] = Path(
+        "results"
+    ),
     out: Annotated[Path, typer.Option(help="folder for the PNG and PDF figures")] = Path(
         "results/figures"
     ),
@@ -224,5 +258,7 @@ def figures(
     for name, paths in made.items():
         pngs = [p for p in paths if p.suffix == ".png"]
         n += len(pngs)
-        typer.echo(f"{name}: " + (", ".join(p.name for p in pngs) if pngs else "skipped (no input)"))
+        typer.echo(
+            f"{name}: " + (", ".join(p.name for p in pngs) if pngs else "skipped (no input)")
+        )
     typer.echo(f"{n} figures -> {out}")

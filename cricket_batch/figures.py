@@ -111,11 +111,18 @@ def fig_table(table_path: Path, out: Path) -> list[Path]:
         ax.fill_between(ok.step_height_h, ok[col] - ok[sd], ok[col] + ok[sd], color=c, alpha=0.2)
         bad = g[g.success_rate < 1]
         if len(bad):
-            y = np.interp(bad.step_height_h, ok.step_height_h, ok[col]) if len(ok) else 0 * bad.step_height_h
+            y = (
+                np.interp(bad.step_height_h, ok.step_height_h, ok[col])
+                if len(ok)
+                else 0 * bad.step_height_h
+            )
             ax.scatter(bad.step_height_h, y, marker="x", color=c, s=25, zorder=5)
     ax.set_xlabel("step height (multiples of track height h)")
     ax.set_ylabel("energy (J)")
-    ax.set_title("Threshold table: energy per gait and step height\n(band: +-1 s.d. over seeds; x: some seeds failed)")
+    ax.set_title(
+        "Threshold table: energy per gait and step height\n"
+        "(band: +-1 s.d. over seeds; x: some seeds failed)"
+    )
     ax.legend(frameon=False)
     return _save(fig, out, "table_energy_vs_height")
 
@@ -126,8 +133,11 @@ def fig_breakdown(sweep: Path, out: Path) -> list[Path]:
     if t is None or t.empty:
         return []
     ok = t[t.success.astype(bool)]
-    need = [f"energy_{leg}_{j}_j" for leg in ("fl", "fr", "rl", "rr")
-            for j in ("j1", "j2", "j3", "j4", "track")]
+    need = [
+        f"energy_{leg}_{j}_j"
+        for leg in ("fl", "fr", "rl", "rr")
+        for j in ("j1", "j2", "j3", "j4", "track")
+    ]
     if ok.empty or not set(need) <= set(ok.columns):
         return []
     parts = {}
@@ -141,12 +151,16 @@ def fig_breakdown(sweep: Path, out: Path) -> list[Path]:
     df["gait"], df["h"] = ok.gait.values, ok.step_height_h.values
     df["mech"], df["heat"] = ok.energy_mech_j.values, ok.energy_heat_j.values
     m = df.groupby(["gait", "h"]).mean().reset_index()
-    labels = [f"{GAIT_LABEL.get(g, g).split()[0]}\n{h:g}h" for g, h in zip(m.gait, m.h, strict=True)]
+    labels = [
+        f"{GAIT_LABEL.get(g, g).split()[0]}\n{h:g}h" for g, h in zip(m.gait, m.h, strict=True)
+    ]
     x = np.arange(len(m))
     fig, axs = plt.subplots(2, 1, figsize=(COL_W_IN * 1.4, 4.2), sharex=True)
     bottom = np.zeros(len(m))
     colors = ["#d62728", "#ff9896", "#1f77b4", "#aec7e8"]
-    for k, c in zip(("front joints", "front tracks", "rear joints", "rear tracks"), colors, strict=True):
+    for k, c in zip(
+        ("front joints", "front tracks", "rear joints", "rear tracks"), colors, strict=True
+    ):
         axs[0].bar(x, m[k], bottom=bottom, color=c, label=k, width=0.7)
         bottom += m[k].to_numpy()
     axs[0].set_ylabel("energy (J)")
@@ -182,18 +196,28 @@ def fig_transition(trans: Path, out: Path) -> list[Path]:
             ax.axhline(trb, color="#2ca02c", ls="--", lw=0.8, label="$T_{rb}$")
         base = t[(t.step_height_m == r.step_height_m)]
         if "baseline_energy_j" in r and np.isfinite(r.get("baseline_energy_j", np.nan)):
-            ax.axhline(r.baseline_energy_j, color="#1f77b4", ls=":", lw=1.0,
-                       label=f"rolling only: {r.baseline_energy_j:.0f} J")
+            ax.axhline(
+                r.baseline_energy_j,
+                color="#1f77b4",
+                ls=":",
+                lw=1.0,
+                label=f"rolling only: {r.baseline_energy_j:.0f} J",
+            )
         if r.get("switched", False):
             ax.axvline(r.switch_time_s, color="k", lw=0.8)
-            ax.annotate(f"switch to {r.switch_gait}", (r.switch_time_s, ax.get_ylim()[1] * 0.9),
-                        fontsize=7, ha="left")
+            ax.annotate(
+                f"switch to {r.switch_gait}",
+                (r.switch_time_s, ax.get_ylim()[1] * 0.9),
+                fontsize=7,
+                ha="left",
+            )
         del base
         ax.set_xlabel("time (s)")
         ax.set_ylabel("energy since negotiation start (J)")
         status = "success" if r.success else f"failed ({r.failure_reason})"
-        ax.set_title(f"Transition at {_label(r)}: {status}, {r.energy_total_j:.0f} J, "
-                     f"{r.duration_s:.1f} s")
+        ax.set_title(
+            f"Transition at {_label(r)}: {status}, {r.energy_total_j:.0f} J, {r.duration_s:.1f} s"
+        )
         ax.legend(frameon=False, loc="upper left")
         paths += _save(fig, out, f"transition_{_label(r)}")
     return paths
@@ -204,13 +228,22 @@ def make_figures(results: Path, out: Path, filmstrips: bool = True) -> dict[str,
     paper = results / "paper"
     made = {
         "fig09_whole_body": fig_gait_energy(
-            paper, "whole_body", out, "fig09_whole_body_energy",
-            "Whole-body climbing gait: cumulative energy"),
+            paper,
+            "whole_body",
+            out,
+            "fig09_whole_body_energy",
+            "Whole-body climbing gait: cumulative energy",
+        ),
         "fig10_rear_body": fig_gait_energy(
-            paper, "rear_body", out, "fig10_rear_body_energy",
-            "Rear-body climbing gait: cumulative energy"),
+            paper,
+            "rear_body",
+            out,
+            "fig10_rear_body_energy",
+            "Rear-body climbing gait: cumulative energy",
+        ),
         "rolling": fig_gait_energy(
-            paper, "rolling", out, "rolling_energy", "Rolling only: cumulative energy"),
+            paper, "rolling", out, "rolling_energy", "Rolling only: cumulative energy"
+        ),
         "table": fig_table(results / "table.parquet", out),
         "breakdown": fig_breakdown(paper, out),
         "transition": fig_transition(results / "transition", out),

@@ -13,8 +13,15 @@ from .config import Config, height_label, load_config  # noqa: E402
 from .trial import run_trial  # noqa: E402
 
 
-def render_frames(cfg: Config, gait: str, height_m: float, n_frames: int = 8, seed: int = 0,
-                  width: int = 360, height: int = 220):
+def render_frames(
+    cfg: Config,
+    gait: str,
+    height_m: float,
+    n_frames: int = 8,
+    seed: int = 0,
+    width: int = 360,
+    height: int = 220,
+):
     """Run the trial once, keeping frames every ``frame_dt``; returns (row, [(t, rgb)])."""
     frames: list[tuple[float, object]] = []
     every = [None]
@@ -25,8 +32,9 @@ def render_frames(cfg: Config, gait: str, height_m: float, n_frames: int = 8, se
         if ctx.t_s + 1e-9 >= every[0]:
             pos, _ = ctx.sim.body_pose()
             cx = float(pos[0])
-            img = ctx.sim.render_rgb(eye=(cx, -3.4, 0.32), target=(cx, 0.0, 0.16),
-                                     width=width, height=height, fov_deg=22)
+            img = ctx.sim.render_rgb(
+                eye=(cx, -3.4, 0.32), target=(cx, 0.0, 0.16), width=width, height=height, fov_deg=22
+            )
             frames.append((ctx.t_s, img))
             every[0] += 0.25
 
@@ -48,8 +56,11 @@ def filmstrip(cfg: Config, gait: str, height_m: float, out: Path, n_frames: int 
         ax.imshow(img)
         ax.set_title(f"t = {t:.1f} s", fontsize=7)
     status = "success" if row["success"] else f"failed ({row['failure_reason']})"
-    fig.suptitle(f"{gait.replace('_', '-')} at {height_label(height_m, cfg.h_m)}: {status}, "
-                 f"{row['energy_total_j']:.0f} J, {row['duration_s']:.1f} s", fontsize=8)
+    fig.suptitle(
+        f"{gait.replace('_', '-')} at {height_label(height_m, cfg.h_m)}: {status}, "
+        f"{row['energy_total_j']:.0f} J, {row['duration_s']:.1f} s",
+        fontsize=8,
+    )
     fig.tight_layout()
     out.mkdir(parents=True, exist_ok=True)
     name = f"filmstrip_{gait}_{height_label(height_m, cfg.h_m)}"

@@ -133,9 +133,7 @@ class IKError(ValueError):
     """The requested track-tip position is out of the leg's reach."""
 
 
-def ik_tip(
-    robot: RobotConfig, p: Sequence[float], phi: float, elbow: float = 1.0
-) -> np.ndarray:
+def ik_tip(robot: RobotConfig, p: Sequence[float], phi: float, elbow: float = 1.0) -> np.ndarray:
     """Joint angles putting the track tip at ``p`` (frame 1) with the outer segment at
     angle ``phi = theta2 + theta3 + theta4`` in the leg plane.
 

@@ -47,8 +47,11 @@ def results_markdown(results: Path, cfg: Config) -> str:
     dense = _read(results / "dense" / "trials.parquet")
     trans = _read(results / "transition" / "trials.parquet")
     tab = _read(results / "table.parquet")
-    allrows = pd.concat([d for d in (paper, dense) if d is not None], ignore_index=True) if (
-        paper is not None or dense is not None) else None
+    allrows = (
+        pd.concat([d for d in (paper, dense) if d is not None], ignore_index=True)
+        if (paper is not None or dense is not None)
+        else None
+    )
     out = [
         "# Results: the paper beside this tool",
         "",
@@ -61,29 +64,38 @@ def results_markdown(results: Path, cfg: Config) -> str:
         "|---|---|---|",
     ]
     if allrows is not None:
-        out.append(f"| highest step rolling climbs | 3h (traction-limited) | "
-                   f"{_highest(allrows, 'rolling', h)} |")
+        out.append(
+            f"| highest step rolling climbs | 3h (traction-limited) | "
+            f"{_highest(allrows, 'rolling', h)} |"
+        )
         for g in ("whole_body", "rear_body"):
-            out.append(f"| highest step the {g.replace('_', '-')} gait climbs | at least 3h | "
-                       f"{_highest(allrows, g, h)} |")
+            out.append(
+                f"| highest step the {g.replace('_', '-')} gait climbs | at least 3h | "
+                f"{_highest(allrows, g, h)} |"
+            )
     if tab is not None:
         wb = tab[(tab.gait == "whole_body") & tab.usable].set_index("step_height_h")
         if {1.0, 3.0} <= set(wb.index):
             var = wb.loc[3.0, "energy_mean_j"] / wb.loc[1.0, "energy_mean_j"] - 1
-            out.append("| whole-body energy, h to 3h | \"minimal discrepancies\" (AIM 2016: about "
-                       f"+6 %) | {var:+.0%} ({wb.loc[1.0, 'energy_mean_j']:.0f} J to "
-                       f"{wb.loc[3.0, 'energy_mean_j']:.0f} J) |")
+            out.append(
+                '| whole-body energy, h to 3h | "minimal discrepancies" (AIM 2016: about '
+                f"+6 %) | {var:+.0%} ({wb.loc[1.0, 'energy_mean_j']:.0f} J to "
+                f"{wb.loc[3.0, 'energy_mean_j']:.0f} J) |"
+            )
     out += ["", "## Thresholds (the lookup table at the paper's heights)", ""]
     if tab is not None:
         out += ["| height | T_wb (J) | T_rb (J) | rolling (J) |", "|---|---|---|---|"]
         for k in (1.0, 2.0, 3.0):
+
             def val(g, col, k=k):
                 r = tab[(tab.gait == g) & (tab.step_height_h.round(6) == k) & tab.usable]
                 return float(r[col].iloc[0]) if len(r) else math.nan
 
-            out.append(f"| {k:g}h | {_fmt(val('whole_body', 'energy_mean_j'))} | "
-                       f"{_fmt(val('rear_body', 'energy_gait_mean_j'))} | "
-                       f"{_fmt(val('rolling', 'energy_mean_j'))} |")
+            out.append(
+                f"| {k:g}h | {_fmt(val('whole_body', 'energy_mean_j'))} | "
+                f"{_fmt(val('rear_body', 'energy_gait_mean_j'))} | "
+                f"{_fmt(val('rolling', 'energy_mean_j'))} |"
+            )
     else:
         out.append("(no table: the walking gaits did not run)")
     out += ["", "## Autonomous transition (seed 0)", ""]
@@ -96,8 +108,11 @@ def results_markdown(results: Path, cfg: Config) -> str:
         for _, r in trans[trans.seed == 0].sort_values("step_height_m").iterrows():
             k = round(r.step_height_h)
             pm, pe, pt = PAPER_TRANSITION.get(k, ("-", "-", "-"))
-            mode = (f"switch to {r.switch_gait} at {r.switch_time_s:.1f} s"
-                    if r.switched else "rolling only (no switch)")
+            mode = (
+                f"switch to {r.switch_gait} at {r.switch_time_s:.1f} s"
+                if r.switched
+                else "rolling only (no switch)"
+            )
             if not r.success:
                 mode += f"; failed ({r.failure_reason})"
             out.append(
@@ -128,8 +143,10 @@ def _differences(trans, tab) -> list[str]:
         k = round(r.step_height_h)
         lab = f"{k}h"
         if k == 1 and r.switched:
-            notes.append(f"- At {lab} the robot switched ({r.switch_reason}); the paper stays "
-                         "rolling: rolling's rear energy passed the rear-body gait's here.")
+            notes.append(
+                f"- At {lab} the robot switched ({r.switch_reason}); the paper stays "
+                "rolling: rolling's rear energy passed the rear-body gait's here."
+            )
         if k in (2, 3):
             if not r.switched:
                 notes.append(
@@ -137,10 +154,13 @@ def _differences(trans, tab) -> list[str]:
                     f"{r.energy_total_j:.0f} J in all, below the walking thresholds "
                     f"(T_rb = {_fmt(r.get('T_rb_j'))} J). In this model rolling is cheaper than "
                     "walking at this height, so the criterion rightly keeps rolling; the paper's "
-                    "robot struggled with its rear tracks at the step edge for longer.")
+                    "robot struggled with its rear tracks at the step edge for longer."
+                )
             elif r.success and r.get("energy_saving_frac", math.nan) <= 0:
-                notes.append(f"- At {lab} the switch cost more energy than rolling alone "
-                             f"({r.energy_total_j:.0f} J vs {r.baseline_energy_j:.0f} J).")
+                notes.append(
+                    f"- At {lab} the switch cost more energy than rolling alone "
+                    f"({r.energy_total_j:.0f} J vs {r.baseline_energy_j:.0f} J)."
+                )
     return notes or ["- None found in these numbers."]
 
 

@@ -7,9 +7,8 @@ named accessors.  Nothing else in the package imports pybullet.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
-
 import sys
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -207,8 +206,15 @@ class Sim:
         )
 
     # ----------------------------------------------------------------- commands
-    def position_control(self, indices, targets_rad, forces_nm, kp: float, kd: float,
-                         max_velocity_rad_s: float | None = None) -> None:
+    def position_control(
+        self,
+        indices,
+        targets_rad,
+        forces_nm,
+        kp: float,
+        kd: float,
+        max_velocity_rad_s: float | None = None,
+    ) -> None:
         n = len(indices)
         p.setJointMotorControlArray(
             self.robot,
@@ -223,8 +229,9 @@ class Sim:
         )
         if max_velocity_rad_s is not None:
             for j in indices:
-                p.changeDynamics(self.robot, j, maxJointVelocity=max_velocity_rad_s,
-                                 physicsClientId=self.client)
+                p.changeDynamics(
+                    self.robot, j, maxJointVelocity=max_velocity_rad_s, physicsClientId=self.client
+                )
 
     def velocity_control(self, indices, velocities_rad_s, forces_nm) -> None:
         p.setJointMotorControlArray(
@@ -319,8 +326,9 @@ class Sim:
 
     def render_rgb(self, eye, target, up=(0, 0, 1), width=480, height=320, fov_deg=40.0):
         view = p.computeViewMatrix(eye, target, up, physicsClientId=self.client)
-        proj = p.computeProjectionMatrixFOV(fov_deg, width / height, 0.05, 20.0,
-                                            physicsClientId=self.client)
+        proj = p.computeProjectionMatrixFOV(
+            fov_deg, width / height, 0.05, 20.0, physicsClientId=self.client
+        )
         _, _, rgba, _, _ = p.getCameraImage(
             width, height, view, proj, renderer=p.ER_TINY_RENDERER, physicsClientId=self.client
         )

@@ -35,7 +35,10 @@ TABLE_COLUMNS = [
     "duration_mean_s",
     "usable",
 ]
-THRESHOLD_GAIT = {"T_wb": ("whole_body", "energy_mean_j"), "T_rb": ("rear_body", "energy_gait_mean_j")}
+THRESHOLD_GAIT = {
+    "T_wb": ("whole_body", "energy_mean_j"),
+    "T_rb": ("rear_body", "energy_gait_mean_j"),
+}
 
 
 class TableError(ValueError):

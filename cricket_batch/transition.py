@@ -76,7 +76,9 @@ class StepSensor:
     def __init__(self, cfg: Config, n_rays: int = 64):
         self.range_m = cfg.transition.sensor_range_m
         # just ahead of the body's front face, at its top edge
-        self.mount = np.array([cfg.robot.body_length_m / 2 + 0.01, 0.0, cfg.robot.body_height_m / 2])
+        self.mount = np.array(
+            [cfg.robot.body_length_m / 2 + 0.01, 0.0, cfg.robot.body_height_m / 2]
+        )
         # rays hit the ground plane between 0.05 m and range ahead of the sensor
         self.n = n_rays
         self.tip_links: list[int] | None = None
@@ -84,7 +86,9 @@ class StepSensor:
 
     def sense(self, sim) -> tuple[float, float] | None:
         if self.tip_links is None:
-            self.tip_links = [sim.link_index(f"{leg}_track_tip") for leg in ("fl", "fr", "rl", "rr")]
+            self.tip_links = [
+                sim.link_index(f"{leg}_track_tip") for leg in ("fl", "fr", "rl", "rr")
+            ]
         pos, orn = sim.body_pose()
         R = sim.rotation(orn)
         origin = pos + R @ self.mount
@@ -250,8 +254,20 @@ def merge_baseline(rows):
     return tr
 
 
-def run_transitions(cfg: Config, table_path, heights_m, seeds: int, out, *, baseline=True,
-                    executor="local", jobs=None, ray_address=None, fresh=False, progress=None):
+def run_transitions(
+    cfg: Config,
+    table_path,
+    heights_m,
+    seeds: int,
+    out,
+    *,
+    baseline=True,
+    executor="local",
+    jobs=None,
+    ray_address=None,
+    fresh=False,
+    progress=None,
+):
     """Transition trials (and rolling baselines) at every height and seed, in parallel and
     resumable like a sweep; writes ``out/trials.parquet`` with the baseline columns."""
     from pathlib import Path
@@ -260,12 +276,24 @@ def run_transitions(cfg: Config, table_path, heights_m, seeds: int, out, *, base
     from .sweep import Grid, read_table, run_sweep, table_meta
 
     tcfg = cfg.model_copy(
-        update={"transition": cfg.transition.model_copy(update={"table": str(Path(table_path).resolve())})}
+        update={
+            "transition": cfg.transition.model_copy(
+                update={"table": str(Path(table_path).resolve())}
+            )
+        }
     )
     gaits = ("transition", "rolling") if baseline else ("transition",)
     grid = Grid(tuple(heights_m), gaits, seeds)
-    res = run_sweep(tcfg, grid, out, executor=executor, jobs=jobs, ray_address=ray_address,
-                    fresh=fresh, progress=progress)
+    res = run_sweep(
+        tcfg,
+        grid,
+        out,
+        executor=executor,
+        jobs=jobs,
+        ray_address=ray_address,
+        fresh=fresh,
+        progress=progress,
+    )
     rows = read_table(Path(out))
     merged = merge_baseline(rows)
     write_parquet(Path(out) / "trials.parquet", merged, table_meta(tcfg.hash()))

@@ -133,14 +133,16 @@ def run_trial(
     cfg_hash = cfg.hash()
     sim, robot, world, pert = setup(cfg, step_height_m, seed, gui)
     try:
-        return _run(cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert,
-                    controller, observer)
+        return _run(
+            cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, controller, observer
+        )
     finally:
         sim.close()
 
 
-def _run(cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, controller,
-         observer=None):
+def _run(
+    cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, controller, observer=None
+):
     names = actuator_names()
     mot = cfg.motors
     kt = [mot.leg.kt_joint_nm_per_a] * 16 + [mot.track.kt_joint_nm_per_a] * 4
@@ -217,7 +219,8 @@ def _run(cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, cont
         min_margin = min(min_margin, ctx.extra.get("stability_margin_m", math.inf))
         v, w = sim.body_velocity()
         if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(v))) or (
-            np.linalg.norm(v) > tr.diverge_speed_m_s or np.linalg.norm(w) > 10 * tr.diverge_speed_m_s
+            np.linalg.norm(v) > tr.diverge_speed_m_s
+            or np.linalg.norm(w) > 10 * tr.diverge_speed_m_s
         ):
             failure = "diverged"
             break

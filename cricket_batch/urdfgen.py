@@ -78,7 +78,8 @@ def _inertial(
 def _shape(kind: str, geom: str, xyz, color: str | None = None) -> str:
     name = next((k for k, v in _COLORS.items() if v == color), "c")
     mat = f'<material name="{name}"><color rgba="{color}"/></material>' if color else ""
-    return f'    <{kind}><origin xyz="{_f(*xyz)}" rpy="0 0 0"/><geometry>{geom}</geometry>{mat}</{kind}>\n'
+    origin = f'<origin xyz="{_f(*xyz)}" rpy="0 0 0"/>'
+    return f"    <{kind}>{origin}<geometry>{geom}</geometry>{mat}</{kind}>\n"
 
 
 def _box(x, y, z) -> str:
@@ -137,7 +138,9 @@ def build_urdf(cfg: Config, track_model: str = "traction", n_rollers: int = 6) -
                         jr,
                     )
                     + _shape("visual", beam, (a / 2, 0, b), _COLORS["leg"])
-                    + _shape("visual", _box(0.03, 0.03, abs(b) + 1e-3), (0, 0, b / 2), _COLORS["leg"])
+                    + _shape(
+                        "visual", _box(0.03, 0.03, abs(b) + 1e-3), (0, 0, b / 2), _COLORS["leg"]
+                    )
                     + _shape("collision", beam, (a / 2, 0, b)),
                 )
             )

@@ -22,8 +22,9 @@ class World:
         return {self.ground: self.friction, self.step: self.friction}
 
 
-def build_world(sim: Sim, cfg: Config, step_height_m: float, step_x_m: float,
-                friction: float) -> World:
+def build_world(
+    sim: Sim, cfg: Config, step_height_m: float, step_x_m: float, friction: float
+) -> World:
     w = cfg.world
     ground = sim.add_ground(friction)
     half = (w.step_depth_m / 2, w.step_width_m / 2, step_height_m / 2)

@@ -38,8 +38,14 @@ def test_energy_parts_sum_to_total(results, k):
     assert r["energy_mech_j"] + r["energy_heat_j"] == pytest.approx(tot, rel=1e-12)
     assert r["energy_front_j"] + r["energy_rear_j"] == pytest.approx(tot, rel=1e-12)
     assert r["energy_joints_j"] + r["energy_tracks_j"] == pytest.approx(tot, rel=1e-12)
-    per = sum(v for c, v in r.items() if c.startswith("energy_") and c.endswith("_j")
-              and (c[7:9] in ("fl", "fr", "rl", "rr")) and c.count("_") == 3)
+    per = sum(
+        v
+        for c, v in r.items()
+        if c.startswith("energy_")
+        and c.endswith("_j")
+        and (c[7:9] in ("fl", "fr", "rl", "rr"))
+        and c.count("_") == 3
+    )
     assert per == pytest.approx(tot, rel=1e-12)
 
 

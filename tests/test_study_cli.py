@@ -24,13 +24,28 @@ def _fake_sweep(folder: Path, chash: str) -> None:
     recs = []
     for gait, base in (("whole_body", 300.0), ("rear_body", 120.0), ("rolling", 60.0)):
         for k in (1, 2, 3):
-            recs.append(dict(trial_id=f"{gait}{k}", gait=gait, step_height_m=0.06 * k,
-                             step_height_h=float(k), step_label=f"{k}h", seed=0,
-                             success=True, failure_reason=None, duration_s=10.0 + k,
-                             energy_total_j=base + 5 * k, energy_gait_j=base / 2 + 5 * k,
-                             energy_mech_j=base / 2, energy_heat_j=base / 2 + 5 * k,
-                             **{f"energy_{leg}_{j}_j": base / 20 for leg in ("fl", "fr", "rl", "rr")
-                                for j in ("j1", "j2", "j3", "j4", "track")}))
+            recs.append(
+                dict(
+                    trial_id=f"{gait}{k}",
+                    gait=gait,
+                    step_height_m=0.06 * k,
+                    step_height_h=float(k),
+                    step_label=f"{k}h",
+                    seed=0,
+                    success=True,
+                    failure_reason=None,
+                    duration_s=10.0 + k,
+                    energy_total_j=base + 5 * k,
+                    energy_gait_j=base / 2 + 5 * k,
+                    energy_mech_j=base / 2,
+                    energy_heat_j=base / 2 + 5 * k,
+                    **{
+                        f"energy_{leg}_{j}_j": base / 20
+                        for leg in ("fl", "fr", "rl", "rr")
+                        for j in ("j1", "j2", "j3", "j4", "track")
+                    },
+                )
+            )
     write_parquet(folder / "trials.parquet", pd.DataFrame(recs), {"config_hash": chash})
 
 
@@ -63,8 +78,11 @@ def test_build_table_refuses_other_config(tmp_path):
 @pytest.mark.parametrize("case", ["missing", "not_a_table", "outside"])
 def test_run_transition_bad_input(table, tmp_path, case):
     out = tmp_path / "out"
-    tab = {"missing": tmp_path / "nope.parquet", "not_a_table": ROOT / "README.md",
-           "outside": table}[case]
+    tab = {
+        "missing": tmp_path / "nope.parquet",
+        "not_a_table": ROOT / "README.md",
+        "outside": table,
+    }[case]
     heights = "5h" if case == "outside" else "1h"
     r = run("run-transition", "--table", str(tab), "--heights", heights, "--out", str(out))
     assert r.returncode == 2, r.stderr

@@ -67,9 +67,16 @@ def _rows():
         for k, h in enumerate((0.06, 0.12, 0.18)):
             for seed in range(2):
                 recs.append(
-                    dict(trial_id=f"{gait}{k}{seed}", gait=gait, step_height_m=h, seed=seed,
-                         success=not (gait == "rolling" and h > 0.15), duration_s=10.0,
-                         energy_total_j=base + 10 * k + seed, energy_gait_j=base / 2 + 5 * k)
+                    dict(
+                        trial_id=f"{gait}{k}{seed}",
+                        gait=gait,
+                        step_height_m=h,
+                        seed=seed,
+                        success=not (gait == "rolling" and h > 0.15),
+                        duration_s=10.0,
+                        energy_total_j=base + 10 * k + seed,
+                        energy_gait_j=base / 2 + 5 * k,
+                    )
                 )
     return pd.DataFrame(recs)
 
@@ -121,10 +128,22 @@ def test_check_table_refuses_unsorted_duplicate_nan():
 def test_merge_baseline_energy_saving():
     rows = pd.DataFrame(
         [
-            dict(gait="transition", step_height_m=0.12, seed=0, success=True,
-                 energy_total_j=80.0, duration_s=20.0),
-            dict(gait="rolling", step_height_m=0.12, seed=0, success=True,
-                 energy_total_j=100.0, duration_s=10.0),
+            dict(
+                gait="transition",
+                step_height_m=0.12,
+                seed=0,
+                success=True,
+                energy_total_j=80.0,
+                duration_s=20.0,
+            ),
+            dict(
+                gait="rolling",
+                step_height_m=0.12,
+                seed=0,
+                success=True,
+                energy_total_j=100.0,
+                duration_s=10.0,
+            ),
         ]
     )
     m = merge_baseline(rows)
