@@ -1,0 +1,153 @@
+"""Walking gaits: the support-polygon margin on hand-made polygons, the CoM model against
+the simulated links, short smoke runs of both gaits at 1h (IK keyframe targets reached in
+simulation within a stated tolerance), and their failure reasons."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cricket_batch.controllers import GaitUnavailable, make_controller
+from cricket_batch.stability import (
+    MeasuredCoM,
+    com_body_model,
+    convex_hull,
+    pod_support_points,
+    support_margin,
+)
+from cricket_batch.trial import run_trial, setup
+
+# A swinging track tip (in the air) ends a keyframe within this distance of its IK target,
+# in the body frame: the PD servos' tracking error under the leg's weight.
+TIP_TOLERANCE_AIR_M = 0.02
+# A pod set down is pressed press_m into the surface, which stops it: it ends within
+# press_m plus the air tolerance of its target.
+TIP_TOLERANCE_CONTACT_EXTRA_M = 0.02
+
+
+# ----------------------------------------------------------------- stability margin
+def test_margin_of_a_square():
+    sq = [(0, 0), (1, 0), (1, 1), (0, 1)]
+    assert support_margin((0.5, 0.5), sq) == pytest.approx(0.5)
+    assert support_margin((0.2, 0.5), sq) == pytest.approx(0.2)
+    assert support_margin((1.5, 0.5), sq) == pytest.approx(-0.5)
+    assert support_margin((2.0, 2.0), sq) == pytest.approx(-math.sqrt(2))
+    assert support_margin((1.0, 0.3), sq) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_margin_of_a_triangle_peaks_at_the_incentre():
+    tri = [(0, 0), (4, 0), (0, 3)]  # 3-4-5 triangle: inradius 1 at (1, 1)
+    assert support_margin((1, 1), tri) == pytest.approx(1.0)
+    for p in [(0.9, 1.0), (1.1, 1.0), (1.0, 0.9), (1.0, 1.1)]:
+        assert support_margin(p, tri) < 1.0
+    # beyond the hypotenuse (3x + 4y = 12): distance (3*2 + 4*2 - 12) / 5 outside
+    assert support_margin((2, 2), tri) == pytest.approx(-0.4)
+
+
+def test_hull_drops_inner_and_collinear_points_and_orders_ccw():
+    pts = [(0, 0), (2, 0), (1, 0), (2, 2), (0, 2), (1, 1), (0.5, 0.5)]
+    hull = convex_hull(pts)
+    assert len(hull) == 4
+    area = 0.5 * sum(
+        hull[i][0] * hull[(i + 1) % 4][1] - hull[(i + 1) % 4][0] * hull[i][1] for i in range(4)
+    )
+    assert area == pytest.approx(4.0)  # positive: counter-clockwise
+    assert support_margin((1, 1), pts) == pytest.approx(1.0)
+
+
+def test_degenerate_supports_are_never_stable():
+    assert support_margin((0, 1), [(-1, 0), (1, 0)]) == pytest.approx(-1.0)
+    assert support_margin((0, 0), [(-1, 0), (1, 0)]) == pytest.approx(0.0, abs=1e-12)
+    assert support_margin((3, 4), [(0, 0)]) == pytest.approx(-5.0)
+    assert support_margin((0, 0), []) == -math.inf
+
+
+def test_pod_support_points_use_the_touching_ends():
+    r = 0.03
+    ends = np.array([[0.0, 0.2, r], [0.22, 0.2, r]])  # flat pod: both ends on the ground
+    cps = [np.array([0.0, 0.2, 0.0]), np.array([0.22, 0.2, 0.0])]
+    pts = pod_support_points(ends, cps, r)
+    assert {tuple(np.round(p, 6)) for p in pts} == {(0.0, 0.2), (0.22, 0.2)}
+    # tilted pod resting on its first end: the raised end is not support
+    tilted = np.array([[0.0, 0.2, r], [0.17, 0.2, r + 0.14]])
+    pts = pod_support_points(tilted, [np.array([0.0, 0.2, 0.0])], r)
+    assert np.allclose(pts, [[0.0, 0.2]] * 2)
+    # pod lying across an edge, neither end touching: its contact points only
+    pts = pod_support_points(tilted, [np.array([0.1, 0.2, 0.1])], r)
+    assert np.allclose(pts, [[0.1, 0.2]])
+    assert len(pod_support_points(ends, [], r)) == 0
+
+
+def test_com_model_matches_the_simulated_links(cfg):
+    sim, robot, _, _ = setup(cfg, 0.06, 0)
+    try:
+        rng = np.random.default_rng(0)
+        for _ in range(3):
+            q = robot.home_q + rng.uniform(-0.3, 0.3, 16)
+            robot.reset_pose(q)
+            pos, orn = sim.body_pose()
+            model = pos + sim.rotation(orn) @ com_body_model(cfg.robot, q)
+            assert np.allclose(MeasuredCoM(sim).world(), model, atol=1e-4)
+    finally:
+        sim.close()
+
+
+# ----------------------------------------------------------------- gaits in simulation
+def _check_success(res, cfg, height_m):
+    row = res.row
+    assert row["success"], (row["failure_reason"], row.get("failure_detail"))
+    assert row["energy_mech_j"] >= 0.9 * row["robot_mass_kg"] * 9.81 * height_m
+    assert row["energy_mech_j"] + row["energy_heat_j"] == pytest.approx(row["energy_total_j"])
+    assert row["stability_margin_min_m"] > 0.0  # statically stable whenever walking
+    assert row["planned_margin_min_m"] >= cfg.gait.stability_margin_m
+    assert row["tip_error_air_max_m"] < TIP_TOLERANCE_AIR_M
+    assert row["tip_error_contact_max_m"] < cfg.gait.press_m + TIP_TOLERANCE_CONTACT_EXTRA_M
+    assert "stability_margin_m" in res.series.columns
+
+
+def test_rear_body_smoke_1h(cfg):
+    h = cfg.h_m
+    res = run_trial(cfg, "rear_body", h, 0)
+    _check_success(res, cfg, h)
+    row = res.row
+    phases = list(dict.fromkeys(res.series["phase"]))
+    assert phases == ["approach", "climb_front", "prepare", "lift_rl", "lift_rr", "finish"]
+    # the gait's energy runs from the start of the back-up to the end
+    t_prep = res.series.loc[res.series["phase"] == "prepare", "t_s"].min()
+    e_before = res.series.loc[res.series["t_s"] < t_prep, "energy_total_j"].max()
+    assert row["energy_gait_j"] == pytest.approx(row["energy_total_j"] - e_before, rel=0.05)
+    assert 0 < row["energy_gait_j"] < row["energy_total_j"]
+
+
+def test_whole_body_smoke_1h(cfg):
+    h = cfg.h_m
+    res = run_trial(cfg, "whole_body", h, 0)
+    _check_success(res, cfg, h)
+    phases = list(dict.fromkeys(res.series["phase"]))
+    assert phases == ["approach", "lift_fr", "lift_fl", "forward", "lift_rl", "lift_rr",
+                      "finish"]
+    assert res.row["energy_gait_j"] == pytest.approx(res.row["energy_total_j"])
+
+
+def test_unkeepable_margin_fails_unstable(cfg):
+    strict = cfg.model_copy(update={"gait": cfg.gait.model_copy(
+        update={"stability_margin_m": 0.5})})
+    res = run_trial(strict, "rear_body", cfg.h_m, 0)
+    assert not res.row["success"]
+    assert res.row["failure_reason"] == "unstable"
+
+
+def test_gaits_need_a_step_height(cfg):
+    with pytest.raises(GaitUnavailable):
+        make_controller("rear_body", cfg)
+    assert make_controller("whole_body", cfg, 0.12).name == "whole_body"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("gait", ["rear_body", "whole_body"])
+@pytest.mark.parametrize("k", [2])
+def test_gaits_climb_2h(cfg, gait, k):
+    res = run_trial(cfg, gait, k * cfg.h_m, 0)
+    _check_success(res, cfg, k * cfg.h_m)
