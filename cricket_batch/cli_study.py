@@ -243,6 +243,9 @@ def figures(
         "results/figures"
     ),
     filmstrips: Annotated[bool, typer.Option(help="render side-view filmstrips (slower)")] = True,
+    gallery: Annotated[
+        Path | None, typer.Option(help="also write small PNG copies here (the README gallery)")
+    ] = None,
 ) -> None:
     """Draw the paper's Figs. 9-13 and more from result files (PNG and PDF).
 
@@ -262,3 +265,8 @@ def figures(
             f"{name}: " + (", ".join(p.name for p in pngs) if pngs else "skipped (no input)")
         )
     typer.echo(f"{n} figures -> {out}")
+    if gallery is not None:
+        from .figures import write_gallery
+
+        g = write_gallery(made, gallery)
+        typer.echo(f"{len(g)} gallery images -> {gallery}")

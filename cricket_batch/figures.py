@@ -203,6 +203,15 @@ def fig_transition(trans: Path, out: Path) -> list[Path]:
                 lw=1.0,
                 label=f"rolling only: {r.baseline_energy_j:.0f} J",
             )
+        if not r.get("switched", False):
+            ax.text(
+                0.98,
+                0.04,
+                "no switch: rolling finished the step",
+                transform=ax.transAxes,
+                ha="right",
+                fontsize=7,
+            )
         if r.get("switched", False):
             ax.axvline(r.switch_time_s, color="k", lw=0.8)
             ax.annotate(
@@ -253,3 +262,26 @@ def make_figures(results: Path, out: Path, filmstrips: bool = True) -> dict[str,
 
         made["filmstrips"] = filmstrips_for(results, out)
     return made
+
+
+GALLERY = ("fig09_whole_body", "fig10_rear_body", "table", "transition", "filmstrips")
+
+
+def write_gallery(made: dict[str, list[Path]], folder: Path, width_px: int = 640) -> list[Path]:
+    """Small PNG copies of the headline figures, for the README (kept under docs/)."""
+    from PIL import Image
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    out = []
+    for key in GALLERY:
+        for p in made.get(key, []):
+            if p.suffix != ".png":
+                continue
+            im = Image.open(p)
+            if im.width > width_px:
+                im = im.resize((width_px, round(im.height * width_px / im.width)))
+            q = folder / p.name
+            im.convert("RGB").save(q, optimize=True)
+            out.append(q)
+    return out

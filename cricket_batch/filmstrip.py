@@ -35,7 +35,8 @@ def render_frames(
             img = ctx.sim.render_rgb(
                 eye=(cx, -3.4, 0.32), target=(cx, 0.0, 0.16), width=width, height=height, fov_deg=22
             )
-            frames.append((ctx.t_s, img))
+            hgt = img.shape[0]
+            frames.append((ctx.t_s, img[int(0.18 * hgt) : int(0.78 * hgt)]))  # robot band
             every[0] += 0.25
 
     res = run_trial(cfg, gait, height_m, seed, observer=observe)
@@ -49,7 +50,7 @@ def filmstrip(cfg: Config, gait: str, height_m: float, out: Path, n_frames: int 
     row, frames = render_frames(cfg, gait, height_m, n_frames)
     cols = 4
     rows = (len(frames) + cols - 1) // cols
-    fig, axs = plt.subplots(rows, cols, figsize=(7.0, 1.25 * rows + 0.4))
+    fig, axs = plt.subplots(rows, cols, figsize=(7.0, 0.85 * rows + 0.45))
     for ax in getattr(axs, "flat", [axs]):
         ax.axis("off")
     for ax, (t, img) in zip(getattr(axs, "flat", [axs]), frames, strict=False):
