@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test test-all reproduce figures bench lint format urdf clean
+.PHONY: install test test-all reproduce figures gallery bench lint format urdf clean
 
 install: $(STAMP)
 
@@ -24,6 +24,9 @@ reproduce: install
 
 figures: install
 	$(BIN)/cricket figures --results results --out results/figures
+
+gallery: install
+	$(BIN)/cricket figures --results results --out results/figures --gallery docs/gallery
 
 bench: install
 	$(BIN)/python -m cricket_batch.bench --out results/bench.json
