@@ -173,8 +173,11 @@ class WalkingGait(Controller):
                 self._contact_mem[leg] = (ctx.t_s, c, ends)
             else:
                 mem = self._contact_mem.get(leg)
-                if mem is not None and ctx.t_s - mem[0] <= 0.2 and np.max(
-                    np.linalg.norm(mem[2] - ends, axis=1)) < 0.01:
+                if (
+                    mem is not None
+                    and ctx.t_s - mem[0] <= 0.2
+                    and np.max(np.linalg.norm(mem[2] - ends, axis=1)) < 0.01
+                ):
                     c = mem[1]
             p = pod_support_points(ends, c, self.r)
             if len(p):
@@ -200,7 +203,7 @@ class WalkingGait(Controller):
         z = 0.5 * self.H
         x0 = pos[0] - 0.6
         for _ in range(4):
-            (hit, frac, p), = ctx.sim.ray_test([[x0, pos[1], z]], [[x0 + 3.0, pos[1], z]])
+            ((hit, frac, p),) = ctx.sim.ray_test([[x0, pos[1], z]], [[x0 + 3.0, pos[1], z]])
             if hit < 0:
                 return None
             if hit != ctx.sim.robot:
@@ -268,8 +271,10 @@ class WalkingGait(Controller):
         q1, com = self.plan_q(ctx, targets, shift)
         # what the moving legs' tips should reach: for the tracking record of execute()
         self._pending = {
-            leg: (self._leg_body(leg, q1[4 * _IDX[leg] : 4 * _IDX[leg] + 4])[0],
-                  np.asarray(tg[0], dtype=float))
+            leg: (
+                self._leg_body(leg, q1[4 * _IDX[leg] : 4 * _IDX[leg] + 4])[0],
+                np.asarray(tg[0], dtype=float),
+            )
             for leg, tg in targets.items()
         }
         if support is None:
@@ -309,8 +314,9 @@ class WalkingGait(Controller):
         """Shift the body over the pods that will carry it while ``lifting`` swings
         (preferring forward for a rear leg, backward for a front leg)."""
         prefer = (1.0, 0.0) if lifting in REAR else (-1.0, 0.0)
-        shift = self.best_shift(ctx, lifting, self.g.sway_m if radius_m is None else radius_m,
-                                prefer)
+        shift = self.best_shift(
+            ctx, lifting, self.g.sway_m if radius_m is None else radius_m, prefer
+        )
         if not np.any(shift):
             return True
         stance = [leg for leg in LEGS if self.pod_contacts(ctx)[leg]]
@@ -358,8 +364,16 @@ class WalkingGait(Controller):
             yield
         return True
 
-    def execute(self, ctx, q1, margin: float, belts=0.0, duration_s: float | None = None,
-                settle_s: float | None = None, free=()):
+    def execute(
+        self,
+        ctx,
+        q1,
+        margin: float,
+        belts=0.0,
+        duration_s: float | None = None,
+        settle_s: float | None = None,
+        free=(),
+    ):
         """Move to keyframe ``q1`` along a quintic (zero velocity and acceleration at both
         ends), after checking its planned stability margin.  The belts of the legs in
         ``free`` follow their pods (belt speed = the pod's measured speed along the
@@ -429,8 +443,9 @@ class WalkingGait(Controller):
             out[_IDX[leg]] = float(v @ hv)
         return out
 
-    def keyframe(self, ctx, targets=None, shift=(0.0, 0.0, 0.0), support=None, belts=0.0,
-                 duration_s=None):
+    def keyframe(
+        self, ctx, targets=None, shift=(0.0, 0.0, 0.0), support=None, belts=0.0, duration_s=None
+    ):
         """Plan and execute one keyframe; False (with ``failure`` set) if it cannot."""
         try:
             q1, margin = self.plan(ctx, targets, shift, support)
@@ -515,8 +530,10 @@ class WalkingGait(Controller):
         lam = math.radians(g.land_pitch_deg)
         for _ in range(3):
             z_land = self.H + self.r / math.cos(lam) + max(0.0, d * math.tan(lam))
-            lam = min(math.radians(g.land_pitch_deg),
-                      math.asin(max(-1.0, min(1.0, (z_land - trail_min) / self.a4))))
+            lam = min(
+                math.radians(g.land_pitch_deg),
+                math.asin(max(-1.0, min(1.0, (z_land - trail_min) / self.a4))),
+            )
         lam1 = max(lam0, lam)
         lam1 = min(lam1, math.asin(max(-1.0, min(1.0, (z_clear - trail_min) / self.a4))))
         # sideways, the swinging pod goes back to its home place (body frame): sways and
@@ -536,8 +553,9 @@ class WalkingGait(Controller):
                 keys.append({leg: (self.tip_from_ankle(ctx, leg, p, -la), -la)})
         return keys
 
-    def best_lift_shift(self, ctx, leg: str, keys: list[dict], prefer, n: int = 9,
-                        lateral: bool = True):
+    def best_lift_shift(
+        self, ctx, leg: str, keys: list[dict], prefer, n: int = 9, lateral: bool = True
+    ):
         """The body shift (within ``sway_m``) before a leg's keyframes ``keys`` that keeps
         every keyframe reachable and brings their least predicted margin over the other
         three pods to ``sway_target_margin_m`` (or as close as it gets); among shifts
@@ -571,8 +589,9 @@ class WalkingGait(Controller):
                     best, best_score = (shift, m_min), score
         return best
 
-    def lift_leg(self, ctx, leg: str, overhang_m: float, prefer, sway_back: bool = True,
-                 lateral: bool = True):
+    def lift_leg(
+        self, ctx, leg: str, overhang_m: float, prefer, sway_back: bool = True, lateral: bool = True
+    ):
         """Set ``leg``'s pod onto the step (:meth:`step_on_keyframes`): sway the body
         (the best shift for the keyframes), move the leg through them, then
         (``sway_back``) shift the body back as far as the legs reach.  First every pod is
@@ -620,8 +639,7 @@ class WalkingGait(Controller):
                 # the body did not end where the sway planned (compliant legs): sway
                 # again for the rest of the keyframes
                 planned = None
-                again = self.best_lift_shift(ctx, leg, options[j][i:], prefer,
-                                             lateral=lateral)
+                again = self.best_lift_shift(ctx, leg, options[j][i:], prefer, lateral=lateral)
                 if again is not None and again[1] >= self.g.stability_margin_m:
                     stance = [x for x in LEGS if self.pod_contacts(ctx)[x]]
                     ok = yield from self.keyframe(ctx, shift=again[0], support=stance)
@@ -659,8 +677,10 @@ class WalkingGait(Controller):
             if not missing:
                 return True
             _, tip = self.ends(ctx)
-            targets = {leg: (tip[_IDX[leg]] - np.array([0.0, 0.0, step_m]),
-                             self.elevation_world(ctx, leg)) for leg in missing}
+            targets = {
+                leg: (tip[_IDX[leg]] - np.array([0.0, 0.0, step_m]), self.elevation_world(ctx, leg))
+                for leg in missing
+            }
             try:
                 q1, _ = self.plan(ctx, targets)
             except IKError:
@@ -712,16 +732,16 @@ class WalkingGait(Controller):
     def lift_rear_leg(self, ctx, leg: str):
         """Put a rear pod's front end ``rear_on_step_m`` onto the step top (see
         :meth:`step_on_keyframes`), swaying the body forward over the other pods."""
-        ok = yield from self.lift_leg(ctx, leg, self.g.rear_on_step_m, prefer=(1.0, 0.0),
-                                      sway_back=False, lateral=False)
+        ok = yield from self.lift_leg(
+            ctx, leg, self.g.rear_on_step_m, prefer=(1.0, 0.0), sway_back=False, lateral=False
+        )
         return ok
 
     def lift_front_leg(self, ctx, leg: str):
         """Put a front pod's tip ``stride_m`` onto the step top (see
         :meth:`step_on_keyframes`), swaying the body back over the other pods, and
         forward again after."""
-        ok = yield from self.lift_leg(ctx, leg, self.g.stride_m, prefer=(-1.0, 0.0),
-                                      sway_back=True)
+        ok = yield from self.lift_leg(ctx, leg, self.g.stride_m, prefer=(-1.0, 0.0), sway_back=True)
         return ok
 
 
@@ -826,8 +846,7 @@ class WholeBody(WalkingGait):
             # front pods down flat on the ground (ankles kept): both their ends support,
             # which widens the triangles the front-leg lifts stand on
             ank, _ = self.ends(ctx)
-            flat = {leg: (self.tip_from_ankle(ctx, leg, ank[_IDX[leg]], 0.0), 0.0)
-                    for leg in FRONT}
+            flat = {leg: (self.tip_from_ankle(ctx, leg, ank[_IDX[leg]], 0.0), 0.0) for leg in FRONT}
             ok = yield from self.keyframe(ctx, flat, support=list(LEGS))
             if not ok:
                 return

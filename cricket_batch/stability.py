@@ -122,7 +122,9 @@ class MeasuredCoM:
 
 
 def pod_support_points(
-    ends_world: np.ndarray, contacts_world: Sequence[np.ndarray], radius_m: float,
+    ends_world: np.ndarray,
+    contacts_world: Sequence[np.ndarray],
+    radius_m: float,
     tol_m: float = 0.012,
 ) -> np.ndarray:
     """Ground points (x, y) of one pod in contact: its ends (2x3 world centres of the end

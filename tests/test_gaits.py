@@ -126,14 +126,14 @@ def test_whole_body_smoke_1h(cfg):
     res = run_trial(cfg, "whole_body", h, 0)
     _check_success(res, cfg, h)
     phases = list(dict.fromkeys(res.series["phase"]))
-    assert phases == ["approach", "lift_fr", "lift_fl", "forward", "lift_rl", "lift_rr",
-                      "finish"]
+    assert phases == ["approach", "lift_fr", "lift_fl", "forward", "lift_rl", "lift_rr", "finish"]
     assert res.row["energy_gait_j"] == pytest.approx(res.row["energy_total_j"])
 
 
 def test_unkeepable_margin_fails_unstable(cfg):
-    strict = cfg.model_copy(update={"gait": cfg.gait.model_copy(
-        update={"stability_margin_m": 0.5})})
+    strict = cfg.model_copy(
+        update={"gait": cfg.gait.model_copy(update={"stability_margin_m": 0.5})}
+    )
     res = run_trial(strict, "rear_body", cfg.h_m, 0)
     assert not res.row["success"]
     assert res.row["failure_reason"] == "unstable"
