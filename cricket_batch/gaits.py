@@ -556,7 +556,8 @@ class WalkingGait(Controller):
     def best_lift_shift(
         self, ctx, leg: str, keys: list[dict], prefer, n: int = 9, lateral: bool = True
     ):
-        """The body shift (within ``sway_m``) before a leg's keyframes ``keys`` that keeps
+        """The body shift (horizontally within ``sway_m``, up by 0, half or all of
+        ``body_raise_m``) before a leg's keyframes ``keys`` that keeps
         every keyframe reachable and brings their least predicted margin over the other
         three pods to ``sway_target_margin_m`` (or as close as it gets); among shifts
         that reach the target, the one furthest along ``prefer``.  Returns (shift,
@@ -569,24 +570,30 @@ class WalkingGait(Controller):
         pv = np.asarray(prefer, dtype=float)
         best, best_score = None, -np.inf
         dys = np.linspace(-radius, radius, n) if lateral else np.zeros(1)
-        for dx in np.linspace(-radius, radius, 2 * n - 1 if not lateral else n):
-            for dy in dys:
-                if math.hypot(dx, dy) > radius + 1e-12:
-                    continue
-                shift = np.array([dx, dy, 0.0])
-                try:
-                    q, com = self.plan_q(ctx, {}, shift)
-                    m_min = support_margin(com[:2], pts_all)
-                    for tg in keys:
-                        q, com = self.plan_q(ctx, tg, base=(q, pos + shift, R))
-                        m_min = min(m_min, support_margin(com[:2], pts_stay))
-                except IKError:
-                    continue
-                along = dx * pv[0] + dy * pv[1]
-                across = abs(dx * pv[1] - dy * pv[0])
-                score = min(m_min, target) + 0.2 * along - 0.2 * across
-                if score > best_score:
-                    best, best_score = (shift, m_min), score
+        up = self.g.body_raise_m
+        dzs = (0.0, 0.5 * up, up) if up > 0 else (0.0,)
+        grid = [
+            (dx, dy, dz)
+            for dz in dzs
+            for dx in np.linspace(-radius, radius, 2 * n - 1 if not lateral else n)
+            for dy in dys
+            if math.hypot(dx, dy) <= radius + 1e-12
+        ]
+        for dx, dy, dz in grid:
+            shift = np.array([dx, dy, dz])
+            try:
+                q, com = self.plan_q(ctx, {}, shift)
+                m_min = support_margin(com[:2], pts_all)
+                for tg in keys:
+                    q, com = self.plan_q(ctx, tg, base=(q, pos + shift, R))
+                    m_min = min(m_min, support_margin(com[:2], pts_stay))
+            except IKError:
+                continue
+            along = dx * pv[0] + dy * pv[1]
+            across = abs(dx * pv[1] - dy * pv[0])
+            score = min(m_min, target) + 0.2 * along - 0.2 * across - 0.1 * dz
+            if score > best_score:
+                best, best_score = (shift, m_min), score
         return best
 
     def lift_leg(
