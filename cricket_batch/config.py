@@ -177,6 +177,9 @@ class GaitConfig(_Frozen):
         gt=0, default=0.08, description="whole_body: a front pod's tip lands this far past the face"
     )
     sway_m: float = Field(ge=0, default=0.08, description="largest body shift over the pods")
+    max_yaw_step_rad: float = Field(
+        gt=0, default=0.3, description="largest theta1 change of a leg in one keyframe"
+    )
     body_raise_m: float = Field(
         ge=0, default=0.05, description="a sway may also raise the body this much (reach)"
     )

@@ -228,6 +228,11 @@ class WalkingGait(Controller):
         lo, hi = self.limits[leg]
         if np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9):
             raise IKError(f"{leg}: joint angles {np.round(q, 3)} outside the joint limits")
+        dj1 = abs(float(q[0] - q_ref[0]))
+        if dj1 > self.g.max_yaw_step_rad:
+            # the tip passes near the shoulder's yaw axis, where theta1 flips: the pod would
+            # swing round (sliding its standing end sideways), treat as out of reach
+            raise IKError(f"{leg}: theta1 would jump by {dj1:.2f} rad")
         tip, _ = self._leg_body(leg, q)
         self.ik_error_max_m = max(self.ik_error_max_m, float(np.linalg.norm(tip - p_body)))
         return q
