@@ -82,6 +82,7 @@ class WalkingGait(Controller):
         ctx.robot.hold(self.q_cmd)
         self.com = MeasuredCoM(ctx.sim)
         self.payload_kg = max(0.0, ctx.robot.mass_kg - self._model_mass())
+        self._still_t = ctx.t_s  # the runner's stuck window starts with the gait
         self._script = self.script(ctx)
 
     def update(self, ctx) -> None:
@@ -856,7 +857,20 @@ class WholeBody(WalkingGait):
         if not self.front_up(ctx):
             ctx.phase = "approach"
             # front pods down flat on the ground (ankles kept): both their ends support,
-            # which widens the triangles the front-leg lifts stand on
+            # which widens the triangles the front-leg lifts stand on.  Flattening moves
+            # the tips forward: if the robot is already at the face (started by the
+            # transition supervisor) it backs up first.
+            ank, tip = self.ends(ctx)
+            reach = max(self.a4 - float(tip[k, 0] - ank[k, 0]) for k in (_IDX["fl"], _IDX["fr"]))
+
+            def room(c):
+                return self.front_x(c) + reach <= self.face_x - g.approach_gap_m
+
+            if not room(ctx):
+                ok = yield from self.roll_until(ctx, -g.backup_speed_m_s, room, g.phase_timeout_s)
+                if not ok:
+                    return
+                yield from self.wait(ctx, g.settle_time_s)
             ank, _ = self.ends(ctx)
             flat = {leg: (self.tip_from_ankle(ctx, leg, ank[_IDX[leg]], 0.0), 0.0) for leg in FRONT}
             ok = yield from self.keyframe(ctx, flat, support=list(LEGS))
