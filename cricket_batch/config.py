@@ -186,8 +186,8 @@ class GaitConfig(_Frozen):
     sway_target_margin_m: float = Field(
         ge=0, default=0.06, description="a sway seeks this margin for the coming leg lift"
     )
-    move_time_s: float = Field(gt=0, default=1.0, description="duration of a keyframe move")
-    settle_time_s: float = Field(ge=0, default=0.2, description="hold after a keyframe")
+    move_time_s: float = Field(gt=0, default=0.6, description="duration of a keyframe move")
+    settle_time_s: float = Field(ge=0, default=0.1, description="hold after a keyframe")
     settle_max_s: float = Field(
         ge=0, default=1.0, description="wait at most this for all pods to touch before a lift"
     )
