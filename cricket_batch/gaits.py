@@ -10,8 +10,17 @@ mass model at the planned joint angles and body pose) and checks it against the 
 polygon of the pods that stay on the ground (:mod:`~cricket_batch.stability`); a keyframe
 closer to the polygon's edge than ``gait.stability_margin_m`` ends the trial as
 ``unstable``.  A keyframe out of the legs' reach or joint range ends it as
-``unreachable``.  The measured margin (simulated links' CoM, pods in contact) is recorded
-at every sample as ``stability_margin_m``.
+``unreachable``.  Before a leg lifts, the body sway (a shift, possibly with a raise, the
+standing pods held) is chosen by planning the whole lift ahead: the shift that keeps every
+keyframe reachable and maximises the least predicted margin.  The measured margin
+(simulated links' CoM against the pods in contact) is recorded at every sample as
+``support_margin_m``, and as ``stability_margin_m`` while the gait walks (keyframe moves
+and holds; NaN while it rolls), so the trial's ``stability_margin_min_m`` is the least
+margin of the walking phases.
+
+Standing legs hold their track tips still while the body moves over them; a pod that has
+to move along the ground (legs back to home after the sways) gets free belts: its belt
+speed follows the pod's own speed at the contact, so it rolls without traction.
 
 Everything the gaits need to know about the step comes from the robot's own state: the
 step height is given (the trial passes the true one, the transition supervisor a sensed
@@ -287,50 +296,6 @@ class WalkingGait(Controller):
             support = [leg for leg in LEGS if leg not in targets]
         return q1, support_margin(com[:2], self.support_points(ctx, support))
 
-    def best_shift(self, ctx, lifting: str, radius_m: float, prefer=(0.0, 0.0), n: int = 9):
-        """The shortest body shift (horizontal, the total sway within ``radius_m``) that brings the
-        predicted margin over the pods that stay down when ``lifting`` leaves the ground
-        to ``sway_target_margin_m``, or else the one that maximises it.  Among shifts that
-        reach the target, those along the unit vector ``prefer`` win (the direction that
-        also helps the swing leg's reach)."""
-        pv = np.asarray(prefer, dtype=float)
-        stay = [leg for leg in LEGS if leg != lifting]
-        pts = self.support_points(ctx, stay)
-        target = self.g.sway_target_margin_m
-        best, best_score = np.zeros(3), -np.inf
-        o = self.sway_offset  # the body's total sway stays within radius_m
-        for dx in np.linspace(-radius_m, radius_m, n) - o[0]:
-            for dy in np.linspace(-radius_m, radius_m, n) - o[1]:
-                if math.hypot(dx + o[0], dy + o[1]) > radius_m + 1e-12:
-                    continue
-                shift = np.array([dx, dy, 0.0])
-                try:
-                    _, com = self.plan_q(ctx, {}, shift)
-                except IKError:
-                    continue
-                m = support_margin(com[:2], pts)
-                along = dx * pv[0] + dy * pv[1]
-                across = abs(dx * pv[1] - dy * pv[0])
-                score = min(m, target) + 0.2 * along - 0.2 * across - 0.01 * math.hypot(dx, dy)
-                if score > best_score:
-                    best, best_score = shift, score
-        return best
-
-    def sway(self, ctx, lifting: str, radius_m: float | None = None, belts=0.0):
-        """Shift the body over the pods that will carry it while ``lifting`` swings
-        (preferring forward for a rear leg, backward for a front leg)."""
-        prefer = (1.0, 0.0) if lifting in REAR else (-1.0, 0.0)
-        shift = self.best_shift(
-            ctx, lifting, self.g.sway_m if radius_m is None else radius_m, prefer
-        )
-        if not np.any(shift):
-            return True
-        stance = [leg for leg in LEGS if self.pod_contacts(ctx)[leg]]
-        ok = yield from self.keyframe(ctx, shift=shift, support=stance, belts=belts)
-        if ok:
-            self.sway_offset = self.sway_offset + shift
-        return ok
-
     def unsway(self, ctx, belts=0.0):
         """Shift the body back by the sway accumulated since the last unsway (or by as
         large a part of it as the legs reach)."""
@@ -480,10 +445,6 @@ class WalkingGait(Controller):
             if self.face_x is not None and ank[k, 0] < self.face_x + 0.5 * self.r:
                 return False
         return True
-
-    def on_step(self, ctx, leg: str) -> bool:
-        """Does the pod touch the step (a contact above the ground)?"""
-        return any(float(c[2]) > 0.5 * self.H for c in self.pod_contacts(ctx)[leg])
 
     def rear_front_x(self, ctx) -> float:
         """Foremost x of the rear pods (their ankle caps)."""
@@ -721,25 +682,6 @@ class WalkingGait(Controller):
         stance = [x for x in LEGS if self.pod_contacts(ctx)[x]]
         margin = support_margin(com[:2], self.support_points(ctx, stance))
         ok = yield from self.execute(ctx, q1, margin, free=tuple(legs))
-        return ok
-
-    def centre_body(self, ctx):
-        """Shift the body sideways (pods kept) so that the tips' mean sideways offset from
-        their home places is zero."""
-        off = []
-        for leg in LEGS:
-            k = _IDX[leg]
-            home_tip, _ = self._leg_body(leg, ctx.robot.home_q[4 * k : 4 * k + 4])
-            tip_now, _ = self._leg_body(leg, self.q_cmd[4 * k : 4 * k + 4])
-            off.append(tip_now[1] - home_tip[1])
-        _, R = self.pose(ctx)
-        dy = float(np.mean(off))
-        if abs(dy) < 1e-3:
-            return True
-        shift = R @ np.array([0.0, dy, 0.0])
-        shift[2] = 0.0
-        stance = [x for x in LEGS if self.pod_contacts(ctx)[x]]
-        ok = yield from self.keyframe(ctx, shift=shift, support=stance)
         return ok
 
     def lift_rear_leg(self, ctx, leg: str):
