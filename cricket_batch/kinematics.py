@@ -133,25 +133,37 @@ class IKError(ValueError):
     """The requested track-tip position is out of the leg's reach."""
 
 
-def ik_tip(robot: RobotConfig, p: Sequence[float], phi: float, elbow: float = 1.0) -> np.ndarray:
+def ik_tip(
+    robot: RobotConfig,
+    p: Sequence[float],
+    phi: float,
+    elbow: float = 1.0,
+    allow_behind: bool = True,
+) -> np.ndarray:
     """Joint angles putting the track tip at ``p`` (frame 1) with the outer segment at
     angle ``phi = theta2 + theta3 + theta4`` in the leg plane.
 
     The leg has four joints for a 3-D point, so the segment angle ``phi`` is the extra
-    input.  ``elbow`` (+1/-1) picks the sign of ``theta3``.  Raises :class:`IKError`."""
+    input.  ``elbow`` (+1/-1) picks the sign of ``theta3``.  The tip ahead of the j1 axis
+    is tried first; ``allow_behind`` also accepts the branch with the tip behind it.
+    Raises :class:`IKError`."""
     x, y, z = (float(v) for v in p)
     (_, _, _), (_, a2, _), (_, a3, _), (_, a4, _) = dh_params(robot)
     d = lateral_offset_m(robot)
     rho2 = x * x + y * y - d * d
     if rho2 < 0:
         raise IKError(f"tip target {p} is inside the lateral offset")
-    rho = math.sqrt(rho2)
-    t1 = math.atan2(y, x) - math.atan2(-d, rho)
-    # wrist (frame 4 origin) in the leg plane
-    wx = rho - a4 * math.cos(phi)
-    wz = z - a4 * math.sin(phi)
-    c3 = (wx * wx + wz * wz - a2 * a2 - a3 * a3) / (2 * a2 * a3)
-    if c3 > 1 + 1e-12 or c3 < -1 - 1e-12:
+    # the in-plane reach is +rho (tip ahead of the j1 axis) or -rho (behind it)
+    reaches = (math.sqrt(rho2), -math.sqrt(rho2)) if allow_behind else (math.sqrt(rho2),)
+    for rho in reaches:
+        t1 = math.atan2(y, x) - math.atan2(-d, rho)
+        # wrist (frame 4 origin) in the leg plane
+        wx = rho - a4 * math.cos(phi)
+        wz = z - a4 * math.sin(phi)
+        c3 = (wx * wx + wz * wz - a2 * a2 - a3 * a3) / (2 * a2 * a3)
+        if -1 - 1e-12 <= c3 <= 1 + 1e-12:
+            break
+    else:
         raise IKError(f"tip target {p} with segment angle {phi:.3f} rad is out of reach")
     c3 = max(-1.0, min(1.0, c3))
     t3 = elbow * math.acos(c3)
@@ -200,7 +212,7 @@ def ik_tip_body(
     phi = -sign * pitch_body_rad * (1.0)
     home = home_angles(robot, leg)
     elbow = float(np.sign(home[2]) or 1.0)
-    q = ik_tip(robot, p_leg, phi, elbow=elbow)
+    q = ik_tip(robot, p_leg, phi, elbow=elbow, allow_behind=False)
     # the branch of each angle nearest home (limits are centred on home)
     return home + (q - home + math.pi) % (2 * math.pi) - math.pi
 

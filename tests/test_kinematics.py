@@ -187,12 +187,6 @@ def test_ik_round_trip(cfg, leg, u, elbow):
         np.testing.assert_allclose(_wrap(qi - q), 0.0, atol=1e-7)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="kinematics.ik_tip solves only the rho >= 0 shoulder branch: a target whose "
-    "in-plane reach is negative (tip behind the j1 axis) is refused as out of reach "
-    "though the original angles reach it",
-)
 @settings(derandomize=True, max_examples=200)
 @given(u=st.tuples(UNIT, UNIT, UNIT, UNIT))
 def test_ik_reaches_every_pose_within_the_limits(cfg, u):
