@@ -202,6 +202,12 @@ class GaitConfig(_Frozen):
     land_pitch_deg: float = Field(
         default=20.0, description="a landing pod's leading end is this much higher (world)"
     )
+    front_retract_m: float = Field(
+        ge=0, default=0.08, description="front pods roll back this far if a rear lift needs it"
+    )
+    front_retract_pitch_deg: float = Field(
+        default=30.0, description="front pods' world pitch at most, rolled back"
+    )
     approach_gap_m: float = Field(
         ge=0, default=0.03, description="whole_body: front pods stop this short of the face"
     )

@@ -460,13 +460,19 @@ class WalkingGait(Controller):
         return self.face_x is not None and self.rear_front_x(ctx) >= self.face_x - 0.005
 
     # ------------------------------------------------------------------ rear legs up
-    def tip_from_ankle(self, ctx, leg: str, ankle_w, elev: float) -> np.ndarray:
+    def tip_from_ankle(self, ctx, leg: str, ankle_w, elev: float, lateral: bool = False):
         """World track-tip position of a pod with its ankle cap centre at ``ankle_w`` and
-        world pitch ``elev`` (tip end raised positive), in the body's heading plane."""
+        world pitch ``elev`` (tip end raised positive), in the body's heading plane
+        (``lateral``: plus the tip's sideways offset from the ankle, D-H b4)."""
         _, R = self.pose(ctx)
         h = np.array([R[0, 0], R[1, 0], 0.0])
         h /= np.linalg.norm(h)
         d = self.a4 * (_FWD[leg] * math.cos(elev) * h + np.array([0.0, 0.0, math.sin(elev)]))
+        if lateral:
+            side = np.array([-h[1], h[0], 0.0])  # body's left, horizontal
+            ank, tip = self.ends(ctx)
+            k = _IDX[leg]
+            d = d + float((tip[k] - ank[k]) @ side) * side
         return np.asarray(ankle_w, dtype=float) + d
 
     def step_on_keyframes(self, ctx, leg: str, overhang_m: float) -> list[dict]:
@@ -684,11 +690,53 @@ class WalkingGait(Controller):
         ok = yield from self.execute(ctx, q1, margin, free=tuple(legs))
         return ok
 
+    def retract_front(self, ctx, dx_m: float):
+        """Roll both front pods ``dx_m`` back along the top (free belts, body kept): their
+        ankle ends - where they stand - come back under the centre of mass, pitched down
+        to at most ``front_retract_pitch_deg`` so the tips stay clear of the shoulders'
+        yaw axes.  Returns False (no failure) if the legs cannot reach."""
+        _, R = self.pose(ctx)
+        hv = np.array([R[0, 0], R[1, 0], 0.0])
+        hv /= np.linalg.norm(hv)
+        ank, _ = self.ends(ctx)
+        e_max = math.radians(self.g.front_retract_pitch_deg)
+        targets = {}
+        for leg in FRONT:
+            e = min(self.elevation_world(ctx, leg), e_max)
+            tip = self.tip_from_ankle(ctx, leg, ank[_IDX[leg]] - dx_m * hv, e, lateral=True)
+            targets[leg] = (tip, e)
+        try:
+            q1, com = self.plan_q(ctx, targets)
+        except IKError:
+            return False
+        # predicted support: the front pods' points rolled back with them
+        pts = []
+        for leg in LEGS:
+            p = self.support_points(ctx, [leg])
+            if leg in FRONT and len(p):
+                p = p - dx_m * hv[:2]
+            if len(p):
+                pts.append(p)
+        margin = support_margin(com[:2], np.concatenate(pts))
+        ok = yield from self.execute(ctx, q1, margin, free=FRONT)
+        return ok
+
     def lift_rear_leg(self, ctx, leg: str):
         """Put a rear pod's front end ``rear_on_step_m`` onto the step top (see
-        :meth:`step_on_keyframes`), swaying the body forward over the other pods."""
+        :meth:`step_on_keyframes`), swaying the body forward over the other pods.  If the
+        best sway would leave less than the stability margin + 1 cm, the front pods first
+        roll back by ``front_retract_m``."""
+        g = self.g
+        if g.front_retract_m > 0:
+            yield from self.touch_down(ctx)
+            keys = self.step_on_keyframes(ctx, leg, g.rear_on_step_m)
+            found = self.best_lift_shift(ctx, leg, keys, (1.0, 0.0), lateral=False)
+            if found is None or found[1] < g.stability_margin_m + 0.01:
+                ok = yield from self.retract_front(ctx, g.front_retract_m)
+                if self.failure:
+                    return False
         ok = yield from self.lift_leg(
-            ctx, leg, self.g.rear_on_step_m, prefer=(1.0, 0.0), sway_back=False, lateral=False
+            ctx, leg, g.rear_on_step_m, prefer=(1.0, 0.0), sway_back=False, lateral=False
         )
         return ok
 
