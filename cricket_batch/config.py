@@ -203,7 +203,10 @@ class GaitConfig(_Frozen):
         default=20.0, description="a landing pod's leading end is this much higher (world)"
     )
     front_retract_m: float = Field(
-        ge=0, default=0.08, description="front pods roll back this far if a rear lift needs it"
+        ge=0, default=0.05, description="front pods roll back this far if a rear lift needs it"
+    )
+    retract_below_extra_m: float = Field(
+        ge=0, default=0.01, description="retract if the best sway's margin is below margin + this"
     )
     front_retract_pitch_deg: float = Field(
         default=30.0, description="front pods' world pitch at most, rolled back"

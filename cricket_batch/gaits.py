@@ -724,14 +724,15 @@ class WalkingGait(Controller):
     def lift_rear_leg(self, ctx, leg: str):
         """Put a rear pod's front end ``rear_on_step_m`` onto the step top (see
         :meth:`step_on_keyframes`), swaying the body forward over the other pods.  If the
-        best sway would leave less than the stability margin + 1 cm, the front pods first
+        best sway would leave less than the stability margin + ``retract_below_extra_m``,
+        the front pods first
         roll back by ``front_retract_m``."""
         g = self.g
         if g.front_retract_m > 0:
             yield from self.touch_down(ctx)
             keys = self.step_on_keyframes(ctx, leg, g.rear_on_step_m)
             found = self.best_lift_shift(ctx, leg, keys, (1.0, 0.0), lateral=False)
-            if found is None or found[1] < g.stability_margin_m + 0.01:
+            if found is None or found[1] < g.stability_margin_m + g.retract_below_extra_m:
                 ok = yield from self.retract_front(ctx, g.front_retract_m)
                 if self.failure:
                     return False
