@@ -725,8 +725,7 @@ class WalkingGait(Controller):
         """Put a rear pod's front end ``rear_on_step_m`` onto the step top (see
         :meth:`step_on_keyframes`), swaying the body forward over the other pods.  If the
         best sway would leave less than the stability margin + ``retract_below_extra_m``,
-        the front pods first
-        roll back by ``front_retract_m``."""
+        the front pods first roll back by ``front_retract_m``."""
         g = self.g
         if g.front_retract_m > 0:
             yield from self.touch_down(ctx)
