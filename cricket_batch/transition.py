@@ -178,15 +178,22 @@ class TransitionSupervisor(Controller):
         if self.criterion is not None:
             e_rw = ctx.meter.total_j - self.e0_total
             e_rr = ctx.meter.group_j("rear") - self.e0_rear
-            tips = ctx.robot.tip_positions()
-            ground = float(tips[2:, 2].min())
-            front_up = bool(tips[:2, 2].min() > ground + 0.8 * (self.perceived_height_m or 0))
+            front_up = self._front_up(ctx)
             d = self.criterion.update(ctx.t_s, e_rw, e_rr, front_up)
             if d is not None:
                 self.decision = d
                 self.active = make_controller(d.gait, self.cfg, self.perceived_height_m)
                 self.active.start(ctx)
         self._record(ctx)
+
+    def _front_up(self, ctx) -> bool:
+        """Are the front pods up the step? Their lowest (ankle) ends above the robot's
+        rear support by most of the sensed height (proprioception only)."""
+        rob = ctx.robot
+        ankles = ctx.sim.link_frames(rob.pod_links[:2])
+        ground = float(rob.tip_positions()[2:, 2].min())
+        lowest = min(f[0][2] for f in ankles)
+        return lowest - ground > 0.8 * (self.perceived_height_m or 0.0)
 
     def _record(self, ctx) -> None:
         if self.criterion is None:
