@@ -324,8 +324,10 @@ class WalkingGait(Controller):
         self.moving = False
 
     def roll_until(self, ctx, belts, cond, max_s: float, fail: str = "stuck"):
-        """Drive the belts until ``cond(ctx)``; fail with ``fail`` after ``max_s``."""
+        """Drive the belts until ``cond(ctx)``; fail with ``fail`` after ``max_s``.  A
+        rolling phase: the runner's stuck judge applies, no walking margin is recorded."""
         t0 = ctx.t_s
+        self.moving = False
         while not cond(ctx):
             if ctx.t_s - t0 > max_s:
                 self.failure = fail
