@@ -30,14 +30,19 @@ def _fmt(v, spec=".1f") -> str:
 
 
 def _highest(rows: pd.DataFrame, gait: str, h_m: float) -> str:
-    g = rows[(rows.gait == gait) & (rows.seed == 0)]
-    ok = g[g.success.astype(bool)]
-    if ok.empty:
+    """'every seed up to X; some seed up to Y; first failure Z' over all seeds."""
+    g = rows[rows.gait == gait]
+    if g.empty:
+        return "not run"
+    rate = g.groupby(g.step_height_m.round(6))["success"].mean().sort_index()
+    if not (rate > 0).any():
         return "none"
-    top = ok.step_height_m.max()
-    above = g[g.step_height_m > top]
-    nxt = f", fails at {height_label(above.step_height_m.min(), h_m)}" if len(above) else ""
-    return f"{height_label(top, h_m)}{nxt}"
+    all_ok = rate.index[(rate == 1).cumprod().astype(bool)] if rate.iloc[0] == 1 else []
+    top_all = height_label(all_ok[-1], h_m) if len(all_ok) else "-"
+    top_any = height_label(rate.index[rate > 0].max(), h_m)
+    first_fail = rate.index[rate < 1]
+    fail = height_label(first_fail.min(), h_m) if len(first_fail) else "none up to the grid's top"
+    return f"every seed up to {top_all}; some seed up to {top_any}; first failure at {fail}"
 
 
 def results_markdown(results: Path, cfg: Config) -> str:
@@ -137,30 +142,49 @@ def results_markdown(results: Path, cfg: Config) -> str:
 
 def _differences(trans, tab) -> list[str]:
     notes = []
+    if tab is not None:
+        for g in ("whole_body", "rear_body"):
+            r = tab[(tab.gait == g) & (tab.step_height_h.round(6) == 3.0)]
+            if len(r) and not bool(r.usable.iloc[0]):
+                notes.append(
+                    f"- The {g.replace('_', '-')} gait does not climb 3h in this model, so the "
+                    "table has no threshold there: lifting the second rear leg onto a 3h step "
+                    "needs the centre of mass 2-4 cm further forward than the legs can sway it "
+                    "while keeping the 2 cm stability margin (see the gait notes in "
+                    "`cricket_batch/gaits.py`)."
+                )
     if trans is None or not len(trans):
-        return ["- No transition trials ran, so the paper's transition findings are untested."]
+        return notes + ["- No transition trials ran, so the transition findings are untested."]
     for _, r in trans[trans.seed == 0].sort_values("step_height_m").iterrows():
         k = round(r.step_height_h)
         lab = f"{k}h"
         if k == 1 and r.switched:
             notes.append(
-                f"- At {lab} the robot switched ({r.switch_reason}); the paper stays "
-                "rolling: rolling's rear energy passed the rear-body gait's here."
+                f"- At {lab} the robot switched ({r.switch_reason}); the paper stays rolling."
             )
-        if k in (2, 3):
-            if not r.switched:
-                notes.append(
-                    f"- At {lab} the robot did not switch: rolling climbed the step spending "
-                    f"{r.energy_total_j:.0f} J in all, below the walking thresholds "
-                    f"(T_rb = {_fmt(r.get('T_rb_j'))} J). In this model rolling is cheaper than "
-                    "walking at this height, so the criterion rightly keeps rolling; the paper's "
-                    "robot struggled with its rear tracks at the step edge for longer."
-                )
-            elif r.success and r.get("energy_saving_frac", math.nan) <= 0:
-                notes.append(
-                    f"- At {lab} the switch cost more energy than rolling alone "
-                    f"({r.energy_total_j:.0f} J vs {r.baseline_energy_j:.0f} J)."
-                )
+        if k in (2, 3) and not r.switched:
+            trb = r.get("T_rb_j", math.nan)
+            why = (
+                f"the rear legs spent {r.get('E_Rr_final_j', math.nan):.0f} J, below "
+                f"T_rb = {trb:.0f} J"
+                if isinstance(trb, float) and math.isfinite(trb)
+                else "there is no rear-body threshold at this height"
+            )
+            notes.append(
+                f"- At {lab} the robot did not switch: rolling climbed the step in "
+                f"{r.duration_s:.1f} s for {r.energy_total_j:.0f} J in all, and {why}. In this "
+                "model rolling is cheaper than walking at every height it climbs: the tracks "
+                "get the rear pods up the edge within about a second, while a walking gait "
+                "holds 16 joints against gravity for 11-25 s, and about half of a gait's energy "
+                "is the copper loss of that holding. The paper's robot spent much longer with "
+                "its rear tracks against the step; its track and motor numbers are unpublished, "
+                "and this model's were not tuned to make rolling struggle."
+            )
+        elif k in (2, 3) and r.success and r.get("energy_saving_frac", math.nan) <= 0:
+            notes.append(
+                f"- At {lab} the switch cost more energy than rolling alone "
+                f"({r.energy_total_j:.0f} J vs {r.baseline_energy_j:.0f} J)."
+            )
     return notes or ["- None found in these numbers."]
 
 

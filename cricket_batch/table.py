@@ -169,24 +169,42 @@ class Thresholds:
 
     table: pd.DataFrame
 
-    def _curve(self, name: str):
+    def _rows(self, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         gait, col = THRESHOLD_GAIT[name]
-        rows = self.table[(self.table["gait"] == gait) & self.table["usable"].astype(bool)]
-        return rows["step_height_m"].to_numpy(float), rows[col].to_numpy(float)
+        rows = self.table[self.table["gait"] == gait]
+        return (
+            rows["step_height_m"].to_numpy(float),
+            rows[col].to_numpy(float),
+            rows["usable"].to_numpy(bool),
+        )
+
+    def _curve(self, name: str):
+        x, y, ok = self._rows(name)
+        return x[ok], y[ok]
 
     def range_m(self, name: str) -> tuple[float, float] | None:
         x, _ = self._curve(name)
         return (float(x.min()), float(x.max())) if len(x) else None
 
     def value(self, name: str, height_m: float) -> float:
+        """The threshold at a height.  Only between usable rows: a height at, or bracketed
+        by, a row where the gait never succeeded has no threshold (:class:`OutOfRange`)."""
+        gait = THRESHOLD_GAIT[name][0]
+        xa, _, oka = self._rows(name)
         x, y = self._curve(name)
         if len(x) == 0:
-            raise OutOfRange(f"{name}: the table has no usable {THRESHOLD_GAIT[name][0]} rows")
+            raise OutOfRange(f"{name}: the table has no usable {gait} rows")
         tol = 1e-9
         if height_m < x.min() - tol or height_m > x.max() + tol:
             raise OutOfRange(
                 f"{name}: height {height_m:.4f} m is outside the table "
                 f"({x.min():.4f}-{x.max():.4f} m)"
+            )
+        lo = xa[xa <= height_m + tol].max()
+        hi = xa[xa >= height_m - tol].min()
+        if not (oka[xa == lo].all() and oka[xa == hi].all()):
+            raise OutOfRange(
+                f"{name}: the {gait} gait never succeeded next to {height_m:.4f} m in the table"
             )
         if len(x) == 1:
             return float(y[0])

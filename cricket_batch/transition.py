@@ -229,6 +229,8 @@ class TransitionSupervisor(Controller):
             "threshold_j": float(d.threshold_j) if d else math.nan,
             "T_wb_j": float(self.thresholds["T_wb"]),
             "T_rb_j": float(self.thresholds["T_rb"]),
+            "E_Rw_final_j": float(ctx.extra.get("E_Rw_j", math.nan)),
+            "E_Rr_final_j": float(ctx.extra.get("E_Rr_j", math.nan)),
         }
 
 

@@ -150,3 +150,15 @@ def test_merge_baseline_energy_saving():
     assert len(m) == 1
     assert m.loc[0, "baseline_energy_j"] == 100.0
     assert m.loc[0, "energy_saving_frac"] == pytest.approx(0.2)
+
+
+def test_no_threshold_next_to_an_unusable_row():
+    rows = _rows()
+    mask = (rows.gait == "rear_body") & (rows.step_height_m == 0.12)
+    rows.loc[mask, "success"] = False
+    th = Thresholds(build_table(rows, 0.06))
+    assert th.value("T_rb", 0.06) == pytest.approx(50.0)
+    for h in (0.09, 0.12, 0.15):
+        with pytest.raises(OutOfRange, match="never succeeded"):
+            th.value("T_rb", h)
+    assert math.isnan(th.at(0.12)["T_rb"])
