@@ -95,11 +95,14 @@ def fig_gait_energy(sweep: Path, gait: str, out: Path, name: str, title: str, ga
 
 
 def fig_table(table_path: Path, out: Path) -> list[Path]:
-    """Energy against step height for every gait, seed spread as a band, failures marked."""
+    """Energy against step height for every gait (seed spread as a band) above the success
+    rate, so a reader sees where each gait stops succeeding."""
     if not table_path.is_file():
         return []
     tab = pd.read_parquet(table_path)
-    fig, ax = plt.subplots(figsize=(COL_W_IN, 2.5))
+    fig, (ax, ax2) = plt.subplots(
+        2, 1, figsize=(COL_W_IN, 3.6), sharex=True, gridspec_kw={"height_ratios": [3, 1.2]}
+    )
     for gait, g in tab.groupby("gait"):
         g = g.sort_values("step_height_h")
         ok = g[g.usable]
@@ -107,23 +110,27 @@ def fig_table(table_path: Path, out: Path) -> list[Path]:
         col = "energy_gait_mean_j" if gait == "rear_body" else "energy_mean_j"
         sd = "energy_gait_std_j" if gait == "rear_body" else "energy_std_j"
         lab = GAIT_LABEL.get(gait, gait) + (" (gait phase)" if gait == "rear_body" else "")
-        ax.plot(ok.step_height_h, ok[col], "o-", ms=3, color=c, label=lab)
-        ax.fill_between(ok.step_height_h, ok[col] - ok[sd], ok[col] + ok[sd], color=c, alpha=0.2)
-        bad = g[g.success_rate < 1]
-        if len(bad):
-            y = (
-                np.interp(bad.step_height_h, ok.step_height_h, ok[col])
-                if len(ok)
-                else 0 * bad.step_height_h
-            )
-            ax.scatter(bad.step_height_h, y, marker="x", color=c, s=25, zorder=5)
-    ax.set_xlabel("step height (multiples of track height h)")
+        y = g[col].where(g.usable)  # NaN breaks the line where the gait never succeeded
+        ax.plot(g.step_height_h, y, "-", color=c, label=lab, lw=1.2)
+        full = ok[ok.success_rate >= 1]
+        part = ok[ok.success_rate < 1]
+        ax.plot(full.step_height_h, full[col], "o", ms=3, color=c)
+        ax.plot(part.step_height_h, part[col], "o", ms=3, mfc="white", color=c)
+        e = g[sd].where(g.usable)
+        ax.fill_between(g.step_height_h, y - e, y + e, color=c, alpha=0.2)
+        ax2.plot(g.step_height_h, 100 * g.success_rate, "o-", ms=2.5, color=c, lw=1)
     ax.set_ylabel("energy (J)")
     ax.set_title(
         "Threshold table: energy per gait and step height\n"
-        "(band: +-1 s.d. over seeds; x: some seeds failed)"
+        "(band: +-1 s.d. over seeds; open marker: some seeds failed)"
     )
-    ax.legend(frameon=False)
+    lo, hi = ax.get_ylim()
+    ax.set_ylim(lo, hi + 0.45 * (hi - lo))  # room for the legend above the curves
+    ax.legend(frameon=False, loc="upper left", fontsize=6.5, ncol=2)
+    ax2.set_ylabel("success (%)")
+    ax2.set_ylim(-5, 105)
+    ax2.set_xlabel("step height (multiples of track height h)")
+    fig.align_ylabels()
     return _save(fig, out, "table_energy_vs_height")
 
 
