@@ -80,12 +80,12 @@ def results_markdown(results: Path, cfg: Config) -> str:
             )
     if tab is not None:
         wb = tab[(tab.gait == "whole_body") & tab.usable].set_index("step_height_h")
-        if {1.0, 3.0} <= set(wb.index):
-            var = wb.loc[3.0, "energy_mean_j"] / wb.loc[1.0, "energy_mean_j"] - 1
+        top = next((k for k in (3.0, 2.0) if k in wb.index), None)
+        if 1.0 in wb.index and top is not None:
+            e1, e2 = wb.loc[1.0, "energy_mean_j"], wb.loc[top, "energy_mean_j"]
             out.append(
-                '| whole-body energy, h to 3h | "minimal discrepancies" (AIM 2016: about '
-                f"+6 %) | {var:+.0%} ({wb.loc[1.0, 'energy_mean_j']:.0f} J to "
-                f"{wb.loc[3.0, 'energy_mean_j']:.0f} J) |"
+                f'| whole-body energy, h to {top:g}h | "minimal discrepancies" (AIM 2016: about '
+                f"+6 % from h to 3h) | {e2 / e1 - 1:+.1%} ({e1:.0f} J to {e2:.0f} J) |"
             )
     out += ["", "## Thresholds (the lookup table at the paper's heights)", ""]
     if tab is not None:
