@@ -66,6 +66,56 @@ def _check_out_dir(out: Path) -> None:
         fail(f"output folder {out} is not writable")
 
 
+class SweepBar:
+    """A rich progress bar (done / total, failures, ETA) on a terminal's stderr; silent
+    when disabled or when stderr is not a terminal.  ``update`` is a sweep's progress
+    callback."""
+
+    def __init__(self, label: str, enabled: bool = True):
+        self.label = label
+        self.bar = self.task = None
+        if enabled and sys.stderr.isatty():
+            from rich.console import Console
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
+
+            self.bar = Progress(
+                TextColumn(label),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("{task.fields[note]}"),
+                TimeElapsedColumn(),
+                TextColumn("eta"),
+                TimeRemainingColumn(),
+                console=Console(stderr=True),
+                transient=False,
+            )
+
+    def __enter__(self):
+        if self.bar is not None:
+            self.bar.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+    def update(self, p) -> None:
+        if self.bar is None:
+            return
+        note = f"{p.successes} ok, {p.failures} failed, {p.broken} errors/crashes"
+        if self.task is None:
+            self.task = self.bar.add_task(self.label, total=p.total, completed=p.done, note=note)
+        else:
+            self.bar.update(self.task, completed=p.done, note=note)
+
+
 @app.command()
 def trial(
     gait: Annotated[str, typer.Option(help="rolling, whole_body or rear_body")] = "rolling",
@@ -199,45 +249,10 @@ def sweep(
     except SweepInputError as exc:
         fail(str(exc))
 
-    show = not quiet and sys.stderr.isatty()
-    bar = task = None
-    if show:
-        from rich.console import Console
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            TextColumn,
-            TimeElapsedColumn,
-            TimeRemainingColumn,
-        )
-
-        bar = Progress(
-            TextColumn("sweep"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("{task.fields[note]}"),
-            TimeElapsedColumn(),
-            TextColumn("eta"),
-            TimeRemainingColumn(),
-            console=Console(stderr=True),
-            transient=False,
-        )
-
-    def on_progress(p) -> None:
-        nonlocal task
-        if bar is None:
-            return
-        note = f"{p.successes} ok, {p.failures} failed, {p.broken} errors/crashes"
-        if task is None:
-            task = bar.add_task("sweep", total=p.total, completed=p.done, note=note)
-        else:
-            bar.update(task, completed=p.done, note=note)
-
+    bar = SweepBar("sweep", enabled=not quiet)
+    on_progress = bar.update
     try:
-        if bar is not None:
-            bar.start()
-        try:
+        with bar:
             res = run_sweep(
                 cfg,
                 grid,
@@ -249,9 +264,6 @@ def sweep(
                 retry_failed=retry_failed,
                 progress=on_progress,
             )
-        finally:
-            if bar is not None:
-                bar.stop()
             stop_helpers()
     except SweepInputError as exc:
         fail(str(exc))

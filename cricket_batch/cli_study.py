@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from .cli import ConfigOpt, _check_out_dir, _config, app, fail
+from .cli import ConfigOpt, SweepBar, _check_out_dir, _config, app, fail
 from .config import height_label, parse_height, parse_heights
 
 
@@ -115,9 +115,19 @@ def run_transition_cmd(
     _table_or_fail(table, cfg, hs)
     _check_out_dir(out)
     try:
-        res, merged = run_transitions(
-            cfg, table, hs, seeds, out, baseline=baseline, executor=executor, jobs=jobs, fresh=fresh
-        )
+        with SweepBar("transitions") as bar:
+            res, merged = run_transitions(
+                cfg,
+                table,
+                hs,
+                seeds,
+                out,
+                baseline=baseline,
+                executor=executor,
+                jobs=jobs,
+                fresh=fresh,
+                progress=bar.update,
+            )
     except SweepInputError as exc:
         fail(str(exc))
     cols = [
@@ -186,12 +196,14 @@ def reproduce(
         except GaitUnavailable:
             typer.echo(f"note: gait {g} is not available; skipped", err=True)
     grid = make_grid(cfg, None, ",".join(gaits), None)
-    res = run_sweep(cfg, grid, out / "paper", jobs=jobs)
+    with SweepBar("paper grid") as bar:
+        res = run_sweep(cfg, grid, out / "paper", jobs=jobs, progress=bar.update)
     typer.echo(f"paper grid: {_counts(res)} -> {out / 'paper'}")
     sweeps = [out / "paper"]
     if dense_m:
         dgrid = make_grid(cfg, dense, ",".join(gaits), None)
-        dres = run_sweep(cfg, dgrid, out / "dense", jobs=jobs)
+        with SweepBar("dense grid") as bar:
+            dres = run_sweep(cfg, dgrid, out / "dense", jobs=jobs, progress=bar.update)
         typer.echo(f"dense grid: {_counts(dres)} -> {out / 'dense'}")
         sweeps.append(out / "dense")
     from .table import load_sweep_rows
@@ -202,7 +214,10 @@ def reproduce(
     typer.echo(f"table: {len(table)} rows -> {tpath}")
     if {"whole_body", "rear_body"} <= set(gaits):
         heights = [float(h) for h in grid.heights_m]
-        tres, merged = run_transitions(cfg, tpath, heights, 1, out / "transition", jobs=jobs)
+        with SweepBar("transitions") as bar:
+            tres, merged = run_transitions(
+                cfg, tpath, heights, 1, out / "transition", jobs=jobs, progress=bar.update
+            )
         typer.echo(f"transitions: {_counts(tres)} -> {out / 'transition'}")
         cols = [
             "step_label",
