@@ -171,7 +171,8 @@ def reproduce(
 ) -> None:
     """The paper's study end to end: the sweep of the config's grid (OUT/paper), a dense
     sweep (OUT/dense), the threshold table (OUT/table.parquet), the transition trials beside
-    rolling-only baselines (OUT/transition) and the report (docs/RESULTS.md).
+    rolling-only baselines (OUT/transition), the report (docs/RESULTS.md) and the figures
+    (OUT/figures).
 
     Example: cricket reproduce --config configs/paper.toml --out results
     """
@@ -238,6 +239,11 @@ def reproduce(
         typer.echo("walking gaits unavailable: no transition trials", err=True)
     write_results(out, report, cfg)
     typer.echo(f"report -> {report}")
+    from .figures import make_figures
+
+    made = make_figures(out, out / "figures", config=config)
+    n = sum(1 for paths in made.values() for p in paths if p.suffix == ".png")
+    typer.echo(f"figures: {n} PNG (+ PDF) -> {out / 'figures'}")
     typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
 
 

@@ -239,7 +239,9 @@ def fig_transition(trans: Path, out: Path) -> list[Path]:
     return paths
 
 
-def make_figures(results: Path, out: Path, filmstrips: bool = True) -> dict[str, list[Path]]:
+def make_figures(
+    results: Path, out: Path, filmstrips: bool = True, config: Path | None = None
+) -> dict[str, list[Path]]:
     results, out = Path(results), Path(out)
     paper = results / "paper"
     made = {
@@ -267,7 +269,7 @@ def make_figures(results: Path, out: Path, filmstrips: bool = True) -> dict[str,
     if filmstrips:
         from .filmstrip import filmstrips_for
 
-        made["filmstrips"] = filmstrips_for(results, out)
+        made["filmstrips"] = filmstrips_for(results, out, config)
     return made
 
 
