@@ -201,8 +201,13 @@ def reproduce(
         res = run_sweep(cfg, grid, out / "paper", jobs=jobs, progress=bar.update)
     typer.echo(f"paper grid: {_counts(res)} -> {out / 'paper'}")
     sweeps = [out / "paper"]
+    # the dense grid skips the paper grid's heights (same trials, already in OUT/paper)
+    have = {round(h, 6) for h in grid.heights_m}
+    dense_m = [h for h in dense_m if round(h, 6) not in have]
     if dense_m:
-        dgrid = make_grid(cfg, dense, ",".join(gaits), None)
+        from dataclasses import replace
+
+        dgrid = replace(grid, heights_m=tuple(dense_m))
         with SweepBar("dense grid") as bar:
             dres = run_sweep(cfg, dgrid, out / "dense", jobs=jobs, progress=bar.update)
         typer.echo(f"dense grid: {_counts(dres)} -> {out / 'dense'}")
