@@ -81,22 +81,11 @@ class Robot:
             np.zeros_like(self.q_target) if qd_rad_s is None else np.asarray(qd_rad_s, float)
         )
 
-    def servo(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """Apply this step's PD servo torques (torque mode) and return them (N m).
-
-        Clipped to the torque limit; above the speed limit a joint gets no torque that
-        would speed it up further."""
-        tau = self.kp * (self.q_target - q) + self.kd * (self.qd_target - qd)
-        np.clip(tau, -self.tau_max, self.tau_max, out=tau)
-        over = (np.abs(qd) > self.speed_max) & (tau * qd > 0)
-        if over.any():
-            tau[over] = 0.0
-        self.sim.torque_control(self.leg_joints, tau)
-        return tau
-
     def servo_step(self) -> tuple[np.ndarray, np.ndarray]:
-        """Read the leg joints, apply this step's PD torques; returns (torques N m,
-        velocities rad/s).  The per-step fast path of :meth:`servo`, same law."""
+        """Read the leg joints and apply this step's PD servo torques (torque mode):
+        ``kp (q* - q) + kd (qd* - qd)``, clipped to the torque limit; above the speed limit
+        a joint gets no torque that would speed it up further.  Returns (torques N m,
+        velocities rad/s): the torque is what the energy meter integrates."""
         q, qd = self.sim.joint_pos_vel(self.leg_joints)
         qd = np.array(qd)
         tau = self.kp * (self.q_target - np.array(q))
@@ -105,7 +94,7 @@ class Robot:
         np.maximum(tau, -self.tau_max, out=tau)
         if np.abs(qd).max() > self.speed_max:
             tau[(np.abs(qd) > self.speed_max) & (tau * qd > 0)] = 0.0
-        self.sim.torque_control_fast(self.leg_joints, tau.tolist())
+        self.sim.torque_control(self.leg_joints, tau.tolist())
         return tau, qd
 
     def reset_pose(self, q_rad) -> None:

@@ -243,11 +243,6 @@ class Sim:
             physicsClientId=self.client,
         )
 
-    def torque_control(self, indices, torques_nm) -> None:
-        p.setJointMotorControlArray(
-            self.robot, indices, p.TORQUE_CONTROL, forces=torques_nm, physicsClientId=self.client
-        )
-
     def apply_force(self, link: int, force_n, position_m) -> None:
         """World-frame force at a world point; lasts one step."""
         p.applyExternalForce(
@@ -271,8 +266,8 @@ class Sim:
         st = p.getJointStates(self.robot, indices, physicsClientId=self.client)
         return [s[0] for s in st], [s[1] for s in st]
 
-    def torque_control_fast(self, indices, torques_nm) -> None:
-        """Torque command without argument checks (a list of floats), per step."""
+    def torque_control(self, indices, torques_nm) -> None:
+        """Torque command (a list of floats); lasts one step."""
         p.setJointMotorControlArray(
             self.robot, indices, p.TORQUE_CONTROL, forces=torques_nm, physicsClientId=self.client
         )

@@ -32,12 +32,11 @@ MEASURE_S = 0.2
 
 
 def _step_metered(sim: Sim, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """One simulation step with the leg servos on, as ``trial._run`` does it; returns the
-    torque the energy meter integrates for the 16 leg joints (the PD servo's commanded
-    torque: under torque control PyBullet's ``appliedJointMotorTorque`` reads 0) and the
-    joint speeds."""
-    q, qd, _ = robot.leg_state()
-    tau = np.asarray(robot.servo(q, qd), dtype=float)
+    """One simulation step with the leg servos on, through the same ``Robot.servo_step``
+    that ``trial._run`` uses; returns the torque the energy meter integrates for the 16 leg
+    joints (the PD servo's commanded torque: under torque control PyBullet's
+    ``appliedJointMotorTorque`` reads 0) and the joint speeds."""
+    tau, qd = robot.servo_step()
     sim.step()
     return tau, qd
 
