@@ -202,6 +202,11 @@ class GaitConfig(_Frozen):
     land_pitch_deg: float = Field(
         default=20.0, description="a landing pod's leading end is this much higher (world)"
     )
+    rear_creep_m: float = Field(
+        ge=0,
+        default=0.05,
+        description="before the second rear lift, if it needs it, all tracks drive this far",
+    )
     front_retract_m: float = Field(
         ge=0, default=0.05, description="front pods roll back this far if a rear lift needs it"
     )

@@ -723,17 +723,70 @@ class WalkingGait(Controller):
         ok = yield from self.execute(ctx, q1, margin, free=FRONT)
         return ok
 
+    def on_step(self, ctx, leg: str) -> bool:
+        """A pod stands on the step: it touches the top or the edge (contacts at step
+        height), none of them on the ground below."""
+        c = self.pod_contacts(ctx)[leg]
+        return bool(c) and min(float(p[2]) for p in c) > self.H - 0.01
+
+    def creep_forward(self, ctx, leg: str, dx_m: float):
+        """Drive all tracks forward (legs held) until the body has moved ``dx_m`` along
+        its heading, or ``leg``'s pod (still on the ground) touches the face (its front
+        end stops 5 mm short of the face if the front cap clears the top).  The other
+        rear pod, resting on the step edge, slides over it: its support stays at the edge
+        while the body, the centre of mass and the front pods come forward, which turns
+        the diagonal of the support triangle ``leg``'s lift stands on (that pod's edge
+        contact to the opposite front pod) away from the centre of mass."""
+        pos0, R = self.pose(ctx)
+        hv = np.array([R[0, 0], R[1, 0], 0.0])
+        hv /= np.linalg.norm(hv)
+        k = _IDX[leg]
+
+        def there(c) -> bool:
+            pos, _ = self.pose(c)
+            if self.face_x is not None:
+                ank, _ = self.ends(c)
+                front = ank[k, 0] + self.r
+                if ank[k, 2] - self.r > self.H + 0.005:
+                    # its front cap clears the top: stop short of hanging over the face
+                    if front >= self.face_x - 0.005:
+                        return True
+                elif front >= self.face_x + 0.01 or any(
+                    float(p[0]) >= self.face_x - 0.003 for p in self.pod_contacts(c)[leg]
+                ):
+                    return True  # the pod touches the face
+            return float((pos - pos0) @ hv) >= dx_m
+
+        ok = yield from self.roll_until(ctx, self.g.backup_speed_m_s, there, self.g.phase_timeout_s)
+        if not ok:
+            return False
+        yield from self.wait(ctx, self.g.settle_time_s)
+        return True
+
     def lift_rear_leg(self, ctx, leg: str):
         """Put a rear pod's front end ``rear_on_step_m`` onto the step top (see
         :meth:`step_on_keyframes`), swaying the body forward over the other pods.  If the
-        best sway would leave less than the stability margin + ``retract_below_extra_m``,
-        the front pods first roll back by ``front_retract_m``."""
+        best sway would leave less than the stability margin + ``retract_below_extra_m``:
+        for the second rear pod (the other one on the step), all tracks first drive
+        forward by up to ``rear_creep_m`` (:meth:`creep_forward`); if it still would, the
+        front pods roll back by ``front_retract_m``."""
         g = self.g
+
+        def short(c) -> bool:
+            keys = self.step_on_keyframes(c, leg, g.rear_on_step_m)
+            found = self.best_lift_shift(c, leg, keys, (1.0, 0.0), lateral=False)
+            return found is None or found[1] < g.stability_margin_m + g.retract_below_extra_m
+
+        other = "rr" if leg == "rl" else "rl"
+        if g.rear_creep_m > 0 and self.on_step(ctx, other):
+            yield from self.touch_down(ctx)
+            if short(ctx):
+                ok = yield from self.creep_forward(ctx, leg, g.rear_creep_m)
+                if not ok:
+                    return False
         if g.front_retract_m > 0:
             yield from self.touch_down(ctx)
-            keys = self.step_on_keyframes(ctx, leg, g.rear_on_step_m)
-            found = self.best_lift_shift(ctx, leg, keys, (1.0, 0.0), lateral=False)
-            if found is None or found[1] < g.stability_margin_m + g.retract_below_extra_m:
+            if short(ctx):
                 ok = yield from self.retract_front(ctx, g.front_retract_m)
                 if self.failure:
                     return False
