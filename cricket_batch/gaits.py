@@ -802,6 +802,30 @@ class WalkingGait(Controller):
         ok = yield from self.lift_leg(ctx, leg, self.g.stride_m, prefer=(-1.0, 0.0), sway_back=True)
         return ok
 
+    def back_up_and_lift_rears(self, ctx):
+        """The gaits' common last phase: back up until the rear pods' front ends are
+        ``backup_clearance_m`` behind the step face, lift the rear legs onto the step (left
+        first), then roll on until the judge ends the trial."""
+        g = self.g
+
+        def clear(c):
+            return self.rear_front_x(c) <= self.face_x - g.backup_clearance_m
+
+        ok = yield from self.roll_until(ctx, -g.backup_speed_m_s, clear, g.phase_timeout_s)
+        if not ok:
+            return
+        yield from self.wait(ctx, g.settle_time_s)
+        for leg in ("rl", "rr"):
+            ctx.phase = f"lift_{leg}"
+            ok = yield from self.lift_rear_leg(ctx, leg)
+            if not ok:
+                return
+        ctx.phase = "finish"
+        self.moving = False
+        while True:
+            ctx.set_belts(g.track_speed_m_s)
+            yield
+
 
 class RearBody(WalkingGait):
     """Rear-body gait: roll the front legs and body up the step, back up until the rear
@@ -841,23 +865,7 @@ class RearBody(WalkingGait):
         if face is not None:
             self.face_x = face
 
-        def clear(c):
-            return self.rear_front_x(c) <= self.face_x - g.backup_clearance_m
-
-        ok = yield from self.roll_until(ctx, -g.backup_speed_m_s, clear, g.phase_timeout_s)
-        if not ok:
-            return
-        yield from self.wait(ctx, g.settle_time_s)
-        for leg in ("rl", "rr"):
-            ctx.phase = f"lift_{leg}"
-            ok = yield from self.lift_rear_leg(ctx, leg)
-            if not ok:
-                return
-        ctx.phase = "finish"
-        self.moving = False
-        while True:
-            ctx.set_belts(v)
-            yield
+        yield from self.back_up_and_lift_rears(ctx)
 
     def gait_energy_j(self, ctx) -> float:
         e0 = self.e_gait0 if self.e_gait0 is not None else ctx.meter.total_j
@@ -953,23 +961,7 @@ class WholeBody(WalkingGait):
             return
         self.moving = False
 
-        def clear(c):
-            return self.rear_front_x(c) <= self.face_x - g.backup_clearance_m
-
-        ok = yield from self.roll_until(ctx, -g.backup_speed_m_s, clear, g.phase_timeout_s)
-        if not ok:
-            return
-        yield from self.wait(ctx, g.settle_time_s)
-        for leg in ("rl", "rr"):
-            ctx.phase = f"lift_{leg}"
-            ok = yield from self.lift_rear_leg(ctx, leg)
-            if not ok:
-                return
-        ctx.phase = "finish"
-        self.moving = False
-        while True:
-            ctx.set_belts(v)
-            yield
+        yield from self.back_up_and_lift_rears(ctx)
 
 
 def make_gait(gait: str, cfg: Config, step_height_m: float | None = None):
