@@ -236,6 +236,17 @@ class TransitionConfig(_Frozen):
     sense_distance_m: float = Field(
         gt=0, default=0.15, description="negotiation starts when the step face is this near"
     )
+    sensor_rays: int = Field(ge=4, default=64, description="rays in the range sensor's fan")
+    sensor_ahead_m: float = Field(
+        ge=0, default=0.01, description="sensor mount ahead of the body's front face"
+    )
+    sense_period_s: float = Field(gt=0, default=0.02, description="range sensor update period")
+    front_up_frac: float = Field(
+        gt=0,
+        le=1,
+        default=0.8,
+        description="front counts as up when its pods' ankles are this share of the height up",
+    )
     table: str | None = Field(default=None, description="threshold table (set by the CLI)")
 
 

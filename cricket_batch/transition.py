@@ -73,16 +73,16 @@ class StepSensor:
     Returns the step height (top hits minus ground hits, medians) and the distance from the
     sensor to the step face along x, or ``None`` where no step is seen."""
 
-    def __init__(self, cfg: Config, n_rays: int = 64):
-        self.range_m = cfg.transition.sensor_range_m
+    def __init__(self, cfg: Config):
+        tr = cfg.transition
+        self.range_m = tr.sensor_range_m
         # just ahead of the body's front face, at its top edge
         self.mount = np.array(
-            [cfg.robot.body_length_m / 2 + 0.01, 0.0, cfg.robot.body_height_m / 2]
+            [cfg.robot.body_length_m / 2 + tr.sensor_ahead_m, 0.0, cfg.robot.body_height_m / 2]
         )
         # rays hit the ground plane between 0.05 m and range ahead of the sensor
-        self.n = n_rays
+        self.n = tr.sensor_rays
         self.tip_links: list[int] | None = None
-        self.tip_radius_m = cfg.robot.track_tip_radius_m
 
     def sense(self, sim) -> tuple[float, float] | None:
         if self.tip_links is None:
@@ -143,7 +143,7 @@ class TransitionSupervisor(Controller):
         self.e0_total = self.e0_rear = None
         self.decision: Decision | None = None
         self._n = 0
-        self._sense_every = max(1, int(round(0.02 / cfg.sim.dt_s)))
+        self._sense_every = max(1, int(round(cfg.transition.sense_period_s / cfg.sim.dt_s)))
 
     def start(self, ctx) -> None:
         self.rolling.start(ctx)
@@ -158,7 +158,7 @@ class TransitionSupervisor(Controller):
         if self.decision is not None:
             self.active.update(ctx)
             self.done, self.failure = self.active.done, self.active.failure
-            self._record(ctx)
+            self._record(ctx, *self._energies(ctx))
             return
         if self.criterion is None and self._n % self._sense_every == 0:
             seen = self.sensor.sense(ctx.sim)
@@ -175,16 +175,17 @@ class TransitionSupervisor(Controller):
                     self.e0_total = ctx.meter.total_j
                     self.e0_rear = ctx.meter.group_j("rear")
                     ctx.phase = "rolling"
+        e_rw = e_rr = 0.0
         if self.criterion is not None:
-            e_rw = ctx.meter.total_j - self.e0_total
-            e_rr = ctx.meter.group_j("rear") - self.e0_rear
-            front_up = self._front_up(ctx)
+            e_rw, e_rr = self._energies(ctx)
+            # where is the front? only asked when it matters (E_Rw above T_wb)
+            front_up = e_rw > self.criterion.t_wb and self._front_up(ctx)
             d = self.criterion.update(ctx.t_s, e_rw, e_rr, front_up)
             if d is not None:
                 self.decision = d
                 self.active = make_controller(d.gait, self.cfg, self.perceived_height_m)
                 self.active.start(ctx)
-        self._record(ctx)
+        self._record(ctx, e_rw, e_rr)
 
     def _front_up(self, ctx) -> bool:
         """Are the front pods up the step? Their lowest (ankle) ends above the robot's
@@ -193,14 +194,16 @@ class TransitionSupervisor(Controller):
         ankles = ctx.sim.link_frames(rob.pod_links[:2])
         ground = float(rob.tip_positions()[2:, 2].min())
         lowest = min(f[0][2] for f in ankles)
-        return lowest - ground > 0.8 * (self.perceived_height_m or 0.0)
+        frac = self.cfg.transition.front_up_frac
+        return lowest - ground > frac * (self.perceived_height_m or 0.0)
 
-    def _record(self, ctx) -> None:
+    def _energies(self, ctx) -> tuple[float, float]:
+        """E_Rw and E_Rr since the start of the negotiation (0 before it)."""
         if self.criterion is None:
-            e_rw = e_rr = 0.0
-        else:
-            e_rw = ctx.meter.total_j - self.e0_total
-            e_rr = ctx.meter.group_j("rear") - self.e0_rear
+            return 0.0, 0.0
+        return (ctx.meter.total_j - self.e0_total, ctx.meter.group_j("rear") - self.e0_rear)
+
+    def _record(self, ctx, e_rw: float, e_rr: float) -> None:
         ctx.extra["E_Rw_j"] = e_rw
         ctx.extra["E_Rr_j"] = e_rr
         ctx.extra["T_wb_j"] = self.thresholds["T_wb"]
