@@ -2,6 +2,14 @@
 
 Measures, on the default config unless ``--config`` says otherwise:
 
+- ``python_per_step_frac``: the per-step Python work over the engine's step time: the wall
+  time of the trial's stepping loops (settle + trial, from the first engine step to the
+  last) minus the engine steps inside them, divided by those engine steps.  This is the
+  foundation issue's "per-step Python work" (target <= 0.25).
+- ``api_floor_frac``: the part of that which is PyBullet's own API calls (reading 16
+  joints, commanding 16 torques, querying contacts and pod kinematics, one force per pod
+  contact), timed call by call in the same trial: the floor any Python loop on
+  PyBullet's API pays, whatever its own code costs (see :func:`measure_api_floor`).
 - ``overhead_ratio``: wall time of a whole trial (``run_trial``: build, settle, control,
   meter, judge, series) divided by the time its own engine steps took (``Sim.step``,
   the same model and number of steps, nothing else).  ``overhead_ratio_vs_bare_model``
@@ -28,7 +36,7 @@ import time
 from pathlib import Path
 
 TARGETS = {
-    "overhead_ratio": ("<=", 1.25),
+    "python_per_step_frac": ("<=", 0.25),
     "real_time_factor": (">=", 10.0),
     "parallel_speedup_2": (">=", 1.7),
     "peak_rss_mb": ("<=", 300.0),
@@ -48,12 +56,17 @@ def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple[float, flo
 
     orig = simmod.Sim.step
     engine = [0.0]
+    span = [None, 0.0]  # first engine step's start, last one's end
     clock = time.perf_counter
 
     def step(self) -> None:
         t = clock()
         orig(self)
-        engine[0] += clock() - t
+        t2 = clock()
+        engine[0] += t2 - t
+        if span[0] is None:
+            span[0] = t
+        span[1] = t2
 
     simmod.Sim.step = step
     try:
@@ -62,7 +75,62 @@ def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple[float, flo
         wall, cpu = clock() - t0, time.process_time() - c0
     finally:
         simmod.Sim.step = orig
-    return wall, engine[0], cpu, res.row
+    return wall, engine[0], cpu, res.row, span[1] - span[0]
+
+
+class _TimedPyBullet:
+    """Stands in for the ``pybullet`` module inside :mod:`cricket_batch.sim` and adds up
+    the wall time of every call made through it (engine steps apart)."""
+
+    def __init__(self, module):
+        self._module = module
+        self.api_s = 0.0
+        self.engine_s = 0.0
+        self.calls = 0
+
+    def __getattr__(self, name):
+        attr = getattr(self._module, name)
+        if not callable(attr) or name[0].isupper():
+            return attr
+        clock = time.perf_counter
+
+        def timed(*args, **kwargs):
+            t = clock()
+            try:
+                return attr(*args, **kwargs)
+            finally:
+                d = clock() - t
+                if name == "stepSimulation":
+                    self.engine_s += d
+                else:
+                    self.api_s += d
+                    self.calls += 1
+
+        return timed
+
+
+def measure_api_floor(cfg, gait: str, height_m: float, seed: int) -> dict:
+    """The same trial once more with every PyBullet call timed: ``api_floor_frac`` is the
+    wall time of the PyBullet calls other than ``stepSimulation`` (state reads, torque
+    commands, contact queries, forces; the set-up's few calls too) over the engine steps.
+    Any Python loop on PyBullet's API pays at least this, whatever its own code costs."""
+    from . import sim as simmod
+    from .trial import run_trial
+
+    timed = _TimedPyBullet(simmod.p)
+    simmod.p = timed
+    try:
+        row = run_trial(cfg, gait, height_m, seed).row
+    finally:
+        simmod.p = timed._module
+    n = _steps(cfg, row)
+    return {
+        "api_calls": timed.calls,
+        "api_calls_per_step": timed.calls / n,
+        "us_per_step_api": 1e6 * timed.api_s / n,
+        "us_per_step_engine": 1e6 * timed.engine_s / n,
+        "api_floor_frac": timed.api_s / timed.engine_s,
+    }
 
 
 def measure_overhead(cfg, gait: str, height_m: float, seed: int, repeats: int) -> dict:
@@ -74,13 +142,14 @@ def measure_overhead(cfg, gait: str, height_m: float, seed: int, repeats: int) -
     onto the ground and its steps are dearer than the trial's, so this ratio flatters."""
     from .trial import setup
 
-    walls, engines, cpus = [], [], []
+    walls, engines, cpus, loops = [], [], [], []
     row = None
     for _ in range(repeats):
-        wall, engine, cpu, row = _timed_trial(cfg, gait, height_m, seed)
+        wall, engine, cpu, row, loop = _timed_trial(cfg, gait, height_m, seed)
         walls.append(wall)
         engines.append(engine)
         cpus.append(cpu)
+        loops.append(loop)
     n = _steps(cfg, row)
     setup_s, bare_s = [], []
     for _ in range(repeats):
@@ -115,6 +184,13 @@ def measure_overhead(cfg, gait: str, height_m: float, seed: int, repeats: int) -
         "trial_wall_s_all": walls,
         "engine_steps_in_trial_s_all": engines,
         "bare_steps_wall_s_all": bare_s,
+        "loop_wall_s": statistics.median(loops),
+        "python_per_step_frac": statistics.median(
+            (lw - e) / e for lw, e in zip(loops, engines, strict=True)
+        ),
+        "us_per_step_python_in_loop": 1e6
+        * statistics.median((lw - e) for lw, e in zip(loops, engines, strict=True))
+        / n,
         "overhead_ratio": statistics.median(w / e for w, e in zip(walls, engines, strict=True)),
         "overhead_ratio_vs_bare_model": trial / bare,
         "real_time_factor": sim_s / trial,
@@ -186,10 +262,13 @@ def run(
     started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
     load_before = os.getloadavg()
     over = measure_overhead(cfg, "rolling", h_m, 0, repeats)
+    floor = measure_api_floor(cfg, "rolling", h_m, 0)
     seeds = max(1, -(-trials // 2))  # two heights
     with tempfile.TemporaryDirectory(prefix="cricket-bench-", dir=workdir) as tmp:
         sw = measure_sweeps(cfg, "1h,2h", seeds, Path(tmp), sweep_repeats)
     figures = {
+        "python_per_step_frac": over["python_per_step_frac"],
+        "api_floor_frac": floor["api_floor_frac"],
         "overhead_ratio": over["overhead_ratio"],
         "real_time_factor": over["real_time_factor"],
         "parallel_speedup_2": sw["parallel_speedup_2"],
@@ -202,6 +281,7 @@ def run(
         "real_time_factor_cpu": round(over["real_time_factor_cpu"], 4),
         "targets": _verdict(figures),
         "overhead": over,
+        "api_floor": floor,
         "sweeps": sw,
         "config_hash": cfg.hash(),
         "machine": {

@@ -7,7 +7,13 @@ For every actuated joint i (leg joints and track drives alike)::
 Negative mechanical power is not recovered.  ``tau`` and ``omega`` are joint-side (after
 the gearbox); ``Kt_i`` is the joint-side torque constant ``Kt_motor * gear_ratio`` of an
 ideal gearbox, so the armature current is ``tau / (Kt_motor * G)``.  The integral is a
-left Riemann sum with the simulation step: one :meth:`EnergyMeter.add` per step.
+left Riemann sum with the simulation step: one :meth:`EnergyMeter.add` (or
+:meth:`EnergyMeter.record`) per step.
+
+``record`` is the trial loop's fast path: it only appends the step's torques and speeds to
+a buffer, and the buffered steps are integrated (vectorised, same terms) the next time any
+energy is read, so a trial that reads its energies at the sample rate pays numpy's
+per-call cost once per sample, not once per step.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ class EnergyMeter:
         kt_nm_per_a: Sequence[float],
         ra_ohm: Sequence[float],
         groups: Mapping[str, Sequence[str]] | None = None,
+        dt_s: float | None = None,
     ):
         self.names = list(names)
         n = len(self.names)
@@ -41,23 +48,64 @@ class EnergyMeter:
             g: np.array([idx[m] for m in members], dtype=int)
             for g, members in (groups or {}).items()
         }
-        self.mech_j = np.zeros(n)
-        self.heat_j = np.zeros(n)
+        self._n = n
+        self.dt_s = dt_s
+        self._mech = np.zeros(n)
+        self._heat = np.zeros(n)
+        self._tau_buf: list[float] = []
+        self._omega_buf: list[float] = []
 
     def reset(self) -> None:
-        self.mech_j[:] = 0.0
-        self.heat_j[:] = 0.0
+        self._tau_buf.clear()
+        self._omega_buf.clear()
+        self._mech[:] = 0.0
+        self._heat[:] = 0.0
 
-    def add(self, torque_nm: np.ndarray, omega_rad_s: np.ndarray, dt_s: float) -> None:
-        """Integrate one step of joint torques and velocities."""
-        power = torque_nm * omega_rad_s
+    def add(self, torque_nm, omega_rad_s, dt_s: float) -> None:
+        """Integrate one step of joint torques and velocities now."""
+        self._flush()
+        tau = np.asarray(torque_nm, dtype=float)
+        power = tau * np.asarray(omega_rad_s, dtype=float)
         np.maximum(power, 0.0, out=power)
         power *= dt_s
-        self.mech_j += power
-        heat = torque_nm * torque_nm
+        self._mech += power
+        heat = tau * tau
         heat *= self._heat_coeff
         heat *= dt_s
-        self.heat_j += heat
+        self._heat += heat
+
+    def record(self, torque_nm: list[float], omega_rad_s: list[float]) -> None:
+        """Buffer one step (of ``dt_s``, given at construction) of torques and speeds,
+        one value per joint in the meter's order; integrated when energies are read."""
+        if len(torque_nm) != self._n or len(omega_rad_s) != self._n:
+            raise ValueError("record needs one torque and one speed per joint")
+        self._tau_buf.extend(torque_nm)
+        self._omega_buf.extend(omega_rad_s)
+
+    def _flush(self) -> None:
+        if not self._tau_buf:
+            return
+        if self.dt_s is None:
+            raise ValueError("record() needs the meter's dt_s")
+        tau = np.array(self._tau_buf).reshape(-1, self._n)
+        power = tau * np.array(self._omega_buf).reshape(-1, self._n)
+        self._tau_buf.clear()
+        self._omega_buf.clear()
+        np.maximum(power, 0.0, out=power)
+        self._mech += power.sum(axis=0) * self.dt_s
+        self._heat += (tau * tau).sum(axis=0) * (self._heat_coeff * self.dt_s)
+
+    @property
+    def mech_j(self) -> np.ndarray:
+        """Mechanical energy per joint so far (J)."""
+        self._flush()
+        return self._mech
+
+    @property
+    def heat_j(self) -> np.ndarray:
+        """Copper loss per joint so far (J)."""
+        self._flush()
+        return self._heat
 
     @property
     def joint_j(self) -> np.ndarray:

@@ -55,8 +55,7 @@ class Robot:
         self.kd = m.kd_nm_s_per_rad
         self.tau_max = m.leg.torque_limit_nm
         self.speed_max = m.leg.speed_limit_rad_s
-        self.q_target = self.home_q.copy()
-        self.qd_target = np.zeros_like(self.home_q)
+        self.hold(self.home_q)
         sim.disable_default_motors(self.leg_joints)
         for j in self.leg_joints:
             sim.set_link_dynamics(j, lateralFriction=0.5, linearDamping=0.0, angularDamping=0.0)
@@ -80,22 +79,39 @@ class Robot:
         self.qd_target = (
             np.zeros_like(self.q_target) if qd_rad_s is None else np.asarray(qd_rad_s, float)
         )
+        # plain lists for the per-step loop (numpy on 16 numbers costs more than it saves)
+        self._servo_targets = list(
+            zip(self.q_target.tolist(), self.qd_target.tolist(), strict=True)
+        )
 
-    def servo_step(self) -> tuple[np.ndarray, np.ndarray]:
+    def servo_step(self) -> tuple[list[float], list[float]]:
         """Read the leg joints and apply this step's PD servo torques (torque mode):
         ``kp (q* - q) + kd (qd* - qd)``, clipped to the torque limit; above the speed limit
         a joint gets no torque that would speed it up further.  Returns (torques N m,
-        velocities rad/s): the torque is what the energy meter integrates."""
-        q, qd = self.sim.joint_pos_vel(self.leg_joints)
-        qd = np.array(qd)
-        tau = self.kp * (self.q_target - np.array(q))
-        tau += self.kd * (self.qd_target - qd)
-        np.minimum(tau, self.tau_max, out=tau)
-        np.maximum(tau, -self.tau_max, out=tau)
-        if np.abs(qd).max() > self.speed_max:
-            tau[(np.abs(qd) > self.speed_max) & (tau * qd > 0)] = 0.0
-        self.sim.torque_control(self.leg_joints, tau.tolist())
-        return tau, qd
+        velocities rad/s) as lists: the torque is what the energy meter integrates.
+
+        The hot path of every trial: one state read, one command, 16 scalar updates in
+        plain Python (measured faster than numpy on 16 numbers; ``make bench``)."""
+        states = self.sim.joint_states_raw(self.leg_joints)
+        kp, kd = self.kp, self.kd
+        hi = self.tau_max
+        lo = -hi
+        vmax = self.speed_max
+        tau: list[float] = []
+        qds: list[float] = []
+        for s, (qt, qdt) in zip(states, self._servo_targets, strict=True):
+            qd = s[1]
+            t = kp * (qt - s[0]) + kd * (qdt - qd)
+            if t > hi:
+                t = hi
+            elif t < lo:
+                t = lo
+            if (qd > vmax or qd < -vmax) and t * qd > 0.0:
+                t = 0.0
+            tau.append(t)
+            qds.append(qd)
+        self.sim.torque_control(self.leg_joints, tau)
+        return tau, qds
 
     def reset_pose(self, q_rad) -> None:
         self.sim.reset_joints(self.leg_joints, q_rad)
@@ -144,27 +160,34 @@ class TractionTracks:
         self.sign = robot.lateral_sign
         self.drive_force_n = [0.0, 0.0, 0.0, 0.0]
 
-    def apply(self, belt_speed_m_s) -> tuple[np.ndarray, np.ndarray]:
-        """Apply this step's traction; returns drive torques (N m) and speeds (rad/s)."""
+    def apply(self, belt_speed_m_s) -> tuple[list[float], list[float]]:
+        """Apply this step's traction; returns drive torques (N m) and speeds (rad/s).
+
+        The hot path of every trial, in plain Python on a handful of contacts: one contact
+        query, one kinematics query (only when a pod touches), one force per contact."""
         sim = self.sim
         slot = self.slot
-        cps = [c for c in sim.contacts() if c[3] in slot]
         force = [0.0, 0.0, 0.0, 0.0]
+        cps = [c for c in sim.contacts() if c[3] in slot]
         if cps:
             kin = sim.link_kinematics(self.links)
+            lateral: list = [None, None, None, None]
             pending = []
             mu0, s0, sf = self.mu, self.s0, self.surface_friction
             for c in cps:
                 k = slot[c[3]]
                 st = kin[k]
-                com, orn, v, w = st[0], st[1], st[6], st[7]
-                # lateral axis = link z axis (rotation matrix column 3) x side sign
-                x, y, z, qw = orn
-                lx = 2 * (x * z + qw * y)
-                ly = 2 * (y * z - qw * x)
-                lz = 1 - 2 * (x * x + y * y)
-                sg = self.sign[k]
-                lx, ly, lz = sg * lx, sg * ly, sg * lz
+                lat = lateral[k]
+                if lat is None:
+                    # lateral axis = link z axis (rotation matrix column 3) x side sign
+                    x, y, z, qw = st[1]
+                    sg = self.sign[k]
+                    lat = lateral[k] = (
+                        sg * 2 * (x * z + qw * y),
+                        sg * 2 * (y * z - qw * x),
+                        sg * (1 - 2 * (x * x + y * y)),
+                    )
+                lx, ly, lz = lat
                 nb = c[7]
                 nx, ny, nz = -nb[0], -nb[1], -nb[2]
                 tx, ty, tz = ly * nz - lz * ny, lz * nx - lx * nz, lx * ny - ly * nx
@@ -172,6 +195,7 @@ class TractionTracks:
                 if tn < 0.5:
                     continue
                 tx, ty, tz = tx / tn, ty / tn, tz / tn
+                com, v, w = st[0], st[6], st[7]
                 pa = c[5]
                 rx, ry, rz = pa[0] - com[0], pa[1] - com[1], pa[2] - com[2]
                 vx = v[0] + w[1] * rz - w[2] * ry
@@ -183,19 +207,19 @@ class TractionTracks:
                 f = mu0 * sf.get(c[2], 1.0) * c[9] * sat
                 force[k] += f
                 pending.append((k, c[3], f, tx, ty, tz, pa))
+            f_max = self.f_max
             scale = [1.0, 1.0, 1.0, 1.0]
             for k in range(4):
-                if abs(force[k]) > self.f_max:
-                    scale[k] = self.f_max / abs(force[k])
+                if abs(force[k]) > f_max:
+                    scale[k] = f_max / abs(force[k])
                     force[k] *= scale[k]
             apply = sim.apply_force
             for k, link, f, tx, ty, tz, pa in pending:
                 f *= scale[k]
                 apply(link, (-f * tx, -f * ty, -f * tz), pa)
         self.drive_force_n = force
-        tau = np.array(force) * self.radius
-        omega = np.asarray(belt_speed_m_s, dtype=float) / self.radius
-        return tau, omega
+        r = self.radius
+        return [f * r for f in force], [v / r for v in belt_speed_m_s]
 
 
 class RollerTracks:
@@ -254,7 +278,7 @@ class RollerTracks:
         self._last: tuple | None = None
         self.drive_torque_nm = np.zeros(len(self.counts))
 
-    def apply(self, belt_speed_m_s) -> tuple[np.ndarray, np.ndarray]:
+    def apply(self, belt_speed_m_s) -> tuple[list[float], list[float]]:
         """Command this step's roller motors; returns drive torques (N m), speeds (rad/s)."""
         vb = np.asarray(belt_speed_m_s, dtype=float)
         _, qd, tau = self.sim.joint_states(self.flat)
@@ -281,7 +305,7 @@ class RollerTracks:
             self._last = key
         self.n_loaded = loaded
         self.drive_torque_nm = out_tau
-        return out_tau, out_om
+        return out_tau.tolist(), out_om.tolist()
 
 
 def make_tracks(robot: Robot, surface_friction: dict[int, float]):

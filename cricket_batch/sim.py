@@ -261,10 +261,10 @@ class Sim:
         tau = np.fromiter((s[3] for s in st), float, len(st))
         return q, qd, tau
 
-    def joint_pos_vel(self, indices) -> tuple[list[float], list[float]]:
-        """Positions (rad) and velocities (rad/s) as lists: the per-step fast path."""
-        st = p.getJointStates(self.robot, indices, physicsClientId=self.client)
-        return [s[0] for s in st], [s[1] for s in st]
+    def joint_states_raw(self, indices) -> tuple:
+        """PyBullet's joint state tuples as they come (position, velocity, reaction
+        wrench, applied motor torque): the per-step fast path, nothing converted."""
+        return p.getJointStates(self.robot, indices, physicsClientId=self.client)
 
     def torque_control(self, indices, torques_nm) -> None:
         """Torque command (a list of floats); lasts one step."""
@@ -275,6 +275,18 @@ class Sim:
     def body_pose(self) -> tuple[np.ndarray, np.ndarray]:
         pos, orn = p.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)
         return np.array(pos), np.array(orn)
+
+    def body_pose_raw(self) -> tuple[tuple, tuple]:
+        """Base position (m) and quaternion as PyBullet's tuples (the judge's fast path)."""
+        return p.getBasePositionAndOrientation(self.robot, physicsClientId=self.client)
+
+    def body_velocity_raw(self) -> tuple[tuple, tuple]:
+        """Base linear (m/s) and angular (rad/s) velocity as PyBullet's tuples."""
+        return p.getBaseVelocity(self.robot, physicsClientId=self.client)
+
+    def link_positions(self, links) -> list[tuple]:
+        """URDF link-frame origins (m) as tuples."""
+        return [s[4] for s in p.getLinkStates(self.robot, links, physicsClientId=self.client)]
 
     def body_velocity(self) -> tuple[np.ndarray, np.ndarray]:
         v, w = p.getBaseVelocity(self.robot, physicsClientId=self.client)

@@ -147,7 +147,7 @@ def _run(
     mot = cfg.motors
     kt = [mot.leg.kt_joint_nm_per_a] * 16 + [mot.track.kt_joint_nm_per_a] * 4
     ra = [mot.leg.ra_ohm] * 16 + [mot.track.ra_ohm] * 4
-    meter = EnergyMeter(names, kt, ra, actuator_groups())
+    meter = EnergyMeter(names, kt, ra, actuator_groups(), dt_s=cfg.sim.dt_s)
     tracks = make_tracks(robot, world.surface_friction)
     ctx = TrialContext(cfg, sim, robot, world, meter)
     if controller is not None:
@@ -164,24 +164,28 @@ def _run(
         ctrl = make_controller(gait, cfg, step_height_m)
 
     dt = cfg.sim.dt_s
+    servo, drive, step = robot.servo_step, tracks.apply, sim.step
     # settle at rest, belts braked, legs holding home; not metered
     for _ in range(int(round(cfg.sim.settle_s / dt))):
-        robot.servo_step()
-        tracks.apply(ctx.belt_speed_m_s)
-        sim.step()
+        servo()
+        drive(ctx.belt_speed_m_s)
+        step()
 
     sample_every = max(1, int(round(1.0 / (cfg.sim.sample_rate_hz * dt))))
     n_max = int(round(cfg.trial.max_duration_s / dt))
     stuck_n = max(1, int(round(cfg.trial.stuck_window_s * cfg.sim.sample_rate_hz)))
     tr = cfg.trial
     r_tip = cfg.robot.track_tip_radius_m
-    edge_x = world.step_x_m
+    on_top_x = world.step_x_m + tr.success_margin_m
+    on_top_z = world.step_height_m + 0.5 * r_tip
+    diverge_v, diverge_w = tr.diverge_speed_m_s, 10 * tr.diverge_speed_m_s
+    tip_links = robot.tip_links
     samples: list[tuple] = []
     energy_rows: list[np.ndarray] = []
     extras: list[dict] = []
     xs: list[float] = []
-    tau_all = np.zeros(20)
-    om_all = np.zeros(20)
+    record = meter.record
+    update = ctrl.update
     failure: str | None = None
     success = False
     touched_step = False
@@ -189,52 +193,47 @@ def _run(
     ctrl.start(ctx)
     n = 0
     while True:
+        # ---- the per-step hot path: control, servo, traction, engine step, meter
         ctx.t_s = n * dt
-        ctrl.update(ctx)
-        tau, qd = robot.servo_step()
-        tau_d, om_d = tracks.apply(ctx.belt_speed_m_s)
-        sim.step()
-        tau_all[:16] = tau
-        tau_all[16:] = tau_d
-        om_all[:16] = qd
-        om_all[16:] = om_d
-        meter.add(tau_all, om_all, dt)
+        update(ctx)
+        tau, qd = servo()
+        tau_d, om_d = drive(ctx.belt_speed_m_s)
+        step()
+        record(tau + tau_d, qd + om_d)
         n += 1
         if n % sample_every:
             continue
-        # ---- sample and judge at the sample rate
-        pos, orn = sim.body_pose()
-        eul = sim.euler(orn)
+        # ---- sample and judge at the sample rate (plain Python on PyBullet's tuples)
+        pos, orn = sim.body_pose_raw()
         if not touched_step and sim.contacts(world.step):
             touched_step = True
             if ctx.phase == "approach":
                 ctx.phase = ctrl.phase_after_contact
         t = n * dt
-        samples.append((t, ctx.phase, *pos, *eul))
+        samples.append((t, ctx.phase, *pos, *sim.euler(orn)))
         energy_rows.append(meter.joint_j.copy())
         extras.append(dict(ctx.extra))
         xs.append(pos[0])
         if observer is not None:
             observer(ctx)
-        min_margin = min(min_margin, ctx.extra.get("stability_margin_m", math.inf))
-        v, w = sim.body_velocity()
-        if not (np.all(np.isfinite(pos)) and np.all(np.isfinite(v))) or (
-            np.linalg.norm(v) > tr.diverge_speed_m_s
-            or np.linalg.norm(w) > 10 * tr.diverge_speed_m_s
+        margin = ctx.extra.get("stability_margin_m", math.inf)
+        if margin < min_margin:
+            min_margin = margin
+        v, w = sim.body_velocity_raw()
+        if not all(map(math.isfinite, (*pos, *v, *w))) or (
+            math.hypot(*v) > diverge_v or math.hypot(*w) > diverge_w
         ):
             failure = "diverged"
             break
-        if _tilt_deg(orn) > tr.tip_angle_deg:
+        tilt = _tilt_deg(orn)
+        if tilt > tr.tip_angle_deg:
             failure = "tipped"
             break
         if ctrl.failure:
             failure = ctrl.failure
             break
-        tips = robot.tip_positions()
-        on_top = bool(
-            np.all(tips[:, 0] > edge_x + tr.success_margin_m)
-            and np.all(tips[:, 2] > world.step_height_m + 0.5 * r_tip)
-            and _tilt_deg(orn) < tr.upright_tilt_deg
+        on_top = tilt < tr.upright_tilt_deg and all(
+            tip[0] > on_top_x and tip[2] > on_top_z for tip in sim.link_positions(tip_links)
         )
         if on_top and ctrl.finished(ctx):
             success = True

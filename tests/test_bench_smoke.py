@@ -40,6 +40,8 @@ def test_bench_writes_every_figure(tmp_path, capsys):
     )
     report = json.loads(out.read_text())
     for key in (
+        "python_per_step_frac",
+        "api_floor_frac",
         "overhead_ratio",
         "real_time_factor",
         "parallel_speedup_2",
@@ -49,4 +51,4 @@ def test_bench_writes_every_figure(tmp_path, capsys):
         assert report[key] > 0, key
     assert report["sweeps"]["grid"]["n_trials"] >= 8
     assert set(report["targets"]) == set(bench.TARGETS)
-    assert "overhead_ratio" in capsys.readouterr().out
+    assert "python_per_step_frac" in capsys.readouterr().out
