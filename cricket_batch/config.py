@@ -15,7 +15,7 @@ import tomllib
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 LEGS = ("fl", "fr", "rl", "rr")
 
@@ -98,7 +98,22 @@ class MotorConfig(_Frozen):
 
 
 class TrackDriveConfig(MotorConfig):
+    """A track's drive.  ``drive = "speed_source"``: the belt runs at the commanded speed
+    whatever the load, up to ``torque_limit_nm``.  ``drive = "dc_motor"``: a speed-
+    controlled DC motor on a ``supply_voltage_v`` supply: the belt runs at the commanded
+    speed while the motor can give the traction that takes, and otherwise falls onto the
+    motor's torque-speed line ``tau = Kt (V - Kt w) / Ra`` (joint side), so a loaded belt
+    slows down and draws more current (see ``TractionTracks``)."""
+
     sprocket_radius_m: float = Field(gt=0)
+    drive: Literal["speed_source", "dc_motor"] = "speed_source"
+    supply_voltage_v: float | None = Field(default=None, gt=0)
+
+    @model_validator(mode="after")
+    def _dc_needs_voltage(self):
+        if self.drive == "dc_motor" and self.supply_voltage_v is None:
+            raise ValueError("drive = 'dc_motor' needs supply_voltage_v")
+        return self
 
 
 class MotorsConfig(_Frozen):

@@ -153,12 +153,20 @@ class TractionTracks:
         self.mu = cfg.track.friction
         self.s0 = cfg.track.slip_velocity_m_s
         self.radius = cfg.motors.track.sprocket_radius_m
-        self.f_max = cfg.motors.track.torque_limit_nm / self.radius
+        drv = cfg.motors.track
+        self.f_max = drv.torque_limit_nm / self.radius
+        self.dc = drv.drive == "dc_motor"
+        if self.dc:
+            # the DC motor's line in belt terms: force = (V - kt w) kt / (Ra r), w = v / r
+            kt, r = drv.kt_joint_nm_per_a, self.radius
+            self.v_noload = drv.supply_voltage_v * r / kt  # belt speed at no load (m/s)
+            self.force_per_speed = kt * kt / (drv.ra_ohm * r * r)  # N per m/s on the line
         self.surface_friction = dict(surface_friction)
         self.slot = {link: k for k, link in enumerate(robot.pod_links)}
         self.links = robot.pod_links
         self.sign = robot.lateral_sign
         self.drive_force_n = [0.0, 0.0, 0.0, 0.0]
+        self.belt_speed_m_s = [0.0, 0.0, 0.0, 0.0]  # the belts' actual speeds (m/s)
 
     def apply(self, belt_speed_m_s) -> tuple[list[float], list[float]]:
         """Apply this step's traction; returns drive torques (N m) and speeds (rad/s).
@@ -201,12 +209,20 @@ class TractionTracks:
                 vx = v[0] + w[1] * rz - w[2] * ry
                 vy = v[1] + w[2] * rx - w[0] * rz
                 vz = v[2] + w[0] * ry - w[1] * rx
-                s = vx * tx + vy * ty + vz * tz + belt_speed_m_s[k]
-                sat = s / s0
+                u = vx * tx + vy * ty + vz * tz
+                cap = mu0 * sf.get(c[2], 1.0) * c[9]
+                pending.append((k, c[3], cap, u, tx, ty, tz, pa))
+            if self.dc:
+                speed = self._dc_belt_speeds(belt_speed_m_s, pending)
+            else:
+                speed = belt_speed_m_s
+            forces = []
+            for k, _link, cap, u, *_ in pending:
+                sat = (u + speed[k]) / s0
                 sat = 1.0 if sat > 1.0 else (-1.0 if sat < -1.0 else sat)
-                f = mu0 * sf.get(c[2], 1.0) * c[9] * sat
+                f = cap * sat
                 force[k] += f
-                pending.append((k, c[3], f, tx, ty, tz, pa))
+                forces.append(f)
             f_max = self.f_max
             scale = [1.0, 1.0, 1.0, 1.0]
             for k in range(4):
@@ -214,12 +230,72 @@ class TractionTracks:
                     scale[k] = f_max / abs(force[k])
                     force[k] *= scale[k]
             apply = sim.apply_force
-            for k, link, f, tx, ty, tz, pa in pending:
+            for (k, link, _cap, _u, tx, ty, tz, pa), f in zip(pending, forces, strict=True):
                 f *= scale[k]
                 apply(link, (-f * tx, -f * ty, -f * tz), pa)
+        else:
+            speed = belt_speed_m_s
         self.drive_force_n = force
+        self.belt_speed_m_s = list(speed)
         r = self.radius
-        return [f * r for f in force], [v / r for v in belt_speed_m_s]
+        return [f * r for f in force], [v / r for v in speed]
+
+    def _dc_belt_speeds(self, command, pending) -> list[float]:
+        """Belt speeds of DC-motor drives: the commanded one while the motor's line allows
+        the traction it takes, else where traction meets the line.
+
+        A drive's traction ``F(v) = sum_i cap_i sat((u_i + v) / s0)`` (its contacts) rises
+        with the belt speed ``v``; the motor can give at most ``M+(v) = min(f_max,
+        kf (v0 - v))`` forward and at least ``M-(v) = max(-f_max, -kf (v0 + v))`` (``v0``
+        the no-load speed at the supply voltage, ``kf = kt^2 / (Ra r^2)``).  Both are
+        piecewise linear, so the balance ``F(v) = M(v)`` is solved exactly between the
+        breakpoints (no iteration)."""
+        s0, f_max, v0, kf = self.s0, self.f_max, self.v_noload, self.force_per_speed
+        out = [float(v) for v in command]
+        by_pod: dict[int, list[tuple[float, float]]] = {}
+        for k, _link, cap, u, *_ in pending:
+            by_pod.setdefault(k, []).append((cap, u))
+        for k, cu in by_pod.items():
+
+            def traction(v, cu=cu):
+                tot = 0.0
+                for cap, u in cu:
+                    x = (u + v) / s0
+                    tot += cap * (1.0 if x > 1.0 else (-1.0 if x < -1.0 else x))
+                return tot
+
+            def m_hi(v):
+                return min(f_max, kf * (v0 - v))
+
+            def m_lo(v):
+                return max(-f_max, -kf * (v0 + v))
+
+            vc = out[k]
+            fc = traction(vc)
+            if fc > m_hi(vc):  # overloaded forward: slow down onto the line
+                g = lambda v: traction(v) - m_hi(v)  # noqa: E731 - increasing in v
+                direction = -1.0
+            elif fc < m_lo(vc):  # overloaded backward
+                g = lambda v: traction(v) - m_lo(v)  # noqa: E731
+                direction = 1.0
+            else:
+                continue
+            knots = [-u - s0 for _, u in cu] + [-u + s0 for _, u in cu]
+            knots += [v0 - f_max / kf, -v0 + f_max / kf]
+            if direction < 0:
+                pts = sorted((x for x in knots if x < vc), reverse=True)
+                pts.append((pts[-1] if pts else vc) - 1.0)
+            else:
+                pts = sorted(x for x in knots if x > vc)
+                pts.append((pts[-1] if pts else vc) + 1.0)
+            a, ga = vc, g(vc)
+            for b in pts:
+                gb = g(b)
+                if (gb <= 0.0) if direction < 0 else (gb >= 0.0):
+                    out[k] = a + (b - a) * ga / (ga - gb) if ga != gb else b
+                    break
+                a, ga = b, gb
+        return out
 
 
 class RollerTracks:
