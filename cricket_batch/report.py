@@ -155,6 +155,7 @@ def _differences(trans, tab) -> list[str]:
                 )
     if trans is None or not len(trans):
         return notes + ["- No transition trials ran, so the transition findings are untested."]
+    no_switch = False
     for _, r in trans[trans.seed == 0].sort_values("step_height_m").iterrows():
         k = round(r.step_height_h)
         lab = f"{k}h"
@@ -172,19 +173,27 @@ def _differences(trans, tab) -> list[str]:
             )
             notes.append(
                 f"- At {lab} the robot did not switch: rolling climbed the step in "
-                f"{r.duration_s:.1f} s for {r.energy_total_j:.0f} J in all, and {why}. In this "
-                "model rolling is cheaper than walking at every height it climbs: the tracks "
-                "get the rear pods up the edge within about a second, while a walking gait "
-                "holds 16 joints against gravity for 11-25 s, and about half of a gait's energy "
-                "is the copper loss of that holding. The paper's robot spent much longer with "
-                "its rear tracks against the step; its track and motor numbers are unpublished, "
-                "and this model's were not tuned to make rolling struggle."
+                f"{r.duration_s:.1f} s for {r.energy_total_j:.0f} J in all, and {why}."
             )
+            no_switch = True
         elif k in (2, 3) and r.success and r.get("energy_saving_frac", math.nan) <= 0:
             notes.append(
                 f"- At {lab} the switch cost more energy than rolling alone "
                 f"({r.energy_total_j:.0f} J vs {r.baseline_energy_j:.0f} J)."
             )
+    if no_switch:
+        notes.append(
+            "- Why no switch: in this model rolling is cheaper than walking at every height it "
+            "climbs. The tracks get the rear pods up the edge within about a second, while a "
+            "walking gait holds 16 joints against gravity for many seconds (much of its energy "
+            "is the copper loss of that holding) and does the mechanical work of lifting the "
+            "legs and swaying the body. The paper's robot spent much longer with its rear "
+            "tracks against the step. Its track and motor numbers are unpublished; a study of "
+            "every one of them (and of a DC-motor track drive) found no plausible calibration "
+            "that makes rolling struggle at 2h while it still climbs 3h and the gaits still "
+            "walk: see 'Calibrating the rolling energy against the paper's switch' in "
+            "`urdf/cricket/README.md`."
+        )
     return notes or ["- None found in these numbers."]
 
 
