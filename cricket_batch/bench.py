@@ -87,6 +87,7 @@ class _TimedPyBullet:
         self.api_s = 0.0
         self.engine_s = 0.0
         self.calls = 0
+        self.stepping = False  # calls count from the first engine step on (not set-up)
 
     def __getattr__(self, name):
         attr = getattr(self._module, name)
@@ -102,7 +103,8 @@ class _TimedPyBullet:
                 d = clock() - t
                 if name == "stepSimulation":
                     self.engine_s += d
-                else:
+                    self.stepping = True
+                elif self.stepping and name != "disconnect":
                     self.api_s += d
                     self.calls += 1
 
@@ -111,8 +113,9 @@ class _TimedPyBullet:
 
 def measure_api_floor(cfg, gait: str, height_m: float, seed: int) -> dict:
     """The same trial once more with every PyBullet call timed: ``api_floor_frac`` is the
-    wall time of the PyBullet calls other than ``stepSimulation`` (state reads, torque
-    commands, contact queries, forces; the set-up's few calls too) over the engine steps.
+    wall time of the PyBullet calls other than ``stepSimulation`` made while stepping
+    (state reads, torque commands, contact queries, forces; not the set-up's) over the
+    engine steps.
     Any Python loop on PyBullet's API pays at least this, whatever its own code costs."""
     from . import sim as simmod
     from .trial import run_trial
