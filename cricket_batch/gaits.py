@@ -433,16 +433,20 @@ class WalkingGait(Controller):
         return ok
 
     # ------------------------------------------------------------------ conditions
-    def front_up(self, ctx) -> bool:
+    def front_up(self, ctx, hanging_ok: bool = False) -> bool:
         """Both front pods on the step top: their contacts all above the top, and the
-        pods past the face."""
+        pods past the face.  ``hanging_ok``: a front pod without contact also counts if
+        its lowest point is over the top (the other three pods carry the body and leave
+        it just off the surface: :meth:`touch_down` sets it down)."""
         ank, tip = self.ends(ctx)
         cps = self.pod_contacts(ctx)
         for leg in FRONT:
             k = _IDX[leg]
             if not cps[leg]:
-                return False
-            if min(float(c[2]) for c in cps[leg]) < self.H - 0.01:
+                low = min(float(ank[k, 2]), float(tip[k, 2])) - self.r
+                if not hanging_ok or low < self.H - 0.01:
+                    return False
+            elif min(float(c[2]) for c in cps[leg]) < self.H - 0.01:
                 return False
             if self.face_x is not None and ank[k, 0] < self.face_x + 0.5 * self.r:
                 return False
@@ -528,20 +532,43 @@ class WalkingGait(Controller):
                 keys.append({leg: (self.tip_from_ankle(ctx, leg, p, -la), -la)})
         return keys
 
+    def _support_moved(self, ctx, legs, moved) -> np.ndarray:
+        """Support points of ``legs`` with those of the legs in ``moved`` (leg -> world
+        xy offset) displaced: the support after a planned move of those pods."""
+        pts = []
+        for x in legs:
+            p = self.support_points(ctx, [x])
+            if len(p):
+                pts.append(p + np.asarray(moved.get(x, (0.0, 0.0))))
+        return np.concatenate(pts) if pts else np.zeros((0, 2))
+
     def best_lift_shift(
-        self, ctx, leg: str, keys: list[dict], prefer, n: int = 9, lateral: bool = True
+        self,
+        ctx,
+        leg: str,
+        keys: list[dict],
+        prefer,
+        n: int = 9,
+        lateral: bool = True,
+        q_base=None,
+        moved=None,
     ):
         """The body shift (horizontally within ``sway_m``, up by 0, half or all of
         ``body_raise_m``) before a leg's keyframes ``keys`` that keeps
         every keyframe reachable and brings their least predicted margin over the other
         three pods to ``sway_target_margin_m`` (or as close as it gets); among shifts
         that reach the target, the one furthest along ``prefer``.  Returns (shift,
-        least margin), or None when no shift makes the keyframes reachable."""
+        least margin), or None when no shift makes the keyframes reachable.  ``q_base``
+        and ``moved`` plan from other joint angles than the commanded ones, with the
+        pods of ``moved`` (leg -> xy offset) displaced: a lift after a planned move."""
         radius, target = self.g.sway_m, self.g.sway_target_margin_m
+        moved = moved or {}
         stay = [x for x in LEGS if x != leg]
-        pts_stay = self.support_points(ctx, stay)
-        pts_all = self.support_points(ctx, [x for x in LEGS if self.pod_contacts(ctx)[x]])
+        pts_stay = self._support_moved(ctx, stay, moved)
+        touching = [x for x in LEGS if self.pod_contacts(ctx)[x]]
+        pts_all = self._support_moved(ctx, touching, moved)
         pos, R = self.pose(ctx)
+        q0 = self.q_cmd if q_base is None else q_base
         pv = np.asarray(prefer, dtype=float)
         best, best_score = None, -np.inf
         dys = np.linspace(-radius, radius, n) if lateral else np.zeros(1)
@@ -557,7 +584,7 @@ class WalkingGait(Controller):
         for dx, dy, dz in grid:
             shift = np.array([dx, dy, dz])
             try:
-                q, com = self.plan_q(ctx, {}, shift)
+                q, com = self.plan_q(ctx, {}, shift, base=(q0, pos, R))
                 m_min = support_margin(com[:2], pts_all)
                 for tg in keys:
                     q, com = self.plan_q(ctx, tg, base=(q, pos + shift, R))
@@ -692,11 +719,12 @@ class WalkingGait(Controller):
         ok = yield from self.execute(ctx, q1, margin, free=tuple(legs))
         return ok
 
-    def retract_front(self, ctx, dx_m: float):
-        """Roll both front pods ``dx_m`` back along the top (free belts, body kept): their
-        ankle ends - where they stand - come back under the centre of mass, pitched down
-        to at most ``front_retract_pitch_deg`` so the tips stay clear of the shoulders'
-        yaw axes.  Returns False (no failure) if the legs cannot reach."""
+    def plan_retract(self, ctx, dx_m: float):
+        """Joint angles, predicted CoM and support offsets (leg -> xy) of rolling both
+        front pods ``dx_m`` back along the top (free belts, body kept): their ankle ends
+        - where they stand - come back under the centre of mass, pitched down to at most
+        ``front_retract_pitch_deg`` so the tips stay clear of the shoulders' yaw axes.
+        None if the legs cannot reach."""
         _, R = self.pose(ctx)
         hv = np.array([R[0, 0], R[1, 0], 0.0])
         hv /= np.linalg.norm(hv)
@@ -710,16 +738,13 @@ class WalkingGait(Controller):
         try:
             q1, com = self.plan_q(ctx, targets)
         except IKError:
-            return False
-        # predicted support: the front pods' points rolled back with them
-        pts = []
-        for leg in LEGS:
-            p = self.support_points(ctx, [leg])
-            if leg in FRONT and len(p):
-                p = p - dx_m * hv[:2]
-            if len(p):
-                pts.append(p)
-        margin = support_margin(com[:2], np.concatenate(pts))
+            return None
+        return q1, com, {leg: -dx_m * hv[:2] for leg in FRONT}
+
+    def retract_front(self, ctx, plan):
+        """Execute a :meth:`plan_retract` plan (its margin over the moved support)."""
+        q1, com, moved = plan
+        margin = support_margin(com[:2], self._support_moved(ctx, LEGS, moved))
         ok = yield from self.execute(ctx, q1, margin, free=FRONT)
         return ok
 
@@ -751,10 +776,15 @@ class WalkingGait(Controller):
                     # its front cap clears the top: stop short of hanging over the face
                     if front >= self.face_x - 0.005:
                         return True
-                elif front >= self.face_x + 0.01 or any(
-                    float(p[0]) >= self.face_x - 0.003 for p in self.pod_contacts(c)[leg]
-                ):
-                    return True  # the pod touches the face
+                else:
+                    # its front cap comes within 5 mm of the step (face or top edge), or
+                    # the pod touches it: stop before the edge pushes the pod up
+                    dxe = max(0.0, self.face_x - float(ank[k, 0]))
+                    dze = max(0.0, float(ank[k, 2]) - self.H)
+                    if math.hypot(dxe, dze) <= self.r + 0.005 or any(
+                        float(p[0]) >= self.face_x - 0.003 for p in self.pod_contacts(c)[leg]
+                    ):
+                        return True
             return float((pos - pos0) @ hv) >= dx_m
 
         ok = yield from self.roll_until(ctx, self.g.backup_speed_m_s, there, self.g.phase_timeout_s)
@@ -771,11 +801,17 @@ class WalkingGait(Controller):
         forward by up to ``rear_creep_m`` (:meth:`creep_forward`); if it still would, the
         front pods roll back by ``front_retract_m``."""
         g = self.g
+        need = g.stability_margin_m + g.retract_below_extra_m
+
+        def lift_margin(c, q_base=None, moved=None) -> float:
+            keys = self.step_on_keyframes(c, leg, g.rear_on_step_m)
+            found = self.best_lift_shift(
+                c, leg, keys, (1.0, 0.0), lateral=False, q_base=q_base, moved=moved
+            )
+            return -math.inf if found is None else float(found[1])
 
         def short(c) -> bool:
-            keys = self.step_on_keyframes(c, leg, g.rear_on_step_m)
-            found = self.best_lift_shift(c, leg, keys, (1.0, 0.0), lateral=False)
-            return found is None or found[1] < g.stability_margin_m + g.retract_below_extra_m
+            return lift_margin(c) < need
 
         other = "rr" if leg == "rl" else "rl"
         if g.rear_creep_m > 0 and self.on_step(ctx, other):
@@ -786,8 +822,21 @@ class WalkingGait(Controller):
                     return False
         if g.front_retract_m > 0:
             yield from self.touch_down(ctx)
-            if short(ctx):
-                ok = yield from self.retract_front(ctx, g.front_retract_m)
+            m_best, best = lift_margin(ctx), None
+            if m_best < need:
+                # the retract (in quarters of front_retract_m) whose planned lift keeps
+                # the largest margin; the shortest of those that reach ``need``
+                for frac in (0.25, 0.5, 0.75, 1.0):
+                    plan = self.plan_retract(ctx, frac * g.front_retract_m)
+                    if plan is None:
+                        continue
+                    m = lift_margin(ctx, q_base=plan[0], moved=plan[2])
+                    if m > m_best + 1e-3:
+                        m_best, best = m, plan
+                    if m_best >= need:
+                        break
+            if best is not None:
+                ok = yield from self.retract_front(ctx, best)
                 if self.failure:
                     return False
         ok = yield from self.lift_leg(
@@ -945,7 +994,7 @@ class WholeBody(WalkingGait):
         ctx.phase = "forward"
 
         def ready(c):
-            return self.front_up(c) and (
+            return self.front_up(c, hanging_ok=True) and (
                 self.rear_front_x(c) >= self.face_x - g.backup_clearance_m
                 or self.rear_touching_step(c)
             )

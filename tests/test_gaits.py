@@ -151,3 +151,15 @@ def test_gaits_need_a_step_height(cfg):
 def test_gaits_climb_2h(cfg, gait, k):
     res = run_trial(cfg, gait, k * cfg.h_m, 0)
     _check_success(res, cfg, k * cfg.h_m)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("gait", "seed"), [("whole_body", 1), ("rear_body", 2)])
+def test_gaits_climb_3h_perturbed(cfg, gait, seed):
+    """Seeds that once failed at 3h: whole_body's front pod left hanging just over the top
+    at the end of ``forward``; rear_body's second rear lift needing a longer front
+    retract than the fixed one."""
+    res = run_trial(cfg, gait, 3 * cfg.h_m, seed)
+    row = res.row
+    assert row["success"], (row["failure_reason"], row.get("failure_detail"))
+    assert row["planned_margin_min_m"] >= cfg.gait.stability_margin_m
