@@ -18,7 +18,11 @@ keyframe reachable and maximises the least predicted margin.  The measured margi
 and holds; NaN while it rolls), so the trial's ``stability_margin_min_m`` is the least
 margin of the walking phases.
 
-Standing legs hold their track tips still while the body moves over them; a pod that has
+Standing legs hold their track tips still while the body moves over them, and reach down
+if their pod loses contact (stiff legs on four pods let the body rock across a diagonal
+as the centre of mass moves; the pod the load shifts to could hang a few millimetres off
+for a while): it is lowered until it touches again (:meth:`WalkingGait._reach_down`), in
+keyframe moves, holds, waits for contact and the rear creep.  A pod that has
 to move along the ground (legs back to home after the sways) gets free belts: its belt
 speed follows the pod's own speed at the contact, so it rolls without traction.
 
@@ -49,6 +53,10 @@ FRONT = ("fl", "fr")
 REAR = ("rl", "rr")
 _IDX = {leg: k for k, leg in enumerate(LEGS)}
 _FWD = {"fl": 1.0, "fr": 1.0, "rl": -1.0, "rr": -1.0}  # which way a pod's tip points
+# Standing pods reach down (see WalkingGait._reach_down): a standing pod out of contact
+# this long is lowered, at this speed, until it touches again (at most 2 press_m a move).
+REACH_DELAY_S = 0.02
+REACH_SPEED_M_S = 0.1
 
 
 def _wrap_near(q, ref):
@@ -82,6 +90,9 @@ class WalkingGait(Controller):
         self.sway_offset = np.zeros(3)
         self._pending: dict = {}
         self._contact_mem: dict = {}
+        self._reach: dict = {}  # standing leg -> [lost since (s) or None, lowered (m)]
+        self._reach_t = 0.0
+        self._reach_base = None
         self.tracking: list[tuple[str, str, bool, float, float]] = []
         self._script = None
 
@@ -315,24 +326,105 @@ class WalkingGait(Controller):
         return True
 
     # ------------------------------------------------------------------ script pieces
-    def wait(self, ctx, seconds: float, belts=0.0):
+    def wait(self, ctx, seconds: float, belts=0.0, keep=None):
+        """Hold the legs for ``seconds`` (belts at ``belts``); the standing pods of
+        ``keep`` (default: all pods touching now) reach down (:meth:`_reach_down`)."""
         t0 = ctx.t_s
         self.moving = True
+        if keep is None:
+            self._reach_start(ctx, self._touching(ctx))
+        elif keep is not False:
+            self._reach_start(ctx, keep)
         while ctx.t_s - t0 < seconds - 1e-9:
+            self._hold_reaching(ctx)
             ctx.set_belts(belts)
             yield
         self.moving = False
 
-    def roll_until(self, ctx, belts, cond, max_s: float, fail: str = "stuck"):
+    # ------------------------------------------------------------------ standing pods
+    def _touching(self, ctx) -> list[str]:
+        """Legs whose pods touch now, or touched less than 0.2 s ago (the
+        contact memory of :meth:`support_points`)."""
+        self.support_points(ctx, LEGS)  # refreshes the memory
+        cps = self.pod_contacts(ctx)
+        return [x for x in LEGS if cps[x] or self._remembered(ctx, x)]
+
+    def _remembered(self, ctx, leg) -> bool:
+        mem = self._contact_mem.get(leg)
+        return mem is not None and ctx.t_s - mem[0] <= 0.2
+
+    def _reach_start(self, ctx, legs) -> None:
+        """Start a reach-down session for ``legs`` from the commanded angles."""
+        self._reach = {leg: [None, 0.0] for leg in legs}
+        self._reach_t = ctx.t_s
+        self._reach_base = self.q_cmd.copy()
+
+    def _reach_down(self, ctx, q) -> np.ndarray:
+        """``q`` with the standing legs' pods lowered by how far each has reached down.
+
+        Stiff legs on four pods (the ground and a step, or pods resting on edges) leave
+        the body rocking across a diagonal as the centre of mass moves: the pod on the
+        side the load shifts to can hang a few millimetres off while the robot tips
+        towards it.  A standing pod that has been out of contact for ``REACH_DELAY_S``
+        is lowered (world vertical, its pitch kept) at ``REACH_SPEED_M_S`` until it
+        touches again, by at most 2 ``press_m`` per move, so that all standing pods keep
+        carrying load."""
+        if not self._reach:
+            return q
+        dt = ctx.t_s - self._reach_t
+        self._reach_t = ctx.t_s
+        cps = self.pod_contacts(ctx)
+        _, R = self.pose(ctx)
+        dz_max = 2.0 * self.g.press_m
+        q = np.array(q, dtype=float)
+        for leg, st in self._reach.items():
+            if cps[leg]:
+                st[0] = None
+            elif st[0] is None:
+                st[0] = ctx.t_s
+            elif ctx.t_s - st[0] >= REACH_DELAY_S - 1e-9:
+                st[1] = min(dz_max, st[1] + REACH_SPEED_M_S * dt)
+            if st[1] <= 0:
+                continue
+            k = _IDX[leg]
+            qk = q[4 * k : 4 * k + 4]
+            tip_b, pitch_b = self._leg_body(leg, qk)
+            try:
+                down = R.T @ np.array([0.0, 0.0, st[1]])
+                qn = ik_tip_body(self.cfg.robot, leg, tip_b - down, pitch_b)
+            except IKError:
+                continue
+            qn = _wrap_near(qn, qk)
+            lo, hi = self.limits[leg]
+            if np.any(qn < lo) or np.any(qn > hi) or abs(float(qn[0] - qk[0])) > 0.1:
+                continue
+            q[4 * k : 4 * k + 4] = qn
+        return q
+
+    def _hold_reaching(self, ctx) -> None:
+        """Hold the session's base angles with the standing pods reaching down."""
+        if not self._reach:
+            return
+        q = self._reach_down(ctx, self._reach_base)
+        if np.any(q != self.q_cmd):
+            self.q_cmd = q
+            ctx.robot.hold(self.q_cmd)
+
+    def roll_until(self, ctx, belts, cond, max_s: float, fail: str = "stuck", keep=()):
         """Drive the belts until ``cond(ctx)``; fail with ``fail`` after ``max_s``.  A
-        rolling phase: the runner's stuck judge applies, no walking margin is recorded."""
+        rolling phase: the runner's stuck judge applies, no walking margin is recorded.
+        The pods of ``keep`` stand (they reach down if they lose contact)."""
         t0 = ctx.t_s
         self.moving = False
+        if keep:
+            self._reach_start(ctx, keep)
         while not cond(ctx):
             if ctx.t_s - t0 > max_s:
                 self.failure = fail
                 yield
                 return False
+            if keep:
+                self._hold_reaching(ctx)
             ctx.set_belts(belts)
             yield
         return True
@@ -346,12 +438,15 @@ class WalkingGait(Controller):
         duration_s: float | None = None,
         settle_s: float | None = None,
         free=(),
+        keep=None,
     ):
         """Move to keyframe ``q1`` along a quintic (zero velocity and acceleration at both
         ends), after checking its planned stability margin.  The belts of the legs in
         ``free`` follow their pods (belt speed = the pod's measured speed along the
         heading, so the belt rolls on the ground without slip and without traction):
-        a standing pod can then be moved along its length by its leg."""
+        a standing pod can then be moved along its length by its leg.  The pods of
+        ``keep`` (default: those touching, less the legs the keyframe moves to targets)
+        stand: they reach down if they lose contact (:meth:`_reach_down`)."""
         self.keyframes += 1
         self.planned_margin_min_m = min(self.planned_margin_min_m, margin)
         if math.isfinite(margin):
@@ -369,17 +464,22 @@ class WalkingGait(Controller):
         tr = Quintic(q0, q1, T)
         t0 = ctx.t_s
         self.moving = True
+        if keep is None:
+            keep = [x for x in self._touching(ctx) if x not in self._pending]
+        self._reach_start(ctx, keep)
         while True:
             t = ctx.t_s - t0
             q, qd, _ = tr.eval(t)
-            ctx.robot.hold(q, qd)
+            ctx.robot.hold(self._reach_down(ctx, q), qd)
             ctx.set_belts(self._free_belts(ctx, belts, free) if free else belts)
             if t >= T:
                 break
             yield
-        self.q_cmd = np.asarray(q1, dtype=float).copy()
+        self._reach_base = np.asarray(q1, dtype=float).copy()
+        self.q_cmd = self._reach_down(ctx, self._reach_base)
         ctx.robot.hold(self.q_cmd)
-        yield from self.wait(ctx, self.g.settle_time_s if settle_s is None else settle_s, belts)
+        settle = self.g.settle_time_s if settle_s is None else settle_s
+        yield from self.wait(ctx, settle, belts, keep=False)
         self.moving = True
         self._record_tracking(ctx)
         return True
@@ -677,7 +777,9 @@ class WalkingGait(Controller):
         its surface) by ``step_m`` at a time, at most ``max_m``."""
         t0 = ctx.t_s
         self.moving = True
+        self._reach_start(ctx, LEGS)
         while not all(self.pod_contacts(ctx).values()) and ctx.t_s - t0 < self.g.settle_max_s:
+            self._hold_reaching(ctx)
             ctx.set_belts(0.0)
             yield
         for _ in range(int(round(max_m / step_m))):
@@ -787,10 +889,12 @@ class WalkingGait(Controller):
                         return True
             return float((pos - pos0) @ hv) >= dx_m
 
-        ok = yield from self.roll_until(ctx, self.g.backup_speed_m_s, there, self.g.phase_timeout_s)
+        ok = yield from self.roll_until(
+            ctx, self.g.backup_speed_m_s, there, self.g.phase_timeout_s, keep=LEGS
+        )
         if not ok:
             return False
-        yield from self.wait(ctx, self.g.settle_time_s)
+        yield from self.wait(ctx, self.g.settle_time_s, keep=False)
         return True
 
     def lift_rear_leg(self, ctx, leg: str):

@@ -158,8 +158,7 @@ def test_gaits_climb_2h(cfg, gait, k):
 def test_gaits_climb_3h_perturbed(cfg, gait, seed):
     """Seeds that once failed at 3h: whole_body's front pod left hanging just over the top
     at the end of ``forward``; rear_body's second rear lift needing a longer front
-    retract than the fixed one."""
+    retract than the fixed one.  The measured margin stays positive too (it once dipped
+    below zero at 3h: pods hanging off while the body rocked across a diagonal)."""
     res = run_trial(cfg, gait, 3 * cfg.h_m, seed)
-    row = res.row
-    assert row["success"], (row["failure_reason"], row.get("failure_detail"))
-    assert row["planned_margin_min_m"] >= cfg.gait.stability_margin_m
+    _check_success(res, cfg, 3 * cfg.h_m)
