@@ -90,6 +90,8 @@ class WalkingGait(Controller):
         self.sway_offset = np.zeros(3)
         self._pending: dict = {}
         self._contact_mem: dict = {}
+        self._slot: dict | None = None  # pod link -> leg
+        self._step_cache: dict = {}  # name -> (engine step, value): read once per step
         self._reach: dict = {}  # standing leg -> [lost since (s) or None, lowered (m)]
         self._reach_t = 0.0
         self._reach_base = None
@@ -106,9 +108,12 @@ class WalkingGait(Controller):
         self._script = self.script(ctx)
 
     def update(self, ctx) -> None:
-        m = self.measured_margin(ctx)
-        ctx.extra["support_margin_m"] = m
-        ctx.extra["stability_margin_m"] = m if self.moving else math.nan
+        if ctx.sample_due:  # the measured margin is recorded at the sample rate only
+            m = self.measured_margin(ctx)
+            ctx.extra["support_margin_m"] = m
+            ctx.extra["stability_margin_m"] = m if self.moving else math.nan
+        else:
+            self._remember_contacts(ctx)
         if self.moving:
             self._still_t = ctx.t_s
         if self._script is None or self.done or self.failure:
@@ -167,17 +172,48 @@ class WalkingGait(Controller):
         return math.atan2(R[2, 0], math.hypot(R[0, 0], R[1, 0]))
 
     def ends(self, ctx) -> tuple[np.ndarray, np.ndarray]:
-        """World centres of each pod's ankle (frame 4) and tip (frame 5) caps (4x3 each)."""
-        ank = np.array([f[0] for f in ctx.sim.link_frames(ctx.robot.pod_links)])
-        return ank, ctx.robot.tip_positions()
+        """World centres of each pod's ankle (frame 4) and tip (frame 5) caps (4x3 each).
+        Read once per simulation step (the state does not change within one)."""
+        hit = self._step_cache.get("ends")
+        if hit is not None and hit[0] == ctx.sim.steps:
+            return hit[1]
+        rob = ctx.robot
+        both = np.array(ctx.sim.link_positions(rob.pod_links + rob.tip_links))
+        both.flags.writeable = False  # shared by every caller within the step
+        out = (both[:4], both[4:])
+        self._step_cache["ends"] = (ctx.sim.steps, out)
+        return out
 
     def pod_contacts(self, ctx) -> dict[str, list[np.ndarray]]:
-        slot = {link: leg for link, leg in zip(ctx.robot.pod_links, LEGS, strict=True)}
+        """Contact points (world) of each pod with the world, read once per step."""
+        hit = self._step_cache.get("contacts")
+        if hit is not None and hit[0] == ctx.sim.steps:
+            return hit[1]
+        out = self._read_pod_contacts(ctx)
+        self._step_cache["contacts"] = (ctx.sim.steps, out)
+        return out
+
+    def _read_pod_contacts(self, ctx) -> dict[str, list[np.ndarray]]:
+        slot = self._slot
+        if slot is None:
+            slot = self._slot = dict(zip(ctx.robot.pod_links, LEGS, strict=True))
         out: dict[str, list[np.ndarray]] = {leg: [] for leg in LEGS}
         for c in ctx.sim.contacts():
             if c[3] in slot and c[2] != ctx.sim.robot:
                 out[slot[c[3]]].append(np.asarray(c[5]))
         return out
+
+    def _remember_contacts(self, ctx) -> None:
+        """Refresh the contact memory of :meth:`support_points` for every pod (what a
+        :meth:`support_points` call over all legs does, without the polygon)."""
+        cps = self.pod_contacts(ctx)
+        if not any(cps.values()):
+            return
+        ank, tip = self.ends(ctx)
+        both = np.stack([ank, tip], axis=1)  # pod k's ends: both[k]
+        for leg in LEGS:
+            if cps[leg]:
+                self._contact_mem[leg] = (ctx.t_s, cps[leg], both[_IDX[leg]])
 
     def support_points(self, ctx, legs) -> np.ndarray:
         """Ground points of the pods of ``legs`` in contact.  A pod that lost contact

@@ -82,6 +82,7 @@ class Sim:
         if gui:
             p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, physicsClientId=self.client)
         self.robot: int | None = None
+        self.steps = 0  # engine steps so far: state read between two steps is the same
         self.joints: dict[str, JointInfo] = {}
         self.links: dict[str, int] = {}
 
@@ -102,6 +103,7 @@ class Sim:
 
     def step(self) -> None:
         p.stepSimulation(physicsClientId=self.client)
+        self.steps += 1
 
     # ----------------------------------------------------------------- world
     def add_ground(self, friction: float) -> int:

@@ -68,6 +68,7 @@ class TrialContext:
     belt_speed_m_s: list[float] = field(default_factory=lambda: [0.0] * 4)
     t_s: float = 0.0
     phase: str = "approach"
+    sample_due: bool = True  # will the runner sample after this step? (set every step)
     extra: dict = field(default_factory=dict)  # per-sample scalars a controller records
 
     def set_belts(self, speed_m_s: float | list[float]) -> None:
@@ -195,6 +196,7 @@ def _run(
     while True:
         # ---- the per-step hot path: control, servo, traction, engine step, meter
         ctx.t_s = n * dt
+        ctx.sample_due = (n + 1) % sample_every == 0
         update(ctx)
         tau, qd = servo()
         tau_d, om_d = drive(ctx.belt_speed_m_s)
