@@ -191,6 +191,12 @@ class GaitConfig(_Frozen):
     stride_m: float = Field(
         gt=0, default=0.08, description="whole_body: a front pod's tip lands this far past the face"
     )
+    reach_delay_s: float = Field(
+        ge=0, default=0.02, description="a standing pod out of contact this long reaches down"
+    )
+    reach_speed_m_s: float = Field(
+        gt=0, default=0.1, description="how fast a standing pod reaches down to the surface"
+    )
     sway_m: float = Field(ge=0, default=0.08, description="largest body shift over the pods")
     max_yaw_step_rad: float = Field(
         gt=0, default=0.3, description="largest theta1 change of a leg in one keyframe"

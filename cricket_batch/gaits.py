@@ -53,10 +53,6 @@ FRONT = ("fl", "fr")
 REAR = ("rl", "rr")
 _IDX = {leg: k for k, leg in enumerate(LEGS)}
 _FWD = {"fl": 1.0, "fr": 1.0, "rl": -1.0, "rr": -1.0}  # which way a pod's tip points
-# Standing pods reach down (see WalkingGait._reach_down): a standing pod out of contact
-# this long is lowered, at this speed, until it touches again (at most 2 press_m a move).
-REACH_DELAY_S = 0.02
-REACH_SPEED_M_S = 0.1
 
 
 def _wrap_near(q, ref):
@@ -401,8 +397,8 @@ class WalkingGait(Controller):
         Stiff legs on four pods (the ground and a step, or pods resting on edges) leave
         the body rocking across a diagonal as the centre of mass moves: the pod on the
         side the load shifts to can hang a few millimetres off while the robot tips
-        towards it.  A standing pod that has been out of contact for ``REACH_DELAY_S``
-        is lowered (world vertical, its pitch kept) at ``REACH_SPEED_M_S`` until it
+        towards it.  A standing pod that has been out of contact for ``gait.reach_delay_s``
+        is lowered (world vertical, its pitch kept) at ``gait.reach_speed_m_s`` until it
         touches again, by at most 2 ``press_m`` per move, so that all standing pods keep
         carrying load."""
         if not self._reach:
@@ -418,8 +414,8 @@ class WalkingGait(Controller):
                 st[0] = None
             elif st[0] is None:
                 st[0] = ctx.t_s
-            elif ctx.t_s - st[0] >= REACH_DELAY_S - 1e-9:
-                st[1] = min(dz_max, st[1] + REACH_SPEED_M_S * dt)
+            elif ctx.t_s - st[0] >= self.g.reach_delay_s - 1e-9:
+                st[1] = min(dz_max, st[1] + self.g.reach_speed_m_s * dt)
             if st[1] <= 0:
                 continue
             k = _IDX[leg]

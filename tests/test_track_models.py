@@ -53,6 +53,16 @@ def _dc_tracks(voltage_v: float = 12.0, ra_ohm: float = 6.0, gear: float = 40.0)
     return sim, tracks, cfg
 
 
+def _motor_line(cfg):
+    """The drive, its joint-side Kt, sprocket radius, no-load belt speed, force per belt
+    speed on the motor's line (kt^2 / (Ra r^2)) and the traction slip velocity."""
+    drv = cfg.motors.track
+    kt, r = drv.kt_joint_nm_per_a, drv.sprocket_radius_m
+    v0 = drv.supply_voltage_v * r / kt
+    kf = kt * kt / (drv.ra_ohm * r * r)
+    return drv, kt, r, v0, kf, cfg.track.slip_velocity_m_s
+
+
 def test_dc_drive_keeps_the_commanded_speed_under_a_light_load():
     sim, tr, _ = _dc_tracks()
     try:
@@ -67,11 +77,7 @@ def test_dc_drive_keeps_the_commanded_speed_under_a_light_load():
 def test_dc_drive_overloaded_lands_exactly_on_the_motor_line():
     sim, tr, cfg = _dc_tracks()
     try:
-        drv = cfg.motors.track
-        kt, r = drv.kt_joint_nm_per_a, drv.sprocket_radius_m
-        v0 = drv.supply_voltage_v * r / kt
-        kf = kt * kt / (drv.ra_ohm * r * r)
-        s0 = cfg.track.slip_velocity_m_s
+        drv, kt, r, v0, kf, s0 = _motor_line(cfg)
         cap = 500.0  # a contact that could take far more than the motor gives
         u = -0.19  # the pod's contact moves backward along the belt: slip = u + v
         (v,) = [tr._dc_belt_speeds([0.2, 0.0, 0.0, 0.0], [(0, 0, cap, u)])[0]]
@@ -89,11 +95,7 @@ def test_dc_drive_overloaded_lands_exactly_on_the_motor_line():
 def test_dc_drive_backing_up_overloaded_lands_on_the_reverse_line():
     sim, tr, cfg = _dc_tracks()
     try:
-        drv = cfg.motors.track
-        kt, r = drv.kt_joint_nm_per_a, drv.sprocket_radius_m
-        v0 = drv.supply_voltage_v * r / kt
-        kf = kt * kt / (drv.ra_ohm * r * r)
-        s0 = cfg.track.slip_velocity_m_s
+        drv, kt, r, v0, kf, s0 = _motor_line(cfg)
         cap, u = 500.0, 0.09
         v = tr._dc_belt_speeds([-0.1, 0.0, 0.0, 0.0], [(0, 0, cap, u)])[0]
         assert v > -0.1
