@@ -191,6 +191,22 @@ class GaitConfig(_Frozen):
     stride_m: float = Field(
         gt=0, default=0.08, description="whole_body: a front pod's tip lands this far past the face"
     )
+    contact_memory_s: float = Field(
+        ge=0, default=0.2, description="a pod that lost contact this recently still supports"
+    )
+    contact_memory_move_m: float = Field(
+        gt=0, default=0.01, description="... unless its ends moved more than this meanwhile"
+    )
+    surface_tol_m: float = Field(
+        gt=0, default=0.01, description="a contact this close to the step top counts as on it"
+    )
+    near_m: float = Field(
+        gt=0, default=0.005, description="a pod this close to the face or the top is at it"
+    )
+    face_ray_back_m: float = Field(
+        ge=0, default=0.6, description="the face-sensing ray starts this far behind the body"
+    )
+    face_ray_range_m: float = Field(gt=0, default=3.0, description="... and is this long")
     reach_delay_s: float = Field(
         ge=0, default=0.02, description="a standing pod out of contact this long reaches down"
     )

@@ -213,8 +213,9 @@ class WalkingGait(Controller):
 
     def support_points(self, ctx, legs) -> np.ndarray:
         """Ground points of the pods of ``legs`` in contact.  A pod that lost contact
-        less than 0.2 s ago without moving (1 cm) still counts with its last contacts:
-        a pod resting on an edge chatters in and out of contact."""
+        less than ``gait.contact_memory_s`` ago without moving (its ends by less than
+        ``gait.contact_memory_move_m``) still counts with its last contacts: a pod resting
+        on an edge chatters in and out of contact."""
         ank, tip = self.ends(ctx)
         cps = self.pod_contacts(ctx)
         pts = []
@@ -228,8 +229,8 @@ class WalkingGait(Controller):
                 mem = self._contact_mem.get(leg)
                 if (
                     mem is not None
-                    and ctx.t_s - mem[0] <= 0.2
-                    and np.max(np.linalg.norm(mem[2] - ends, axis=1)) < 0.01
+                    and ctx.t_s - mem[0] <= self.g.contact_memory_s
+                    and np.max(np.linalg.norm(mem[2] - ends, axis=1)) < self.g.contact_memory_move_m
                 ):
                     c = mem[1]
             p = pod_support_points(ends, c, self.r)
@@ -254,9 +255,11 @@ class WalkingGait(Controller):
         step height; None if nothing is hit within the range."""
         pos, _ = self.pose(ctx)
         z = 0.5 * self.H
-        x0 = pos[0] - 0.6
+        x0 = pos[0] - self.g.face_ray_back_m
         for _ in range(4):
-            ((hit, frac, p),) = ctx.sim.ray_test([[x0, pos[1], z]], [[x0 + 3.0, pos[1], z]])
+            ((hit, frac, p),) = ctx.sim.ray_test(
+                [[x0, pos[1], z]], [[x0 + self.g.face_ray_range_m, pos[1], z]]
+            )
             if hit < 0:
                 return None
             if hit != ctx.sim.robot:
@@ -375,7 +378,7 @@ class WalkingGait(Controller):
 
     # ------------------------------------------------------------------ standing pods
     def _touching(self, ctx) -> list[str]:
-        """Legs whose pods touch now, or touched less than 0.2 s ago (the
+        """Legs whose pods touch now, or touched less than ``gait.contact_memory_s`` ago (the
         contact memory of :meth:`support_points`)."""
         self.support_points(ctx, LEGS)  # refreshes the memory
         cps = self.pod_contacts(ctx)
@@ -383,7 +386,7 @@ class WalkingGait(Controller):
 
     def _remembered(self, ctx, leg) -> bool:
         mem = self._contact_mem.get(leg)
-        return mem is not None and ctx.t_s - mem[0] <= 0.2
+        return mem is not None and ctx.t_s - mem[0] <= self.g.contact_memory_s
 
     def _reach_start(self, ctx, legs) -> None:
         """Start a reach-down session for ``legs`` from the commanded angles."""
@@ -576,9 +579,9 @@ class WalkingGait(Controller):
             k = _IDX[leg]
             if not cps[leg]:
                 low = min(float(ank[k, 2]), float(tip[k, 2])) - self.r
-                if not hanging_ok or low < self.H - 0.01:
+                if not hanging_ok or low < self.H - self.g.surface_tol_m:
                     return False
-            elif min(float(c[2]) for c in cps[leg]) < self.H - 0.01:
+            elif min(float(c[2]) for c in cps[leg]) < self.H - self.g.surface_tol_m:
                 return False
             if self.face_x is not None and ank[k, 0] < self.face_x + 0.5 * self.r:
                 return False
@@ -593,9 +596,9 @@ class WalkingGait(Controller):
         cps = self.pod_contacts(ctx)
         for leg in REAR:
             for c in cps[leg]:
-                if c[2] > 0.01:
+                if c[2] > self.g.surface_tol_m:
                     return True
-        return self.face_x is not None and self.rear_front_x(ctx) >= self.face_x - 0.005
+        return self.face_x is not None and self.rear_front_x(ctx) >= self.face_x - self.g.near_m
 
     # ------------------------------------------------------------------ rear legs up
     def tip_from_ankle(self, ctx, leg: str, ankle_w, elev: float, lateral: bool = False):
@@ -886,7 +889,7 @@ class WalkingGait(Controller):
         """A pod stands on the step: it touches the top or the edge (contacts at step
         height), none of them on the ground below."""
         c = self.pod_contacts(ctx)[leg]
-        return bool(c) and min(float(p[2]) for p in c) > self.H - 0.01
+        return bool(c) and min(float(p[2]) for p in c) > self.H - self.g.surface_tol_m
 
     def creep_forward(self, ctx, leg: str, dx_m: float):
         """Drive all tracks forward (legs held) until the body has moved ``dx_m`` along
@@ -906,16 +909,16 @@ class WalkingGait(Controller):
             if self.face_x is not None:
                 ank, _ = self.ends(c)
                 front = ank[k, 0] + self.r
-                if ank[k, 2] - self.r > self.H + 0.005:
+                if ank[k, 2] - self.r > self.H + self.g.near_m:
                     # its front cap clears the top: stop short of hanging over the face
-                    if front >= self.face_x - 0.005:
+                    if front >= self.face_x - self.g.near_m:
                         return True
                 else:
-                    # its front cap comes within 5 mm of the step (face or top edge), or
+                    # its front cap comes within near_m of the step (face or top edge), or
                     # the pod touches it: stop before the edge pushes the pod up
                     dxe = max(0.0, self.face_x - float(ank[k, 0]))
                     dze = max(0.0, float(ank[k, 2]) - self.H)
-                    if math.hypot(dxe, dze) <= self.r + 0.005 or any(
+                    if math.hypot(dxe, dze) <= self.r + self.g.near_m or any(
                         float(p[0]) >= self.face_x - 0.003 for p in self.pod_contacts(c)[leg]
                     ):
                         return True
@@ -1082,7 +1085,7 @@ class WholeBody(WalkingGait):
 
     def front_touching(self, ctx) -> bool:
         cps = self.pod_contacts(ctx)
-        return any(float(c[0]) > self.face_x - 0.005 for leg in FRONT for c in cps[leg])
+        return any(float(c[0]) > self.face_x - self.g.near_m for leg in FRONT for c in cps[leg])
 
     def script(self, ctx):
         g = self.g
