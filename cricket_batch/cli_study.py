@@ -14,6 +14,11 @@ from .cli import ConfigOpt, SweepBar, _check_out_dir, _config, app, fail
 from .config import height_label, parse_height, parse_heights
 
 
+def _echo_columns(df, cols: list[str], fmt: str) -> None:
+    """Print the columns of ``cols`` that ``df`` has, floats with ``fmt``."""
+    typer.echo(df[[c for c in cols if c in df]].to_string(index=False, float_format=fmt.format))
+
+
 @app.command("build-table")
 def build_table_cmd(
     sweep: Annotated[list[Path], typer.Option("--sweep", help="sweep folder (repeatable)")],
@@ -148,11 +153,7 @@ def run_transition_cmd(
             "baseline_duration_s",
             "energy_saving_frac",
         ]
-    typer.echo(
-        merged[[c for c in cols if c in merged]].to_string(
-            index=False, float_format=lambda v: f"{v:.3g}"
-        )
-    )
+    _echo_columns(merged, cols, "{:.3g}")
     typer.echo(f"-> {out}/trials.parquet")
     sys.exit(res.exit_status)
 
@@ -235,11 +236,7 @@ def reproduce(
             "duration_s",
             "baseline_duration_s",
         ]
-        typer.echo(
-            merged[[c for c in cols if c in merged]].to_string(
-                index=False, float_format=lambda v: f"{v:.1f}"
-            )
-        )
+        _echo_columns(merged, cols, "{:.1f}")
     else:
         typer.echo("walking gaits unavailable: no transition trials", err=True)
     write_results(out, report, cfg)

@@ -125,7 +125,7 @@ class Robot:
             self.mass_kg = self.sim.total_mass_kg()
 
     def tip_positions(self) -> np.ndarray:
-        return np.array([f[0] for f in self.sim.link_frames(self.tip_links)])
+        return np.array(self.sim.link_positions(self.tip_links))
 
     def pod_extremes_x(self) -> float:
         """Foremost x of the robot's track pods (tip + cap), world frame."""
@@ -165,8 +165,6 @@ class TractionTracks:
         self.slot = {link: k for k, link in enumerate(robot.pod_links)}
         self.links = robot.pod_links
         self.sign = robot.lateral_sign
-        self.drive_force_n = [0.0, 0.0, 0.0, 0.0]
-        self.belt_speed_m_s = [0.0, 0.0, 0.0, 0.0]  # the belts' actual speeds (m/s)
 
     def apply(self, belt_speed_m_s) -> tuple[list[float], list[float]]:
         """Apply this step's traction; returns drive torques (N m) and speeds (rad/s).
@@ -235,8 +233,6 @@ class TractionTracks:
                 apply(link, (-f * tx, -f * ty, -f * tz), pa)
         else:
             speed = belt_speed_m_s
-        self.drive_force_n = force
-        self.belt_speed_m_s = list(speed)
         r = self.radius
         return [f * r for f in force], [v / r for v in speed]
 
@@ -352,7 +348,6 @@ class RollerTracks:
                 )
         self.n_loaded = [1] * len(self.counts)
         self._last: tuple | None = None
-        self.drive_torque_nm = np.zeros(len(self.counts))
 
     def apply(self, belt_speed_m_s) -> tuple[list[float], list[float]]:
         """Command this step's roller motors; returns drive torques (N m), speeds (rad/s)."""
@@ -380,7 +375,6 @@ class RollerTracks:
             self.sim.velocity_control(self.flat, tv, fm)
             self._last = key
         self.n_loaded = loaded
-        self.drive_torque_nm = out_tau
         return out_tau.tolist(), out_om.tolist()
 
 

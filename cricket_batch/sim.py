@@ -323,11 +323,6 @@ class Sim:
             return p.getContactPoints(bodyA=self.robot, physicsClientId=self.client)
         return p.getContactPoints(bodyA=self.robot, bodyB=other, physicsClientId=self.client)
 
-    def track_contacts(self, links) -> list:
-        cps = self.contacts()
-        s = set(links)
-        return [c for c in cps if c[3] in s]
-
     def ray_test(self, starts, ends) -> list[tuple[int, float, np.ndarray]]:
         """Batch ray casts: (hit body id or -1, hit fraction, hit position) per ray."""
         res = p.rayTestBatch(starts, ends, physicsClientId=self.client)
