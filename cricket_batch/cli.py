@@ -45,6 +45,14 @@ def fail(msg: str) -> None:
 ConfigOpt = Annotated[
     Path | None, typer.Option("--config", help="TOML config (default: configs/default.toml)")
 ]
+SetOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        help="a config axis KEY=V1,V2,... crossed with the grid (repeatable), e.g. "
+        "world.ground_friction=0.5,0.7,0.9; each key becomes a column of trials.parquet",
+    ),
+]
 
 
 def _config(path: Path | None):
@@ -251,21 +259,24 @@ def sweep(
         bool, typer.Option(help="run again the trials recorded as errored or crashed")
     ] = False,
     quiet: Annotated[bool, typer.Option(help="no progress bar, no summary table")] = False,
+    set_: SetOpt = None,
 ) -> None:
-    """Run step heights x gaits x seeds in parallel into OUT (resumable).
+    """Run step heights x gaits x seeds (x any --set axes) in parallel into OUT (resumable).
 
     Writes OUT/trials.parquet (one row per trial), OUT/series/<trial_id>.parquet and
     OUT/manifest.json.  A trial already in OUT is not run again (--fresh starts over).
     Exit status: 0 every trial ran, 1 some trial errored or crashed, 2 bad input.
 
     Example: cricket sweep --heights 0.5h:3.5h:0.25h --gaits rolling --seeds 3 --jobs 2
+
+    Example: cricket sweep --heights 1h,2h --set world.ground_friction=0.5,0.7,0.9
     """
     from .executors import EXECUTORS, ray_available, stop_helpers
     from .sweep import SweepInputError, check_out, make_grid, run_sweep, summarize
 
     cfg = _config(config)
     try:
-        grid = make_grid(cfg, heights, gaits, seeds)
+        grid = make_grid(cfg, heights, gaits, seeds, sets=set_)
     except SweepInputError as exc:
         fail(str(exc))
     if jobs is not None and jobs < 1:
@@ -318,11 +329,14 @@ def sweep(
             "and of every trial that ran",
         )
         tab.add_column("gait", no_wrap=True, min_width=10)
-        for col in ("height", "m", "trials", "ok", "err", "mean J ok", "mean J all"):
+        keys = [k for k, _ in grid.axes]
+        for col in (*keys, "height", "m", "trials", "ok", "err", "mean J ok", "mean J all"):
             tab.add_column(col, justify="right", no_wrap=True)
-        for r in summarize(res.table).itertuples():
+        summ = summarize(res.table, keys)
+        for r, axv in zip(summ.itertuples(), summ[keys].to_dict("records"), strict=True):
             tab.add_row(
                 r.gait,
+                *(f"{axv[k]:g}" if isinstance(axv[k], float) else str(axv[k]) for k in keys),
                 r.step_label,
                 f"{r.step_height_m:.3f}",
                 str(r.trials),

@@ -149,6 +149,9 @@ class TrackConfig(_Frozen):
 
 class WorldConfig(_Frozen):
     ground_friction: float = Field(gt=0)
+    step_friction: float | None = Field(
+        default=None, gt=0, description="the step's faces and top (default: the ground's)"
+    )
     step_distance_m: float = Field(
         gt=0, description="gap from the robot's foremost point to the step face at start"
     )
@@ -331,6 +334,8 @@ class Config(_Frozen):
         payload = self.model_dump(
             mode="json", exclude={"sweep": True, "robot": {"urdf"}, "transition": {"table"}}
         )
+        if payload["world"].get("step_friction") is None:  # the default: hashes as before
+            payload["world"].pop("step_friction", None)
         blob = json.dumps(payload, sort_keys=True).encode()
         digest = hashlib.sha256(blob)
         try:

@@ -48,6 +48,7 @@ class TrialSpec:
     gait: str
     step_height_m: float
     seed: int
+    overrides: tuple = ()  # ((config key, value), ...): a point of the --set axes
 
 
 @dataclass
@@ -88,6 +89,7 @@ def failed_row(cfg: Config, config_hash: str, spec: TrialSpec, reason: str) -> d
         "success": False,
         "failure_reason": reason,
         "config_hash": config_hash,
+        **dict(spec.overrides),
     }
 
 
@@ -155,7 +157,7 @@ def run_one(cfg: Config, config_hash: str, spec: TrialSpec) -> Outcome:
     try:
         if _selected(RAISE_ENV, cfg, spec):
             raise RuntimeError(f"{RAISE_ENV} asked trial {spec.trial_id} to raise")
-        res = run_trial(cfg, spec.gait, spec.step_height_m, spec.seed)
+        res = run_trial(cfg, spec.gait, spec.step_height_m, spec.seed, overrides=spec.overrides)
         if res.row["trial_id"] != spec.trial_id:
             raise RuntimeError(
                 f"the worker computed config hash {res.row['config_hash']}, expected "

@@ -59,25 +59,40 @@ class Grid:
     heights_m: tuple[float, ...]
     gaits: tuple[str, ...]
     seeds: int
+    axes: tuple = ()  # ((config key, (values...)), ...) from --set: crossed with the rest
 
     @property
     def size(self) -> int:
-        return len(self.heights_m) * len(self.gaits) * self.seeds
+        n = 1
+        for _, values in self.axes:
+            n *= len(values)
+        return len(self.heights_m) * len(self.gaits) * self.seeds * n
 
-    def specs(self, config_hash: str) -> list[TrialSpec]:
+    def specs(self, config_hash: str, cfg: Config | None = None) -> list[TrialSpec]:
+        """One spec per trial; with axes, ``cfg`` tells which values change the config
+        (a value equal to the config's own gives the same trial id as no value)."""
+        from .overrides import effective, points
+
+        pts = points(self.axes)
+        if self.axes and cfg is None:
+            raise ValueError("a grid with axes needs the config to name its trials")
         return [
-            TrialSpec(trial_id(config_hash, g, h, s), g, h, s)
+            TrialSpec(trial_id(config_hash, g, h, s, effective(cfg, p) if p else ()), g, h, s, p)
             for g in self.gaits
+            for p in pts
             for h in self.heights_m
             for s in range(self.seeds)
         ]
 
     def describe(self, h_m: float) -> dict:
+        from .overrides import describe
+
         return {
             "heights_m": list(self.heights_m),
             "height_labels": [height_label(h, h_m) for h in self.heights_m],
             "gaits": list(self.gaits),
             "seeds": self.seeds,
+            "axes": describe(self.axes),
             "n_trials": self.size,
         }
 
@@ -92,6 +107,7 @@ def make_grid(
     gaits: str | None = None,
     seeds: int | None = None,
     check_available: bool = True,
+    sets: list[str] | None = None,
 ) -> Grid:
     """The grid from the command line (``heights="1h,2h"`` or ``"0.5h:3.5h:0.25h"``,
     ``gaits="rolling,whole_body"``, ``seeds=N`` for seeds 0..N-1), each falling back to
@@ -138,13 +154,29 @@ def make_grid(
         raise SweepInputError(f"seeds must be >= 1, got {n}")
     if n > MAX_SEEDS:
         raise SweepInputError(f"seeds must be at most {MAX_SEEDS}, got {n}")
-    grid = Grid(tuple(hs), tuple(gs), int(n))
+    axes = parse_axes(cfg, sets)
+    grid = Grid(tuple(hs), tuple(gs), int(n), axes)
     if grid.size > MAX_TRIALS:
+        extra = "".join(f" x {len(v)} {k}" for k, v in axes)
         raise SweepInputError(
             f"the grid has {grid.size} trials ({len(hs)} heights x {len(gs)} gaits x {n} "
-            f"seeds; limit {MAX_TRIALS}): split it into several sweeps"
+            f"seeds{extra}; limit {MAX_TRIALS}): split it into several sweeps"
         )
     return grid
+
+
+def parse_axes(cfg: Config, sets: list[str] | None) -> tuple:
+    """The ``--set KEY=V1,V2`` axes, every combination validated through the config
+    model (:class:`SweepInputError` naming the key otherwise)."""
+    from .config import ConfigError
+    from .overrides import check_combinations, parse_set
+
+    try:
+        axes = parse_set(cfg, sets)
+        check_combinations(cfg, axes)
+    except ConfigError as exc:
+        raise SweepInputError(str(exc)) from None
+    return axes
 
 
 # --------------------------------------------------------------------------- the folder
@@ -322,6 +354,20 @@ def assemble(rows: list[dict]) -> pd.DataFrame:
     return df.reset_index(drop=True)
 
 
+def fill_axis_columns(table: pd.DataFrame, cfg: Config, keys) -> pd.DataFrame:
+    """A swept key's column holds the config's own value in rows run without that key
+    (e.g. reused from a sweep of the plain config)."""
+    from .overrides import get_key
+
+    for k in keys:
+        v = get_key(cfg, k)
+        if k not in table:
+            table[k] = v
+        elif v is not None:
+            table[k] = table[k].where(table[k].notna(), v)
+    return table
+
+
 def read_table(out: Path) -> pd.DataFrame:
     return pd.read_parquet(Path(out) / TABLE)
 
@@ -337,6 +383,7 @@ def run_sweep(
     fresh: bool = False,
     retry_failed: bool = False,
     progress: Callable[[Progress], None] | None = None,
+    reuse: tuple = (),
 ) -> SweepResult:
     """Run the grid's trials that are not yet in ``out`` and assemble ``out/trials.parquet``.
 
@@ -344,7 +391,10 @@ def run_sweep(
     ``"ray"`` (Ray tasks on ``ray_address``, ``RAY_ADDRESS`` or a local Ray), or an object
     with ``run(cfg, config_hash, specs) -> iterator of Outcome``.  ``retry_failed`` runs
     again the trials recorded as errored or crashed.  Raises :class:`SweepInputError` for
-    bad input before anything is written."""
+    bad input before anything is written.
+
+    ``reuse``: other sweep folders of the same config; a trial of the grid already
+    finished there (same trial id) is copied in and counts as resumed, not run again."""
     out = Path(out)
     if jobs is not None and jobs < 1:
         raise SweepInputError(f"--jobs must be >= 1, got {jobs}")
@@ -359,7 +409,9 @@ def run_sweep(
         ex = executor
     out.mkdir(parents=True, exist_ok=True)
     with _locked(out):
-        return _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, jobs)
+        return _run_locked(
+            cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, jobs, reuse
+        )
 
 
 def what_of(cfg: Config) -> str:
@@ -367,13 +419,44 @@ def what_of(cfg: Config) -> str:
     return "config or threshold table" if cfg.transition.table else "config"
 
 
-def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, jobs):
+def _copy_reused(out: Path, specs: list[TrialSpec], config_hash: str, reuse) -> None:
+    """Copy the finished trials of ``specs`` from the ``reuse`` folders (same config
+    hash only) into ``out`` (series first, then the row: a row means done)."""
+    have = done_ids(out)
+    for src in reuse:
+        src = Path(src)
+        if not src.is_dir() or src.resolve() == out.resolve():
+            continue
+        if _folder_hash(src) != config_hash:
+            continue
+        theirs = done_ids(src)
+        for s in specs:
+            tid = s.trial_id
+            if tid in have or tid not in theirs:
+                continue
+            row = _read_row(src, tid)
+            if is_broken(row.get("failure_reason")):
+                continue
+            (out / SERIES).mkdir(parents=True, exist_ok=True)
+            (out / ROWS).mkdir(parents=True, exist_ok=True)
+            ser = src / SERIES / f"{tid}.parquet"
+            if ser.is_file():
+                shutil.copyfile(ser, out / SERIES / f".{tid}.parquet.reuse.tmp")
+                os.replace(out / SERIES / f".{tid}.parquet.reuse.tmp", out / SERIES / ser.name)
+            shutil.copyfile(src / ROWS / f"{tid}.parquet", out / ROWS / f".{tid}.reuse.tmp")
+            os.replace(out / ROWS / f".{tid}.reuse.tmp", out / ROWS / f"{tid}.parquet")
+            have.add(tid)
+
+
+def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, jobs, reuse=()):
     check_out(out, config_hash, fresh, what_of(cfg))  # again, now that we hold the lock
     if fresh:
         _clear(out)
     _drop_temporaries(out)
     previous = _read_manifest(out) or {}
-    specs = grid.specs(config_hash)
+    specs = grid.specs(config_hash, cfg)
+    if reuse:
+        _copy_reused(out, specs, config_hash, reuse)
     have = done_ids(out)
     rows: dict[str, dict] = {
         s.trial_id: _read_row(out, s.trial_id) for s in specs if s.trial_id in have
@@ -451,6 +534,7 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
             [_read_row(out, s.trial_id) if s.trial_id in ran else rows[s.trial_id] for s in specs]
             + [_read_row(out, tid) for tid in earlier]
         )
+        table = fill_axis_columns(table, cfg, [k for k, _ in grid.axes])
         write_parquet(out / TABLE, table, meta)
         manifest["table_rows"] = len(table)
         status = "complete"
@@ -503,17 +587,21 @@ def _kind(row: dict) -> str:
 
 
 # --------------------------------------------------------------------------- summary
-def summarize(table: pd.DataFrame) -> pd.DataFrame:
-    """Per gait and step height: trials, successes, errors + crashes, mean total energy
-    of the successful trials (J, NaN when none) and of all trials that ran."""
+def summarize(table: pd.DataFrame, keys=()) -> pd.DataFrame:
+    """Per gait (per value of the swept ``keys``) and step height: trials, successes,
+    errors + crashes, mean total energy of the successful trials (J, NaN when none) and
+    of all trials that ran."""
     out = []
-    for (gait, h), g in table.groupby(["gait", "step_height_m"], sort=True):
+    keys = [k for k in keys if k in table]
+    for group, g in table.groupby(["gait", *keys, "step_height_m"], sort=True):
+        gait, h = group[0], group[-1]
         ok = g["success"].astype(bool)
         broken = g["failure_reason"].map(is_broken)
         e = g["energy_total_j"] if "energy_total_j" in g else pd.Series(math.nan, g.index)
         out.append(
             {
                 "gait": gait,
+                **dict(zip(keys, group[1:-1], strict=True)),
                 "step_height_m": float(h),
                 "step_label": g["step_label"].iloc[0],
                 "trials": len(g),

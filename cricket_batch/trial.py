@@ -27,8 +27,14 @@ SCHEMA_VERSION = 1
 GAITS = ("rolling", "whole_body", "rear_body")
 
 
-def trial_id(config_hash: str, gait: str, step_height_m: float, seed: int) -> str:
-    key = f"{config_hash}|{gait}|{step_height_m:.6f}|{seed}"
+def trial_id(
+    config_hash: str, gait: str, step_height_m: float, seed: int, overrides: tuple = ()
+) -> str:
+    """A trial's id; ``overrides`` are the config values its axes change (those equal to
+    the config's own left out: see :func:`overrides.effective`)."""
+    from .overrides import id_suffix
+
+    key = f"{config_hash}|{gait}|{step_height_m:.6f}|{seed}" + id_suffix(tuple(overrides))
     return hashlib.sha1(key.encode()).hexdigest()[:16]
 
 
@@ -37,19 +43,27 @@ class Perturbation:
     friction: float
     payload_kg: float
     start_offset_m: float
+    step_friction: float = math.nan  # NaN: the ground's
+
+    @property
+    def step_friction_or_ground(self) -> float:
+        return self.friction if math.isnan(self.step_friction) else self.step_friction
 
 
 def perturbation(cfg: Config, seed: int) -> Perturbation:
-    """Seed 0 is nominal; other seeds draw within the configured ranges."""
+    """Seed 0 is nominal; other seeds draw within the configured ranges.  The friction
+    factor a seed draws scales the ground and the step alike."""
+    sf = cfg.world.step_friction
     if seed == 0:
-        return Perturbation(cfg.world.ground_friction, 0.0, 0.0)
+        return Perturbation(cfg.world.ground_friction, 0.0, 0.0, math.nan if sf is None else sf)
     rng = np.random.default_rng(seed)
     s = cfg.seeds
-    f = cfg.world.ground_friction * (1 + rng.uniform(-s.friction_frac, s.friction_frac))
+    k = 1 + rng.uniform(-s.friction_frac, s.friction_frac)
     return Perturbation(
-        float(f),
+        float(cfg.world.ground_friction * k),
         float(rng.uniform(0.0, s.payload_kg)),
         float(rng.uniform(-s.start_distance_m, s.start_distance_m)),
+        math.nan if sf is None else float(sf * k),
     )
 
 
@@ -114,7 +128,9 @@ def setup(cfg: Config, step_height_m: float, seed: int, gui: bool = False):
     front_x = float(tips[:2, 0].max() - pos[0] + r)
     sim.reset_base((0.0, 0.0, z0))
     step_x = front_x + cfg.world.step_distance_m + pert.start_offset_m
-    world = build_world(sim, cfg, step_height_m, step_x, pert.friction)
+    world = build_world(
+        sim, cfg, step_height_m, step_x, pert.friction, pert.step_friction_or_ground
+    )
     robot.hold(robot.home_q)
     return sim, robot, world, pert
 
@@ -127,18 +143,32 @@ def run_trial(
     gui: bool = False,
     controller: Controller | None = None,
     observer=None,
+    overrides: tuple = (),
 ) -> TrialResult:
     """Run one trial and return its result row, its series and its metadata.
 
-    ``observer(ctx)``, when given, is called at every sample (e.g. to render frames)."""
+    ``observer(ctx)``, when given, is called at every sample (e.g. to render frames).
+    ``overrides`` (``((key, value), ...)``, a point of ``--set`` axes) are applied to
+    ``cfg`` for this trial; the row keeps ``cfg``'s hash, an id that includes the
+    overrides that change it, and one column per key."""
+    from .overrides import apply_overrides, effective
+
     cfg_hash = cfg.hash()
+    overrides = tuple(overrides)
+    tid = trial_id(cfg_hash, gait, step_height_m, seed, effective(cfg, overrides))
+    cfg = apply_overrides(cfg, overrides)
     sim, robot, world, pert = setup(cfg, step_height_m, seed, gui)
     try:
-        return _run(
+        res = _run(
             cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, controller, observer
         )
     finally:
         sim.close()
+    res.row["trial_id"] = tid
+    for key, value in overrides:
+        res.row[key] = value
+    res.series["trial_id"] = tid
+    return res
 
 
 def _run(
@@ -274,6 +304,7 @@ def _run(
         "stability_margin_min_m": float(min_margin) if math.isfinite(min_margin) else math.nan,
         "robot_mass_kg": float(robot.mass_kg),
         "ground_friction": float(pert.friction),
+        "step_friction": float(pert.step_friction_or_ground),
         "payload_kg": float(pert.payload_kg),
         "start_offset_m": float(pert.start_offset_m),
         "final_x_m": float(xs[-1]) if xs else math.nan,

@@ -1,0 +1,176 @@
+"""The robot's decision judged against an oracle (pure functions, no physics).
+
+For every condition (step height x terrain x seed) the study runs each mode alone from the
+same start - rolling (the baseline), the whole-body gait and the rear-body gait - beside
+the autonomous transition trial.  In hindsight the best choice is the cheapest mode that
+climbed: the **oracle**.  The autonomous rule "roll until what rolling has spent equals
+what walking would cost, then walk" is the break-even strategy of ski rental (Karlin,
+Manasse, Rudolph, Sleator 1988), which never spends more than twice the hindsight optimum;
+here the robot also pays for the preparation (backing up) before the gait, so the bound a
+condition is held to is ``2 * oracle_energy_j + preparation_energy_j``.
+
+Decision labels (``decision``), in this order of precedence:
+
+``none works``
+    No mode climbed alone (there is no oracle).  The robot may still have climbed, e.g.
+    after switching from a mid-climb pose; the label judges the choice, ``success`` the
+    outcome.
+``switched needlessly``
+    The oracle is rolling (rolling alone climbed and no gait was cheaper) and the robot
+    switched to a gait.
+``should have switched``
+    The oracle is a walking gait (rolling alone failed, or a gait cost less) and the robot
+    never switched.
+``switched too late``
+    The oracle is a walking gait, the robot switched, and did not climb: by the time the
+    criterion fired, the gait could no longer finish from where rolling had left the robot
+    (or the trial ran out of time).
+``right``
+    Otherwise: the oracle is rolling and the robot kept rolling, or the oracle is a
+    walking gait and the robot switched and climbed.  Whether it switched to the oracle's
+    gait and how much it paid for the delay is in ``energy_ratio_to_oracle``.
+
+``energy_ratio_to_oracle`` is the robot's energy over the oracle's (both whole trials from
+the same start); it is NaN when the robot did not climb or there is no oracle.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+
+MODES = ("rolling", "whole_body", "rear_body")
+WALKING = ("whole_body", "rear_body")
+DECISIONS = (
+    "right",
+    "switched needlessly",
+    "switched too late",
+    "should have switched",
+    "none works",
+)
+COMPETITIVE_RATIO = 2.0  # deterministic ski rental (break-even), Karlin et al. 1988
+# columns holding each mode alone: (success, energy) in a merged transition table
+MODE_COLUMNS = {
+    "rolling": ("baseline_success", "baseline_energy_j"),
+    "whole_body": ("whole_body_success", "whole_body_energy_j"),
+    "rear_body": ("rear_body_success", "rear_body_energy_j"),
+}
+ORACLE_COLUMNS = [
+    "whole_body_success",
+    "whole_body_energy_j",
+    "rear_body_success",
+    "rear_body_energy_j",
+    "oracle_gait",
+    "oracle_energy_j",
+    "energy_ratio_to_oracle",
+    "decision",
+    "competitive_bound_j",
+    "within_bound",
+]
+
+
+def _ok(v) -> bool:
+    """A success flag that may be missing (NaN / None / pd.NA): missing is not success."""
+    if v is None or v is pd.NA:
+        return False
+    if isinstance(v, float) and math.isnan(v):
+        return False
+    return bool(v)
+
+
+def _num(v) -> float:
+    if v is None or v is pd.NA:
+        return math.nan
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def oracle(modes: dict[str, tuple[object, object]]) -> tuple[str | None, float]:
+    """The cheapest mode that climbed: ``modes`` maps a mode to ``(success, energy_j)``.
+    Returns ``(mode, energy_j)``, or ``(None, nan)`` when none climbed.  A mode that
+    climbed with an unknown energy is not a candidate.  Ties go to the mode listed first
+    in :data:`MODES` (rolling before the gaits: no switch needed)."""
+    best, best_e = None, math.inf
+    for m in MODES:
+        if m not in modes:
+            continue
+        ok, e = modes[m]
+        e = _num(e)
+        if _ok(ok) and math.isfinite(e) and e < best_e:
+            best, best_e = m, e
+    return (best, best_e) if best is not None else (None, math.nan)
+
+
+def decision(switched: bool, climbed: bool, oracle_gait: str | None) -> str:
+    """The label of one condition (see the module docstring for the definitions)."""
+    if oracle_gait is None:
+        return "none works"
+    if oracle_gait not in MODES:
+        raise ValueError(f"unknown oracle mode {oracle_gait!r}")
+    if oracle_gait == "rolling":
+        return "switched needlessly" if switched else "right"
+    if not switched:
+        return "should have switched"
+    return "right" if climbed else "switched too late"
+
+
+def energy_ratio(energy_j: float, climbed: bool, oracle_energy_j: float) -> float:
+    """The robot's energy over the oracle's; NaN unless the robot climbed and an oracle
+    exists with a positive energy."""
+    e, o = _num(energy_j), _num(oracle_energy_j)
+    if not climbed or not (math.isfinite(e) and math.isfinite(o)) or o <= 0:
+        return math.nan
+    return e / o
+
+
+def competitive_bound_j(oracle_energy_j: float, preparation_energy_j: float = 0.0) -> float:
+    """``2 x oracle + preparation``: what the break-even rule may spend (NaN, no oracle)."""
+    o = _num(oracle_energy_j)
+    p = _num(preparation_energy_j)
+    if not math.isfinite(o):
+        return math.nan
+    return COMPETITIVE_RATIO * o + (p if math.isfinite(p) else 0.0)
+
+
+def judge(row: dict) -> dict:
+    """The oracle columns of one merged transition row (a dict with ``success``,
+    ``energy_total_j``, ``switched``, ``preparation_energy_j`` and the columns of
+    :data:`MODE_COLUMNS`; a missing mode column means that mode was not run)."""
+    modes = {m: (row[s], row[e]) for m, (s, e) in MODE_COLUMNS.items() if s in row and e in row}
+    gait, e_or = oracle(modes)
+    climbed = _ok(row.get("success"))
+    switched = _ok(row.get("switched"))
+    ratio = energy_ratio(row.get("energy_total_j"), climbed, e_or)
+    bound = competitive_bound_j(e_or, row.get("preparation_energy_j", 0.0))
+    e = _num(row.get("energy_total_j"))
+    within = bool(e <= bound) if climbed and math.isfinite(bound) else None
+    return {
+        "oracle_gait": gait,
+        "oracle_energy_j": e_or,
+        "energy_ratio_to_oracle": ratio,
+        "decision": decision(switched, climbed, gait),
+        "competitive_bound_j": bound,
+        "within_bound": within,
+    }
+
+
+def add_decisions(merged: pd.DataFrame) -> pd.DataFrame:
+    """``merged`` with the oracle columns of :func:`judge` added (a copy)."""
+    out = merged.copy()
+    judged = [judge(r) for r in out.to_dict("records")]
+    cols = ["oracle_gait", "oracle_energy_j", "energy_ratio_to_oracle", "decision"]
+    cols += ["competitive_bound_j", "within_bound"]
+    for c in cols:
+        out[c] = [j[c] for j in judged]
+    out["within_bound"] = out["within_bound"].astype("object")
+    return out
+
+
+def some_mode_climbs_share(judged: pd.DataFrame) -> tuple[int, int]:
+    """Of the conditions where some mode climbed alone: ``(robot climbed too, all)``."""
+    has = judged["oracle_gait"].notna()
+    ok = judged.loc[has, "success"].map(_ok)
+    return int(ok.sum()), int(has.sum())
