@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from .cli import ConfigOpt, SweepBar, _check_out_dir, _check_urdf, _config, app, fail
+from .cli import ConfigOpt, SetOpt, SweepBar, _check_out_dir, _check_urdf, _config, app, fail
 from .config import parse_height, parse_heights
 
 
@@ -42,7 +42,7 @@ def build_table_cmd(
     if chash != cfg.model_hash():
         fail(f"sweeps are of config {chash}, not of this config ({cfg.model_hash()})")
     table = build_table(rows, cfg.h_m)
-    write_table(out, table, chash, cfg.h_m)
+    write_table(out, table, chash, cfg.h_m, cfg)
     with __import__("pandas").option_context("display.width", 160, "display.max_columns", 20):
         typer.echo(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     typer.echo(f"-> {out} and {out.with_suffix('.csv')}")
@@ -86,20 +86,53 @@ def lookup(
     )
 
 
-def _table_or_fail(table: Path, cfg, heights_m):
-    from .table import OutOfRange, TableError, Thresholds, read_table
+def _table_or_fail(table: Path, cfg, heights_m, axes=()) -> list[str]:
+    """Read the table for ``cfg`` (and every point of the axes): refused for another
+    robot, motor, gait or sim; notes (one line each) for another terrain, and for heights
+    where the table has only one gait or none (rolling only, "no walking alternative")."""
+    from .config import ConfigError, height_label
+    from .overrides import apply_overrides, points
+    from .table import TableError, Thresholds, read_table, terrain_note
 
     try:
-        tab, _ = read_table(table, cfg.model_hash())
-    except TableError as exc:
+        tab, meta = read_table(table)
+        notes = []
+        for p in points(axes):
+            note = terrain_note(meta, apply_overrides(cfg, p))
+            if note and note not in notes:
+                notes.append(note)
+    except (TableError, ConfigError) as exc:
         fail(str(exc))
     th = Thresholds(tab)
+    one, none = [], []
     for h in heights_m:
-        for key in ("T_wb", "T_rb"):
-            try:
-                th.value(key, h)
-            except (OutOfRange, TableError) as exc:
-                fail(str(exc))
+        t = th.at(h)
+        have = [k for k in ("T_wb", "T_rb") if t[k] == t[k]]
+        if not have:
+            none.append(height_label(h, cfg.h_m))
+        elif len(have) == 1:
+            one.append(f"{height_label(h, cfg.h_m)} ({have[0]} only)")
+    if one:
+        notes.append("one walking gait in the table at " + ", ".join(one))
+    if none:
+        notes.append(
+            "no walking gait in the table at " + ", ".join(none) + ": rolling only there "
+            '(switch_reason "no walking alternative")'
+        )
+    return notes
+
+
+def _decision_summary(merged) -> list[str]:
+    """One line per decision label, and the climb share, for the CLI."""
+    from .decision import some_mode_climbs_share
+
+    if "decision" not in merged:
+        return []
+    counts = merged["decision"].value_counts()
+    ok, n = some_mode_climbs_share(merged)
+    line = ", ".join(f"{k}: {v}" for k, v in counts.items())
+    share = f"{ok}/{n} ({100 * ok / n:.0f} %)" if n else "no condition"
+    return [f"decisions: {line}", f"some mode climbs and the robot climbs too: {share}"]
 
 
 @app.command("run-transition")
@@ -112,29 +145,72 @@ def run_transition_cmd(
     jobs: Annotated[int | None, typer.Option(help="worker processes")] = None,
     executor: Annotated[str, typer.Option(help="local or ray")] = "local",
     baseline: Annotated[bool, typer.Option(help="run the rolling-only baseline too")] = True,
+    oracle: Annotated[
+        bool,
+        typer.Option(
+            help="also run whole-body alone and rear-body alone at every condition (in "
+            "OUT/alone) and judge the decision against the cheapest mode that climbed"
+        ),
+    ] = False,
+    reuse: Annotated[
+        list[Path] | None,
+        typer.Option(help="sweep folder of the same config whose trials are reused (repeatable)"),
+    ] = None,
     fresh: Annotated[bool, typer.Option(help="start over")] = False,
+    set_: SetOpt = None,
 ) -> None:
-    """Autonomous rolling-to-walking trials against the table, beside rolling-only baselines.
+    """Autonomous rolling-to-walking trials against the table, beside rolling-only baselines
+    (and, with --oracle, each walking gait alone and the decision judged).
 
     Example: cricket run-transition --table results/table.parquet --heights 1h,2h,3h
+
+    Example: cricket run-transition --table results/table.parquet --heights 1h,2h --seeds 3
+    --set world.ground_friction=0.5,0.9 --oracle
     """
-    from .sweep import SweepInputError
-    from .transition import run_transitions
+    from .sweep import MAX_SEEDS, SweepInputError, check_out, parse_axes
+    from .transition import ALONE, run_alone, run_transitions
 
     cfg = _config(config)
     try:
         hs = parse_heights(heights, cfg.h_m, cfg.world.max_step_height_m)
-    except ValueError as exc:
+        axes = parse_axes(cfg, set_)
+    except (ValueError, SweepInputError) as exc:
         fail(str(exc))
-    from .sweep import MAX_SEEDS
-
     if not 1 <= seeds <= MAX_SEEDS:
         fail(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
     if jobs is not None and jobs < 1:
         fail(f"--jobs must be >= 1, got {jobs}")
-    _table_or_fail(table, cfg, hs)
+    for r in reuse or ():
+        if not r.is_dir():
+            fail(f"--reuse {r} is not a folder")
+    notes = _table_or_fail(table, cfg, hs, axes)
     _check_out_dir(out)
+    if oracle:
+        try:
+            check_out(out / ALONE, cfg.hash(), fresh)
+        except SweepInputError as exc:
+            fail(str(exc))
+    for n in notes:
+        typer.echo(f"note: {n}", err=True)
+    alone = None
     try:
+        if oracle:
+            with SweepBar("each mode alone") as bar:
+                ares = run_alone(
+                    cfg,
+                    hs,
+                    seeds,
+                    out / ALONE,
+                    oracle=True,
+                    axes=axes,
+                    reuse=tuple(reuse or ()),
+                    executor=executor,
+                    jobs=jobs,
+                    fresh=fresh,
+                    progress=bar.update,
+                )
+            alone = ares.table
+            typer.echo(f"each mode alone: {_counts(ares)} -> {out / ALONE}")
         with SweepBar("transitions") as bar:
             res, merged = run_transitions(
                 cfg,
@@ -143,6 +219,8 @@ def run_transition_cmd(
                 seeds,
                 out,
                 baseline=baseline,
+                alone=alone,
+                axes=axes,
                 executor=executor,
                 jobs=jobs,
                 fresh=fresh,
@@ -150,7 +228,7 @@ def run_transition_cmd(
             )
     except SweepInputError as exc:
         fail(str(exc))
-    cols = [
+    cols = [k for k, _ in axes] + [
         "step_height_h",
         "seed",
         "perceived_height_m",
@@ -168,9 +246,17 @@ def run_transition_cmd(
             "baseline_duration_s",
             "energy_saving_frac",
         ]
-    _echo_columns(merged, cols, "{:.3g}")
+    if oracle:
+        cols += ["oracle_gait", "oracle_energy_j", "energy_ratio_to_oracle", "decision"]
+    with __import__("pandas").option_context("display.width", 250, "display.max_columns", 40):
+        _echo_columns(merged, cols, "{:.3g}")
+    for line in _decision_summary(merged):
+        typer.echo(line)
     typer.echo(f"{_counts(res)} -> {out}/trials.parquet")
-    sys.exit(res.exit_status)
+    status = res.exit_status
+    if oracle:
+        status = max(status, ares.exit_status)
+    sys.exit(status)
 
 
 @app.command()
@@ -190,11 +276,32 @@ def reproduce(
         Path | None,
         typer.Option(help="where to write the results report (default: OUT/RESULTS.md)"),
     ] = None,
+    study_heights: Annotated[
+        str,
+        typer.Option(help="heights of the transition study on the config's terrain"),
+    ] = "1h,2h,3h,3.5h,4h,4.5h",
+    terrain_heights: Annotated[
+        str, typer.Option(help="heights of the transition study crossed with --set")
+    ] = "1h,2h,3h",
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            help="terrain axis of the transition study, KEY=V1,V2 (repeatable; default "
+            "world.ground_friction=0.5,0.7,0.9)",
+        ),
+    ] = None,
+    study_seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1 of the transition study")] = 3,
+    oracle: Annotated[
+        bool, typer.Option(help="run every mode alone at every condition of the study")
+    ] = True,
 ) -> None:
     """The paper's study end to end: the sweep of the config's grid (OUT/paper), a dense
-    sweep (OUT/dense), the threshold table (OUT/table.parquet), the transition trials beside
-    rolling-only baselines (OUT/transition), the report (OUT/RESULTS.md, or --report) and
-    the figures (OUT/figures).  `make reproduce` writes the report to docs/RESULTS.md.
+    sweep (OUT/dense), the threshold table (OUT/table.parquet), the transition study
+    (OUT/transition: --study-heights on the config's terrain and --terrain-heights x
+    --set, --study-seeds seeds, each beside every mode alone in OUT/transition/alone,
+    reusing the sweeps' trials), the report (OUT/RESULTS.md, or --report) and the figures
+    (OUT/figures).  `make reproduce` writes the report to docs/RESULTS.md.
 
     Example: cricket reproduce --config configs/paper.toml --out results
     """
@@ -202,18 +309,24 @@ def reproduce(
     from .report import write_results
     from .sweep import SweepInputError, check_out, make_grid, run_sweep
     from .table import build_table, write_table
-    from .transition import run_transitions, with_table
 
     if config is None:
         from .config import default_config_path
 
         config = default_config_path().parent / "paper.toml"
     cfg = _config(config)
+    from .sweep import MAX_SEEDS, parse_axes
+
     try:
         dense_m = parse_heights(dense, cfg.h_m, cfg.world.max_step_height_m) if dense else []
         make_grid(cfg, None, None, None, check_available=False)  # the config's [sweep]
+        study_m = parse_heights(study_heights, cfg.h_m, cfg.world.max_step_height_m)
+        terrain_m = parse_heights(terrain_heights, cfg.h_m, cfg.world.max_step_height_m)
+        axes = parse_axes(cfg, set_ if set_ is not None else ["world.ground_friction=0.5,0.7,0.9"])
     except (ValueError, SweepInputError) as exc:
         fail(str(exc))
+    if not 1 <= study_seeds <= MAX_SEEDS:
+        fail(f"--study-seeds must be between 1 and {MAX_SEEDS}, got {study_seeds}")
     if jobs is not None and jobs < 1:
         fail(f"--jobs must be >= 1, got {jobs}")
     _check_urdf(cfg)
@@ -258,40 +371,12 @@ def reproduce(
 
     rows, chash = load_sweep_rows(sweeps)
     table = build_table(rows, cfg.h_m)
-    tpath = write_table(out / "table.parquet", table, chash, cfg.h_m)
+    tpath = write_table(out / "table.parquet", table, chash, cfg.h_m, cfg)
     typer.echo(f"table: {len(table)} rows -> {tpath}")
     if {"whole_body", "rear_body"} <= set(gaits):
-        heights = [float(h) for h in grid.heights_m]
-        # the transition trials are derived from the table: if it changed, run them again
-        stale = False
-        try:
-            check_out(out / "transition", with_table(cfg, tpath).hash())
-        except SweepInputError:
-            stale = True
-            typer.echo(f"note: the table changed; {out / 'transition'} is run again", err=True)
-        with SweepBar("transitions") as bar:
-            tres, merged = run_transitions(
-                cfg,
-                tpath,
-                heights,
-                1,
-                out / "transition",
-                jobs=jobs,
-                fresh=stale,
-                progress=bar.update,
-            )
-        typer.echo(f"transitions: {_counts(tres)} -> {out / 'transition'}")
-        cols = [
-            "step_label",
-            "switched",
-            "switch_gait",
-            "success",
-            "energy_total_j",
-            "baseline_energy_j",
-            "duration_s",
-            "baseline_duration_s",
-        ]
-        _echo_columns(merged, cols, "{:.1f}")
+        _transition_study(
+            cfg, tpath, out, study_m, terrain_m, axes, study_seeds, oracle, jobs, sweeps
+        )
     else:
         typer.echo("walking gaits unavailable: no transition trials", err=True)
     write_results(out, report, cfg)
@@ -302,6 +387,64 @@ def reproduce(
     n = sum(1 for paths in made.values() for p in paths if p.suffix == ".png")
     typer.echo(f"figures: {n} PNG (+ PDF) -> {out / 'figures'}")
     typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
+
+
+def _transition_study(cfg, tpath, out, study_m, terrain_m, axes, seeds, oracle, jobs, sweeps):
+    """The transition study of `reproduce`: every condition beside each mode alone."""
+    from .sweep import SweepInputError, check_out
+    from .transition import ALONE, run_alone, run_transitions, with_table
+
+    trans = out / "transition"
+    # the transition trials are derived from the table: if it changed, run them again
+    stale = False
+    try:
+        check_out(trans, with_table(cfg, tpath).hash())
+    except SweepInputError:
+        stale = True
+        typer.echo(f"note: the table changed; {trans} is run again", err=True)
+    try:
+        check_out(trans / ALONE, cfg.hash())
+    except SweepInputError as exc:
+        fail(str(exc))
+    for n in _table_or_fail(tpath, cfg, sorted({*study_m, *terrain_m}), axes):
+        typer.echo(f"note: {n}", err=True)
+    # 1) each mode alone: the config's terrain, then the terrain axes (the sweeps' trials
+    # of the same condition - same trial id - are copied, not run again)
+    alone = None
+    for label, hs, ax in (("alone", study_m, ()), ("alone, terrain", terrain_m, axes)):
+        with SweepBar(f"each mode {label}") as bar:
+            ares = run_alone(
+                cfg,
+                hs,
+                seeds,
+                trans / ALONE,
+                oracle=oracle,
+                axes=ax,
+                reuse=tuple(sweeps),
+                jobs=jobs,
+                progress=bar.update,
+            )
+        typer.echo(f"each mode {label}: {_counts(ares)} -> {trans / ALONE}")
+        alone = ares.table
+    # 2) the transitions, then one table of every condition beside each mode alone
+    for label, hs, ax, fresh in (("", study_m, (), stale), (", terrain", terrain_m, axes, False)):
+        with SweepBar(f"transitions{label}") as bar:
+            tres, merged = run_transitions(
+                cfg,
+                tpath,
+                hs,
+                seeds,
+                trans,
+                alone=alone,
+                axes=ax if ax else axes,
+                grid_axes=ax,
+                jobs=jobs,
+                fresh=fresh,
+                progress=bar.update,
+            )
+        typer.echo(f"transitions{label}: {_counts(tres)} -> {trans}")
+    for line in _decision_summary(merged):
+        typer.echo(line)
 
 
 def _counts(res) -> str:

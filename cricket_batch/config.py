@@ -296,6 +296,12 @@ class TransitionConfig(_Frozen):
         default=0.8,
         description="front counts as up when its pods' ankles are this share of the height up",
     )
+    prepare_clearance_m: float = Field(
+        ge=0,
+        default=0.05,
+        description="before the whole-body gait from a stalled front, back up this far "
+        "past the point where no pod touches the step any more",
+    )
     table: str | None = Field(default=None, description="threshold table (set by the CLI)")
 
 
@@ -343,6 +349,24 @@ class Config(_Frozen):
         except OSError:
             pass
         return digest.hexdigest()[:16]
+
+    def robot_hash(self) -> str:
+        """:meth:`model_hash` without the terrain (``[world]``): what a threshold table is
+        a property of (the robot, its motors, its gaits, the sim), wherever measured."""
+        payload = self.model_dump(
+            mode="json",
+            exclude={"sweep": True, "robot": {"urdf"}, "transition": {"table"}, "world": True},
+        )
+        digest = hashlib.sha256(json.dumps(payload, sort_keys=True).encode())
+        try:
+            digest.update(self.urdf_path.read_bytes())
+        except OSError:
+            pass
+        return digest.hexdigest()[:16]
+
+    def terrain(self) -> dict:
+        """The terrain a result was measured on (the ``[world]`` section)."""
+        return self.world.model_dump(mode="json")
 
     def hash(self) -> str:
         """:meth:`model_hash`, plus the threshold table's bytes when one is set."""

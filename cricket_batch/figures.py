@@ -200,63 +200,6 @@ def fig_breakdown(sweep: Path, out: Path) -> list[Path]:
     return _save(fig, out, "energy_breakdown")
 
 
-def fig_transition(trans: Path, out: Path) -> list[Path]:
-    """Figs. 11-13: E_Rw, E_Rr against the thresholds, the baseline and the switch."""
-    t = _trials(trans)
-    if t is None or t.empty:
-        return []
-    paths = []
-    rows = t[t.seed == 0].sort_values("step_height_m")
-    for _, r in rows.iterrows():
-        s = _series(trans, r.trial_id)
-        if s is None or "E_Rw_j" not in s:
-            continue
-        fig, ax = plt.subplots(figsize=(COL_W_IN, 2.5))
-        ax.plot(s.t_s, s.E_Rw_j, color="#d62728", label="$E_{Rw}$ (whole robot, online)")
-        ax.plot(s.t_s, s.E_Rr_j, color="#2ca02c", label="$E_{Rr}$ (rear legs, online)")
-        twb, trb = r.get("T_wb_j", np.nan), r.get("T_rb_j", np.nan)
-        if np.isfinite(twb):
-            ax.axhline(twb, color="#d62728", ls="--", lw=0.8, label="$T_{wb}$")
-        if np.isfinite(trb):
-            ax.axhline(trb, color="#2ca02c", ls="--", lw=0.8, label="$T_{rb}$")
-        base = t[(t.step_height_m == r.step_height_m)]
-        if "baseline_energy_j" in r and np.isfinite(r.get("baseline_energy_j", np.nan)):
-            ax.axhline(
-                r.baseline_energy_j,
-                color="#1f77b4",
-                ls=":",
-                lw=1.0,
-                label=f"rolling only: {r.baseline_energy_j:.0f} J",
-            )
-        if not r.get("switched", False):
-            ax.text(
-                0.98,
-                0.04,
-                "no switch: rolling finished the step",
-                transform=ax.transAxes,
-                ha="right",
-                fontsize=7,
-            )
-        if r.get("switched", False):
-            ax.axvline(r.switch_time_s, color="k", lw=0.8)
-            ax.annotate(
-                f"switch to {r.switch_gait}",
-                (r.switch_time_s, ax.get_ylim()[1] * 0.9),
-                fontsize=7,
-                ha="left",
-            )
-        del base
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("energy since negotiation start (J)")
-        status = "success" if r.success else f"failed ({r.failure_reason})"
-        ax.set_title(
-            f"Transition at {_label(r)}: {status}, {r.energy_total_j:.0f} J, {r.duration_s:.1f} s"
-        )
-        ax.legend(frameon=False, loc="upper left")
-        paths += _save(fig, out, f"transition_{_label(r)}")
-    return paths
-
-
 def make_figures(
     results: Path, out: Path, filmstrips: bool = True, config: Path | None = None
 ) -> dict[str, list[Path]]:
@@ -282,8 +225,10 @@ def make_figures(
         ),
         "table": fig_table(results / "table.parquet", out),
         "breakdown": fig_breakdown(paper, out),
-        "transition": fig_transition(results / "transition", out),
     }
+    from .switch_figures import transition_figures
+
+    made.update(transition_figures(results / "transition", out, config))
     if filmstrips:
         from .filmstrip import filmstrips_for
 
@@ -291,7 +236,15 @@ def make_figures(
     return made
 
 
-GALLERY = ("fig09_whole_body", "fig10_rear_body", "table", "transition", "filmstrips")
+GALLERY = (
+    "fig09_whole_body",
+    "fig10_rear_body",
+    "table",
+    "transition",
+    "switch",
+    "decision_map",
+    "filmstrips",
+)
 
 
 def write_gallery(made: dict[str, list[Path]], folder: Path, width_px: int = 640) -> list[Path]:

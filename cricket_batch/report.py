@@ -50,7 +50,8 @@ def results_markdown(results: Path, cfg: Config) -> str:
     h = cfg.h_m
     paper = _read(results / "paper" / "trials.parquet")
     dense = _read(results / "dense" / "trials.parquet")
-    trans = _read(results / "transition" / "trials.parquet")
+    study = _read(results / "transition" / "trials.parquet")
+    trans = _paper_grid(study, cfg)
     tab = _read(results / "table.parquet")
     allrows = (
         pd.concat([d for d in (paper, dense) if d is not None], ignore_index=True)
@@ -137,7 +138,20 @@ def results_markdown(results: Path, cfg: Config) -> str:
         "",
     ]
     out += _differences(trans, tab)
+    from .switch_report import switch_section
+
+    out += switch_section(study, cfg)
     return "\n".join(out) + "\n"
+
+
+def _paper_grid(study: pd.DataFrame | None, cfg: Config) -> pd.DataFrame | None:
+    """The transition rows of the paper's conditions: the config's terrain, 1h-3h."""
+    if study is None:
+        return None
+    from .switch_report import default_terrain
+
+    d = default_terrain(study, cfg)
+    return d[d.step_height_h.round(6).isin([1.0, 2.0, 3.0])]
 
 
 def _differences(trans, tab) -> list[str]:

@@ -8,6 +8,7 @@ phase (``energy_gait_j``). :class:`Thresholds` interpolates between rows monoton
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -118,19 +119,50 @@ def is_table_file(path: Path) -> bool:
         return False
 
 
-def table_meta(config_hash: str, h_m: float) -> dict[str, str]:
-    return {
+def table_meta(config_hash: str, h_m: float, cfg=None) -> dict[str, str]:
+    """The table's metadata; with ``cfg`` (the config it was measured with) also the
+    robot hash and the terrain, so it can be used on another terrain of the same robot."""
+    meta = {
         "schema_version": str(TABLE_SCHEMA_VERSION),
         "kind": TABLE_KIND,
         "config_hash": config_hash,
         "package_version": __version__,
         "track_height_m": repr(h_m),
     }
+    if cfg is not None:
+        meta["robot_hash"] = cfg.robot_hash()
+        meta["terrain"] = json.dumps(cfg.terrain(), sort_keys=True)
+    return meta
 
 
-def write_table(path: Path, table: pd.DataFrame, config_hash: str, h_m: float) -> Path:
+def terrain_note(meta: dict[str, str], cfg) -> str | None:
+    """Can a table of ``meta`` be used with ``cfg``?  ``None``: it was measured with this
+    very config.  A one-line note when it was measured on another terrain of the same
+    robot (which keys differ, from what to what).  :class:`TableError` when the robot,
+    its motors, its gaits or the sim differ."""
+    if meta.get("config_hash") == cfg.model_hash():
+        return None
+    if meta.get("robot_hash") != cfg.robot_hash():
+        raise TableError(
+            f"table is of config {meta.get('config_hash')}, not of this config "
+            f"({cfg.model_hash()}): another robot, motor, gait or sim setting"
+        )
+    try:
+        theirs = json.loads(meta.get("terrain", "{}"))
+    except ValueError:
+        theirs = {}
+    ours = cfg.terrain()
+    diff = [
+        f"world.{k} {theirs.get(k)} -> {ours.get(k)}"
+        for k in sorted(set(theirs) | set(ours))
+        if theirs.get(k) != ours.get(k)
+    ]
+    return "table measured on another terrain of this robot (" + ", ".join(diff) + ")"
+
+
+def write_table(path: Path, table: pd.DataFrame, config_hash: str, h_m: float, cfg=None) -> Path:
     path = Path(path)
-    meta = table_meta(config_hash, h_m)
+    meta = table_meta(config_hash, h_m, cfg)
     check_table(table, meta)
     write_parquet(path, table, meta)
     atomic_write_text(path.with_suffix(".csv"), table.to_csv(index=False, float_format="%.6g"))

@@ -6,11 +6,18 @@ Three separate parts:
   down) that estimates the step height and the distance to its face.  The supervisor
   never reads the world's configured height.
 * :class:`EnergyCriterion` - the decision logic, pure and unit-tested on synthetic traces:
-  switch to the rear-body gait when the rear legs' rolling energy ``E_Rr`` passes ``T_rb``,
-  to the whole-body gait when the whole robot's ``E_Rw`` passes ``T_wb`` while the front is
-  still below; an optional persistence window (CLAWAR 2016) guards against chattering.
+  switch to the rear-body gait when the rear legs' rolling energy ``E_Rr`` passes ``T_rb``
+  with the front up the step, to the whole-body gait when the whole robot's ``E_Rw``
+  passes ``T_wb`` while the front is still below (where the table has only one of the
+  thresholds, that one fires wherever the front is); an optional persistence window
+  (CLAWAR 2016) guards against chattering.
 * :class:`TransitionSupervisor` - a controller: rolls, senses, accumulates energy from the
   start of the step negotiation, and hands over to a walking gait when the criterion says.
+  It is patient: while a threshold is still ahead, rolling without progress is not a
+  failure (the criterion, not a stuck time-out, decides when to stop rolling; the trial's
+  time limit still holds).  Before the whole-body gait it backs up from a stalled front
+  (``prepare``) until no pod touches the step and it has backed ``prepare_clearance_m``
+  further, so the gait starts from a pose it starts from at rest.
 """
 
 from __future__ import annotations
@@ -55,11 +62,31 @@ class EnergyCriterion:
             self._since[key] = t_s
         return t_s - self._since[key] >= self.persistence_s - 1e-12
 
+    @property
+    def alternatives(self) -> bool:
+        """Does the table give any walking threshold here?"""
+        return not (math.isnan(self.t_wb) and math.isnan(self.t_rb))
+
+    def can_fire(self, e_rw_j: float, e_rr_j: float) -> bool:
+        """Is a threshold still ahead (so stalled rolling is waiting, not failing)?"""
+        if self.decision is not None:
+            return False
+        return bool(e_rr_j <= self.t_rb) or bool(e_rw_j <= self.t_wb)
+
+    def needs_front(self, e_rw_j: float, e_rr_j: float) -> bool:
+        """Does the decision now depend on where the front is (a threshold is passed)?"""
+        return bool(e_rr_j > self.t_rb) or bool(e_rw_j > self.t_wb)
+
     def update(self, t_s: float, e_rw_j: float, e_rr_j: float, front_up: bool) -> Decision | None:
         if self.decision is not None:
             return self.decision
-        rb = self._held("rb", bool(e_rr_j > self.t_rb), t_s)
-        wb = self._held("wb", bool(e_rw_j > self.t_wb) and not front_up, t_s)
+        # the rear-body gait rolls its front up first: it needs the front up (a front
+        # stall defeats it), unless the table has no whole-body threshold here; the
+        # whole-body gait is for a front still below, unless there is no rear-body one
+        rb_front = front_up or math.isnan(self.t_wb)
+        wb_front = (not front_up) or math.isnan(self.t_rb)
+        rb = self._held("rb", bool(e_rr_j > self.t_rb) and rb_front, t_s)
+        wb = self._held("wb", bool(e_rw_j > self.t_wb) and wb_front, t_s)
         if rb:
             self.decision = Decision("rear_body", "E_Rr>T_rb", t_s, self.t_rb)
         elif wb:
@@ -114,6 +141,7 @@ class StepSensor:
         if height < 0.01:
             return None
         dist = float(np.min((pts[top] - origin) @ fwd))
+        self.last_face_x_m = float(origin[0] + dist * fwd[0])
         return height, dist
 
 
@@ -142,6 +170,14 @@ class TransitionSupervisor(Controller):
         self.criterion: EnergyCriterion | None = None
         self.e0_total = self.e0_rear = None
         self.decision: Decision | None = None
+        self.gait: Controller | None = None  # the gait chosen, started after preparing
+        self.preparing = False
+        self._free_x: float | None = None  # body x where the pods left the step
+        self.prep_start_j = self.prep_end_j = math.nan
+        self.prep_time_s = math.nan
+        self._prep_t0 = math.nan
+        self._prep_last_j: float | None = None
+        self.prep_energy_j = 0.0  # every "prepare" phase after the switch (the gait's too)
         self._n = 0
         self._sense_every = max(1, int(round(cfg.transition.sense_period_s / cfg.sim.dt_s)))
 
@@ -156,8 +192,13 @@ class TransitionSupervisor(Controller):
     def update(self, ctx) -> None:
         self._n += 1
         if self.decision is not None:
-            self.active.update(ctx)
-            self.done, self.failure = self.active.done, self.active.failure
+            if self.preparing:
+                self._prepare(ctx)
+            else:
+                self.active.update(ctx)
+                self.done, self.failure = self.active.done, self.active.failure
+            if ctx.sample_due:
+                self._meter_preparation(ctx)
             self._record(ctx, *self._energies(ctx))
             return
         if self.criterion is None and self._n % self._sense_every == 0:
@@ -178,14 +219,53 @@ class TransitionSupervisor(Controller):
         e_rw = e_rr = 0.0
         if self.criterion is not None:
             e_rw, e_rr = self._energies(ctx)
-            # where is the front? only asked when it matters (E_Rw above T_wb)
-            front_up = e_rw > self.criterion.t_wb and self._front_up(ctx)
+            # where is the front? only asked when it matters (a threshold passed)
+            front_up = self.criterion.needs_front(e_rw, e_rr) and self._front_up(ctx)
             d = self.criterion.update(ctx.t_s, e_rw, e_rr, front_up)
             if d is not None:
                 self.decision = d
-                self.active = make_controller(d.gait, self.cfg, self.perceived_height_m)
-                self.active.start(ctx)
+                self.gait = make_controller(d.gait, self.cfg, self.perceived_height_m)
+                self.prep_start_j = ctx.meter.total_j
+                self._prep_t0 = ctx.t_s
+                if d.gait == "whole_body" and not front_up:
+                    self.preparing = True
+                    ctx.phase = "prepare"
+                    ctx.set_belts(-self.cfg.gait.backup_speed_m_s)
+                else:
+                    self._start_gait(ctx)
         self._record(ctx, e_rw, e_rr)
+
+    def _start_gait(self, ctx) -> None:
+        self.preparing = False
+        self.prep_end_j = ctx.meter.total_j
+        self.prep_time_s = ctx.t_s - self._prep_t0
+        self.active = self.gait
+        ctx.set_belts(0.0)
+        self.active.start(ctx)
+
+    def _prepare(self, ctx) -> None:
+        """Back up, legs at home, until no pod touches the step and the body has backed
+        ``prepare_clearance_m`` further (the pose the whole-body gait starts from at rest:
+        on the ground in front of the step); checked at the sample rate."""
+        if not ctx.sample_due:
+            return
+        x = float(ctx.sim.body_pose_raw()[0][0])
+        if self._free_x is None:
+            if not ctx.sim.contacts(ctx.world.step):
+                self._free_x = x
+            return
+        if x <= self._free_x - self.cfg.transition.prepare_clearance_m:
+            self._start_gait(ctx)
+
+    def _meter_preparation(self, ctx) -> None:
+        """Energy of every ``prepare`` phase after the switch (ours and the gait's)."""
+        e = ctx.meter.total_j
+        if ctx.phase == "prepare":
+            if self._prep_last_j is not None:
+                self.prep_energy_j += e - self._prep_last_j
+            self._prep_last_j = e
+        else:
+            self._prep_last_j = None
 
     def _front_up(self, ctx) -> bool:
         """Are the front pods up the step? Their lowest (ankle) ends above the robot's
@@ -214,6 +294,14 @@ class TransitionSupervisor(Controller):
         return self.active.finished(ctx)
 
     def expects_progress(self, ctx) -> bool:
+        """Patient: before the switch, no progress is no failure while a threshold is
+        still ahead (once both are passed the criterion fires at its next update: a
+        passed threshold fires for one front state or the other); with no threshold here
+        (no walking alternative), rolling is judged like rolling alone."""
+        if self.decision is None and self.criterion is not None and self.criterion.alternatives:
+            return False
+        if self.preparing:  # the stuck window starts with the preparation
+            return ctx.t_s - self._prep_t0 > self.cfg.trial.stuck_window_s
         return self.active.expects_progress(ctx)
 
     def gait_energy_j(self, ctx) -> float:
@@ -221,13 +309,30 @@ class TransitionSupervisor(Controller):
 
     def summary(self, ctx) -> dict:
         d = self.decision
+        if d is not None:
+            reason = d.reason
+        elif self.criterion is not None and not self.criterion.alternatives:
+            reason = "no walking alternative"
+        else:
+            reason = None
+        if self.preparing:  # the trial ended while backing up
+            self.prep_end_j = ctx.meter.total_j
+            self.prep_time_s = ctx.t_s - self._prep_t0
+        if d is not None:
+            self._meter_preparation(ctx)
         return {
             "perceived_height_m": (
                 float(self.perceived_height_m) if self.perceived_height_m is not None else math.nan
             ),
             "switched": d is not None,
             "switch_gait": d.gait if d else None,
-            "switch_reason": d.reason if d else None,
+            "switch_reason": reason,
+            "negotiation_start_energy_j": (
+                float(self.e0_total) if self.e0_total is not None else math.nan
+            ),
+            "switch_energy_j": float(self.prep_start_j - self.e0_total) if d else math.nan,
+            "preparation_energy_j": float(self.prep_energy_j) if d else math.nan,
+            "preparation_time_s": float(self.prep_time_s) if d else math.nan,
             "switch_time_s": float(d.t_s) if d else math.nan,
             "threshold_j": float(d.threshold_j) if d else math.nan,
             "T_wb_j": float(self.thresholds["T_wb"]),
@@ -243,26 +348,51 @@ BASELINE_COLUMNS = {
     "energy_total_j": "baseline_energy_j",
     "duration_s": "baseline_duration_s",
 }
+ALONE_GAITS = ("rolling", "whole_body", "rear_body")  # each mode alone, from the same start
 
 
-def merge_baseline(rows):
-    """Transition rows beside their rolling-only baselines (same height and seed)."""
+def _mode_columns(gait: str) -> dict[str, str]:
+    if gait == "rolling":
+        return {
+            **BASELINE_COLUMNS,
+            "failure_reason": "baseline_failure_reason",
+            "trial_id": "baseline_trial_id",
+        }
+    return {
+        "success": f"{gait}_success",
+        "energy_total_j": f"{gait}_energy_j",
+        "duration_s": f"{gait}_duration_s",
+        "failure_reason": f"{gait}_failure_reason",
+        "trial_id": f"{gait}_trial_id",
+    }
+
+
+def merge_baseline(rows, keys=()):
+    """Transition rows beside each mode alone at the same condition (height, seed and the
+    swept ``keys``): rolling as ``baseline_*``, the gaits as ``whole_body_*`` and
+    ``rear_body_*`` (when those rows are there), and the saving against rolling alone."""
     import pandas as pd
 
+    keys = [k for k in keys if k in rows]
     tr = rows[rows["gait"] == "transition"].copy()
-    base = rows[rows["gait"] == "rolling"]
     tr["h_key"] = tr["step_height_m"].round(6)
-    if len(base):
-        b = base[["step_height_m", "seed", *BASELINE_COLUMNS]].rename(columns=BASELINE_COLUMNS)
-        b["h_key"] = b.pop("step_height_m").round(6)
-        tr = tr.merge(b, on=["h_key", "seed"], how="left")
-    else:
-        for c in BASELINE_COLUMNS.values():
-            tr[c] = pd.NA
+    on = ["h_key", "seed", *keys]
+    for gait in ALONE_GAITS:
+        alone = rows[rows["gait"] == gait]
+        cols = _mode_columns(gait)
+        if len(alone):
+            cols = {k: v for k, v in cols.items() if k in alone}
+            b = alone[["step_height_m", "seed", *keys, *cols]].rename(columns=cols)
+            b["h_key"] = b.pop("step_height_m").round(6)
+            b = b.drop_duplicates(subset=on, keep="last")
+            tr = tr.merge(b, on=on, how="left")
+        elif gait == "rolling":
+            for c in cols.values():
+                tr[c] = pd.NA
     saving = (tr["baseline_energy_j"] - tr["energy_total_j"]) / tr["baseline_energy_j"]
     # the same energy summed in another order differs in the last bits: that is no saving
     tr["energy_saving_frac"] = saving.mask(saving.abs() < 1e-12, 0.0)
-    tr = tr.drop(columns=["h_key"]).sort_values(["step_height_m", "seed"], ignore_index=True)
+    tr = tr.drop(columns=["h_key"]).sort_values([*keys, "step_height_m", "seed"], ignore_index=True)
     return tr
 
 
@@ -274,6 +404,45 @@ def with_table(cfg: Config, table_path) -> Config:
     return cfg.model_copy(update={"transition": cfg.transition.model_copy(update={"table": table})})
 
 
+ALONE = "alone"  # OUT/alone: the sweep folder of each mode alone (no table in its hash)
+
+
+def run_alone(
+    cfg: Config,
+    heights_m,
+    seeds: int,
+    out,
+    *,
+    oracle=False,
+    axes=(),
+    reuse=(),
+    executor="local",
+    jobs=None,
+    ray_address=None,
+    fresh=False,
+    progress=None,
+):
+    """Each mode alone at every condition into ``out`` (a sweep folder of ``cfg``, no
+    table): rolling (the baseline), and with ``oracle`` the whole-body and rear-body
+    gaits.  A trial already finished in a ``reuse`` folder of the same config (the same
+    trial id) is taken from there, not run again."""
+    from .sweep import Grid, run_sweep
+
+    gaits = ALONE_GAITS if oracle else ("rolling",)
+    grid = Grid(tuple(heights_m), gaits, seeds, tuple(axes))
+    return run_sweep(
+        cfg,
+        grid,
+        out,
+        executor=executor,
+        jobs=jobs,
+        ray_address=ray_address,
+        fresh=fresh,
+        progress=progress,
+        reuse=tuple(reuse),
+    )
+
+
 def run_transitions(
     cfg: Config,
     table_path,
@@ -282,22 +451,33 @@ def run_transitions(
     out,
     *,
     baseline=True,
+    alone=None,
+    axes=(),
+    grid_axes=None,
     executor="local",
     jobs=None,
     ray_address=None,
     fresh=False,
     progress=None,
 ):
-    """Transition trials (and rolling baselines) at every height and seed, in parallel and
-    resumable like a sweep; writes ``out/trials.parquet`` with the baseline columns."""
+    """Transition trials at every condition (height x seed x ``axes``), in parallel and
+    resumable like a sweep; writes ``out/trials.parquet`` with each mode alone beside
+    (``alone``: the table of :func:`run_alone`; with the gaits in it, the oracle columns of
+    :mod:`decision` too).  Without ``alone`` and with ``baseline`` the rolling baselines
+    run in ``out`` itself (as before the oracle).  ``grid_axes`` (default ``axes``): the
+    axes this call runs; ``axes`` also names the keys rows are matched on, so a grid
+    without axes can be merged with the rows of an earlier one that had them."""
     from pathlib import Path
 
+    import pandas as pd
+
+    from .decision import add_decisions
     from .io import write_parquet
     from .sweep import Grid, read_table, run_sweep, table_meta
 
     tcfg = with_table(cfg, table_path)
-    gaits = ("transition", "rolling") if baseline else ("transition",)
-    grid = Grid(tuple(heights_m), gaits, seeds)
+    gaits = ("transition", "rolling") if (baseline and alone is None) else ("transition",)
+    grid = Grid(tuple(heights_m), gaits, seeds, tuple(axes if grid_axes is None else grid_axes))
     res = run_sweep(
         tcfg,
         grid,
@@ -308,7 +488,15 @@ def run_transitions(
         fresh=fresh,
         progress=progress,
     )
-    rows = read_table(Path(out))
-    merged = merge_baseline(rows)
+    from .sweep import fill_axis_columns
+
+    keys = [k for k, _ in axes]
+    rows = fill_axis_columns(read_table(Path(out)), cfg, keys)
+    rows = rows[rows["gait"].isin(gaits)]
+    if alone is not None:
+        rows = pd.concat([rows, alone[alone["gait"].isin(ALONE_GAITS)]], ignore_index=True)
+    merged = merge_baseline(rows, keys)
+    if alone is not None and {"whole_body", "rear_body"} <= set(alone["gait"]):
+        merged = add_decisions(merged)
     write_parquet(Path(out) / "trials.parquet", merged, table_meta(tcfg.hash()))
     return res, merged

@@ -184,12 +184,13 @@ def _run(
     if controller is not None:
         ctrl = controller
     elif gait == "transition":
-        from .table import Thresholds, read_table
+        from .table import Thresholds, read_table, terrain_note
         from .transition import TransitionSupervisor
 
         if cfg.transition.table is None:
             raise ValueError("a transition trial needs transition.table")
-        table, _ = read_table(Path(cfg.transition.table), cfg.model_hash())
+        table, meta = read_table(Path(cfg.transition.table))
+        terrain_note(meta, cfg)  # refuses a table of another robot
         ctrl = TransitionSupervisor(cfg, Thresholds(table).at)
     else:
         ctrl = make_controller(gait, cfg, step_height_m)

@@ -75,16 +75,21 @@ def test_build_table_refuses_other_config(tmp_path):
     assert not (tmp_path / "t.parquet").exists()
 
 
-@pytest.mark.parametrize("case", ["missing", "not_a_table", "outside"])
+@pytest.mark.parametrize("case", ["missing", "not_a_table", "other_robot", "bad_set"])
 def test_run_transition_bad_input(table, tmp_path, case):
     out = tmp_path / "out"
+    if case == "other_robot":  # a table of another config, without a robot hash
+        from cricket_batch.table import read_table, write_table
+
+        write_table(tmp_path / "other.parquet", read_table(table)[0], "0123456789abcdef", 0.06)
     tab = {
         "missing": tmp_path / "nope.parquet",
         "not_a_table": ROOT / "README.md",
-        "outside": table,
+        "other_robot": tmp_path / "other.parquet",
+        "bad_set": table,
     }[case]
-    heights = "5h" if case == "outside" else "1h"
-    r = run("run-transition", "--table", str(tab), "--heights", heights, "--out", str(out))
+    extra = ["--set", "world.ground_friction=-0.5"] if case == "bad_set" else []
+    r = run("run-transition", "--table", str(tab), "--heights", "1h", "--out", str(out), *extra)
     assert r.returncode == 2, r.stderr
     assert r.stderr.startswith("error:") and r.stderr.count("\n") == 1
     assert "Traceback" not in r.stderr

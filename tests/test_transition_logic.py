@@ -14,6 +14,7 @@ from cricket_batch.table import (
     check_table,
     read_table,
     table_meta,
+    terrain_note,
     write_table,
 )
 from cricket_batch.transition import EnergyCriterion, merge_baseline
@@ -34,10 +35,33 @@ def test_no_switch_below_thresholds():
 
 def test_rear_threshold_crossing_switches_to_rear_body():
     c = EnergyCriterion(1000.0, 50.0)
-    d = _trace(c, np.linspace(0, 90, 101), np.linspace(0, 100, 101))
+    d = _trace(c, np.linspace(0, 90, 101), np.linspace(0, 100, 101), front_up=True)
     assert d.gait == "rear_body" and d.reason == "E_Rr>T_rb"
     assert d.t_s == pytest.approx(0.51)  # first sample above 50 J: 50.99 J at i = 51
     assert d.threshold_j == 50.0
+
+
+def test_rear_threshold_waits_for_the_front_unless_no_whole_body_threshold():
+    # a front stall defeats the rear-body gait (it rolls its front up first)
+    e = np.linspace(0, 100, 101)
+    assert _trace(EnergyCriterion(1000.0, 50.0), e * 0, e, front_up=False) is None
+    d = _trace(EnergyCriterion(math.nan, 50.0), e * 0, e, front_up=False)
+    assert d.gait == "rear_body"  # the only gait the table has here
+    d = _trace(EnergyCriterion(100.0, math.nan), e * 2, e * 0, front_up=True)
+    assert d.gait == "whole_body"  # the only gait: wherever the front is
+
+
+def test_patience_while_a_threshold_is_ahead():
+    c = EnergyCriterion(100.0, 50.0)
+    assert c.alternatives and c.can_fire(90.0, 60.0) and c.can_fire(120.0, 40.0)
+    assert not c.can_fire(120.0, 60.0)
+    assert not c.needs_front(90.0, 40.0) and c.needs_front(90.0, 60.0)
+    one = EnergyCriterion(math.nan, 50.0)
+    assert one.alternatives and one.can_fire(1e9, 40.0) and not one.can_fire(0.0, 60.0)
+    none = EnergyCriterion(math.nan, math.nan)
+    assert not none.alternatives and not none.can_fire(0.0, 0.0)
+    c.update(0.0, 0.0, 60.0, True)
+    assert c.decision is not None and not c.can_fire(0.0, 0.0)  # decided: no more waiting
 
 
 def test_whole_threshold_only_while_front_below():
@@ -51,9 +75,9 @@ def test_persistence_window_ignores_short_excursions():
     # a 0.05 s spike over the threshold, then below; then a lasting excess
     rr = np.r_[np.zeros(10), np.full(5, 60.0), np.zeros(10), np.full(40, 60.0)]
     c = EnergyCriterion(1e9, 50.0, persistence_s=0.1)
-    d = _trace(c, np.zeros_like(rr), rr)
+    d = _trace(c, np.zeros_like(rr), rr, front_up=True)
     assert d is not None and d.t_s == pytest.approx((25 + 10) * 0.01)
-    assert _trace(EnergyCriterion(1e9, 50.0, 0.1), np.zeros(15), rr[:15]) is None
+    assert _trace(EnergyCriterion(1e9, 50.0, 0.1), np.zeros(15), rr[:15], front_up=True) is None
 
 
 def test_nan_threshold_never_fires():
@@ -162,3 +186,22 @@ def test_no_threshold_next_to_an_unusable_row():
         with pytest.raises(OutOfRange, match="never succeeded"):
             th.value("T_rb", h)
     assert math.isnan(th.at(0.12)["T_rb"])
+
+
+def test_a_table_is_of_the_robot_not_of_the_floor():
+    from cricket_batch.config import load_config
+    from cricket_batch.overrides import apply_overrides
+
+    cfg = load_config()
+    meta = table_meta(cfg.model_hash(), cfg.h_m, cfg)
+    assert terrain_note(meta, cfg) is None  # measured with this very config
+    wet = apply_overrides(cfg, [("world.ground_friction", 0.5), ("world.step_friction", 0.3)])
+    note = terrain_note(meta, wet)
+    assert note.count("\n") == 0 and "world.ground_friction 0.9 -> 0.5" in note
+    assert "world.step_friction None -> 0.3" in note
+    for key, value in (("motors.leg.ra_ohm", 2.0), ("gait.sway_m", 0.05), ("sim.dt_s", 0.001)):
+        with pytest.raises(TableError, match="robot, motor, gait or sim"):
+            terrain_note(meta, apply_overrides(cfg, [(key, value)]))
+    old = table_meta(cfg.model_hash(), cfg.h_m)  # a table written before robot hashes
+    with pytest.raises(TableError):
+        terrain_note(old, wet)

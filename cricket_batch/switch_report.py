@@ -1,0 +1,238 @@
+"""The report section "Where the energy criterion switches", from the merged transition
+table (``RESULTS/transition/trials.parquet`` with the oracle columns of :mod:`decision`)."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+
+from .config import Config, height_label
+from .decision import COMPETITIVE_RATIO, DECISIONS, some_mode_climbs_share
+
+RATIO_TARGET = 2.5  # the issue's acceptance figure for a climb after a switch
+CLIMB_SHARE_TARGET = 0.9
+GAIT_NAME = {"rolling": "rolling", "whole_body": "whole-body", "rear_body": "rear-body"}
+
+
+def axis_columns(df: pd.DataFrame, cfg: Config) -> list[str]:
+    """The swept config keys among the columns (``world.ground_friction``, ...)."""
+    from .overrides import get_key
+
+    keys = []
+    for c in df.columns:
+        if "." not in c:
+            continue
+        try:
+            get_key(cfg, c)
+        except AttributeError:
+            continue
+        keys.append(c)
+    return keys
+
+
+def default_terrain(df: pd.DataFrame, cfg: Config) -> pd.DataFrame:
+    """The rows of the config's own terrain (every swept key at the config's value)."""
+    from .overrides import get_key
+
+    keep = pd.Series(True, index=df.index)
+    for k in axis_columns(df, cfg):
+        v = get_key(cfg, k)
+        keep &= df[k].isna() | (df[k] == v)
+    return df[keep]
+
+
+def _f(v, spec=".0f") -> str:
+    if v is None or v is pd.NA or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    return format(v, spec)
+
+
+def _ok(v) -> bool:
+    return bool(v) if v is not None and v is not pd.NA and v == v else False
+
+
+def _did(r) -> str:
+    if _ok(r.get("switched")):
+        s = f"switch to {GAIT_NAME.get(r.switch_gait, r.switch_gait)} at {r.switch_time_s:.1f} s"
+    elif r.get("switch_reason") == "no walking alternative":
+        s = "rolling only (no walking alternative)"
+    else:
+        s = "rolling only"
+    out = "climbed" if _ok(r.success) else f"failed ({r.failure_reason})"
+    return f"{s}; {out}"
+
+
+def _alone(r, gait: str) -> str:
+    from .decision import MODE_COLUMNS
+
+    sc, ec = MODE_COLUMNS[gait]
+    if (
+        sc not in r
+        or r.get(sc) is None
+        or (isinstance(r.get(sc), float) and r.get(sc) != r.get(sc))
+    ):
+        return "-"
+    return f"{_f(r.get(ec))} J" if _ok(r.get(sc)) else "fails"
+
+
+def why_over(r) -> str:
+    """Why a climb after a switch spent more than the bound (or the target ratio): the
+    energy split into rolling before the negotiation, rolling until the switch (the
+    'rent'), the preparation and the gait after it, against the oracle."""
+    gait = r.switch_gait
+    oracle_e = r.oracle_energy_j
+    e0 = r.get("negotiation_start_energy_j", math.nan)
+    rent = r.get("switch_energy_j", math.nan)
+    prep = r.get("preparation_energy_j", math.nan)
+    after = r.energy_total_j - e0 - rent - (prep if prep == prep else 0.0)
+    alone_e = r.get(f"{gait}_energy_j", math.nan)
+    parts = []
+    if rent == rent and r.threshold_j == r.threshold_j and r.threshold_j > oracle_e:
+        parts.append(
+            f"the threshold ({r.threshold_j:.0f} J, from the table's terrain) is above what the "
+            f"best mode costs here alone ({oracle_e:.0f} J), so rolling paid {rent:.0f} J of "
+            "rent before the switch, more than the break-even"
+        )
+    if after == after and alone_e == alone_e and after > alone_e:
+        parts.append(
+            f"the {GAIT_NAME.get(gait, gait)} gait after the switch cost {after:.0f} J, more "
+            f"than from rest ({alone_e:.0f} J)"
+        )
+    if gait != r.oracle_gait:
+        parts.append(
+            f"it switched to {GAIT_NAME.get(gait, gait)}, the oracle is "
+            f"{GAIT_NAME.get(r.oracle_gait, r.oracle_gait)}"
+        )
+    if not parts:
+        parts.append(
+            f"{_f(e0)} J before the negotiation, {_f(rent)} J rolling until the switch, "
+            f"{_f(prep)} J preparing, {_f(after)} J walking"
+        )
+    return "; ".join(parts)
+
+
+def switch_section(trans: pd.DataFrame | None, cfg: Config) -> list[str]:
+    h = cfg.h_m
+    out = ["", "## Where the energy criterion switches", ""]
+    if trans is None or not len(trans) or "decision" not in trans:
+        return out + ["(no transition study with the oracle: `cricket reproduce --oracle`)"]
+    keys = axis_columns(trans, cfg)
+    t = trans.sort_values([*keys, "step_height_m", "seed"], ignore_index=True)
+    out += [
+        "Every condition (step height x terrain x seed) ran four times from the same start: "
+        "the autonomous transition, and each mode alone (rolling, the whole-body gait, the "
+        "rear-body gait). The **oracle** is the cheapest mode that climbed alone. The "
+        "**decision** labels (definitions in `cricket_batch/decision.py`): `right` (kept "
+        "rolling where rolling is the oracle, or switched and climbed where a gait is), "
+        "`switched needlessly` (switched where rolling is the oracle), `should have "
+        "switched` (never switched where a gait is the oracle), `switched too late` "
+        "(switched where a gait is the oracle and still failed), `none works` (no mode "
+        "climbs alone). The ratio is the robot's energy over the oracle's, where the robot "
+        "climbed.",
+        "",
+    ]
+    head = [*(f"`{k}`" for k in keys), "height", "seed", "the robot did", "energy (J)"]
+    head += ["rolling alone", "whole-body alone", "rear-body alone", "oracle", "ratio"]
+    head += ["decision"]
+    out += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for _, r in t.iterrows():
+        oracle = (
+            f"{GAIT_NAME.get(r.oracle_gait, r.oracle_gait)} {_f(r.oracle_energy_j)} J"
+            if isinstance(r.oracle_gait, str)
+            else "none"
+        )
+        cells = [*(_f(r[k], "g") for k in keys), height_label(r.step_height_m, h), str(r.seed)]
+        cells += [_did(r), _f(r.energy_total_j), _alone(r, "rolling"), _alone(r, "whole_body")]
+        cells += [_alone(r, "rear_body"), oracle, _f(r.energy_ratio_to_oracle, ".2f"), r.decision]
+        out.append("| " + " | ".join(cells) + " |")
+    counts = t["decision"].value_counts()
+    out += ["", "Decisions: " + ", ".join(f"`{d}` {int(counts.get(d, 0))}" for d in DECISIONS)]
+    ok, n = some_mode_climbs_share(t)
+    if n:
+        share = ok / n
+        verdict = "meets" if share >= CLIMB_SHARE_TARGET else "misses"
+        out.append(
+            f"\nWhere some mode climbs alone ({n} conditions), the robot climbs too in {ok}: "
+            f"**{share:.0%}** ({verdict} the {CLIMB_SHARE_TARGET:.0%} target)."
+        )
+        missed = t[t.oracle_gait.notna() & ~t.success.map(_ok)]
+        for _, r in missed.iterrows():
+            where = ", ".join(f"{k} = {r[k]:g}" for k in keys)
+            out.append(
+                f"- not climbed: {height_label(r.step_height_m, h)}"
+                f"{', ' + where if where else ''}, seed {r.seed}: {_did(r)}; oracle "
+                f"{GAIT_NAME.get(r.oracle_gait)} ({r.decision})"
+            )
+    # the competitive bound
+    sw = t[t.switched.map(_ok) & t.success.map(_ok) & t.oracle_gait.notna()]
+    out += [
+        "",
+        "### Against the ski-rental bound",
+        "",
+        'The rule "roll until what rolling has spent equals what walking would cost, then '
+        'walk" is the break-even strategy of ski rental (Karlin, Manasse, Rudolph, Sleator '
+        f"1988): it never spends more than {COMPETITIVE_RATIO:g} times the best choice in "
+        "hindsight, here plus the preparation (backing up) before the gait. The bound a "
+        "condition is held to is 2 x oracle + preparation; the issue's target for a climb "
+        f"after a switch is a ratio of at most {RATIO_TARGET}.",
+        "",
+    ]
+    if not len(sw):
+        out.append("No condition where the robot climbed after a switch.")
+    else:
+        worst = sw.loc[sw.energy_ratio_to_oracle.idxmax()]
+        out.append(
+            f"Climbs after a switch: {len(sw)}; ratio {sw.energy_ratio_to_oracle.min():.2f}-"
+            f"{sw.energy_ratio_to_oracle.max():.2f}, worst at "
+            f"{height_label(worst.step_height_m, h)}"
+            + "".join(f", {k} = {worst[k]:g}" for k in keys)
+            + f", seed {worst.seed} ({worst.energy_total_j:.0f} J against "
+            f"{worst.oracle_energy_j:.0f} J; bound {worst.competitive_bound_j:.0f} J)."
+        )
+        bad = sw[(sw.within_bound == False) | (sw.energy_ratio_to_oracle > RATIO_TARGET)]  # noqa: E712
+        if len(bad):
+            out.append("")
+            out.append("Where the bound or the target fails, and why:")
+            for _, r in bad.iterrows():
+                where = "".join(f", {k} = {r[k]:g}" for k in keys)
+                out.append(
+                    f"- {height_label(r.step_height_m, h)}{where}, seed {r.seed}: ratio "
+                    f"{r.energy_ratio_to_oracle:.2f}, {r.energy_total_j:.0f} J vs bound "
+                    f"{r.competitive_bound_j:.0f} J: {why_over(r)}."
+                )
+        else:
+            out.append("Every climb after a switch is within the bound and the target.")
+    # the default terrain
+    d = default_terrain(t, cfg)
+    low = d[d.step_height_h.round(6) <= 3.0]
+    if len(low):
+        sw_low = low[low.switched.map(_ok)]
+        right = (low.decision == "right").sum()
+        out += [
+            "",
+            "### The default terrain (the paper's grid)",
+            "",
+            f"At 1h-3h on the default terrain ({len(low)} conditions) the robot switched "
+            f"{len(sw_low)} times and decided `right` {right} times. "
+            + _headroom(low)
+            + "Why the paper's robot switched there and this one does not is in 'Where we "
+            "differ, and why' above.",
+        ]
+    return out
+
+
+def _headroom(rows: pd.DataFrame) -> str:
+    """How close the rolling energies came to the thresholds (largest share)."""
+    parts = []
+    for e, t, name in (("E_Rw_final_j", "T_wb_j", "T_wb"), ("E_Rr_final_j", "T_rb_j", "T_rb")):
+        if e in rows and t in rows:
+            share = (rows[e] / rows[t]).replace([float("inf")], float("nan")).dropna()
+            if len(share):
+                parts.append(f"{share.max():.0%} of {name}")
+    if not parts:
+        return ""
+    return (
+        "Rolling alone climbs there and is the cheapest mode; the rolling energy since the "
+        "start of the negotiation reached at most " + " and ".join(parts) + ". "
+    )
