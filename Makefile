@@ -29,7 +29,7 @@ gallery: install
 	$(BIN)/cricket figures --results results --out results/figures --gallery docs/gallery
 
 bench: install
-	$(BIN)/python -m cricket_batch.bench --out results/bench.json
+	$(BIN)/python -m cricket_batch.study.bench --out results/bench.json
 
 lint: install
 	$(BIN)/ruff check cricket_batch tests
@@ -40,7 +40,7 @@ format: install
 	$(BIN)/ruff check --fix cricket_batch tests
 
 urdf: install
-	$(BIN)/python -m cricket_batch.urdfgen --config configs/default.toml
+	$(BIN)/python -m cricket_batch.model.urdfgen --config configs/default.toml
 
 clean:
 	rm -rf results

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, settings
 
-from cricket_batch.config import load_config
+from cricket_batch.model.config import load_config
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_CONFIG = ROOT / "configs" / "default.toml"
@@ -47,7 +47,7 @@ def urdf_path(cfg) -> Path:
 @pytest.fixture
 def make_sim():
     """``make_sim(dt)`` -> a fresh DIRECT :class:`Sim`, closed after the test."""
-    from cricket_batch.sim import Sim
+    from cricket_batch.engine.bullet import Sim
 
     sims = []
 

@@ -1,4 +1,4 @@
-"""`python -m cricket_batch.bench` runs end to end and writes every figure (tiny config)."""
+"""`python -m cricket_batch.study.bench` runs end to end and writes every figure (tiny config)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import json
 import shutil
 from pathlib import Path
 
-from cricket_batch import bench
-from cricket_batch.config import load_config
+from cricket_batch.model.config import load_config
+from cricket_batch.study import bench
 
 ROOT = Path(__file__).resolve().parent.parent
 

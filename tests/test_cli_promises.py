@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from cricket_batch.config import ConfigError, load_config
+from cricket_batch.model.config import ConfigError, load_config
 
 ROOT = Path(__file__).resolve().parent.parent
 CRICKET = [sys.executable, "-m", "cricket_batch.cli"]
@@ -107,7 +107,7 @@ def test_reproduce_checks_jobs_and_the_configs_grid(tmp_path):
 
 
 def test_interrupt_exits_130_with_one_line(monkeypatch, tmp_path, capsys):
-    import cricket_batch.trial as trial_mod
+    import cricket_batch.study.trial as trial_mod
     from cricket_batch import cli
 
     def interrupted(*a, **k):
@@ -123,7 +123,7 @@ def test_interrupt_exits_130_with_one_line(monkeypatch, tmp_path, capsys):
 
 
 def test_unreachable_ray_address_fails_fast():
-    from cricket_batch.executors import ExecutorUnavailable, check_ray_address
+    from cricket_batch.study.executors import ExecutorUnavailable, check_ray_address
 
     with socket.socket() as s:  # a port nobody listens on
         s.bind(("127.0.0.1", 0))

@@ -10,8 +10,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from cricket_batch.energy import EnergyMeter, integrate
-from cricket_batch.robot import actuator_groups, actuator_names
+from cricket_batch.robot.energy import EnergyMeter, integrate
+from cricket_batch.robot.robot import actuator_groups, actuator_names
 
 NAMES = actuator_names()
 GROUPS = actuator_groups()

@@ -9,15 +9,16 @@ import math
 import numpy as np
 import pytest
 
-from cricket_batch.controllers import GaitUnavailable, make_controller
-from cricket_batch.stability import (
+from cricket_batch.control.base import GaitUnavailable
+from cricket_batch.control.registry import make_controller
+from cricket_batch.model.stability import (
     MeasuredCoM,
     com_body_model,
     convex_hull,
     pod_support_points,
     support_margin,
 )
-from cricket_batch.trial import run_trial, setup
+from cricket_batch.study.trial import run_trial, setup
 
 # A swinging track tip (in the air) ends a keyframe within this distance of its IK target,
 # in the body frame: the PD servos' tracking error under the leg's weight.

@@ -9,8 +9,9 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from cricket_batch.config import LEGS
-from cricket_batch.kinematics import (
+from cricket_batch.engine.bullet import Sim
+from cricket_batch.model.config import LEGS
+from cricket_batch.model.kinematics import (
     IKError,
     dh_transform,
     fk_tip,
@@ -24,7 +25,6 @@ from cricket_batch.kinematics import (
     leg_frames,
     tip_in_body,
 )
-from cricket_batch.sim import Sim
 
 ANGLE = st.floats(-2 * math.pi, 2 * math.pi, allow_nan=False, allow_infinity=False)
 UNIT = st.floats(0.0, 1.0, allow_nan=False, allow_infinity=False)

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cricket_batch.config import LEGS
-from cricket_batch.sim import Sim
-from cricket_batch.urdfgen import build_urdf
+from cricket_batch.engine.bullet import Sim
+from cricket_batch.model.config import LEGS
+from cricket_batch.model.urdfgen import build_urdf
 
 ROOT = Path(__file__).resolve().parent.parent
 URDFS = sorted((ROOT / "urdf").rglob("*.urdf"))
@@ -137,7 +137,7 @@ def test_committed_urdf_is_up_to_date_with_the_generator(cfg, urdf_path):
     committed = Path(urdf_path).read_text()
     assert built == committed, (
         f"{urdf_path} is stale: regenerate it with `make urdf` "
-        "(python -m cricket_batch.urdfgen --config configs/default.toml)"
+        "(python -m cricket_batch.model.urdfgen --config configs/default.toml)"
     )
 
 
@@ -157,7 +157,7 @@ def test_joint_and_link_names(cfg, urdf_path, make_sim):
 
 
 def test_urdf_joint_limits_are_the_configs(cfg, urdf_path, make_sim):
-    from cricket_batch.kinematics import joint_limits
+    from cricket_batch.model.kinematics import joint_limits
 
     sim = make_sim()
     sim.load_robot(str(urdf_path), (0.0, 0.0, 1.0))

@@ -9,9 +9,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from cricket_batch.config import load_config, parse_height
-from cricket_batch.trial import run_trial
-from cricket_batch.urdfgen import main as urdfgen_main
+from cricket_batch.model.config import load_config, parse_height
+from cricket_batch.model.urdfgen import main as urdfgen_main
+from cricket_batch.study.trial import run_trial
 
 ROOT = Path(__file__).resolve().parent.parent
 SCALE = 0.8

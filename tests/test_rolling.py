@@ -2,8 +2,8 @@
 
 import pytest
 
-from cricket_batch.config import load_config
-from cricket_batch.trial import run_trial
+from cricket_batch.model.config import load_config
+from cricket_batch.study.trial import run_trial
 
 G = 9.81
 

@@ -2,9 +2,9 @@
 
 import pytest
 
-from cricket_batch.config import load_config
-from cricket_batch.transition import StepSensor
-from cricket_batch.trial import setup
+from cricket_batch.control.supervisor import StepSensor
+from cricket_batch.model.config import load_config
+from cricket_batch.study.trial import setup
 
 
 @pytest.mark.parametrize("k", [1.0, 2.0, 3.0])

@@ -18,11 +18,11 @@ from contextlib import contextmanager
 import numpy as np
 import pytest
 
-from cricket_batch.config import LEGS
-from cricket_batch.energy import EnergyMeter
-from cricket_batch.kinematics import dh_transform, home_angles, leg_base_transform, leg_frames
-from cricket_batch.robot import Robot
-from cricket_batch.sim import Sim
+from cricket_batch.engine.bullet import Sim
+from cricket_batch.model.config import LEGS
+from cricket_batch.model.kinematics import dh_transform, home_angles, leg_base_transform, leg_frames
+from cricket_batch.robot.energy import EnergyMeter
+from cricket_batch.robot.robot import Robot
 
 G = np.array([0.0, 0.0, -9.81])
 TIP_MARKER_KG = 1e-4  # urdfgen's {leg}_track_tip inertial
@@ -119,7 +119,7 @@ def _check_static_hold(cfg, sim, robot, pedestal, pose):
 
     # the world is as intended: only the body touches anything (the pedestal), at rest
     cps = sim.contacts()
-    assert cps and all(c[3] == -1 and c[2] == pedestal for c in cps)
+    assert cps and all(c.link == -1 and c.other_body == pedestal for c in cps)
     q, qd, applied = robot.leg_state()
     assert np.abs(qd).max() < 1e-2
     # torque mode: the engine reports no motor torque, so the meter must use the command

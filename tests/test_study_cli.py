@@ -7,10 +7,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from cricket_batch.config import load_config
-from cricket_batch.figures import make_figures
 from cricket_batch.io import write_parquet
-from cricket_batch.report import results_markdown
+from cricket_batch.model.config import load_config
+from cricket_batch.report.figures import make_figures
+from cricket_batch.report.results import results_markdown
 
 ROOT = Path(__file__).resolve().parent.parent
 CRICKET = [sys.executable, "-m", "cricket_batch.cli"]

@@ -18,15 +18,15 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from cricket_batch.config import load_config
-from cricket_batch.executors import TrialSpec, run_one
-from cricket_batch.sweep import (
+from cricket_batch.model.config import load_config
+from cricket_batch.study.executors import TrialSpec, run_one
+from cricket_batch.study.sweep import (
     SweepInputError,
     check_out,
     make_grid,
     summarize,
 )
-from cricket_batch.trial import run_trial, trial_id
+from cricket_batch.study.trial import run_trial, trial_id
 
 ROOT = Path(__file__).resolve().parent.parent
 EXE = Path(sys.executable).parent / "cricket"
@@ -259,7 +259,7 @@ def test_ray_gives_the_same_table_as_local_pool(tiny, crashed_run, tmp_path):
 
 
 def test_ray_missing_is_a_clear_error(tiny, tmp_path, monkeypatch, capsys):
-    import cricket_batch.executors as ex
+    import cricket_batch.study.executors as ex
 
     monkeypatch.setattr(ex, "ray_available", lambda: False)
     code, err = _main(
@@ -309,13 +309,14 @@ def test_bad_arguments_exit_2_nothing_written(tiny, tmp_path, capsys, args):
 
 
 def test_unavailable_gait_exit_2_nothing_written(tiny, tmp_path, capsys, monkeypatch):
-    import cricket_batch.controllers as controllers
+    import cricket_batch.control.registry as controllers
+    from cricket_batch.control.base import GaitUnavailable
 
     real = controllers.make_controller
 
     def make(gait, cfg, step_height_m=None):
         if gait == "rear_body":
-            raise controllers.GaitUnavailable("gait 'rear_body' is not available yet")
+            raise GaitUnavailable("gait 'rear_body' is not available yet")
         return real(gait, cfg, step_height_m)
 
     monkeypatch.setattr(controllers, "make_controller", make)

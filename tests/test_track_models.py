@@ -6,9 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from cricket_batch.config import load_config
-from cricket_batch.robot import RollerTracks, make_tracks
-from cricket_batch.trial import run_trial, setup
+from cricket_batch.engine import Contact
+from cricket_batch.model.config import load_config
+from cricket_batch.robot.robot import RollerTracks, make_tracks
+from cricket_batch.study.trial import run_trial, setup
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -53,7 +54,7 @@ def _dc_tracks(voltage_v: float = 12.0, ra_ohm: float = 6.0, gear: float = 40.0)
 
 def _tracks(cfg):
     """A set-up trial's PyBullet client and its TractionTracks."""
-    from cricket_batch.robot import TractionTracks
+    from cricket_batch.robot.robot import TractionTracks
 
     sim, robot, world, _ = setup(cfg, cfg.h_m, 0)
     tracks = make_tracks(robot, world.surface_friction)
@@ -114,7 +115,7 @@ def test_dc_drive_backing_up_overloaded_lands_on_the_reverse_line():
 
 
 def test_dc_drive_needs_a_supply_voltage(tmp_path):
-    from cricket_batch.config import ConfigError
+    from cricket_batch.model.config import ConfigError
 
     bad = tmp_path / "dc.toml"
     bad.write_text(
@@ -132,10 +133,8 @@ def _shear_tracks(k_m: float = 0.002, lmin_m: float = 0.01):
 
 
 def _contact(body: int, link: int, normal, pos):
-    """A getContactPoints-like tuple: only the fields the traction reads."""
-    c = [0] * 10
-    c[2], c[3], c[4], c[5], c[7], c[9] = body, 0, link, pos, normal, 10.0
-    return tuple(c)
+    """A contact of the robot's link 0 with ``link`` of ``body``, 10 N of normal force."""
+    return Contact(body, 0, link, pos, normal, 10.0)
 
 
 def test_shear_factor_matches_janosi_hanamoto_by_hand():
@@ -152,9 +151,9 @@ def test_shear_factor_matches_janosi_hanamoto_by_hand():
         c2 = _contact(7, -1, up, (0.15, 0.0, 0.0))
         c3 = _contact(8, 2, (1.0, 0.0, 0.0), (0.30, 0.0, 0.1))
         pending = [
-            (0, 0, 9.0, -0.1, *t, c1[5], c1),  # slip 0.1 m/s: i = 0.5
-            (0, 0, 9.0, -0.1, *t, c2[5], c2),
-            (1, 0, 9.0, -0.2, *t, c3[5], c3),  # slip 0 m/s: i = 0
+            (0, 0, 9.0, -0.1, *t, c1.position_m, c1),  # slip 0.1 m/s: i = 0.5
+            (0, 0, 9.0, -0.1, *t, c2.position_m, c2),
+            (1, 0, 9.0, -0.2, *t, c3.position_m, c3),  # slip 0 m/s: i = 0
         ]
         got = tr._shear_factors(pending, [0.2, 0.2, 0.0, 0.0])
 
@@ -169,14 +168,14 @@ def test_shear_factor_matches_janosi_hanamoto_by_hand():
         braked = tr._shear_factors(pending[:1], [0.0, 0.0, 0.0, 0.0])
         assert braked[0] == pytest.approx(1.0, abs=1e-8)
         # a short patch develops less traction than a long one at the same slip ratio
-        edge = tr._shear_factors([(1, 0, 9.0, -0.1, *t, c3[5], c3)], [0.0, 0.2, 0.0, 0.0])
+        edge = tr._shear_factors([(1, 0, 9.0, -0.1, *t, c3.position_m, c3)], [0.0, 0.2, 0.0, 0.0])
         assert edge[0] == pytest.approx(phi(0.5 * lmin / k), rel=1e-12) and edge[0] < got[0]
     finally:
         sim.close()
 
 
 def test_shear_off_by_default_and_refused_with_a_dc_drive(tmp_path):
-    from cricket_batch.config import ConfigError
+    from cricket_batch.model.config import ConfigError
 
     assert load_config(None).track.shear_modulus_m == 0.0
     bad = tmp_path / "shear_dc.toml"
@@ -207,7 +206,7 @@ def test_shear_factor_is_a_share_rising_with_slip_and_patch():
     def factor(slip, spread):
         a = _contact(7, -1, up, (0.0, 0.0, 0.0))
         b = _contact(7, -1, up, (spread, 0.0, 0.0))
-        pend = [(0, 0, 1.0, slip - 0.2, *t, a[5], a), (0, 0, 1.0, slip - 0.2, *t, b[5], b)]
+        pend = [(0, 0, 1.0, slip - 0.2, *t, a.position_m, a), (0, 0, 1.0, slip - 0.2, *t, b.position_m, b)]
         return tr._shear_factors(pend, [0.2, 0.0, 0.0, 0.0])[0]
 
     @given(

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cricket_batch.trajectory import Quintic, quintic_coefficients
+from cricket_batch.control.trajectory import Quintic, quintic_coefficients
 
 
 @pytest.mark.parametrize("T", [0.3, 1.0, 2.7])

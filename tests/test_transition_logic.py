@@ -6,7 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cricket_batch.table import (
+from cricket_batch.control.supervisor import EnergyCriterion
+from cricket_batch.study.table import (
     OutOfRange,
     TableError,
     Thresholds,
@@ -16,7 +17,7 @@ from cricket_batch.table import (
     table_meta,
     write_table,
 )
-from cricket_batch.transition import EnergyCriterion, merge_baseline
+from cricket_batch.study.transitions import merge_baseline
 
 
 def _trace(crit, e_rw, e_rr, front_up=False, dt=0.01):

@@ -4,9 +4,9 @@ comes from the online energy crossing the table, and the chosen gait finishes th
 import pandas as pd
 import pytest
 
-from cricket_batch.config import load_config
-from cricket_batch.table import build_table, write_table
-from cricket_batch.trial import run_trial
+from cricket_batch.model.config import load_config
+from cricket_batch.study.table import build_table, write_table
+from cricket_batch.study.trial import run_trial
 
 
 def _cfg_with_table(tmp_path, t_rb_j, t_wb_j):

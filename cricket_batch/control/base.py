@@ -1,7 +1,7 @@
 """Controllers: what the robot does during a trial.
 
 A controller is called every simulation step (``update``) and may set the belt speeds and
-the leg servo targets through the :class:`~cricket_batch.trial.TrialContext`.  The trial
+the leg servo targets through the :class:`~cricket_batch.control.context.TrialContext`.  The trial
 runner owns the clock, the meter and the judge (success and failure).
 """
 
@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from .config import Config
+from ..model.config import Config
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .trial import TrialContext
+    from .context import TrialContext
 
 
 class GaitUnavailable(ValueError):
@@ -60,13 +60,3 @@ class Rolling(Controller):
         ctx.robot.hold(ctx.robot.home_q)
         ctx.set_belts(self.cfg.track.speed_m_s)
         ctx.phase = "approach"
-
-
-def make_controller(gait: str, cfg: Config, step_height_m: float | None = None) -> Controller:
-    if gait == "rolling":
-        return Rolling(cfg)
-    if gait in ("whole_body", "rear_body"):
-        from . import gaits
-
-        return gaits.make_gait(gait, cfg, step_height_m)
-    raise GaitUnavailable(f"unknown gait '{gait}' (choose rolling, whole_body or rear_body)")

@@ -10,8 +10,8 @@ from typing import Annotated
 
 import typer
 
-from .cli import ConfigOpt, SweepBar, _check_out_dir, _check_urdf, _config, app, fail
-from .config import parse_height, parse_heights
+from ..model.config import parse_height, parse_heights
+from .common import ConfigOpt, SweepBar, _check_out_dir, _check_urdf, _config, app, fail
 
 
 def _echo_columns(df, cols: list[str], fmt: str) -> None:
@@ -31,7 +31,7 @@ def build_table_cmd(
 
     Example: cricket build-table --sweep results/paper --out results/table.parquet
     """
-    from .table import TableError, build_table, load_sweep_rows, write_table
+    from ..study.table import TableError, build_table, load_sweep_rows, write_table
 
     cfg = _config(config)
     _check_table_out(out)
@@ -50,7 +50,7 @@ def build_table_cmd(
 
 def _check_table_out(out: Path) -> None:
     """A table goes to a .parquet file (its .csv beside it) that is new or a table."""
-    from .table import is_table_file
+    from ..study.table import is_table_file
 
     if out.suffix != ".parquet":
         fail(f"--out {out} must be a .parquet file (the .csv is written beside it)")
@@ -71,7 +71,7 @@ def lookup(
 
     Example: cricket lookup --table results/table.parquet --height 2.3h
     """
-    from .table import OutOfRange, TableError, Thresholds, read_table
+    from ..study.table import OutOfRange, TableError, Thresholds, read_table
 
     cfg = _config(config)
     try:
@@ -87,7 +87,7 @@ def lookup(
 
 
 def _table_or_fail(table: Path, cfg, heights_m):
-    from .table import OutOfRange, TableError, Thresholds, read_table
+    from ..study.table import OutOfRange, TableError, Thresholds, read_table
 
     try:
         tab, _ = read_table(table, cfg.model_hash())
@@ -118,15 +118,15 @@ def run_transition_cmd(
 
     Example: cricket run-transition --table results/table.parquet --heights 1h,2h,3h
     """
-    from .sweep import SweepInputError
-    from .transition import run_transitions
+    from ..study.sweep import SweepInputError
+    from ..study.transitions import run_transitions
 
     cfg = _config(config)
     try:
         hs = parse_heights(heights, cfg.h_m, cfg.world.max_step_height_m)
     except ValueError as exc:
         fail(str(exc))
-    from .sweep import MAX_SEEDS
+    from ..study.sweep import MAX_SEEDS
 
     if not 1 <= seeds <= MAX_SEEDS:
         fail(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
@@ -198,14 +198,15 @@ def reproduce(
 
     Example: cricket reproduce --config configs/paper.toml --out results
     """
-    from .controllers import GaitUnavailable, make_controller
-    from .report import write_results
-    from .sweep import SweepInputError, check_out, make_grid, run_sweep
-    from .table import build_table, write_table
-    from .transition import run_transitions, with_table
+    from ..control.base import GaitUnavailable
+    from ..control.registry import make_controller
+    from ..report.results import write_results
+    from ..study.sweep import SweepInputError, check_out, make_grid, run_sweep
+    from ..study.table import build_table, write_table
+    from ..study.transitions import run_transitions, with_table
 
     if config is None:
-        from .config import default_config_path
+        from ..model.config import default_config_path
 
         config = default_config_path().parent / "paper.toml"
     cfg = _config(config)
@@ -254,7 +255,7 @@ def reproduce(
             dres = run_sweep(cfg, dgrid, out / "dense", jobs=jobs, progress=bar.update)
         typer.echo(f"dense grid: {_counts(dres)} -> {out / 'dense'}")
         sweeps.append(out / "dense")
-    from .table import load_sweep_rows
+    from ..study.table import load_sweep_rows
 
     rows, chash = load_sweep_rows(sweeps)
     table = build_table(rows, cfg.h_m)
@@ -296,7 +297,7 @@ def reproduce(
         typer.echo("walking gaits unavailable: no transition trials", err=True)
     write_results(out, report, cfg)
     typer.echo(f"report -> {report}")
-    from .figures import make_figures
+    from ..report.figures import make_figures
 
     made = make_figures(out, out / "figures", config=config)
     n = sum(1 for paths in made.values() for p in paths if p.suffix == ".png")
@@ -329,7 +330,7 @@ def figures(
 
     Example: cricket figures --results results --out results/figures
     """
-    from .figures import make_figures
+    from ..report.figures import make_figures
 
     if not results.is_dir():
         fail(f"results folder {results} does not exist (run `make reproduce` first)")
@@ -349,7 +350,7 @@ def figures(
         )
     typer.echo(f"{n} figures -> {out}")
     if gallery is not None:
-        from .figures import write_gallery
+        from ..report.figures import write_gallery
 
         g = write_gallery(made, gallery)
         typer.echo(f"{len(g)} gallery images -> {gallery}")

@@ -1,4 +1,4 @@
-"""Benchmark: ``python -m cricket_batch.bench --out results/bench.json`` (``make bench``).
+"""Benchmark: ``python -m cricket_batch.study.bench --out results/bench.json`` (``make bench``).
 
 Measures, on the default config unless ``--config`` says otherwise:
 
@@ -51,7 +51,7 @@ def _steps(cfg, row) -> int:
 def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple[float, float, float, dict]:
     """Run one trial, timing the whole of it and, separately, every engine step inside it
     (``Sim.step`` wrapped: two clock reads a step, charged to the overhead)."""
-    from . import sim as simmod
+    from ..engine import bullet as simmod
     from .trial import run_trial
 
     orig = simmod.Sim.step
@@ -117,7 +117,7 @@ def measure_api_floor(cfg, gait: str, height_m: float, seed: int) -> dict:
     (state reads, torque commands, contact queries, forces; not the set-up's) over the
     engine steps.
     Any Python loop on PyBullet's API pays at least this, whatever its own code costs."""
-    from . import sim as simmod
+    from ..engine import bullet as simmod
     from .trial import run_trial
 
     timed = _TimedPyBullet(simmod.p)
@@ -257,8 +257,8 @@ def run(
 ) -> dict:
     from importlib import metadata
 
-    from . import __version__
-    from .config import load_config
+    from .. import __version__
+    from ..model.config import load_config
 
     cfg = load_config(config)
     h_m = cfg.h_m
@@ -304,7 +304,7 @@ def run(
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m cricket_batch.bench",
+        prog="python -m cricket_batch.study.bench",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -319,8 +319,8 @@ def main(argv: list[str] | None = None) -> int:
     if min(args.repeats, args.trials, args.sweep_repeats) < 1:
         print("error: --repeats, --trials and --sweep-repeats must be >= 1", file=sys.stderr)
         return 2
-    from .config import ConfigError
-    from .io import atomic_write_json
+    from ..io import atomic_write_json
+    from ..model.config import ConfigError
 
     try:
         report = run(args.config, args.repeats, args.trials, None, args.sweep_repeats)

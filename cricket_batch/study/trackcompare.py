@@ -1,6 +1,6 @@
 """Compare the track models: highest step climbed in rolling, and engine speed.
 
-``python -m cricket_batch.trackcompare --out results/track_models.json``
+``python -m cricket_batch.study.trackcompare --out results/track_models.json``
 
 For every model (a config file: ``traction`` is ``configs/default.toml``, ``rollersN`` is
 ``configs/track_rollersN.toml``):
@@ -31,9 +31,9 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from .config import height_label, load_config, parse_height, parse_heights
+from ..model.config import height_label, load_config, parse_height, parse_heights
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_MODELS = ("traction", "rollers4", "rollers6", "rollers8")
 
 
@@ -49,14 +49,14 @@ def model_config_path(name: str) -> Path:
 
 def describe_model(name: str) -> dict:
     """Static facts of a model: config, URDF, link and roller counts, mass."""
-    from .robot import Robot
-    from .sim import Sim
+    from ..engine import make_sim
+    from ..robot.robot import Robot
 
     cfg_path = model_config_path(name)
     cfg = load_config(cfg_path)
-    sim = Sim(cfg.sim.dt_s, cfg.sim.solver_iterations)
+    sim = make_sim(cfg)
     try:
-        sim.load_robot(str(cfg.urdf_path), (0.0, 0.0, 1.0))
+        sim.load_model(cfg, (0.0, 0.0, 1.0))
         robot = Robot(sim, cfg)
         n = len(robot.rollers[0])
         r = cfg.robot.track_tip_radius_m
@@ -135,7 +135,7 @@ def climb_job(args: tuple[str, float]) -> dict:
 
 def bench(name: str, height_m: float, bare_steps: int, repeats: int = 2) -> dict:
     """Speed of one model on this core: a full rolling trial and a bare ``sim.step`` loop."""
-    from . import sim as simmod
+    from ..engine import bullet as simmod
     from .trial import run_trial, setup
 
     cfg = load_config(model_config_path(name))
@@ -325,10 +325,10 @@ def main(argv: list[str] | None = None) -> int:
     summary = summarise(models, climbs, benches)
     table = markdown(summary, h)
     result = {
-        "command": "python -m cricket_batch.trackcompare "
+        "command": "python -m cricket_batch.study.trackcompare "
         + " ".join(sys.argv[1:] if argv is None else argv),
         "date_utc": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
-        "engine": __import__("cricket_batch.sim", fromlist=["Sim"]).Sim.engine_version(),
+        "engine": __import__("cricket_batch.engine", fromlist=["engine_version"]).engine_version(),
         "python": platform.python_version(),
         "machine": platform.machine(),
         "cpu_count": os.cpu_count(),

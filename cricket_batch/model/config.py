@@ -69,6 +69,9 @@ class RobotConfig(_Frozen):
     joint_range_rad: tuple[float, float, float, float] = Field(
         description="half range of each joint about its home (central) position"
     )
+    link_friction: float = Field(
+        gt=0, description="engine friction coefficient of the body and the leg links (not pods)"
+    )
 
     @property
     def track_tip_radius_m(self) -> float:
@@ -392,7 +395,7 @@ def _read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
 
 
 def default_config_path() -> Path:
-    return Path(__file__).resolve().parent.parent / "configs" / "default.toml"
+    return Path(__file__).resolve().parents[2] / "configs" / "default.toml"
 
 
 def load_config(path: str | Path | None = None) -> Config:

@@ -1,5 +1,5 @@
-"""The robot in a :class:`~cricket_batch.sim.Sim`: joint and link indices, the home pose,
-the leg servos, the track drives and the names the energy meter reports.
+"""The robot in an :class:`~cricket_batch.engine.base.Engine`: joint and link indices, the
+home pose, the leg servos, the track drives and the names the energy meter reports.
 
 Naming convention a URDF must follow (any robot, no code changes): legs ``fl fr rl rr``,
 joints ``{leg}_j1`` .. ``{leg}_j4``, the track pod is the child link of ``{leg}_j4``, and a
@@ -13,9 +13,9 @@ import math
 
 import numpy as np
 
-from .config import LEGS, Config
-from .kinematics import home_angles, leg_lateral_sign
-from .sim import Sim
+from ..engine.base import Engine
+from ..model.config import LEGS, Config
+from ..model.kinematics import home_angles, leg_lateral_sign
 
 
 def actuator_names() -> list[str]:
@@ -37,7 +37,7 @@ def actuator_groups() -> dict[str, list[str]]:
 class Robot:
     """Binds a loaded URDF to the config: indices, home pose, servos, track drives."""
 
-    def __init__(self, sim: Sim, cfg: Config):
+    def __init__(self, sim: Engine, cfg: Config):
         self.sim = sim
         self.cfg = cfg
         self.leg_joints = [sim.joint_index(f"{leg}_j{i}") for leg in LEGS for i in range(1, 5)]
@@ -58,8 +58,10 @@ class Robot:
         self.hold(self.home_q)
         sim.disable_default_motors(self.leg_joints)
         for j in self.leg_joints:
-            sim.set_link_dynamics(j, lateralFriction=0.5, linearDamping=0.0, angularDamping=0.0)
-        sim.set_link_dynamics(-1, lateralFriction=0.5)
+            sim.set_link_dynamics(
+                j, lateralFriction=cfg.robot.link_friction, linearDamping=0.0, angularDamping=0.0
+            )
+        sim.set_link_friction(-1, cfg.robot.link_friction)
         tr = cfg.track
         s = tr.along_friction_scale
         for link in self.pod_links:
@@ -176,19 +178,19 @@ class TractionTracks:
         sim = self.sim
         slot = self.slot
         force = [0.0, 0.0, 0.0, 0.0]
-        cps = [c for c in sim.contacts() if c[3] in slot]
+        cps = [c for c in sim.contacts() if c.link in slot]
         if cps:
             kin = sim.link_kinematics(self.links)
             lateral: list = [None, None, None, None]
             pending = []
             mu0, s0, sf = self.mu, self.s0, self.surface_friction
             for c in cps:
-                k = slot[c[3]]
+                k = slot[c.link]
                 st = kin[k]
                 lat = lateral[k]
                 if lat is None:
                     # lateral axis = link z axis (rotation matrix column 3) x side sign
-                    x, y, z, qw = st[1]
+                    x, y, z, qw = st.com_orientation
                     sg = self.sign[k]
                     lat = lateral[k] = (
                         sg * 2 * (x * z + qw * y),
@@ -196,22 +198,22 @@ class TractionTracks:
                         sg * (1 - 2 * (x * x + y * y)),
                     )
                 lx, ly, lz = lat
-                nb = c[7]
+                nb = c.normal
                 nx, ny, nz = -nb[0], -nb[1], -nb[2]
                 tx, ty, tz = ly * nz - lz * ny, lz * nx - lx * nz, lx * ny - ly * nx
                 tn = math.sqrt(tx * tx + ty * ty + tz * tz)
                 if tn < 0.5:
                     continue
                 tx, ty, tz = tx / tn, ty / tn, tz / tn
-                com, v, w = st[0], st[6], st[7]
-                pa = c[5]
+                com, v, w = st.com_position_m, st.linear_velocity_m_s, st.angular_velocity_rad_s
+                pa = c.position_m
                 rx, ry, rz = pa[0] - com[0], pa[1] - com[1], pa[2] - com[2]
                 vx = v[0] + w[1] * rz - w[2] * ry
                 vy = v[1] + w[2] * rx - w[0] * rz
                 vz = v[2] + w[0] * ry - w[1] * rx
                 u = vx * tx + vy * ty + vz * tz
-                cap = mu0 * sf.get(c[2], 1.0) * c[9]
-                pending.append((k, c[3], cap, u, tx, ty, tz, pa, c))
+                cap = mu0 * sf.get(c.other_body, 1.0) * c.normal_force_n
+                pending.append((k, c.link, cap, u, tx, ty, tz, pa, c))
             if self.dc:
                 speed = self._dc_belt_speeds(belt_speed_m_s, pending)
             else:
@@ -260,8 +262,8 @@ class TractionTracks:
         patches: dict = {}
         keys = []
         for k, _link, _cap, _u, tx, ty, tz, pa, c in pending:
-            nb = c[7]
-            key = (k, c[2], c[4], round(nb[0], 1), round(nb[1], 1), round(nb[2], 1))
+            nb = c.normal
+            key = (k, c.other_body, c.other_link, round(nb[0], 1), round(nb[1], 1), round(nb[2], 1))
             a = pa[0] * tx + pa[1] * ty + pa[2] * tz
             lo_hi = patches.get(key)
             patches[key] = (a, a) if lo_hi is None else (min(lo_hi[0], a), max(lo_hi[1], a))
@@ -422,6 +424,11 @@ class RollerTracks:
 
 
 def make_tracks(robot: Robot, surface_friction: dict[int, float]):
+    """The track drive of this robot: the engine's own belts where it has them, else
+    rollers (a URDF with roller joints) or traction forces applied from Python."""
+    native = robot.sim.track_drive(robot, surface_friction)
+    if native is not None:
+        return native
     if robot.track_model == "rollers":
         return RollerTracks(robot)
     return TractionTracks(robot, surface_friction)

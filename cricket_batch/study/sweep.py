@@ -33,10 +33,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import __version__
-from .config import Config, height_label, parse_heights
+from .. import __version__
+from ..io import atomic_write_json, read_parquet_meta, write_parquet
+from ..model.config import Config, height_label, parse_heights
 from .executors import ExecutorUnavailable, Outcome, TrialSpec, is_broken, make_executor
-from .io import atomic_write_json, read_parquet_meta, write_parquet
 from .trial import GAITS, SCHEMA_VERSION, trial_id
 
 SORT_KEYS = ["gait", "step_height_m", "seed"]
@@ -125,7 +125,8 @@ def make_grid(
         if g not in GAITS:
             raise SweepInputError(f"{g_from}: unknown gait '{g}' (choose {', '.join(GAITS)})")
     if check_available:
-        from .controllers import GaitUnavailable, make_controller
+        from ..control.base import GaitUnavailable
+        from ..control.registry import make_controller
 
         for g in gs:
             try:
@@ -283,24 +284,24 @@ def _now() -> str:
 
 
 def table_meta(config_hash: str) -> dict:
-    from .sim import Sim
+    from ..engine import engine_version
 
     return {
         "schema_version": str(SCHEMA_VERSION),
         "config_hash": config_hash,
         "package_version": __version__,
-        "engine": Sim.engine_version(),
+        "engine": engine_version(),
     }
 
 
 def _versions() -> dict:
     from importlib import metadata
 
-    from .sim import Sim
+    from ..engine import engine_version
 
     out = {
         "cricket_batch": __version__,
-        "engine": Sim.engine_version(),
+        "engine": engine_version(),
         "python": platform.python_version(),
     }
     for dist in ("pybullet", "numpy", "pandas", "pyarrow", "ray"):

@@ -117,7 +117,7 @@ class MeasuredCoM:
     def world(self) -> np.ndarray:
         pos, _ = self.sim.body_pose()
         st = self.sim.link_kinematics(self.links)
-        coms = np.array([s[0] for s in st])
+        coms = np.array([s.com_position_m for s in st])
         return (self.m_base * pos + self.m @ coms) / self.total
 
 

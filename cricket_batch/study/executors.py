@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import pandas as pd
 
-from .config import Config, height_label, parse_height
+from ..model.config import Config, height_label, parse_height
 from .trial import run_trial
 
 CRASH_ENV = "CRICKET_CRASH_TRIAL"

@@ -17,8 +17,8 @@ import pandas as pd
 import pyarrow.parquet as pq
 from scipy.interpolate import PchipInterpolator
 
-from . import __version__
-from .io import atomic_write_text, read_parquet_meta, write_parquet
+from .. import __version__
+from ..io import atomic_write_text, read_parquet_meta, write_parquet
 
 TABLE_SCHEMA_VERSION = 1
 TABLE_COLUMNS = [

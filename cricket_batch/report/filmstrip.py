@@ -9,8 +9,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .config import Config, height_label, load_config  # noqa: E402
-from .trial import run_trial  # noqa: E402
+from ..model.config import Config, height_label, load_config  # noqa: E402
+from ..study.trial import run_trial  # noqa: E402
 
 
 def render_frames(
@@ -75,7 +75,8 @@ def filmstrip(cfg: Config, gait: str, height_m: float, out: Path, n_frames: int 
 
 
 def filmstrips_for(results: Path, out: Path, config: Path | None = None) -> list[Path]:
-    from .controllers import GaitUnavailable, make_controller
+    from ..control.base import GaitUnavailable
+    from ..control.registry import make_controller
 
     cfg = load_config(config)
     paths = []

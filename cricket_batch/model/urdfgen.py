@@ -1,7 +1,7 @@
 """Generate the robot's URDF from the D-H table and the config.
 
 A dimension changes in one place: the config.
-``python -m cricket_batch.urdfgen --config configs/default.toml``.
+``python -m cricket_batch.model.urdfgen --config configs/default.toml``.
 
 Link frames follow the D-H convention exactly: the URDF joint ``{leg}_j{i}`` rotates about
 the z axis of the paper's frame i and its position equals theta_i; ``{leg}_j1``'s frame is

@@ -8,20 +8,22 @@ from __future__ import annotations
 
 import hashlib
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from . import __version__
-from .config import Config, height_label
-from .controllers import Controller, make_controller
-from .energy import EnergyMeter
-from .kinematics import leg_base_transform, leg_frames
-from .robot import Robot, actuator_groups, actuator_names, make_tracks
-from .sim import Sim
-from .world import World, build_world
+from .. import __version__
+from ..control.base import Controller
+from ..control.context import TrialContext
+from ..control.registry import make_controller
+from ..engine import engine_version, make_sim
+from ..engine.world import build_world
+from ..model.config import Config, height_label
+from ..model.kinematics import leg_base_transform, leg_frames
+from ..robot.energy import EnergyMeter
+from ..robot.robot import Robot, actuator_groups, actuator_names, make_tracks
 
 SCHEMA_VERSION = 1
 GAITS = ("rolling", "whole_body", "rear_body")
@@ -54,31 +56,6 @@ def perturbation(cfg: Config, seed: int) -> Perturbation:
 
 
 @dataclass
-class TrialContext:
-    """What a controller may touch: the sim, the robot, the belt command, the clock.
-
-    ``world`` is for the judge and the sensors; controllers must not read the step
-    height from it (the transition supervisor senses it)."""
-
-    cfg: Config
-    sim: Sim
-    robot: Robot
-    world: World
-    meter: EnergyMeter
-    belt_speed_m_s: list[float] = field(default_factory=lambda: [0.0] * 4)
-    t_s: float = 0.0
-    phase: str = "approach"
-    sample_due: bool = True  # will the runner sample after this step? (set every step)
-    extra: dict = field(default_factory=dict)  # per-sample scalars a controller records
-
-    def set_belts(self, speed_m_s: float | list[float]) -> None:
-        if isinstance(speed_m_s, int | float):
-            self.belt_speed_m_s = [float(speed_m_s)] * 4
-        else:
-            self.belt_speed_m_s = [float(v) for v in speed_m_s]
-
-
-@dataclass
 class TrialResult:
     row: dict
     series: pd.DataFrame
@@ -94,8 +71,8 @@ def _tilt_deg(orn) -> float:
 def setup(cfg: Config, step_height_m: float, seed: int, gui: bool = False):
     """Build sim, world and robot at rest in the home pose in front of the step."""
     pert = perturbation(cfg, seed)
-    sim = Sim(cfg.sim.dt_s, cfg.sim.solver_iterations, gui=gui)
-    sim.load_robot(str(cfg.urdf_path), (0.0, 0.0, 1.0))
+    sim = make_sim(cfg, gui=gui)
+    sim.load_model(cfg, (0.0, 0.0, 1.0))
     robot = Robot(sim, cfg)
     robot.reset_pose(robot.home_q)
     robot.add_payload(pert.payload_kg)
@@ -154,8 +131,8 @@ def _run(
     if controller is not None:
         ctrl = controller
     elif gait == "transition":
+        from ..control.supervisor import TransitionSupervisor
         from .table import Thresholds, read_table
-        from .transition import TransitionSupervisor
 
         if cfg.transition.table is None:
             raise ValueError("a transition trial needs transition.table")
@@ -289,7 +266,7 @@ def _run(
         "schema_version": str(SCHEMA_VERSION),
         "config_hash": cfg_hash,
         "package_version": __version__,
-        "engine": Sim.engine_version(),
+        "engine": engine_version(),
     }
     return TrialResult(row, series, meta)
 

@@ -1,16 +1,18 @@
-"""The one place that talks to PyBullet.
+"""The PyBullet engine: the one place that talks to PyBullet.
 
 A :class:`Sim` owns one physics client (DIRECT unless ``gui=True``) and exposes plainly
-named accessors.  Nothing else in the package imports pybullet.
+named accessors in the project's own types (:mod:`cricket_batch.engine.base`).  Nothing
+outside ``engine/`` imports pybullet.
 """
 
 from __future__ import annotations
 
 import os
 import sys
-from dataclasses import dataclass
 
 import numpy as np
+
+from .base import Contact, JointInfo, LinkState, SimError, display_available
 
 
 def _quiet_import():
@@ -36,24 +38,7 @@ def _quiet_import():
 p = _quiet_import()
 
 
-class SimError(RuntimeError):
-    """The physics client could not do what was asked (e.g. no display for the GUI)."""
-
-
-@dataclass(frozen=True)
-class JointInfo:
-    index: int
-    name: str
-    kind: int  # pybullet joint type
-    lower: float
-    upper: float
-    max_force: float
-    max_velocity: float
-    link_name: str
-
-
-def display_available() -> bool:
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+__all__ = ["Sim", "SimError", "display_available"]
 
 
 class Sim:
@@ -158,6 +143,14 @@ class Sim:
         self.links[p.getBodyInfo(body, physicsClientId=self.client)[0].decode()] = -1
         return body
 
+    def load_model(self, cfg, position_m) -> int:
+        """Load the config's robot: its URDF (``robot.urdf``)."""
+        return self.load_robot(str(cfg.urdf_path), position_m)
+
+    def track_drive(self, robot, surface_friction: dict[int, float]):
+        """PyBullet has no belts: None, so the robot layer drives the tracks from Python."""
+        return None
+
     def joint_index(self, name: str) -> int:
         try:
             return self.joints[name].index
@@ -173,6 +166,10 @@ class Sim:
     # ----------------------------------------------------------------- dynamics
     def set_link_dynamics(self, link: int, **kwargs) -> None:
         p.changeDynamics(self.robot, link, physicsClientId=self.client, **kwargs)
+
+    def set_link_friction(self, link: int, friction: float) -> None:
+        """Coulomb friction coefficient of one of the robot's links (-1: the base)."""
+        p.changeDynamics(self.robot, link, lateralFriction=friction, physicsClientId=self.client)
 
     def set_body_friction(self, body: int, friction: float) -> None:
         p.changeDynamics(body, -1, lateralFriction=friction, physicsClientId=self.client)
@@ -311,17 +308,20 @@ class Sim:
         st = p.getLinkStates(self.robot, links, physicsClientId=self.client)
         return [(np.array(s[4]), np.array(s[5])) for s in st]
 
-    def link_kinematics(self, links):
+    def link_kinematics(self, links) -> list[LinkState]:
         """Centre-of-mass positions, orientations, linear and angular velocities."""
-        return p.getLinkStates(
-            self.robot, links, computeLinkVelocity=1, physicsClientId=self.client
-        )
+        st = p.getLinkStates(self.robot, links, computeLinkVelocity=1, physicsClientId=self.client)
+        return list(map(LinkState._make, st))
 
-    def contacts(self, other: int | None = None):
-        """Raw contact tuples of the robot (with ``other`` only, when given)."""
+    def contacts(self, other: int | None = None) -> list[Contact]:
+        """The robot's contacts (with ``other`` only, when given)."""
         if other is None:
-            return p.getContactPoints(bodyA=self.robot, physicsClientId=self.client)
-        return p.getContactPoints(bodyA=self.robot, bodyB=other, physicsClientId=self.client)
+            raw = p.getContactPoints(bodyA=self.robot, physicsClientId=self.client)
+        else:
+            raw = p.getContactPoints(bodyA=self.robot, bodyB=other, physicsClientId=self.client)
+        # pybullet: (flag, bodyA, bodyB, linkA, linkB, posOnA, posOnB, normalOnB, distance,
+        # normalForce, ...); bodyA is the robot
+        return [Contact(c[2], c[3], c[4], c[5], c[7], c[9]) for c in raw]
 
     def ray_test(self, starts, ends) -> list[tuple[int, float, np.ndarray]]:
         """Batch ray casts: (hit body id or -1, hit fraction, hit position) per ray."""

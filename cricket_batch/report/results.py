@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import __version__
-from .config import Config, height_label
-from .io import atomic_write_text
+from .. import __version__
+from ..io import atomic_write_text
+from ..model.config import Config, height_label
 
 PAPER_TRANSITION = {
     1: ("rolling only (no switch)", "-", "-"),

@@ -43,10 +43,10 @@ import math
 
 import numpy as np
 
-from .config import LEGS, Config
-from .controllers import Controller, GaitUnavailable
-from .kinematics import IKError, ik_tip_body, joint_limits, leg_base_transform, leg_frames
-from .stability import MeasuredCoM, com_body_model, pod_support_points, support_margin
+from ..model.config import LEGS, Config
+from ..model.kinematics import IKError, ik_tip_body, joint_limits, leg_base_transform, leg_frames
+from ..model.stability import MeasuredCoM, com_body_model, pod_support_points, support_margin
+from .base import Controller, GaitUnavailable
 from .trajectory import Quintic
 
 FRONT = ("fl", "fr")
@@ -195,8 +195,8 @@ class WalkingGait(Controller):
             slot = self._slot = dict(zip(ctx.robot.pod_links, LEGS, strict=True))
         out: dict[str, list[np.ndarray]] = {leg: [] for leg in LEGS}
         for c in ctx.sim.contacts():
-            if c[3] in slot and c[2] != ctx.sim.robot:
-                out[slot[c[3]]].append(np.asarray(c[5]))
+            if c.link in slot and c.other_body != ctx.sim.robot:
+                out[slot[c.link]].append(np.asarray(c.position_m))
         return out
 
     def _remember_contacts(self, ctx) -> None:
@@ -544,9 +544,9 @@ class WalkingGait(Controller):
         cps = self.pod_contacts(ctx)
         kin = ctx.sim.link_kinematics([ctx.robot.pod_links[_IDX[leg]] for leg in free])
         for leg, st in zip(free, kin, strict=True):
-            v, w = np.asarray(st[6]), np.asarray(st[7])
+            v, w = np.asarray(st.linear_velocity_m_s), np.asarray(st.angular_velocity_rad_s)
             if cps[leg]:
-                rel = np.mean(cps[leg], axis=0) - np.asarray(st[0])
+                rel = np.mean(cps[leg], axis=0) - np.asarray(st.com_position_m)
                 v = v + np.cross(w, rel)
             out[_IDX[leg]] = float(v @ hv)
         return out

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .config import Config
-from .sim import Sim
+from ..model.config import Config
+from .base import Engine
 
 
 @dataclass(frozen=True)
@@ -23,7 +23,7 @@ class World:
 
 
 def build_world(
-    sim: Sim, cfg: Config, step_height_m: float, step_x_m: float, friction: float
+    sim: Engine, cfg: Config, step_height_m: float, step_x_m: float, friction: float
 ) -> World:
     w = cfg.world
     ground = sim.add_ground(friction)

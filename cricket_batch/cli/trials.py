@@ -1,149 +1,15 @@
-"""The ``cricket`` command: a thin layer over the library.
-
-Each command parses its options, validates them (bad input: exit status 2, one line, no
-traceback, nothing written), calls one library function and prints where results went.
-"""
+"""``cricket trial`` and ``cricket sweep``."""
 
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-try:  # typer >= 0.20 vendors click
-    from typer import _click as click
-except ImportError:  # pragma: no cover
-    import click
-
-from .config import ConfigError, load_config, parse_height
-
-app = typer.Typer(
-    add_completion=False,
-    no_args_is_help=True,
-    pretty_exceptions_enable=False,
-    rich_markup_mode=None,
-    help="Batch studies of rolling-to-walking transition for track-legged robots.",
-)
-
-
-@app.callback()
-def _root() -> None:
-    """cricket: batch studies of rolling-to-walking transition (see `cricket COMMAND --help`)."""
-
-
-class BadInput(Exception):
-    """Invalid user input: reported as one line, exit status 2."""
-
-
-def fail(msg: str) -> None:
-    raise BadInput(msg)
-
-
-ConfigOpt = Annotated[
-    Path | None, typer.Option("--config", help="TOML config (default: configs/default.toml)")
-]
-
-
-def _config(path: Path | None):
-    try:
-        return load_config(path)
-    except ConfigError as exc:
-        fail(str(exc))
-
-
-def _check_urdf(cfg) -> None:
-    if not cfg.urdf_path.is_file():
-        fail(f"the robot's URDF {cfg.urdf_path} does not exist (run `make urdf`)")
-
-
-def _check_out_dir(out: Path) -> None:
-    """Refuse an output folder that cannot be written, before anything runs: a file, a
-    path under a file, or a place where no folder can be made (tried with a temporary
-    folder in the nearest existing parent, removed at once)."""
-    import tempfile
-
-    if out.exists() and not out.is_dir():
-        fail(f"output path {out} is a file, not a folder")
-    probe = out
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir():
-        fail(f"output path {out}: {probe} is a file, not a folder")
-    try:
-        Path(tempfile.mkdtemp(prefix=".cricket-probe-", dir=probe)).rmdir()
-    except OSError as exc:
-        fail(f"output folder {out} cannot be written ({exc.strerror or exc})")
-
-
-MAX_SEED = 2**31 - 1
-
-
-class SweepBar:
-    """A rich progress bar (done / total, failures, ETA) on a terminal's stderr; when
-    stderr is not a terminal (a log file, CI), one plain line per tenth of the work.
-    Silent when disabled.  ``update`` is a sweep's progress callback."""
-
-    def __init__(self, label: str, enabled: bool = True):
-        self.label = label
-        self.bar = self.task = None
-        self.plain = enabled and not sys.stderr.isatty()
-        self.next_tenth = 1
-        self.t0 = None
-        if enabled and sys.stderr.isatty():
-            from rich.console import Console
-            from rich.progress import (
-                BarColumn,
-                MofNCompleteColumn,
-                Progress,
-                TextColumn,
-                TimeElapsedColumn,
-                TimeRemainingColumn,
-            )
-
-            self.bar = Progress(
-                TextColumn(label),
-                BarColumn(),
-                MofNCompleteColumn(),
-                TextColumn("{task.fields[note]}"),
-                TimeElapsedColumn(),
-                TextColumn("eta"),
-                TimeRemainingColumn(),
-                console=Console(stderr=True),
-                transient=False,
-            )
-
-    def __enter__(self):
-        if self.bar is not None:
-            self.bar.start()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if self.bar is not None:
-            self.bar.stop()
-
-    def update(self, p) -> None:
-        note = f"{p.successes} ok, {p.failures} failed, {p.broken} errors/crashes"
-        if self.plain:
-            if self.t0 is None:
-                self.t0 = time.perf_counter()
-            if p.total and p.outcome is not None and p.done * 10 >= self.next_tenth * p.total:
-                self.next_tenth = p.done * 10 // p.total + 1
-                print(
-                    f"{self.label}: {p.done}/{p.total} done ({note}), "
-                    f"{time.perf_counter() - self.t0:.0f} s",
-                    file=sys.stderr,
-                    flush=True,
-                )
-            return
-        if self.bar is None:
-            return
-        if self.task is None:
-            self.task = self.bar.add_task(self.label, total=p.total, completed=p.done, note=note)
-        else:
-            self.bar.update(self.task, completed=p.done, note=note)
+from ..model.config import parse_height
+from .common import MAX_SEED, ConfigOpt, SweepBar, _check_out_dir, _check_urdf, _config, app, fail
 
 
 @app.command()
@@ -159,10 +25,11 @@ def trial(
 
     Example: cricket trial --gait rolling --height 2h --seed 0 --out results/t1
     """
-    from .controllers import GaitUnavailable, make_controller
-    from .io import write_parquet
-    from .sim import SimError, display_available
-    from .trial import GAITS, run_trial
+    from ..control.base import GaitUnavailable
+    from ..control.registry import make_controller
+    from ..engine import SimError, display_available
+    from ..io import write_parquet
+    from ..study.trial import GAITS, run_trial
 
     cfg = _config(config)
     if gait not in GAITS:
@@ -260,8 +127,8 @@ def sweep(
 
     Example: cricket sweep --heights 0.5h:3.5h:0.25h --gaits rolling --seeds 3 --jobs 2
     """
-    from .executors import EXECUTORS, ray_available, stop_helpers
-    from .sweep import SweepInputError, check_out, make_grid, run_sweep, summarize
+    from ..study.executors import EXECUTORS, ray_available, stop_helpers
+    from ..study.sweep import SweepInputError, check_out, make_grid, run_sweep, summarize
 
     cfg = _config(config)
     try:
@@ -350,60 +217,3 @@ def earlier_note(res) -> None:
             f"note: {res.out}/trials.parquet also keeps {extra} trials of earlier grids run "
             f"into this folder ({len(res.table)} in all; --fresh starts over)"
         )
-
-
-def _register() -> None:
-    from . import cli_study  # noqa: F401 - registers build-table, lookup, run-transition
-
-
-_register()
-
-
-def _sigterm_as_interrupt() -> None:
-    """SIGTERM (a scheduler's stop, `kill`) ends a command like Ctrl-C: finished work is
-    kept and the manifest says interrupted."""
-    import signal
-
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    try:
-        signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # pragma: no cover - not the main thread
-        pass
-
-
-def main(argv: list[str] | None = None) -> None:
-    """Entry point: one-line errors with exit status 2 for bad input; 130 and one line
-    when interrupted."""
-    _sigterm_as_interrupt()
-    try:
-        rv = app(args=argv, standalone_mode=False)
-    except BadInput as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        sys.exit(2)
-    except click.exceptions.UsageError as exc:
-        if type(exc).__name__.startswith("NoArgsIsHelp"):
-            print(exc.ctx.get_help() if exc.ctx else exc.format_message())
-            sys.exit(0)
-        print(f"error: {exc.format_message()}", file=sys.stderr)
-        sys.exit(2)
-    except click.exceptions.ClickException as exc:
-        print(f"error: {exc.format_message()}", file=sys.stderr)
-        sys.exit(2)
-    except (typer.Abort, KeyboardInterrupt):
-        print("aborted", file=sys.stderr)
-        sys.exit(130)
-    except typer.Exit as exc:
-        sys.exit(exc.exit_code)
-    if rv == 130:  # click turns Ctrl-C into Exit(130) and, not standalone, returns it
-        print(
-            "interrupted: finished work is kept; run the command again to resume", file=sys.stderr
-        )
-        sys.exit(130)
-
-
-if __name__ == "__main__":  # python -m cricket_batch.cli: use the registered app
-    from cricket_batch.cli import main as _main
-
-    _main()

@@ -1,0 +1,5 @@
+"""``python -m cricket_batch.cli``."""
+
+from .main import main
+
+main()

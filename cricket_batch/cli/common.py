@@ -1,0 +1,138 @@
+"""The CLI's shared parts: the typer app, the one-line input errors, the config and
+output-folder checks, the sweep progress bar."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..model.config import ConfigError, load_config
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+    help="Batch studies of rolling-to-walking transition for track-legged robots.",
+)
+
+
+@app.callback()
+def _root() -> None:
+    """cricket: batch studies of rolling-to-walking transition (see `cricket COMMAND --help`)."""
+
+
+class BadInput(Exception):
+    """Invalid user input: reported as one line, exit status 2."""
+
+
+def fail(msg: str) -> None:
+    raise BadInput(msg)
+
+
+ConfigOpt = Annotated[
+    Path | None, typer.Option("--config", help="TOML config (default: configs/default.toml)")
+]
+
+
+def _config(path: Path | None):
+    try:
+        return load_config(path)
+    except ConfigError as exc:
+        fail(str(exc))
+
+
+def _check_urdf(cfg) -> None:
+    if not cfg.urdf_path.is_file():
+        fail(f"the robot's URDF {cfg.urdf_path} does not exist (run `make urdf`)")
+
+
+def _check_out_dir(out: Path) -> None:
+    """Refuse an output folder that cannot be written, before anything runs: a file, a
+    path under a file, or a place where no folder can be made (tried with a temporary
+    folder in the nearest existing parent, removed at once)."""
+    import tempfile
+
+    if out.exists() and not out.is_dir():
+        fail(f"output path {out} is a file, not a folder")
+    probe = out
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        fail(f"output path {out}: {probe} is a file, not a folder")
+    try:
+        Path(tempfile.mkdtemp(prefix=".cricket-probe-", dir=probe)).rmdir()
+    except OSError as exc:
+        fail(f"output folder {out} cannot be written ({exc.strerror or exc})")
+
+
+MAX_SEED = 2**31 - 1
+
+
+class SweepBar:
+    """A rich progress bar (done / total, failures, ETA) on a terminal's stderr; when
+    stderr is not a terminal (a log file, CI), one plain line per tenth of the work.
+    Silent when disabled.  ``update`` is a sweep's progress callback."""
+
+    def __init__(self, label: str, enabled: bool = True):
+        self.label = label
+        self.bar = self.task = None
+        self.plain = enabled and not sys.stderr.isatty()
+        self.next_tenth = 1
+        self.t0 = None
+        if enabled and sys.stderr.isatty():
+            from rich.console import Console
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
+
+            self.bar = Progress(
+                TextColumn(label),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("{task.fields[note]}"),
+                TimeElapsedColumn(),
+                TextColumn("eta"),
+                TimeRemainingColumn(),
+                console=Console(stderr=True),
+                transient=False,
+            )
+
+    def __enter__(self):
+        if self.bar is not None:
+            self.bar.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+    def update(self, p) -> None:
+        note = f"{p.successes} ok, {p.failures} failed, {p.broken} errors/crashes"
+        if self.plain:
+            if self.t0 is None:
+                self.t0 = time.perf_counter()
+            if p.total and p.outcome is not None and p.done * 10 >= self.next_tenth * p.total:
+                self.next_tenth = p.done * 10 // p.total + 1
+                print(
+                    f"{self.label}: {p.done}/{p.total} done ({note}), "
+                    f"{time.perf_counter() - self.t0:.0f} s",
+                    file=sys.stderr,
+                    flush=True,
+                )
+            return
+        if self.bar is None:
+            return
+        if self.task is None:
+            self.task = self.bar.add_task(self.label, total=p.total, completed=p.done, note=note)
+        else:
+            self.bar.update(self.task, completed=p.done, note=note)

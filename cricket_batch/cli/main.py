@@ -1,0 +1,63 @@
+"""The ``cricket`` command: a thin layer over the library.
+
+Each command parses its options, validates them (bad input: exit status 2, one line, no
+traceback, nothing written), calls one library function and prints where results went.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+try:  # typer >= 0.20 vendors click
+    from typer import _click as click
+except ImportError:  # pragma: no cover
+    import click
+
+from . import study, trials  # noqa: F401 - register their commands on the app
+from .common import BadInput, app
+
+
+def _sigterm_as_interrupt() -> None:
+    """SIGTERM (a scheduler's stop, `kill`) ends a command like Ctrl-C: finished work is
+    kept and the manifest says interrupted."""
+    import signal
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # pragma: no cover - not the main thread
+        pass
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point: one-line errors with exit status 2 for bad input; 130 and one line
+    when interrupted."""
+    _sigterm_as_interrupt()
+    try:
+        rv = app(args=argv, standalone_mode=False)
+    except BadInput as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(2)
+    except click.exceptions.UsageError as exc:
+        if type(exc).__name__.startswith("NoArgsIsHelp"):
+            print(exc.ctx.get_help() if exc.ctx else exc.format_message())
+            sys.exit(0)
+        print(f"error: {exc.format_message()}", file=sys.stderr)
+        sys.exit(2)
+    except click.exceptions.ClickException as exc:
+        print(f"error: {exc.format_message()}", file=sys.stderr)
+        sys.exit(2)
+    except (typer.Abort, KeyboardInterrupt):
+        print("aborted", file=sys.stderr)
+        sys.exit(130)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    if rv == 130:  # click turns Ctrl-C into Exit(130) and, not standalone, returns it
+        print(
+            "interrupted: finished work is kept; run the command again to resume", file=sys.stderr
+        )
+        sys.exit(130)

@@ -1,0 +1,43 @@
+"""The physics engine behind one seam: :func:`make_sim` and the types of
+:mod:`cricket_batch.engine.base`.  Only the modules of this package import an engine."""
+
+from __future__ import annotations
+
+import importlib
+
+from .base import Contact, Engine, JointInfo, LinkState, SimError, TrackDrive, display_available
+
+# engine name -> "module:class" (a second engine is one more entry and one more module)
+ENGINES = {"pybullet": "cricket_batch.engine.bullet:Sim"}
+
+
+def engine_class(name: str = "pybullet"):
+    try:
+        module, cls = ENGINES[name].split(":")
+    except KeyError:
+        raise SimError(f"unknown engine '{name}' (choose {', '.join(ENGINES)})") from None
+    return getattr(importlib.import_module(module), cls)
+
+
+def make_sim(cfg, gui: bool = False, engine: str = "pybullet") -> Engine:
+    """A fresh engine with the config's step and solver settings (no world, no robot)."""
+    return engine_class(engine)(cfg.sim.dt_s, cfg.sim.solver_iterations, gui=gui)
+
+
+def engine_version(engine: str = "pybullet") -> str:
+    return engine_class(engine).engine_version()
+
+
+__all__ = [
+    "ENGINES",
+    "Contact",
+    "Engine",
+    "JointInfo",
+    "LinkState",
+    "SimError",
+    "TrackDrive",
+    "display_available",
+    "engine_class",
+    "engine_version",
+    "make_sim",
+]

@@ -1,0 +1,1 @@
+"""The robot model: config, kinematics, statics, URDF generator."""

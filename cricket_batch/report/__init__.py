@@ -1,0 +1,1 @@
+"""Reports from result files: figures, filmstrips, RESULTS.md."""

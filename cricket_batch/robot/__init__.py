@@ -1,0 +1,1 @@
+"""The robot in an engine: servos, track drives, the energy meter."""

@@ -1,0 +1,1 @@
+"""Trials and batches of them: trial, sweep, executors, threshold table, transition runs."""
