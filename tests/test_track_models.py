@@ -206,7 +206,10 @@ def test_shear_factor_is_a_share_rising_with_slip_and_patch():
     def factor(slip, spread):
         a = _contact(7, -1, up, (0.0, 0.0, 0.0))
         b = _contact(7, -1, up, (spread, 0.0, 0.0))
-        pend = [(0, 0, 1.0, slip - 0.2, *t, a.position_m, a), (0, 0, 1.0, slip - 0.2, *t, b.position_m, b)]
+        pend = [
+            (0, 0, 1.0, slip - 0.2, *t, a.position_m, a),
+            (0, 0, 1.0, slip - 0.2, *t, b.position_m, b),
+        ]
         return tr._shear_factors(pend, [0.2, 0.0, 0.0, 0.0])[0]
 
     @given(

@@ -37,6 +37,14 @@ def fail(msg: str) -> None:
 ConfigOpt = Annotated[
     Path | None, typer.Option("--config", help="TOML config (default: configs/default.toml)")
 ]
+SetOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        help="a config axis KEY=V1,V2,... crossed with the grid (repeatable), e.g. "
+        "world.ground_friction=0.5,0.7,0.9; each key becomes a column of trials.parquet",
+    ),
+]
 
 
 def _config(path: Path | None):
