@@ -302,6 +302,15 @@ class TransitionConfig(_Frozen):
     table: str | None = Field(default=None, description="threshold table (set by the CLI)")
 
 
+# Keys added after results were published, each with the value that gives the physics of
+# before it existed: at that value a key is left out of the hash, so those results keep
+# their config hash and trial ids.
+HASH_AS_BEFORE: dict[tuple[str, str], object] = {
+    ("world", "step_friction"): None,  # the ground's friction
+    ("robot", "link_friction"): 0.5,  # was written in robot.py
+}
+
+
 class Config(_Frozen):
     robot: RobotConfig
     motors: MotorsConfig
@@ -337,8 +346,9 @@ class Config(_Frozen):
         payload = self.model_dump(
             mode="json", exclude={"sweep": True, "robot": {"urdf"}, "transition": {"table"}}
         )
-        if payload["world"].get("step_friction") is None:  # the default: hashes as before
-            payload["world"].pop("step_friction", None)
+        for (section, key), before in HASH_AS_BEFORE.items():
+            if payload[section].get(key, before) == before:
+                payload[section].pop(key, None)
         blob = json.dumps(payload, sort_keys=True).encode()
         digest = hashlib.sha256(blob)
         try:
