@@ -137,8 +137,38 @@ def write_table(path: Path, table: pd.DataFrame, config_hash: str, h_m: float) -
     return path
 
 
+def _row_name(table: pd.DataFrame, i: int) -> str:
+    g, h = table["gait"].iloc[i], table["step_height_m"].iloc[i]
+    try:
+        return f"row {i} ({g} at {float(h):.4f} m)"
+    except (TypeError, ValueError):
+        return f"row {i} ({g})"
+
+
+def _numeric(table: pd.DataFrame, col: str) -> np.ndarray:
+    """The column as floats; a value that is not a number (a string, None in an integer
+    column) is a :class:`TableError` naming the row."""
+    values = table[col].to_numpy(dtype=object)
+    out = np.empty(len(values), dtype=float)
+    for i, v in enumerate(values):
+        if isinstance(v, bool | np.bool_) or not isinstance(v, int | float | np.number):
+            if v is None or (isinstance(v, float) and math.isnan(v)):
+                out[i] = math.nan
+                continue
+            raise TableError(f"table {_row_name(table, i)}: {col} is {v!r}, not a number")
+        out[i] = float(v)
+    return out
+
+
 def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | None = None) -> None:
-    """Validate a threshold table; raises :class:`TableError` naming the problem."""
+    """Validate a threshold table, whoever wrote it; raises :class:`TableError` with one
+    line naming the problem (the row, the column and the value).
+
+    Every row: a gait name, a finite positive step height (in m and, matching it, in h),
+    ``1 <= n_trials``, ``0 <= n_success <= n_trials`` (whole numbers),
+    ``success_rate = n_success / n_trials`` and ``usable = n_success > 0``.  A usable row
+    also has finite, non-negative energies and spreads and a finite positive duration
+    (a row where the gait never succeeded may hold NaN there)."""
     if meta.get("kind") != TABLE_KIND:
         raise TableError("not a threshold table (missing cricket.kind metadata)")
     if meta.get("schema_version") != str(TABLE_SCHEMA_VERSION):
@@ -147,18 +177,67 @@ def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | No
         raise TableError(
             f"table is of config {meta.get('config_hash')}, not of this config ({config_hash})"
         )
+    try:
+        h_m = float(meta.get("track_height_m", "nan"))
+    except ValueError:
+        h_m = math.nan
+    if not (math.isfinite(h_m) and h_m > 0):
+        raise TableError(
+            f"table metadata track_height_m is {meta.get('track_height_m')!r}, "
+            "not a positive number"
+        )
     missing = set(TABLE_COLUMNS) - set(table.columns)
     if missing:
         raise TableError(f"table lacks columns {sorted(missing)}")
-    key = table[["gait", "step_height_m"]]
+    if len(table) == 0:
+        raise TableError("table has no rows")
+    table = table.reset_index(drop=True)
+    for i, g in enumerate(table["gait"].to_numpy(dtype=object)):
+        if not isinstance(g, str) or not g.strip():
+            raise TableError(f"table row {i}: gait is {g!r}, not a gait name")
+    num = {c: _numeric(table, c) for c in TABLE_COLUMNS if c not in ("gait", "usable")}
+    usable = table["usable"].to_numpy(dtype=object)
+    for i, u in enumerate(usable):
+        if not isinstance(u, bool | np.bool_):
+            raise TableError(f"table {_row_name(table, i)}: usable is {u!r}, not true/false")
+
+    def bad(i: int, col: str, rule: str) -> TableError:
+        return TableError(f"table {_row_name(table, i)}: {col} is {num[col][i]:g}, {rule}")
+
+    for i in range(len(table)):
+        hm, hh = num["step_height_m"][i], num["step_height_h"][i]
+        if not (math.isfinite(hm) and hm > 0):
+            raise TableError(
+                f"table row {i} ({table['gait'].iloc[i]}): step_height_m is {hm:g}, "
+                "must be finite and > 0"
+            )
+        if not (math.isfinite(hh) and math.isclose(hh, hm / h_m, rel_tol=1e-6, abs_tol=1e-9)):
+            raise bad(i, "step_height_h", f"not step_height_m / h = {hm / h_m:.6g}")
+        n, k = num["n_trials"][i], num["n_success"][i]
+        if not (math.isfinite(n) and n >= 1 and n == round(n)):
+            raise bad(i, "n_trials", "must be a whole number >= 1")
+        if not (math.isfinite(k) and 0 <= k <= n and k == round(k)):
+            raise bad(i, "n_success", f"must be a whole number in 0..n_trials ({n:g})")
+        rate = num["success_rate"][i]
+        if not (math.isfinite(rate) and math.isclose(rate, k / n, rel_tol=1e-9, abs_tol=1e-12)):
+            raise bad(i, "success_rate", f"not n_success / n_trials = {k / n:.6g}")
+        if bool(usable[i]) != (k > 0):
+            raise TableError(
+                f"table {_row_name(table, i)}: usable is {bool(usable[i])} but n_success is "
+                f"{k:g} (usable means n_success > 0)"
+            )
+        if not usable[i]:
+            continue
+        for col in ("energy_mean_j", "energy_gait_mean_j", "energy_std_j", "energy_gait_std_j"):
+            if not (math.isfinite(num[col][i]) and num[col][i] >= 0):
+                raise bad(i, col, "must be finite and >= 0")
+        if not (math.isfinite(num["duration_mean_s"][i]) and num["duration_mean_s"][i] > 0):
+            raise bad(i, "duration_mean_s", "must be finite and > 0")
+    key = pd.DataFrame({"gait": table["gait"], "step_height_m": num["step_height_m"]})
     if key.duplicated().any():
         raise TableError("table has duplicate gait/height rows")
     if not key.equals(key.sort_values(["gait", "step_height_m"], ignore_index=True)):
         raise TableError("table rows are not sorted by gait and height")
-    usable = table[table["usable"].astype(bool)]
-    num = ["step_height_m", "energy_mean_j", "energy_gait_mean_j", "duration_mean_s"]
-    if usable[num].isna().any().any() or table["step_height_m"].isna().any():
-        raise TableError("table has NaN in usable rows")
 
 
 def read_table(path: Path, config_hash: str | None = None) -> tuple[pd.DataFrame, dict]:
@@ -174,11 +253,55 @@ def read_table(path: Path, config_hash: str | None = None) -> tuple[pd.DataFrame
     return table, meta
 
 
+def format_height(height_m: float, h_m: float | None) -> str:
+    """``0.2100 m (3.5h)``: metres, and multiples of h when h is known."""
+    if h_m is None or not (math.isfinite(h_m) and h_m > 0):
+        return f"{height_m:.4f} m"
+    return f"{height_m:.4f} m ({height_m / h_m:.4g}h)"
+
+
+def _span(lo: float, hi: float, h_m: float | None) -> str:
+    if h_m is None or not (math.isfinite(h_m) and h_m > 0):
+        return f"{lo:.4f}-{hi:.4f} m"
+    return f"{lo:.4f}-{hi:.4f} m, {lo / h_m:.4g}h-{hi / h_m:.4g}h"
+
+
+def table_h_m(meta: dict[str, str]) -> float | None:
+    """The track height h a table was built with (its metadata), or None."""
+    try:
+        h = float(meta.get("track_height_m", "nan"))
+    except ValueError:
+        return None
+    return h if math.isfinite(h) and h > 0 else None
+
+
+def table_notes(table: pd.DataFrame) -> list[str]:
+    """What a freshly built table cannot do, one line each (empty when it can give both
+    thresholds somewhere): a walking gait with no rows, or with no successful row."""
+    notes = []
+    for name, (gait, _) in THRESHOLD_GAIT.items():
+        rows = table[table["gait"] == gait]
+        if rows.empty:
+            notes.append(
+                f"the table has no {gait} rows, so it gives no {name}: `lookup` and "
+                f"`run-transition` will refuse it (sweep with --gaits rolling,whole_body,"
+                f"rear_body and build the table again)"
+            )
+        elif not rows["usable"].astype(bool).any():
+            notes.append(
+                f"the {gait} gait never succeeded in these sweeps, so the table gives no "
+                f"{name}: `lookup` and `run-transition` will refuse it"
+            )
+    return notes
+
+
 @dataclass
 class Thresholds:
-    """Monotone (PCHIP) interpolation of T_wb and T_rb over the usable rows."""
+    """Monotone (PCHIP) interpolation of T_wb and T_rb over the usable rows.  ``h_m`` (the
+    track height, when known) lets messages give heights in h too."""
 
     table: pd.DataFrame
+    h_m: float | None = None
 
     def _rows(self, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         gait, col = THRESHOLD_GAIT[name]
@@ -206,20 +329,52 @@ class Thresholds:
         if len(x) == 0:
             raise OutOfRange(f"{name}: the table has no usable {gait} rows")
         tol = 1e-9
+        if not math.isfinite(height_m):
+            raise OutOfRange(f"{name}: height {height_m} m is not a finite number")
         if height_m < x.min() - tol or height_m > x.max() + tol:
             raise OutOfRange(
-                f"{name}: height {height_m:.4f} m is outside the table "
-                f"({x.min():.4f}-{x.max():.4f} m)"
+                f"{name}: {format_height(height_m, self.h_m)} is outside the table "
+                f"({_span(float(x.min()), float(x.max()), self.h_m)}); extend it with "
+                f"`cricket sweep --gaits {gait} --heights ...` and `cricket build-table` "
+                "(--sweep once for each sweep folder)"
             )
-        lo = xa[xa <= height_m + tol].max()
-        hi = xa[xa >= height_m - tol].min()
+        lo, hi = self._bracket(name, height_m)
         if not (oka[xa == lo].all() and oka[xa == hi].all()):
             raise OutOfRange(
-                f"{name}: the {gait} gait never succeeded next to {height_m:.4f} m in the table"
+                f"{name}: the {gait} gait never succeeded next to "
+                f"{format_height(height_m, self.h_m)} in the table"
             )
         if len(x) == 1:
             return float(y[0])
         return float(PchipInterpolator(x, y, extrapolate=False)(min(max(height_m, x[0]), x[-1])))
+
+    def _bracket(self, name: str, height_m: float) -> tuple[float, float]:
+        """The table heights at or either side of ``height_m`` (for this threshold)."""
+        xa, _, _ = self._rows(name)
+        tol = 1e-9
+        return float(xa[xa <= height_m + tol].max()), float(xa[xa >= height_m - tol].min())
+
+    def thin_support(self, name: str, height_m: float) -> list[tuple[float, int, int]]:
+        """The rows a threshold at ``height_m`` rests on where not every seed succeeded:
+        ``(step_height_m, n_success, n_trials)`` each (empty when all did).  Call after
+        :meth:`value` succeeded."""
+        gait = THRESHOLD_GAIT[name][0]
+        rows = self.table[self.table["gait"] == gait]
+        lo, hi = self._bracket(name, height_m)
+        used = rows[rows["step_height_m"].between(lo - 1e-12, hi + 1e-12)]
+        return [
+            (float(r.step_height_m), int(r.n_success), int(r.n_trials))
+            for r in used.itertuples()
+            if int(r.n_success) < int(r.n_trials)
+        ]
+
+    def thin_note(self, name: str, height_m: float) -> str | None:
+        """One line when a threshold rests on fewer than all seeds, else None."""
+        thin = self.thin_support(name, height_m)
+        if not thin:
+            return None
+        parts = ", ".join(f"{format_height(h, self.h_m)}: {k} of {n} seeds" for h, k, n in thin)
+        return f"note: {name} rests on rows where not every seed succeeded ({parts})"
 
     def at(self, height_m: float) -> dict[str, float]:
         """Both thresholds at a height; a threshold the table cannot give is NaN."""

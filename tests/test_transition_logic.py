@@ -119,7 +119,7 @@ def test_check_table_refuses_unsorted_duplicate_nan():
         check_table(pd.concat([t, t.iloc[:1]]).sort_values(["gait", "step_height_m"]), meta)
     bad = t.copy()
     bad.loc[0, "energy_mean_j"] = math.nan
-    with pytest.raises(TableError, match="NaN"):
+    with pytest.raises(TableError, match="energy_mean_j is nan"):
         check_table(bad, meta)
     with pytest.raises(TableError, match="not a threshold table"):
         check_table(t, {})
