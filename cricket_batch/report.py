@@ -30,19 +30,26 @@ def _fmt(v, spec=".1f") -> str:
 
 
 def _highest(rows: pd.DataFrame, gait: str, h_m: float) -> str:
-    """'every seed up to X; some seed up to Y; first failure Z' over all seeds."""
+    """How high a gait climbs over all seeds, in words: ``every seed up to 3h; some seeds
+    up to 3.25h; first failure at 3.25h`` (parts that say nothing new are left out)."""
     g = rows[rows.gait == gait]
     if g.empty:
         return "not run"
     rate = g.groupby(g.step_height_m.round(6))["success"].mean().sort_index()
+    lab = [height_label(x, h_m) for x in rate.index]
+    grid = lab[0] if len(lab) == 1 else f"{lab[0]}-{lab[-1]}"
     if not (rate > 0).any():
-        return "none"
-    all_ok = rate.index[(rate == 1).cumprod().astype(bool)] if rate.iloc[0] == 1 else []
-    top_all = height_label(all_ok[-1], h_m) if len(all_ok) else "-"
+        return f"no seed at any height of the grid ({grid})"
+    if (rate == 1).all():
+        return f"every seed at every height of the grid ({grid}; no failure)"
+    n_all = int((rate == 1).cumprod().sum())  # heights from the bottom where every seed did
     top_any = height_label(rate.index[rate > 0].max(), h_m)
-    first_fail = rate.index[rate < 1]
-    fail = height_label(first_fail.min(), h_m) if len(first_fail) else "none up to the grid's top"
-    return f"every seed up to {top_all}; some seed up to {top_any}; first failure at {fail}"
+    first_fail = height_label(rate.index[rate < 1].min(), h_m)
+    parts = [f"every seed up to {lab[n_all - 1]}" if n_all else f"not every seed at {lab[0]}"]
+    if not n_all or top_any != lab[n_all - 1]:
+        parts.append(f"some seeds up to {top_any}")
+    parts.append(f"first failure at {first_fail}")
+    return "; ".join(parts)
 
 
 def results_markdown(results: Path, cfg: Config) -> str:
