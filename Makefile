@@ -1,23 +1,34 @@
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-STAMP := $(VENV)/.installed
+# two stamps: the base install (what `cricket` needs: make reproduce, figures, urdf) and
+# the developer install on top of it ([dev]: pytest, hypothesis, ruff and Ray, so the
+# tests exercise the real Ray executor).  Each is redone when pyproject.toml changes.
+BASE := $(VENV)/.installed-base
+DEV := $(VENV)/.installed-dev
 
-.PHONY: install test test-all reproduce figures gallery bench lint format urdf clean
+.PHONY: install install-dev test test-all reproduce figures gallery bench lint format urdf clean
 
-install: $(STAMP)
+install: $(BASE)
 
-$(STAMP): pyproject.toml
+install-dev: $(DEV)
+
+$(BASE): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e .
+	touch $@
+
+$(DEV): $(BASE)
 	$(BIN)/pip install -q -e '.[dev]'
-	touch $(STAMP)
+	touch $@
 
-test: install
-	$(BIN)/pytest -m "not slow"
+# CRICKET_REQUIRE_RAY: the Ray executor's test fails, not skips, when Ray is missing
+test: install-dev
+	CRICKET_REQUIRE_RAY=1 $(BIN)/pytest -m "not slow"
 
-test-all: install
-	$(BIN)/pytest
+test-all: install-dev
+	CRICKET_REQUIRE_RAY=1 $(BIN)/pytest
 
 reproduce: install
 	$(BIN)/cricket reproduce --config configs/paper.toml --out results --report docs/RESULTS.md
@@ -31,11 +42,11 @@ gallery: install
 bench: install
 	$(BIN)/python -m cricket_batch.bench --out results/bench.json
 
-lint: install
+lint: install-dev
 	$(BIN)/ruff check cricket_batch tests
 	$(BIN)/ruff format --check cricket_batch tests
 
-format: install
+format: install-dev
 	$(BIN)/ruff format cricket_batch tests
 	$(BIN)/ruff check --fix cricket_batch tests
 

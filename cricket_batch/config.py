@@ -25,7 +25,8 @@ class ConfigError(ValueError):
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # NaN and infinity are never a valid setting: refused for every float
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class DHLink(_Frozen):
@@ -69,6 +70,13 @@ class RobotConfig(_Frozen):
     joint_range_rad: tuple[float, float, float, float] = Field(
         description="half range of each joint about its home (central) position"
     )
+
+    @model_validator(mode="after")
+    def _ranges_positive(self):
+        for i, r in enumerate(self.joint_range_rad):
+            if not 0 < r <= math.pi:
+                raise ValueError(f"joint_range_rad[{i}] = {r} must be in (0, pi]")
+        return self
 
     @property
     def track_tip_radius_m(self) -> float:
@@ -187,7 +195,7 @@ class GaitConfig(_Frozen):
     degrees.  Step-dependent targets are derived from the sensed step height and the
     model's dimensions (pod length a4, pod radius h/2) plus these margins."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     stability_margin_m: float = Field(
         ge=0, default=0.02, description="least planned CoM distance to the support edge"
     )
@@ -246,7 +254,10 @@ class GaitConfig(_Frozen):
         gt=0, default=0.06, description="a rear pod lands with its front end this far past the face"
     )
     land_pitch_deg: float = Field(
-        default=20.0, description="a landing pod's leading end is this much higher (world)"
+        gt=-90,
+        lt=90,
+        default=20.0,
+        description="a landing pod's leading end is this much higher (world)",
     )
     rear_creep_m: float = Field(
         ge=0,
@@ -260,7 +271,7 @@ class GaitConfig(_Frozen):
         ge=0, default=0.01, description="retract if the best sway's margin is below margin + this"
     )
     front_retract_pitch_deg: float = Field(
-        default=30.0, description="front pods' world pitch at most, rolled back"
+        gt=-90, lt=90, default=30.0, description="front pods' world pitch at most, rolled back"
     )
     approach_gap_m: float = Field(
         ge=0, default=0.03, description="whole_body: front pods stop this short of the face"
@@ -273,7 +284,7 @@ class GaitConfig(_Frozen):
 class SweepConfig(_Frozen):
     heights: list[str] = ["1h", "2h", "3h"]
     gaits: list[str] = ["rolling"]
-    seeds: int = Field(ge=1, default=1)
+    seeds: int = Field(ge=1, le=100_000, default=1)
 
 
 class TransitionConfig(_Frozen):
@@ -282,7 +293,9 @@ class TransitionConfig(_Frozen):
     sense_distance_m: float = Field(
         gt=0, default=0.15, description="negotiation starts when the step face is this near"
     )
-    sensor_rays: int = Field(ge=4, default=64, description="rays in the range sensor's fan")
+    sensor_rays: int = Field(
+        ge=4, le=4096, default=64, description="rays in the range sensor's fan"
+    )
     sensor_ahead_m: float = Field(
         ge=0, default=0.01, description="sensor mount ahead of the body's front face"
     )
@@ -365,9 +378,47 @@ def _deep_merge(base: dict, over: dict) -> dict:
     return out
 
 
+PACKAGED_PREFIX = "cricket:"  # extends = "cricket:default": a config shipped in configs/
+
+
+def _is_file(path: Path) -> bool:
+    try:
+        return path.is_file()
+    except OSError:  # a name too long, a loop of links...: not a file we can read
+        return False
+
+
+def _extends_path(path: Path, parent: str) -> Path:
+    """Where ``extends = parent`` in ``path`` points: ``cricket:NAME`` is the packaged
+    ``configs/NAME.toml``; anything else is a path, relative to the folder of ``path``."""
+    if parent.startswith(PACKAGED_PREFIX):
+        name = parent[len(PACKAGED_PREFIX) :]
+        folder = default_config_path().parent
+        known = sorted(p.stem for p in folder.glob("*.toml"))
+        if name not in known:
+            raise ConfigError(
+                f"{path}: extends = {parent!r}: no packaged config '{name}' "
+                f"(choose {', '.join(PACKAGED_PREFIX + k for k in known)})"
+            )
+        return (folder / f"{name}.toml").resolve()
+    ppath = (path.parent / parent).resolve()
+    if not _is_file(ppath):
+        raise ConfigError(
+            f"{path}: extends = {parent!r} names {ppath}, which is not a config file (a "
+            f"relative 'extends' is read from the folder of {path.name}; "
+            f'extends = "{PACKAGED_PREFIX}default" is the packaged default config)'
+        )
+    return ppath
+
+
 def _read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
-    if not path.is_file():
-        raise ConfigError(f"config file not found: {path}")
+    if not _is_file(path):
+        try:
+            is_dir = path.is_dir()
+        except OSError:
+            is_dir = False
+        what = "is a folder, not a config file" if is_dir else "not found"
+        raise ConfigError(f"config file {what}: {path}")
     try:
         data = tomllib.loads(path.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
@@ -382,10 +433,12 @@ def _read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
         data["robot"]["urdf"] = str(hit.resolve())
     parent = data.pop("extends", None)
     if parent is not None:
-        if not isinstance(parent, str):
-            raise ConfigError(f"{path}: 'extends' must be a file name")
-        ppath = (path.parent / parent).resolve()
-        if ppath in seen:
+        if not isinstance(parent, str) or not parent.strip():
+            raise ConfigError(
+                f"{path}: 'extends' must be a file name or {PACKAGED_PREFIX}NAME, got {parent!r}"
+            )
+        ppath = _extends_path(path, parent)
+        if ppath in seen or ppath == path.resolve():
             raise ConfigError(f"{path}: circular 'extends'")
         data = _deep_merge(_read_toml(ppath, seen + (path.resolve(),)), data)
     return data

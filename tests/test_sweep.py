@@ -241,7 +241,10 @@ def test_exception_in_trial_becomes_error_row(tiny):
 
 # --------------------------------------------------------------------------- ray
 def test_ray_gives_the_same_table_as_local_pool(tiny, crashed_run, tmp_path):
-    pytest.importorskip("ray")
+    if os.environ.get("CRICKET_REQUIRE_RAY"):  # make test (and CI): Ray must be there
+        import ray  # noqa: F401
+    else:
+        pytest.importorskip("ray")
     out = tmp_path / "sweep"
     r = sweep(
         tiny,
