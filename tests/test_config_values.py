@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from cricket_batch.config import ConfigError, load_config
+from cricket_batch.model.config import ConfigError, load_config
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT = load_config()

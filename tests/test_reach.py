@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from cricket_batch import reach
-from cricket_batch.kinematics import home_angles, joint_limits, leg_base_transform, leg_frames
+from cricket_batch.model import reach
+from cricket_batch.model.kinematics import home_angles, joint_limits, leg_base_transform, leg_frames
 
 
 def test_step_distance_by_hand():

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from cricket_batch.report import _highest
+from cricket_batch.report.results import _highest
 
 H = 0.06
 

@@ -15,7 +15,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from cricket_batch.io import write_parquet
-from cricket_batch.table import (
+from cricket_batch.study.table import (
     OutOfRange,
     TableError,
     Thresholds,
@@ -268,7 +268,7 @@ def test_lookup_and_run_transition_refuse_a_bad_table_in_one_line(
 ):
     import subprocess
 
-    from cricket_batch.config import load_config
+    from cricket_batch.model.config import load_config
 
     t = _valid_table()
     t.loc[6, col] = value  # a whole_body row, usable
