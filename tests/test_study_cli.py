@@ -7,10 +7,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from cricket_batch.config import load_config
-from cricket_batch.figures import make_figures
 from cricket_batch.io import write_parquet
-from cricket_batch.report import results_markdown
+from cricket_batch.model.config import load_config
+from cricket_batch.report.figures import make_figures
+from cricket_batch.report.results import results_markdown
 
 ROOT = Path(__file__).resolve().parent.parent
 CRICKET = [sys.executable, "-m", "cricket_batch.cli"]
@@ -79,7 +79,7 @@ def test_build_table_refuses_other_config(tmp_path):
 def test_run_transition_bad_input(table, tmp_path, case):
     out = tmp_path / "out"
     if case == "other_robot":  # a table of another config, without a robot hash
-        from cricket_batch.table import read_table, write_table
+        from cricket_batch.study.table import read_table, write_table
 
         write_table(tmp_path / "other.parquet", read_table(table)[0], "0123456789abcdef", 0.06)
     tab = {

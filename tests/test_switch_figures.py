@@ -5,7 +5,7 @@ import math
 import pandas as pd
 import pytest
 
-from cricket_batch.switch_figures import (
+from cricket_batch.report.switch_figures import (
     fig_decision_map,
     negotiation_start,
     pick_switch,

@@ -6,7 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cricket_batch.table import (
+from cricket_batch.control.supervisor import EnergyCriterion
+from cricket_batch.study.table import (
     OutOfRange,
     TableError,
     Thresholds,
@@ -17,7 +18,7 @@ from cricket_batch.table import (
     terrain_note,
     write_table,
 )
-from cricket_batch.transition import EnergyCriterion, merge_baseline
+from cricket_batch.study.transitions import merge_baseline
 
 
 def _trace(crit, e_rw, e_rr, front_up=False, dt=0.01):
@@ -143,7 +144,7 @@ def test_check_table_refuses_unsorted_duplicate_nan():
         check_table(pd.concat([t, t.iloc[:1]]).sort_values(["gait", "step_height_m"]), meta)
     bad = t.copy()
     bad.loc[0, "energy_mean_j"] = math.nan
-    with pytest.raises(TableError, match="NaN"):
+    with pytest.raises(TableError, match="energy_mean_j is nan"):
         check_table(bad, meta)
     with pytest.raises(TableError, match="not a threshold table"):
         check_table(t, {})
@@ -189,8 +190,8 @@ def test_no_threshold_next_to_an_unusable_row():
 
 
 def test_a_table_is_of_the_robot_not_of_the_floor():
-    from cricket_batch.config import load_config
-    from cricket_batch.overrides import apply_overrides
+    from cricket_batch.model.config import load_config
+    from cricket_batch.model.overrides import apply_overrides
 
     cfg = load_config()
     meta = table_meta(cfg.model_hash(), cfg.h_m, cfg)

@@ -4,9 +4,9 @@ comes from the online energy crossing the table, and the chosen gait finishes th
 import pandas as pd
 import pytest
 
-from cricket_batch.config import load_config
-from cricket_batch.table import build_table, write_table
-from cricket_batch.trial import run_trial
+from cricket_batch.model.config import load_config
+from cricket_batch.study.table import build_table, write_table
+from cricket_batch.study.trial import run_trial
 
 
 def _cfg_with_table(tmp_path, t_rb_j, t_wb_j, heights=(0.06, 0.12, 0.18), cfg=None):
@@ -69,7 +69,7 @@ def test_no_walking_alternative_is_rolling_judged_like_rolling(tmp_path):
 
 def _slippery(tmp_path, t_rb_j, t_wb_j, max_s):
     """A table measured on the default floor (trials of ``max_s``), used at mu 0.5."""
-    from cricket_batch.overrides import apply_overrides
+    from cricket_batch.model.overrides import apply_overrides
 
     base = apply_overrides(load_config(), [("trial.max_duration_s", max_s)])
     cfg = _cfg_with_table(tmp_path, t_rb_j, t_wb_j, cfg=base)

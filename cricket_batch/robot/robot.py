@@ -1,0 +1,434 @@
+"""The robot in an :class:`~cricket_batch.engine.base.Engine`: joint and link indices, the
+home pose, the leg servos, the track drives and the names the energy meter reports.
+
+Naming convention a URDF must follow (any robot, no code changes): legs ``fl fr rl rr``,
+joints ``{leg}_j1`` .. ``{leg}_j4``, the track pod is the child link of ``{leg}_j4``, and a
+fixed link ``{leg}_track_tip`` marks the track tip.  With the ``rollers`` track model the
+rollers are continuous joints named ``{leg}_roller{k}_joint``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..engine.base import Engine
+from ..model.config import LEGS, Config
+from ..model.kinematics import home_angles, leg_lateral_sign
+
+
+def actuator_names() -> list[str]:
+    """The metered actuators: 16 leg joints then 4 track drives."""
+    return [f"{leg}_j{i}" for leg in LEGS for i in range(1, 5)] + [f"{leg}_track" for leg in LEGS]
+
+
+def actuator_groups() -> dict[str, list[str]]:
+    groups: dict[str, list[str]] = {}
+    for leg in LEGS:
+        groups[leg] = [f"{leg}_j{i}" for i in range(1, 5)] + [f"{leg}_track"]
+    groups["front"] = groups["fl"] + groups["fr"]
+    groups["rear"] = groups["rl"] + groups["rr"]
+    groups["joints"] = [f"{leg}_j{i}" for leg in LEGS for i in range(1, 5)]
+    groups["tracks"] = [f"{leg}_track" for leg in LEGS]
+    return groups
+
+
+class Robot:
+    """Binds a loaded URDF to the config: indices, home pose, servos, track drives."""
+
+    def __init__(self, sim: Engine, cfg: Config):
+        self.sim = sim
+        self.cfg = cfg
+        self.leg_joints = [sim.joint_index(f"{leg}_j{i}") for leg in LEGS for i in range(1, 5)]
+        self.pod_links = [sim.joint_index(f"{leg}_j4") for leg in LEGS]
+        self.tip_links = [sim.link_index(f"{leg}_track_tip") for leg in LEGS]
+        self.home_q = np.concatenate([home_angles(cfg.robot, leg) for leg in LEGS])
+        self.lateral_sign = [leg_lateral_sign(leg) for leg in LEGS]
+        self.rollers: list[list[int]] = [
+            [j.index for n, j in sorted(sim.joints.items()) if n.startswith(f"{leg}_roller")]
+            for leg in LEGS
+        ]
+        self.track_model = "rollers" if any(self.rollers) else "traction"
+        m = cfg.motors
+        self.kp = m.kp_nm_per_rad
+        self.kd = m.kd_nm_s_per_rad
+        self.tau_max = m.leg.torque_limit_nm
+        self.speed_max = m.leg.speed_limit_rad_s
+        self.hold(self.home_q)
+        sim.disable_default_motors(self.leg_joints)
+        for j in self.leg_joints:
+            sim.set_link_dynamics(
+                j, lateralFriction=cfg.robot.link_friction, linearDamping=0.0, angularDamping=0.0
+            )
+        sim.set_link_friction(-1, cfg.robot.link_friction)
+        tr = cfg.track
+        s = tr.along_friction_scale
+        for link in self.pod_links:
+            if self.track_model == "traction":
+                sim.set_link_dynamics(
+                    link, lateralFriction=tr.lateral_friction, anisotropicFriction=[s, s, 1.0]
+                )
+        for rl in self.rollers:
+            for j in rl:
+                sim.set_link_dynamics(j, lateralFriction=tr.friction)
+        self.mass_kg = sim.total_mass_kg()
+
+    # --------------------------------------------------------------- servos
+    def hold(self, q_rad, qd_rad_s=None) -> None:
+        """Set the servo targets (positions, and velocities for trajectory tracking)."""
+        self.q_target = np.asarray(q_rad, dtype=float).copy()
+        self.qd_target = (
+            np.zeros_like(self.q_target) if qd_rad_s is None else np.asarray(qd_rad_s, float)
+        )
+        # plain lists for the per-step loop (numpy on 16 numbers costs more than it saves)
+        self._servo_targets = list(
+            zip(self.q_target.tolist(), self.qd_target.tolist(), strict=True)
+        )
+
+    def servo_step(self) -> tuple[list[float], list[float]]:
+        """Read the leg joints and apply this step's PD servo torques (torque mode):
+        ``kp (q* - q) + kd (qd* - qd)``, clipped to the torque limit; above the speed limit
+        a joint gets no torque that would speed it up further.  Returns (torques N m,
+        velocities rad/s) as lists: the torque is what the energy meter integrates.
+
+        The hot path of every trial: one state read, one command, 16 scalar updates in
+        plain Python (measured faster than numpy on 16 numbers; ``make bench``)."""
+        states = self.sim.joint_states_raw(self.leg_joints)
+        kp, kd = self.kp, self.kd
+        hi = self.tau_max
+        lo = -hi
+        vmax = self.speed_max
+        tau: list[float] = []
+        qds: list[float] = []
+        for s, (qt, qdt) in zip(states, self._servo_targets, strict=True):
+            qd = s[1]
+            t = kp * (qt - s[0]) + kd * (qdt - qd)
+            if t > hi:
+                t = hi
+            elif t < lo:
+                t = lo
+            if (qd > vmax or qd < -vmax) and t * qd > 0.0:
+                t = 0.0
+            tau.append(t)
+            qds.append(qd)
+        self.sim.torque_control(self.leg_joints, tau)
+        return tau, qds
+
+    def reset_pose(self, q_rad) -> None:
+        self.sim.reset_joints(self.leg_joints, q_rad)
+
+    def leg_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.sim.joint_states(self.leg_joints)
+
+    def add_payload(self, payload_kg: float) -> None:
+        if payload_kg:
+            self.sim.set_link_mass_kg(-1, self.sim.link_mass_kg(-1) + payload_kg)
+            self.mass_kg = self.sim.total_mass_kg()
+
+    def tip_positions(self) -> np.ndarray:
+        return np.array(self.sim.link_positions(self.tip_links))
+
+    def pod_extremes_x(self) -> float:
+        """Foremost x of the robot's track pods (tip + cap), world frame."""
+        return float(self.tip_positions()[:2, 0].max() + self.cfg.robot.track_tip_radius_m)
+
+
+class TractionTracks:
+    """Rigid track pods plus traction forces applied at their contacts.
+
+    Each step, for every contact of a pod with the world: the belt's surface direction at
+    the contact is ``t = lateral x n`` (``n`` the pod's outward normal there, ``lateral``
+    the body's left axis), so the belt runs backward under the pod, forward over it, down
+    its front end and up its back end.  The belt slips on the surface at
+    ``s = v_point . t + v_belt``; the traction on the robot is ``-mu N sat(s / s0) t``
+    (``mu`` = belt friction x surface friction, ``s0`` the configured slip velocity).  A
+    drive's force sum is clipped to ``torque_limit / sprocket_radius``.  The drive torque
+    is that force times the sprocket radius and its speed ``v_belt / radius``, so the
+    drive's mechanical power is traction force times belt speed.
+    """
+
+    def __init__(self, robot: Robot, surface_friction: dict[int, float]):
+        self.robot = robot
+        self.sim = robot.sim
+        cfg = robot.cfg
+        self.mu = cfg.track.friction
+        self.s0 = cfg.track.slip_velocity_m_s
+        self.shear_k = cfg.track.shear_modulus_m
+        self.patch_min = cfg.track.min_patch_length_m
+        self.radius = cfg.motors.track.sprocket_radius_m
+        drv = cfg.motors.track
+        self.f_max = drv.torque_limit_nm / self.radius
+        self.dc = drv.drive == "dc_motor"
+        if self.dc:
+            # the DC motor's line in belt terms: force = (V - kt w) kt / (Ra r), w = v / r
+            kt, r = drv.kt_joint_nm_per_a, self.radius
+            self.v_noload = drv.supply_voltage_v * r / kt  # belt speed at no load (m/s)
+            self.force_per_speed = kt * kt / (drv.ra_ohm * r * r)  # N per m/s on the line
+        self.surface_friction = dict(surface_friction)
+        self.slot = {link: k for k, link in enumerate(robot.pod_links)}
+        self.links = robot.pod_links
+        self.sign = robot.lateral_sign
+
+    def apply(self, belt_speed_m_s) -> tuple[list[float], list[float]]:
+        """Apply this step's traction; returns drive torques (N m) and speeds (rad/s).
+
+        The hot path of every trial, in plain Python on a handful of contacts: one contact
+        query, one kinematics query (only when a pod touches), one force per contact."""
+        sim = self.sim
+        slot = self.slot
+        force = [0.0, 0.0, 0.0, 0.0]
+        cps = [c for c in sim.contacts() if c.link in slot]
+        if cps:
+            kin = sim.link_kinematics(self.links)
+            lateral: list = [None, None, None, None]
+            pending = []
+            mu0, s0, sf = self.mu, self.s0, self.surface_friction
+            for c in cps:
+                k = slot[c.link]
+                st = kin[k]
+                lat = lateral[k]
+                if lat is None:
+                    # lateral axis = link z axis (rotation matrix column 3) x side sign
+                    x, y, z, qw = st.com_orientation
+                    sg = self.sign[k]
+                    lat = lateral[k] = (
+                        sg * 2 * (x * z + qw * y),
+                        sg * 2 * (y * z - qw * x),
+                        sg * (1 - 2 * (x * x + y * y)),
+                    )
+                lx, ly, lz = lat
+                nb = c.normal
+                nx, ny, nz = -nb[0], -nb[1], -nb[2]
+                tx, ty, tz = ly * nz - lz * ny, lz * nx - lx * nz, lx * ny - ly * nx
+                tn = math.sqrt(tx * tx + ty * ty + tz * tz)
+                if tn < 0.5:
+                    continue
+                tx, ty, tz = tx / tn, ty / tn, tz / tn
+                com, v, w = st.com_position_m, st.linear_velocity_m_s, st.angular_velocity_rad_s
+                pa = c.position_m
+                rx, ry, rz = pa[0] - com[0], pa[1] - com[1], pa[2] - com[2]
+                vx = v[0] + w[1] * rz - w[2] * ry
+                vy = v[1] + w[2] * rx - w[0] * rz
+                vz = v[2] + w[0] * ry - w[1] * rx
+                u = vx * tx + vy * ty + vz * tz
+                cap = mu0 * sf.get(c.other_body, 1.0) * c.normal_force_n
+                pending.append((k, c.link, cap, u, tx, ty, tz, pa, c))
+            if self.dc:
+                speed = self._dc_belt_speeds(belt_speed_m_s, pending)
+            else:
+                speed = belt_speed_m_s
+            forces = []
+            if self.shear_k > 0.0:
+                shear = self._shear_factors(pending, speed)
+            else:
+                shear = None
+            for j, (k, _link, cap, u, *_) in enumerate(pending):
+                sat = (u + speed[k]) / s0
+                sat = 1.0 if sat > 1.0 else (-1.0 if sat < -1.0 else sat)
+                f = cap * sat
+                if shear is not None:
+                    f *= shear[j]
+                force[k] += f
+                forces.append(f)
+            f_max = self.f_max
+            scale = [1.0, 1.0, 1.0, 1.0]
+            for k in range(4):
+                if abs(force[k]) > f_max:
+                    scale[k] = f_max / abs(force[k])
+                    force[k] *= scale[k]
+            apply = sim.apply_force
+            for (k, link, _cap, _u, tx, ty, tz, pa, _c), f in zip(pending, forces, strict=True):
+                f *= scale[k]
+                apply(link, (-f * tx, -f * ty, -f * tz), pa)
+        else:
+            speed = belt_speed_m_s
+        r = self.radius
+        return [f * r for f in force], [v / r for v in speed]
+
+    def _shear_factors(self, pending, speed) -> list[float]:
+        """Janosi-Hanamoto factor of each pending contact: the share of ``mu N`` that a
+        driven belt develops at its slip ratio over its contact patch.
+
+        A belt element crossing a patch of length ``L`` at slip ratio ``i`` is sheared by
+        ``j = i x`` at distance ``x`` from the patch's leading edge; with shear stress
+        ``mu p (1 - exp(-j / K))`` the patch develops ``mu N (1 - (1 - exp(-X)) / X)`` with
+        ``X = i L / K`` (Wong, Theory of Ground Vehicles, ch. 2, uniform pressure).  ``i``
+        is the slip velocity over the belt speed: a braked belt (speed 0) keeps its elements
+        in the patch, so it develops full friction (factor 1).  ``L``: the spread along the
+        belt of a pod's contacts with one body and one normal, plus ``min_patch_length_m``
+        (a point or line contact: the belt's indentation)."""
+        k_mod, lmin = self.shear_k, self.patch_min
+        patches: dict = {}
+        keys = []
+        for k, _link, _cap, _u, tx, ty, tz, pa, c in pending:
+            nb = c.normal
+            key = (k, c.other_body, c.other_link, round(nb[0], 1), round(nb[1], 1), round(nb[2], 1))
+            a = pa[0] * tx + pa[1] * ty + pa[2] * tz
+            lo_hi = patches.get(key)
+            patches[key] = (a, a) if lo_hi is None else (min(lo_hi[0], a), max(lo_hi[1], a))
+            keys.append(key)
+        out = []
+        for key, (_k, _link, _cap, u, *_) in zip(keys, pending, strict=True):
+            v = abs(speed[key[0]])
+            lo, hi = patches[key]
+            big_x = abs(u + speed[key[0]]) * (hi - lo + lmin) / (k_mod * v) if v > 1e-9 else 1e9
+            if big_x < 1e-6:
+                out.append(0.5 * big_x)  # 1 - (1 - e^-X) / X ~ X / 2
+            elif big_x < 50.0:
+                out.append(1.0 - (1.0 - math.exp(-big_x)) / big_x)
+            else:
+                out.append(1.0 - 1.0 / big_x)  # e^-X below double precision's reach
+        return out
+
+    def _dc_belt_speeds(self, command, pending) -> list[float]:
+        """Belt speeds of DC-motor drives: the commanded one while the motor's line allows
+        the traction it takes, else where traction meets the line.
+
+        A drive's traction ``F(v) = sum_i cap_i sat((u_i + v) / s0)`` (its contacts) rises
+        with the belt speed ``v``; the motor can give at most ``M+(v) = min(f_max,
+        kf (v0 - v))`` forward and at least ``M-(v) = max(-f_max, -kf (v0 + v))`` (``v0``
+        the no-load speed at the supply voltage, ``kf = kt^2 / (Ra r^2)``).  Both are
+        piecewise linear, so the balance ``F(v) = M(v)`` is solved exactly between the
+        breakpoints (no iteration)."""
+        s0, f_max, v0, kf = self.s0, self.f_max, self.v_noload, self.force_per_speed
+        out = [float(v) for v in command]
+        by_pod: dict[int, list[tuple[float, float]]] = {}
+        for k, _link, cap, u, *_ in pending:
+            by_pod.setdefault(k, []).append((cap, u))
+        for k, cu in by_pod.items():
+
+            def traction(v, cu=cu):
+                tot = 0.0
+                for cap, u in cu:
+                    x = (u + v) / s0
+                    tot += cap * (1.0 if x > 1.0 else (-1.0 if x < -1.0 else x))
+                return tot
+
+            def m_hi(v):
+                return min(f_max, kf * (v0 - v))
+
+            def m_lo(v):
+                return max(-f_max, -kf * (v0 + v))
+
+            vc = out[k]
+            fc = traction(vc)
+            if fc > m_hi(vc):  # overloaded forward: slow down onto the line
+                g = lambda v: traction(v) - m_hi(v)  # noqa: E731 - increasing in v
+                direction = -1.0
+            elif fc < m_lo(vc):  # overloaded backward
+                g = lambda v: traction(v) - m_lo(v)  # noqa: E731
+                direction = 1.0
+            else:
+                continue
+            knots = [-u - s0 for _, u in cu] + [-u + s0 for _, u in cu]
+            knots += [v0 - f_max / kf, -v0 + f_max / kf]
+            if direction < 0:
+                pts = sorted((x for x in knots if x < vc), reverse=True)
+                pts.append((pts[-1] if pts else vc) - 1.0)
+            else:
+                pts = sorted(x for x in knots if x > vc)
+                pts.append((pts[-1] if pts else vc) + 1.0)
+            a, ga = vc, g(vc)
+            for b in pts:
+                gb = g(b)
+                if (gb <= 0.0) if direction < 0 else (gb >= 0.0):
+                    out[k] = a + (b - a) * ga / (ga - gb) if ga != gb else b
+                    break
+                a, ga = b, gb
+        return out
+
+
+class RollerTracks:
+    """Comparison track model: a row of driven rollers on each pod, velocity-controlled at
+    belt speed (PyBullet has no belt and no surface velocity).
+
+    Every roller of a track gets a velocity motor at ``v_belt / r`` (signed per side: the
+    roller joint axis is the leg's link z axis, which points to the robot's left on the
+    left legs and to its right on the right legs).  One drive motor powers a real belt, so
+    its torque limit is shared, not multiplied: each step the limit of a track,
+    ``torque_limit`` (joint side, at a roller of the sprocket's radius), is split evenly
+    among the rollers that carried torque on the previous step (at least one), so a pod
+    standing on one roller can push with the whole drive and the sum over a track stays
+    at the drive's limit.
+
+    The drive of a track is metered as one motor: torque = sum of its roller torques
+    (``appliedJointMotorTorque``, read before the step, i.e. one step old), speed = the
+    power-equivalent roller speed ``sum(tau_i w_i) / sum(tau_i)`` (the belt speed over the
+    roller radius while no roller is loaded)."""
+
+    LOADED_FRAC = 0.02  # a roller carrying > 2 % of the drive limit counts as loaded
+
+    def __init__(self, robot: Robot):
+        self.robot = robot
+        self.sim = robot.sim
+        self.radius = robot.cfg.robot.track_tip_radius_m
+        self.limit = robot.cfg.motors.track.torque_limit_nm
+        self.flat = [j for rl in robot.rollers for j in rl]
+        self.counts = [len(rl) for rl in robot.rollers]
+        self.spans = []
+        i = 0
+        for n in self.counts:
+            self.spans.append((i, i + n))
+            i += n
+        self.sign = np.concatenate(
+            [np.full(n, float(robot.lateral_sign[k])) for k, n in enumerate(self.counts)]
+        )
+        self.sim.disable_default_motors(self.flat)
+        # The drive's reflected rotor inertia (J_rotor G^2, config motors.track) turns with
+        # the belt: shared evenly among the rollers of a track, added about each roller's
+        # axis (thin-disc convention of urdfgen).  Without it a roller is a part of a few
+        # grams and ~1e-6 kg m^2 against a 17 kg robot, and the solver (50 iterations)
+        # cannot drive it: it stalls on a step edge below its torque limit (see
+        # urdf/cricket/TRACK_MODELS.md).
+        j_drive = robot.cfg.motors.track.reflected_inertia_kg_m2
+        r, w = self.radius, robot.cfg.robot.track_width_m
+        for k, rl in enumerate(robot.rollers):
+            for j in rl:
+                m = self.sim.link_mass_kg(j)  # a solid cylinder, as urdfgen writes it
+                ixx, izz = m * (3 * r * r + w * w) / 12, m * r * r / 2
+                extra = j_drive / max(1, self.counts[k])
+                self.sim.set_link_dynamics(
+                    j, localInertiaDiagonal=[ixx + extra / 2, ixx + extra / 2, izz + extra]
+                )
+        self.n_loaded = [1] * len(self.counts)
+        self._last: tuple | None = None
+
+    def apply(self, belt_speed_m_s) -> tuple[list[float], list[float]]:
+        """Command this step's roller motors; returns drive torques (N m), speeds (rad/s)."""
+        vb = np.asarray(belt_speed_m_s, dtype=float)
+        _, qd, tau = self.sim.joint_states(self.flat)
+        tau = tau * self.sign  # forward-positive
+        w = qd * self.sign
+        eps = self.LOADED_FRAC * self.limit
+        out_tau = np.zeros(len(self.counts))
+        out_om = vb / self.radius
+        loaded = []
+        for k, (a, b) in enumerate(self.spans):
+            tk = tau[a:b]
+            loaded.append(max(1, int(np.count_nonzero(np.abs(tk) > eps))))
+            s = float(tk.sum())
+            out_tau[k] = s
+            if abs(s) > 1e-6:
+                out_om[k] = float(tk @ w[a:b]) / s
+        key = (tuple(vb.tolist()), tuple(loaded))
+        if key != self._last:
+            tv, fm = [], []
+            for k, n in enumerate(self.counts):
+                tv += [self.robot.lateral_sign[k] * vb[k] / self.radius] * n
+                fm += [self.limit / loaded[k]] * n
+            self.sim.velocity_control(self.flat, tv, fm)
+            self._last = key
+        self.n_loaded = loaded
+        return out_tau.tolist(), out_om.tolist()
+
+
+def make_tracks(robot: Robot, surface_friction: dict[int, float]):
+    """The track drive of this robot: the engine's own belts where it has them, else
+    rollers (a URDF with roller joints) or traction forces applied from Python."""
+    native = robot.sim.track_drive(robot, surface_friction)
+    if native is not None:
+        return native
+    if robot.track_model == "rollers":
+        return RollerTracks(robot)
+    return TractionTracks(robot, surface_friction)
