@@ -157,7 +157,32 @@ class WorldConfig(_Frozen):
     max_step_height_m: float = Field(gt=0, description="larger heights are refused as absurd")
 
 
+class MujocoConfig(_Frozen):
+    """MuJoCo-only choices (unpublished; see urdf/cricket/README.md).  Contacts are MuJoCo's
+    soft constraints: ``solref = (contact_timeconst_s, contact_dampratio)``, ``solimp`` its
+    defaults; friction cones elliptic.  The belts are ``geom/surfacevel`` on the pod geoms."""
+
+    contact_timeconst_s: float = Field(
+        0.02, gt=0, description="solref time constant of every contact (MuJoCo's default)"
+    )
+    contact_dampratio: float = Field(1.0, gt=0, description="solref damping ratio")
+    impratio: float = Field(
+        10.0,
+        ge=1,
+        description="frictional-to-normal impedance ratio (10: braked belts creep <0.3 mm/s)",
+    )
+    belt_response_s: float = Field(
+        0.02,
+        gt=0,
+        description="time constant with which an overloaded belt's speed moves onto the "
+        "drive's limit (torque limit or DC-motor line) and back to the command",
+    )
+    torsional_friction: float = Field(0.005, ge=0, description="MuJoCo's default, m")
+    rolling_friction: float = Field(0.0001, ge=0, description="MuJoCo's default, m")
+
+
 class SimConfig(_Frozen):
+    engine: Literal["pybullet", "mujoco"] = "pybullet"
     dt_s: float = Field(gt=0, le=0.02)
     solver_iterations: int = Field(ge=1, le=500)
     sample_rate_hz: float = Field(gt=0)
@@ -302,6 +327,7 @@ class Config(_Frozen):
     track: TrackConfig
     world: WorldConfig
     sim: SimConfig
+    mujoco: MujocoConfig = MujocoConfig()
     trial: TrialConfig
     seeds: SeedConfig
     gait: GaitConfig = GaitConfig()
@@ -327,10 +353,14 @@ class Config(_Frozen):
 
     def model_hash(self) -> str:
         """Stable hash of the physics-relevant config and of the URDF file's bytes (not of
-        its path, not of the sweep grid, not of a threshold table)."""
-        payload = self.model_dump(
-            mode="json", exclude={"sweep": True, "robot": {"urdf"}, "transition": {"table"}}
-        )
+        its path, not of the sweep grid, not of a threshold table).  The engine is part of
+        it: a MuJoCo config hashes ``sim.engine`` and ``[mujoco]``; a PyBullet one hashes
+        neither, so its hash is the one it had before MuJoCo existed."""
+        exclude: dict = {"sweep": True, "robot": {"urdf"}, "transition": {"table"}}
+        if self.sim.engine == "pybullet":
+            # the PyBullet hash predates the engine choice: it stays what it was
+            exclude.update({"sim": {"engine"}, "mujoco": True})
+        payload = self.model_dump(mode="json", exclude=exclude)
         blob = json.dumps(payload, sort_keys=True).encode()
         digest = hashlib.sha256(blob)
         try:

@@ -54,6 +54,7 @@ class EnergyMeter:
         self._heat = np.zeros(n)
         self._tau_buf: list[float] = []
         self._omega_buf: list[float] = []
+        self._source = None  # an engine's buffered steps: called before energies are read
 
     def reset(self) -> None:
         self._tau_buf.clear()
@@ -82,7 +83,33 @@ class EnergyMeter:
         self._tau_buf.extend(torque_nm)
         self._omega_buf.extend(omega_rad_s)
 
+    def record_block(self, torque_nm: np.ndarray, omega_rad_s: np.ndarray) -> None:
+        """Integrate a block of steps (rows: steps of ``dt_s``, columns: joints in the
+        meter's order) now: the same terms as :meth:`record`, for an engine that buffers
+        its steps in arrays (MuJoCo)."""
+        self._flush()
+        if self.dt_s is None:
+            raise ValueError("record_block() needs the meter's dt_s")
+        tau = np.asarray(torque_nm, dtype=float)
+        if tau.ndim != 2 or tau.shape[1] != self._n or np.shape(omega_rad_s) != tau.shape:
+            raise ValueError("record_block needs (steps, joints) torques and speeds")
+        power = tau * omega_rad_s
+        np.maximum(power, 0.0, out=power)
+        self._mech += power.sum(axis=0) * self.dt_s
+        self._heat += (tau * tau).sum(axis=0) * (self._heat_coeff * self.dt_s)
+
+    def set_source(self, flush) -> None:
+        """``flush()`` hands the meter an engine's buffered steps (via :meth:`record_block`);
+        it is called whenever energies are read."""
+        self._source = flush
+
     def _flush(self) -> None:
+        if self._source is not None:
+            src, self._source = self._source, None
+            try:
+                src()
+            finally:
+                self._source = src
         if not self._tau_buf:
             return
         if self.dt_s is None:

@@ -1,0 +1,308 @@
+"""MuJoCo at run time: the robot's servos, its belts and their drives, the meter's feed.
+
+Per step the Python work is a few numpy operations on MuJoCo's own arrays, never a loop
+over joints: the leg servos are MuJoCo position actuators (the PD law of
+``Robot.servo_step``, see :class:`MujocoServos`), the belts are surface velocities, and the
+drives are metered from the contact forces (:class:`MujocoBelts`).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from .config import LEGS, Config
+from .mujoco_model import WORLD_GROUP, belt_geoms
+
+N_LEG_JOINTS = 16
+
+
+class MujocoServos:
+    """The leg servos of ``Robot.servo_step``: ``tau = kp (q* - q) + kd (qd* - qd)``,
+    clipped to +-torque limit; above the speed limit a joint gets no torque that would
+    speed it up further.
+
+    As MuJoCo position actuators (``kp``, ``kv = kd``, ``forcerange``), with the control
+    ``q* + kd qd* / kp``: ``kp (q* + kd qd*/kp - q) - kd qd`` is the same law.  The speed
+    rule is checked each step on the joint speeds (two reductions); only when a joint is
+    past the limit are the controls of the joints it concerns rewritten to give zero
+    torque for that step, ``q + kd qd / kp``."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, cfg: Config):
+        self.m, self.d = model, data
+        mot = cfg.motors
+        self.kp, self.kd = mot.kp_nm_per_rad, mot.kd_nm_s_per_rad
+        self.tau_max = mot.leg.torque_limit_nm
+        self.vmax = mot.leg.speed_limit_rad_s
+        dof = model.jnt_dofadr[model.actuator_trnid[:N_LEG_JOINTS, 0]]
+        qadr = model.jnt_qposadr[model.actuator_trnid[:N_LEG_JOINTS, 0]]
+        if not (np.all(np.diff(dof) == 1) and np.all(np.diff(qadr) == 1)):
+            raise ValueError("leg joints must be consecutive in the MuJoCo model")
+        self.qs = slice(int(qadr[0]), int(qadr[0]) + N_LEG_JOINTS)
+        self.vs = slice(int(dof[0]), int(dof[0]) + N_LEG_JOINTS)
+        self.ctrl = np.zeros(N_LEG_JOINTS)
+        self._cut = False
+
+    def hold(self, q_rad, qd_rad_s=None) -> None:
+        q = np.asarray(q_rad, dtype=float)
+        if qd_rad_s is None:
+            self.ctrl = q.copy()
+        else:
+            self.ctrl = q + (self.kd / self.kp) * np.asarray(qd_rad_s, dtype=float)
+        self.d.ctrl[:N_LEG_JOINTS] = self.ctrl
+        self._cut = False
+
+    def before_step(self) -> None:
+        qd = self.d.qvel[self.vs]
+        vmax = self.vmax
+        if qd.max() > vmax or qd.min() < -vmax:
+            q = self.d.qpos[self.qs]
+            tau = self.kp * (self.ctrl - q) - self.kd * qd
+            cut = (np.abs(qd) > vmax) & (tau * qd > 0.0)
+            self.d.ctrl[:N_LEG_JOINTS] = np.where(cut, q + (self.kd / self.kp) * qd, self.ctrl)
+            self._cut = True
+        elif self._cut:
+            self.d.ctrl[:N_LEG_JOINTS] = self.ctrl
+            self._cut = False
+
+
+class MujocoBelts:
+    """The four belts: surface velocities on the pod geoms, set each step from the belt
+    speeds, and their drives metered from the contact forces.
+
+    After a step, each contact of a pod geom with the world gives the force ``F`` on the
+    pod (elliptic cones: ``efc_force`` holds the contact-frame force).  The belt's surface
+    direction there is ``t = lateral x n`` (``n`` the pod's outward normal, ``lateral`` the
+    leg's link z axis signed to point to the robot's left), as on PyBullet; the drive's
+    force is ``f = -F . t`` summed over its contacts (positive: pushing the robot forward),
+    its torque ``f r`` (``r`` the sprocket radius), its speed ``v / r``, so its mechanical
+    power is ``f v``.
+
+    The drive's limits: a force beyond ``torque_limit / r``, or beyond the DC motor's line
+    ``kf (V r / kt - v)`` (``kf = kt^2 / (Ra r^2)``, joint-side ``kt``), means the drive
+    cannot keep the belt at its command.  The belt's speed then relaxes (time constant
+    ``mujoco.belt_response_s``) onto the limit: to the speed on the motor's line that gives
+    the force the contacts take (DC motor), or in proportion ``f_max / f`` (torque limit);
+    with the load gone it relaxes back to the command.  A braked belt (command 0, within
+    the limits) is a surface at rest: plain static friction holds it."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, cfg: Config):
+        self.m, self.d = model, data
+        bg = belt_geoms(model)
+        self.unit = bg.unit_surfacevel
+        self.gids = bg.geom_ids
+        self.pod_lookup = np.full(model.ngeom, 4, dtype=int)  # 4: not a pod geom
+        self._lat = np.zeros((5, 3))  # signed lateral axes of the pods, and a zero row
+        self._ar3 = np.arange(3)
+        self.pod_lookup[bg.geom_ids] = bg.pod_of_geom
+        self.pod_of_geom = bg.pod_of_geom
+        self.pod_bodies = np.array([model.body(f"{leg}_l4").id for leg in LEGS], dtype=int)
+        self.sign = np.array([1.0 if leg in ("fl", "rl") else -1.0 for leg in LEGS])
+        drv = cfg.motors.track
+        self.radius = drv.sprocket_radius_m
+        self.f_max = drv.torque_limit_nm / self.radius
+        self.dc = drv.drive == "dc_motor"
+        if self.dc:
+            kt, r = drv.kt_joint_nm_per_a, self.radius
+            self.v_noload = drv.supply_voltage_v * r / kt
+            self.force_per_speed = kt * kt / (drv.ra_ohm * r * r)
+        self.alpha = min(1.0, cfg.sim.dt_s / cfg.mujoco.belt_response_s)
+        self.command = np.zeros(4)
+        self._hi_cmd, self._lo_cmd = self.limits(self.command)
+        self._steady = True  # belts at their command and within the drive's limits
+        self.speed = np.zeros(4)  # the belts' actual surface speeds (m/s)
+        self.force = np.zeros(4)  # drive forces of the last step (N)
+        self._applied = None
+        self._apply_speed()
+
+    def _apply_speed(self) -> None:
+        self.m.geom_surfacevel[self.gids] = self.unit * self.speed[self.pod_of_geom, None]
+        self._applied = self.speed.copy()
+
+    def command_speeds(self, speed_m_s) -> None:
+        cmd = np.array(speed_m_s, dtype=float)
+        if not np.array_equal(cmd, self.command):
+            self.command = cmd
+            self._hi_cmd, self._lo_cmd = self.limits(cmd)
+            self._steady = False
+
+    def limits(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Largest forward and backward drive force at belt speeds ``v`` (N)."""
+        if not self.dc:
+            return np.full(4, self.f_max), np.full(4, -self.f_max)
+        kf, v0 = self.force_per_speed, self.v_noload
+        return np.minimum(self.f_max, kf * (v0 - v)), np.maximum(-self.f_max, -kf * (v0 + v))
+
+    def before_step(self) -> None:
+        """Belt speeds for the coming step from the last step's drive forces."""
+        f, v = self.force, self.speed
+        if self._steady and (f <= self._hi_cmd).all() and (f >= self._lo_cmd).all():
+            return
+        hi, lo = self.limits(v)
+        over, under = f > hi, f < lo
+        if over.any() or under.any() or not np.array_equal(v, self.command):
+            target = self.command.copy()
+            if self.dc:
+                kf, v0 = self.force_per_speed, self.v_noload
+                line_hi = np.minimum(v0 - f / kf, v)  # speed on the line at this force
+                line_lo = np.maximum(-v0 - f / kf, v)
+                target = np.where(over, line_hi, np.where(under, line_lo, target))
+            else:
+                fa = np.maximum(np.abs(f), 1e-12)
+                target = np.where(over | under, v * (self.f_max / fa), target)
+            self.speed = v + self.alpha * (target - v)
+            if np.all(np.abs(self.speed - self.command) < 1e-9):
+                self.speed = self.command.copy()
+        self._steady = bool(np.array_equal(self.speed, self.command))
+        if not np.array_equal(self.speed, self._applied):
+            self._apply_speed()
+
+    def after_step(self) -> None:
+        """Drive forces of the step just taken, from its contacts.
+
+        With ``n`` the contact normal (from geom1 to geom2), ``t1, t2`` its tangents
+        (``n x t1 = t2``) and ``(fn, f1, f2)`` the contact-frame force on geom2, the belt
+        direction ``t = L x n_out`` gives ``f = -F_pod . t = f1 (L . t2) - f2 (L . t1)``
+        whichever geom the pod is (``L`` the pod's signed lateral axis)."""
+        d = self.d
+        if d.ncon == 0:
+            self.force = np.zeros(4)
+            return
+        con = d.contact
+        kk = self.pod_lookup[con.geom].min(axis=1)  # pod index 0..3, or 4: not a pod
+        lat = self._lat
+        lat[:4] = d.xmat[self.pod_bodies][:, 2::3]
+        lat[:4] *= self.sign[:, None]
+        fr = con.frame
+        fc = d.efc_force[con.efc_address[:, None] + self._ar3]
+        lk = lat[kk]
+        f = fc[:, 1] * (lk * fr[:, 6:9]).sum(1) - fc[:, 2] * (lk * fr[:, 3:6]).sum(1)
+        self.force = np.bincount(kk, weights=f, minlength=5)[:4]
+
+    def drive_torque_speed(self) -> tuple[np.ndarray, np.ndarray]:
+        """Drive torques (N m) and speeds (rad/s) of the last step."""
+        return self.force * self.radius, self._applied / self.radius
+
+
+class MujocoSim:
+    """One MuJoCo model and its data: the robot (from ``cfg``'s URDF), the ground and the
+    step, with servos and belts; plainly named accessors in the project's own terms
+    (world frame, metres, quaternions ``(x, y, z, w)`` as on PyBullet)."""
+
+    def __init__(
+        self,
+        cfg: Config,
+        step_height_m: float,
+        step_x_m: float,
+        friction: float,
+        base_position_m=(0.0, 0.0, 0.5),
+        payload_kg: float = 0.0,
+        home_q=None,
+    ):
+        from .mujoco_model import add_world, robot_spec, set_robot_friction
+
+        spec = robot_spec(cfg)
+        body = spec.body("body")
+        body.pos = [float(v) for v in base_position_m]
+        if payload_kg:
+            body.mass = body.mass + payload_kg
+        add_world(spec, cfg, step_height_m, step_x_m, friction)
+        self.spec = spec
+        self.m = m = spec.compile()
+        self.d = d = mujoco.MjData(m)
+        set_robot_friction(m, cfg, friction)
+        self.dt_s = m.opt.timestep
+        self.steps = 0
+        self.servos = MujocoServos(m, d, cfg)
+        if home_q is not None:
+            d.qpos[self.servos.qs] = home_q
+            self.servos.hold(home_q)
+        mujoco.mj_forward(m, d)
+        self.belts = MujocoBelts(m, d, cfg)
+        self.body_id = m.body("body").id
+        self.ground_geom = m.geom("ground").id
+        self.step_geom = m.geom("step").id
+        self.tip_bodies = np.array([m.body(f"{leg}_track_tip").id for leg in LEGS])
+        self.pod_bodies = self.belts.pod_bodies
+        self.robot_geoms = np.flatnonzero(m.geom_bodyid > 0)
+        self.mass_kg = float(m.body_mass[1:].sum())
+        self._world_group = np.zeros(6, dtype=np.uint8)
+        self._world_group[WORLD_GROUP] = 1
+
+    # ------------------------------------------------------------------ stepping
+    def step(self) -> None:
+        self.servos.before_step()
+        self.belts.before_step()
+        mujoco.mj_step(self.m, self.d)
+        self.belts.after_step()
+        self.steps += 1
+
+    def leg_torques_speeds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Leg actuator torques (N m) and joint speeds (rad/s) of the last step (the speed
+        at the step's start, as the PyBullet loop meters)."""
+        return self.d.actuator_force[:N_LEG_JOINTS], self.d.actuator_velocity[:N_LEG_JOINTS]
+
+    # ------------------------------------------------------------------ state
+    def body_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        q = self.d.qpos
+        return q[0:3].copy(), np.array([q[4], q[5], q[6], q[3]])
+
+    def body_velocity(self) -> tuple[np.ndarray, np.ndarray]:
+        """World linear and angular velocity (MuJoCo's free joint has the angular one in
+        the body frame)."""
+        v = self.d.qvel
+        R = self.d.xmat[self.body_id].reshape(3, 3)
+        return v[0:3].copy(), R @ v[3:6]
+
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.d.qpos[self.servos.qs].copy(), self.d.qvel[self.servos.vs].copy()
+
+    def tip_positions(self) -> np.ndarray:
+        return self.d.xpos[self.tip_bodies].copy()
+
+    def body_frames(self, body_ids) -> tuple[np.ndarray, np.ndarray]:
+        """Positions (n, 3) and rotation matrices (n, 3, 3) of bodies' frames."""
+        ids = np.asarray(body_ids, dtype=int)
+        return self.d.xpos[ids].copy(), self.d.xmat[ids].reshape(-1, 3, 3).copy()
+
+    def touches(self, geom_id: int) -> bool:
+        """Does any robot geom touch the world geom ``geom_id`` now?"""
+        n = self.d.ncon
+        if n == 0:
+            return False
+        g = self.d.contact.geom
+        return bool(np.any(g == geom_id))
+
+    def ray_cast(self, start_m, ends_m) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Rays from one point: (hit geom id or -1, fraction of the ray, hit points), the
+        robot's own body excluded (``mj_multiRay``; static world geoms included)."""
+        start = np.asarray(start_m, dtype=float)
+        ends = np.asarray(ends_m, dtype=float).reshape(-1, 3)
+        vec = ends - start
+        n = len(ends)
+        geomid = np.full(n, -1, dtype=np.int32)
+        dist = np.full(n, -1.0)
+        # world geoms only (group 0): the robot does not block its own sensor; distances
+        # come in units of |vec|, so a hit within the segment has 0 <= dist <= 1
+        mujoco.mj_multiRay(
+            self.m,
+            self.d,
+            start,
+            vec.ravel(),
+            self._world_group,
+            1,
+            -1,
+            geomid,
+            dist,
+            None,
+            n,
+            mujoco.mjMAXVAL,
+        )
+        hit = (geomid >= 0) & (dist >= 0) & (dist <= 1.0)
+        frac = np.where(hit, dist, 1.0)
+        pts = start + vec * frac[:, None]
+        return np.where(hit, geomid, -1), frac, pts
+
+    @staticmethod
+    def engine_version() -> str:
+        return f"mujoco {mujoco.__version__}"

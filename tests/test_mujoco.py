@@ -1,0 +1,201 @@
+"""MuJoCo engine: the generated model's kinematics and masses, belts (speed, hold, DC-motor
+overload onto the motor's line), and determinism.  Short deterministic runs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+from cricket_batch.config import LEGS  # noqa: E402
+from cricket_batch.kinematics import (  # noqa: E402
+    home_angles,
+    joint_limits,
+    leg_base_transform,
+    leg_frames,
+)
+from cricket_batch.mujoco_model import belt_geoms, robot_spec  # noqa: E402
+from cricket_batch.mujoco_sim import MujocoSim  # noqa: E402
+
+
+def _home(cfg) -> np.ndarray:
+    return np.concatenate([home_angles(cfg.robot, leg) for leg in LEGS])
+
+
+def _rest_z(cfg, q) -> float:
+    r = cfg.robot.track_tip_radius_m
+    low = min(
+        (leg_base_transform(cfg.robot, leg) @ F)[2, 3] - r
+        for k, leg in enumerate(LEGS)
+        for F in leg_frames(cfg.robot, q[4 * k : 4 * k + 4])[3:5]
+    )
+    return -low + 1e-3
+
+
+def _sim(cfg, step_height_m=0.06, step_x_m=2.0, friction=0.9) -> MujocoSim:
+    q = _home(cfg)
+    return MujocoSim(cfg, step_height_m, step_x_m, friction, (0.0, 0.0, _rest_z(cfg, q)), 0.0, q)
+
+
+def test_fk_of_model_equals_dh_table(cfg):
+    """Every leg body's frame, and the track tip, where the D-H chain puts them."""
+    m = robot_spec(cfg).compile()
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = np.concatenate(
+            [
+                (lambda lo, hi: lo + rng.uniform(0, 1, 4) * (hi - lo))(
+                    *joint_limits(cfg.robot, leg)
+                )
+                for leg in LEGS
+            ]
+        )
+        d.qpos[:] = 0.0
+        d.qpos[3] = 1.0  # body at the origin, unrotated
+        d.qpos[7:23] = q
+        mujoco.mj_kinematics(m, d)
+        for k, leg in enumerate(LEGS):
+            T0 = leg_base_transform(cfg.robot, leg)
+            frames = leg_frames(cfg.robot, q[4 * k : 4 * k + 4])
+            for i in range(1, 5):
+                # body {leg}_l{i} turns with joint j{i} about z of D-H frame i
+                # (frames[i-1]): its frame is frame i turned by theta_i
+                c, s = math.cos(q[4 * k + i - 1]), math.sin(q[4 * k + i - 1])
+                T = (
+                    T0
+                    @ frames[i - 1]
+                    @ np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+                )
+                b = m.body(f"{leg}_l{i}").id
+                # the URDF carries 9 significant digits (its rpy of pi/2)
+                np.testing.assert_allclose(d.xpos[b], T[:3, 3], atol=1e-7)
+                np.testing.assert_allclose(d.xmat[b].reshape(3, 3), T[:3, :3], atol=1e-7)
+            tip = (T0 @ frames[4])[:3, 3]
+            np.testing.assert_allclose(d.xpos[m.body(f"{leg}_track_tip").id], tip, atol=1e-7)
+
+
+def test_model_mass_and_limits_from_config(cfg):
+    m = robot_spec(cfg).compile()
+    rb = cfg.robot
+    total = rb.body_mass_kg + 4 * (
+        rb.link1_mass_kg + rb.link2.mass_kg + rb.link3.mass_kg + rb.track_mass_kg
+    )
+    assert m.body_mass.sum() == pytest.approx(total, abs=1e-3)
+    for leg in LEGS:
+        lo, hi = joint_limits(rb, leg)
+        for i in range(4):
+            j = m.joint(f"{leg}_j{i + 1}")
+            np.testing.assert_allclose(j.range, [lo[i], hi[i]], atol=1e-9)
+    bg = belt_geoms(m)
+    assert len(bg.geom_ids) == 16  # bottom run, top run, two ends, per pod
+
+
+def test_rolls_at_belt_speed(cfg):
+    sim = _sim(cfg)
+    for _ in range(250):
+        sim.step()
+    sim.belts.command_speeds([0.2] * 4)
+    x0 = None
+    for n in range(1000):
+        sim.step()
+        if n == 499:
+            x0 = sim.body_pose()[0][0]
+    x1 = sim.body_pose()[0][0]
+    assert (x1 - x0) / 1.0 == pytest.approx(0.2, rel=0.03)
+
+
+def test_braked_belts_hold_against_a_push(cfg):
+    sim = _sim(cfg)
+    for _ in range(250):
+        sim.step()
+    sim.d.xfrc_applied[sim.body_id, 0] = 30.0  # N, forward: well below mu m g
+    for _ in range(250):
+        sim.step()  # the legs' servos give a little (PD compliance), then all holds
+    x0 = sim.body_pose()[0][0]
+    for _ in range(500):
+        sim.step()
+    assert abs(sim.body_pose()[0][0] - x0) < 5e-4
+
+
+def test_overloaded_dc_belt_slows_onto_the_motor_line(cfg):
+    """A 60 N pull backward on the body: a weak DC drive cannot give that traction at the
+    commanded belt speed, so the belts slow until their forces are on the motor's line,
+    and the robot rolls at that speed."""
+    tr = cfg.motors.track.model_copy(
+        update={"drive": "dc_motor", "supply_voltage_v": 20.0, "ra_ohm": 40.0}
+    )
+    weak = cfg.model_copy(update={"motors": cfg.motors.model_copy(update={"track": tr})})
+    sim = _sim(weak)
+    b = sim.belts
+    cmd, pull = 0.2, 60.0
+    assert 4 * b.force_per_speed * (b.v_noload - cmd) < pull  # overloaded at the command
+    for _ in range(250):
+        sim.step()
+    b.command_speeds([cmd] * 4)
+    sim.d.xfrc_applied[sim.body_id, 0] = -pull
+    v_hist, f_hist, x = [], [], []
+    for n in range(1500):
+        sim.step()
+        x.append(sim.body_pose()[0][0])
+        if n >= 1000:
+            v_hist.append(b.speed.copy())
+            f_hist.append(b.force.copy())
+    v, f = np.mean(v_hist, axis=0), np.mean(f_hist, axis=0)
+    assert np.all(v < cmd - 0.02), v
+    np.testing.assert_allclose(f, b.force_per_speed * (b.v_noload - v), rtol=0.02)
+    assert f.sum() == pytest.approx(pull, rel=0.05)
+    assert (x[-1] - x[-501]) == pytest.approx(v.mean(), rel=0.05)  # rolls at that speed
+
+
+def test_speed_source_belt_holds_its_command_within_the_torque_limit(cfg):
+    sim = _sim(cfg)
+    for _ in range(250):
+        sim.step()
+    sim.belts.command_speeds([0.2] * 4)
+    sim.d.xfrc_applied[sim.body_id, 0] = -60.0
+    for _ in range(750):
+        sim.step()
+    assert np.array_equal(sim.belts.speed, np.full(4, 0.2))
+    assert sim.belts.force.sum() == pytest.approx(60.0, rel=0.05)
+
+
+def test_two_runs_are_bit_identical(cfg):
+    def run():
+        sim = _sim(cfg, step_height_m=0.12, step_x_m=0.5)
+        sim.belts.command_speeds([0.2] * 4)
+        acc = np.zeros(4)
+        for _ in range(1500):
+            sim.step()
+            acc += sim.belts.force
+        return sim.d.qpos.copy(), acc
+
+    (q1, f1), (q2, f2) = run(), run()
+    assert np.array_equal(q1, q2) and np.array_equal(f1, f2)
+    assert math.isfinite(float(f1.sum()))
+
+
+def test_servo_law_is_the_pybullet_one(cfg):
+    """Native position actuators give ``clip(kp (q* - q) + kd (qd* - qd))``, and no torque
+    that speeds up a joint past the speed limit (``Robot.servo_step``)."""
+    sim = _sim(cfg)
+    sv, d = sim.servos, sim.d
+    rng = np.random.default_rng(1)
+    q = d.qpos[sv.qs] + rng.uniform(-0.3, 0.3, 16)
+    qd = rng.uniform(-3.0, 3.0, 16)
+    qd[5] = sv.vmax + 0.5  # past the limit ...
+    qd[9] = -(sv.vmax + 0.5)
+    qt = q + rng.uniform(-0.2, 0.2, 16)
+    qt[5], qt[9] = q[5] + 0.1, q[9] + 0.1  # ... pushed further (5) and braked (9)
+    qdt = rng.uniform(-1.0, 1.0, 16)
+    d.qpos[sv.qs], d.qvel[sv.vs] = q, qd
+    sv.hold(qt, qdt)
+    sv.before_step()
+    mujoco.mj_forward(sim.m, d)
+    want = np.clip(sv.kp * (qt - q) + sv.kd * (qdt - qd), -sv.tau_max, sv.tau_max)
+    want[(np.abs(qd) > sv.vmax) & (want * qd > 0)] = 0.0
+    assert want[5] == 0.0 and want[9] != 0.0
+    np.testing.assert_allclose(d.actuator_force[:16], want, atol=1e-9)
