@@ -93,6 +93,8 @@ def _tilt_deg(orn) -> float:
 
 def setup(cfg: Config, step_height_m: float, seed: int, gui: bool = False):
     """Build sim, world and robot at rest in the home pose in front of the step."""
+    if cfg.sim.engine != "pybullet":
+        raise ValueError(f"sim.engine = '{cfg.sim.engine}': trials run on pybullet only (so far)")
     pert = perturbation(cfg, seed)
     sim = Sim(cfg.sim.dt_s, cfg.sim.solver_iterations, gui=gui)
     sim.load_robot(str(cfg.urdf_path), (0.0, 0.0, 1.0))
