@@ -149,6 +149,9 @@ class TrackConfig(_Frozen):
 
 class WorldConfig(_Frozen):
     ground_friction: float = Field(gt=0)
+    step_friction: float | None = Field(
+        default=None, gt=0, description="the step's faces and top (default: the ground's)"
+    )
     step_distance_m: float = Field(
         gt=0, description="gap from the robot's foremost point to the step face at start"
     )
@@ -361,6 +364,8 @@ class Config(_Frozen):
             # the PyBullet hash predates the engine choice: it stays what it was
             exclude.update({"sim": {"engine"}, "mujoco": True})
         payload = self.model_dump(mode="json", exclude=exclude)
+        if payload["world"].get("step_friction") is None:  # the default: hashes as before
+            payload["world"].pop("step_friction", None)
         blob = json.dumps(payload, sort_keys=True).encode()
         digest = hashlib.sha256(blob)
         try:
