@@ -56,11 +56,15 @@ def robot_spec(cfg: Config, urdf_path: str | None = None) -> mujoco.MjSpec:
     opt.impratio = mj.impratio
     opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
     opt.gravity = [0.0, 0.0, -9.81]
+    # friction as PyBullet combines it, the product of the two surfaces': each geom stores
+    # its coefficient squared and MuJoCo takes the geometric mean
+    opt.fricmix = mujoco.mjtFricMix.mjFRICMIX_GEOMETRIC
     spec.body("body").add_freejoint(name="root")
     r = cfg.robot.track_tip_radius_m
-    for g in list(spec.geoms):
+    for i, g in enumerate(list(spec.geoms)):
+        if not g.name:
+            g.name = f"{g.parent.name}_geom{i}"
         g.contype, g.conaffinity = ROBOT_CONTYPE, ROBOT_CONAFFINITY
-        g.priority = 1  # the robot's friction (set per world) decides its contacts
         g.group = ROBOT_GROUP
         g.solref = [mj.contact_timeconst_s, mj.contact_dampratio]
     for leg in LEGS:
@@ -81,7 +85,6 @@ def robot_spec(cfg: Config, urdf_path: str | None = None) -> mujoco.MjSpec:
                 pos=[cx, cy + side * r / 2, cz],
                 contype=ROBOT_CONTYPE,
                 conaffinity=ROBOT_CONAFFINITY,
-                priority=1,
                 group=ROBOT_GROUP,
                 solref=[mj.contact_timeconst_s, mj.contact_dampratio],
                 # belt at 1 m/s: omega z x p with omega = s / r; placeholder speed so that
@@ -132,7 +135,7 @@ def add_world(
 ) -> None:
     """Ground plane and the step box (its face at ``step_x_m``), as ``world.build_world``."""
     w, mj = cfg.world, cfg.mujoco
-    fr = [friction, mj.torsional_friction, mj.rolling_friction]
+    fr = [friction * friction, mj.torsional_friction, mj.rolling_friction]  # squared: fricmix
     common = dict(
         contype=WORLD_CONTYPE,
         conaffinity=WORLD_CONAFFINITY,
@@ -153,17 +156,18 @@ def add_world(
     )
 
 
-def set_robot_friction(model: mujoco.MjModel, cfg: Config, surface_friction: float) -> None:
-    """Contact friction of the robot's geoms against the world, as PyBullet combines it
-    (product of the two surfaces): belts ``track.friction x surface``, other parts
-    ``0.5 x surface`` (``Robot``'s value on PyBullet).  The robot's geoms have priority,
-    so MuJoCo uses their friction for every robot-world contact."""
+def set_robot_friction(
+    model: mujoco.MjModel, cfg: Config, link_friction: float = 0.5, spec=None
+) -> None:
+    """The robot's own friction coefficients (squared: MuJoCo's geometric mean of two
+    squares is PyBullet's product): belts ``track.friction``, other parts
+    ``link_friction`` (``Robot``'s value on PyBullet).  Also into ``spec`` when given, so
+    that a recompile keeps them."""
     belts = belt_geoms(model).geom_ids
     robot = np.flatnonzero(model.geom_bodyid > 0)
-    mj = cfg.mujoco
-    model.geom_friction[robot] = [
-        0.5 * surface_friction,
-        mj.torsional_friction,
-        mj.rolling_friction,
-    ]
-    model.geom_friction[belts, 0] = cfg.track.friction * surface_friction
+    model.geom_friction[robot, 0] = link_friction**2
+    model.geom_friction[belts, 0] = cfg.track.friction**2
+    if spec is not None:
+        for g in robot:
+            sg = spec.geom(model.geom(g).name)
+            sg.friction = [float(model.geom_friction[g, 0]), *sg.friction[1:]]

@@ -210,7 +210,7 @@ class MujocoSim:
         self.spec = spec
         self.m = m = spec.compile()
         self.d = d = mujoco.MjData(m)
-        set_robot_friction(m, cfg, friction)
+        set_robot_friction(m, cfg)
         self.dt_s = m.opt.timestep
         self.steps = 0
         self.servos = MujocoServos(m, d, cfg)

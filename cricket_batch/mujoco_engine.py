@@ -1,0 +1,550 @@
+"""The MuJoCo engine behind the seam: the same methods as the PyBullet ``Sim``, in the
+project's own types, on a model generated from the config (``mujoco_model``).
+
+Indices follow PyBullet's so that everything above the seam runs unchanged: joint ``j``
+is the URDF's j-th joint (fixed ones included) and link ``j`` its child; the base is -1.
+The world's ground and step get body ids after the robot's (0).  The belts are MuJoCo's
+own (:meth:`MujocoEngine.track_drive`), and so are the leg servos (:meth:`servo_drive`):
+position actuators with the PD law of ``Robot.servo_step``.
+
+Meter timing: MuJoCo computes a step's actuator and contact forces inside ``mj_step``, so
+the servo and the drive report, before each step, the torques and speeds of the step just
+taken (exact pairs, one step later than on PyBullet: the integral is the same left sum,
+shifted by one 2 ms step).
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .mujoco_model import (
+    WORLD_CONAFFINITY,
+    WORLD_CONTYPE,
+    WORLD_GROUP,
+    robot_spec,
+    set_robot_friction,
+)
+from .mujoco_sim import N_LEG_JOINTS, MujocoBelts, MujocoServos
+
+try:  # the seam's types (engine/base.py); local fallbacks keep this module importable
+    from .engine.base import Contact, JointInfo, LinkState, SimError
+except ImportError:  # pragma: no cover - before the seam lands
+    from typing import NamedTuple
+
+    class SimError(RuntimeError):  # type: ignore[no-redef]
+        pass
+
+    class JointInfo(NamedTuple):  # type: ignore[no-redef]
+        index: int
+        name: str
+        kind: int
+        lower: float
+        upper: float
+        max_force: float
+        max_velocity: float
+        link_name: str
+
+    class Contact(NamedTuple):  # type: ignore[no-redef]
+        other_body: int
+        link: int
+        other_link: int
+        position_m: tuple
+        normal: tuple
+        normal_force_n: float
+
+    class LinkState(NamedTuple):  # type: ignore[no-redef]
+        com_position_m: tuple
+        com_orientation: tuple
+        inertial_position_m: tuple
+        inertial_orientation: tuple
+        frame_position_m: tuple
+        frame_orientation: tuple
+        linear_velocity_m_s: tuple
+        angular_velocity_rad_s: tuple
+
+
+def _xyzw(q_wxyz) -> tuple:
+    return (float(q_wxyz[1]), float(q_wxyz[2]), float(q_wxyz[3]), float(q_wxyz[0]))
+
+
+class MujocoEngine:
+    """One MuJoCo model (robot + world) and its data."""
+
+    REVOLUTE = 0  # PyBullet's constants, so JointInfo.kind reads the same on both
+    FIXED = 4
+
+    def __init__(self, dt_s: float, solver_iterations: int = 50, gui: bool = False):
+        if gui:
+            raise SimError("--gui is PyBullet's; the MuJoCo engine runs headless")
+        self.dt_s = dt_s
+        self.solver_iterations = solver_iterations
+        self.gui = False
+        self.steps = 0
+        self.robot: int | None = None
+        self.joints: dict[str, JointInfo] = {}
+        self.links: dict[str, int] = {}
+        self.spec = None
+        self.m = None
+        self.d = None
+        self.cfg = None
+        self._world: dict[int, int] = {}  # our body id -> MuJoCo geom id (ground, step)
+        self._geom_body: dict[int, int] = {}  # MuJoCo world geom id -> our body id
+        self._next_body = 1
+        self._servos: MujocoServos | None = None
+        self._belts: MujocoBelts | None = None
+        self._python_servo = False
+        self._pending_force = False
+
+    # ------------------------------------------------------------------ lifecycle
+    def close(self) -> None:
+        self.m = self.d = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def load_model(self, cfg, position_m) -> int:
+        self.cfg = cfg
+        if cfg.sim.dt_s != self.dt_s:
+            raise SimError("the engine's step differs from the config's")
+        urdf = Path(cfg.urdf_path)
+        spec = robot_spec(cfg, str(urdf))
+        spec.body("body").pos = [float(v) for v in position_m]
+        self.spec = spec
+        self.m = spec.compile()
+        self.d = mujoco.MjData(self.m)
+        set_robot_friction(self.m, cfg, spec=spec)
+        self._index(urdf)
+        mujoco.mj_forward(self.m, self.d)
+        self.robot = 0
+        self._servos = MujocoServos(self.m, self.d, cfg)
+        return self.robot
+
+    def _index(self, urdf: Path) -> None:
+        """PyBullet's joint and link numbering, read from the URDF's joint order."""
+        root = ET.parse(urdf).getroot()
+        m = self.m
+        self.joints, self.links = {}, {}
+        self._link_body = {-1: m.body("body").id}
+        self._link_qadr: dict[int, int] = {}
+        self._link_dof: dict[int, int] = {}
+        for j, el in enumerate(root.iter("joint")):
+            name = el.get("name")
+            child = el.find("child").get("link")
+            kind = el.get("type")
+            lim = el.find("limit")
+            lo, hi = (
+                (float(lim.get("lower", 0)), float(lim.get("upper", -1)))
+                if lim is not None
+                else (0.0, -1.0)
+            )
+            eff = float(lim.get("effort", 0)) if lim is not None else 0.0
+            vel = float(lim.get("velocity", 0)) if lim is not None else 0.0
+            is_fixed = kind == "fixed"
+            self.joints[name] = JointInfo(
+                j, name, self.FIXED if is_fixed else self.REVOLUTE, lo, hi, eff, vel, child
+            )
+            self.links[child] = j
+            self._link_body[j] = m.body(child).id
+            if not is_fixed:
+                jid = m.joint(name).id
+                self._link_qadr[j] = int(m.jnt_qposadr[jid])
+                self._link_dof[j] = int(m.jnt_dofadr[jid])
+        self.links[root.find("link").get("name")] = -1
+        self._body_link = {b: k for k, b in self._link_body.items()}
+        self._geom_link = np.array(
+            [self._body_link.get(int(b), -2) for b in m.geom_bodyid], dtype=int
+        )
+
+    def _recompile(self) -> None:
+        # world geoms change no joint: the state carries over as it is
+        qpos, qvel, t = self.d.qpos.copy(), self.d.qvel.copy(), self.d.time
+        self.m = self.spec.compile()
+        self.d = mujoco.MjData(self.m)
+        self.d.qpos[:], self.d.qvel[:], self.d.time = qpos, qvel, t
+        # friction and masses set since load are in the spec too (mirrored when set)
+        self._servos = MujocoServos(self.m, self.d, self.cfg)
+        if self._servo_targets is not None:
+            self._servos.hold(*self._servo_targets)
+        self._geom_link = np.array(
+            [self._body_link.get(int(b), -2) for b in self.m.geom_bodyid], dtype=int
+        )
+        mujoco.mj_forward(self.m, self.d)
+
+    _servo_targets = None
+
+    # ------------------------------------------------------------------ world
+    def _add_world_geom(self, name, **kw) -> int:
+        mj = self.cfg.mujoco
+        self.spec.worldbody.add_geom(
+            name=name,
+            contype=WORLD_CONTYPE,
+            conaffinity=WORLD_CONAFFINITY,
+            group=WORLD_GROUP,
+            solref=[mj.contact_timeconst_s, mj.contact_dampratio],
+            **kw,
+        )
+        self._recompile()
+        body = self._next_body
+        self._next_body += 1
+        gid = self.m.geom(name).id
+        self._world[body] = gid
+        self._geom_body[gid] = body
+        return body
+
+    def _friction3(self, friction: float) -> list[float]:
+        mj = self.cfg.mujoco
+        return [friction * friction, mj.torsional_friction, mj.rolling_friction]
+
+    def add_ground(self, friction: float) -> int:
+        return self._add_world_geom(
+            "ground",
+            type=mujoco.mjtGeom.mjGEOM_PLANE,
+            size=[0, 0, 1],
+            friction=self._friction3(friction),
+        )
+
+    def add_box(self, half_extents_m, position_m, friction: float, rgba=None) -> int:
+        return self._add_world_geom(
+            f"box{self._next_body}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[float(v) for v in half_extents_m],
+            pos=[float(v) for v in position_m],
+            friction=self._friction3(friction),
+        )
+
+    def set_body_friction(self, body: int, friction: float) -> None:
+        gid = self._world[body]
+        self.m.geom_friction[gid, 0] = friction * friction
+        self.spec.geom(self.m.geom(gid).name).friction = self._friction3(friction)
+
+    # ------------------------------------------------------------------ robot
+    def joint_index(self, name: str) -> int:
+        try:
+            return self.joints[name].index
+        except KeyError:
+            raise SimError(f"the URDF has no joint named '{name}'") from None
+
+    def link_index(self, name: str) -> int:
+        try:
+            return self.links[name]
+        except KeyError:
+            raise SimError(f"the URDF has no link named '{name}'") from None
+
+    def _link_geoms(self, link: int) -> np.ndarray:
+        return np.flatnonzero(self.m.geom_bodyid == self._link_body[link])
+
+    def set_link_friction(self, link: int, friction: float) -> None:
+        """Friction of a link's geoms; the belts keep ``track.friction`` (MuJoCo's own)."""
+        belt = {
+            self.m.geom(f"{leg}_belt_{n}").id
+            for leg in ("fl", "fr", "rl", "rr")
+            for n in ("bottom", "top", "end0", "end1")
+        }
+        for g in self._link_geoms(link):
+            if int(g) in belt:
+                continue
+            self.m.geom_friction[g, 0] = friction * friction
+            sg = self.spec.geom(self.m.geom(g).name)
+            sg.friction = [friction * friction, *sg.friction[1:]]
+
+    def set_link_dynamics(self, link: int, **kwargs) -> None:
+        """PyBullet's ``changeDynamics`` options that mean something here: the friction of
+        a non-belt link (``lateralFriction``).  Damping is zero here already; the belts'
+        anisotropic friction is PyBullet's stand-in for a belt, which MuJoCo has."""
+        if "localInertiaDiagonal" in kwargs:
+            raise SimError("roller tracks are a PyBullet model; MuJoCo has belts")
+        f = kwargs.get("lateralFriction")
+        if f is not None and "anisotropicFriction" not in kwargs:
+            self.set_link_friction(link, f)
+
+    def link_mass_kg(self, link: int) -> float:
+        return float(self.m.body_mass[self._link_body[link]])
+
+    def set_link_mass_kg(self, link: int, mass_kg: float) -> None:
+        b = self._link_body[link]
+        self.m.body_mass[b] = mass_kg
+        self.spec.body(self.m.body(b).name).mass = mass_kg
+
+    def total_mass_kg(self) -> float:
+        return float(self.m.body_mass[1:].sum())
+
+    def disable_default_motors(self, indices) -> None:
+        pass  # MuJoCo joints have no default motors
+
+    def reset_joints(self, indices, positions_rad) -> None:
+        for j, q in zip(indices, positions_rad, strict=True):
+            self.d.qpos[self._link_qadr[j]] = float(q)
+            self.d.qvel[self._link_dof[j]] = 0.0
+        mujoco.mj_forward(self.m, self.d)
+
+    def reset_base(self, position_m, orientation_quat=(0, 0, 0, 1)) -> None:
+        x, y, z, w = orientation_quat
+        self.d.qpos[0:3] = position_m
+        self.d.qpos[3:7] = (w, x, y, z)
+        self.d.qvel[0:6] = 0.0
+        mujoco.mj_forward(self.m, self.d)
+
+    # ------------------------------------------------------------------ drives
+    def servo_drive(self, robot):
+        """The leg servos as MuJoCo position actuators (see ``MujocoServos``)."""
+        return _ServoDrive(self)
+
+    def track_drive(self, robot, surface_friction: dict[int, float]):
+        self._belts = MujocoBelts(self.m, self.d, self.cfg)
+        return _BeltDrive(self)
+
+    # ------------------------------------------------------------------ stepping
+    def step(self) -> None:
+        if self._servos is not None and not self._python_servo:
+            self._servos.before_step()
+        belts = self._belts
+        if belts is not None:
+            belts.before_step()
+        mujoco.mj_step(self.m, self.d)
+        if belts is not None:
+            belts.after_step()
+        if self._pending_force:
+            self.d.xfrc_applied[:] = 0.0
+            self._pending_force = False
+        self.steps += 1
+
+    def torque_control(self, indices, torques_nm) -> None:
+        """Torque command (lasts one step): the Python servo path; turns the native
+        position actuators off."""
+        if not self._python_servo:
+            self._python_servo = True
+            self.m.actuator_gainprm[:, 0] = 0.0
+            self.m.actuator_biasprm[:, :3] = 0.0
+        for j, t in zip(indices, torques_nm, strict=True):
+            self.d.qfrc_applied[self._link_dof[j]] = t
+
+    def velocity_control(self, indices, velocities_rad_s, forces_nm) -> None:
+        raise SimError("velocity-controlled joints (roller tracks) are PyBullet's model")
+
+    def apply_force(self, link: int, force_n, position_m) -> None:
+        b = self._link_body[link]
+        f = np.asarray(force_n, dtype=float)
+        r = np.asarray(position_m, dtype=float) - self.d.xipos[b]
+        self.d.xfrc_applied[b, :3] += f
+        self.d.xfrc_applied[b, 3:] += np.cross(r, f)
+        self._pending_force = True
+
+    # ------------------------------------------------------------------ state
+    def joint_states(self, indices):
+        qa = [self._link_qadr[j] for j in indices]
+        da = [self._link_dof[j] for j in indices]
+        tau = self.d.qfrc_actuator[da] + self.d.qfrc_applied[da]
+        return self.d.qpos[qa].copy(), self.d.qvel[da].copy(), tau
+
+    def joint_states_raw(self, indices) -> tuple:
+        q, qd, tau = self.joint_states(indices)
+        return tuple(
+            (a, b, (0.0,) * 6, c)
+            for a, b, c in zip(q.tolist(), qd.tolist(), tau.tolist(), strict=True)
+        )
+
+    def body_pose(self):
+        q = self.d.qpos
+        return q[0:3].copy(), np.array([q[4], q[5], q[6], q[3]])
+
+    def body_pose_raw(self):
+        q = self.d.qpos
+        return (q[0], q[1], q[2]), (q[4], q[5], q[6], q[3])
+
+    def body_velocity(self):
+        v, w = self.body_velocity_raw()
+        return np.array(v), np.array(w)
+
+    def body_velocity_raw(self):
+        """World linear and angular velocity of the base (MuJoCo's free joint has the
+        angular one in the body frame)."""
+        v = self.d.qvel
+        w = self.d.xmat[self._link_body[-1]].reshape(3, 3) @ v[3:6]
+        return (v[0], v[1], v[2]), (w[0], w[1], w[2])
+
+    def link_positions(self, links) -> list[tuple]:
+        xp = self.d.xpos
+        return [tuple(xp[self._link_body[k]]) for k in links]
+
+    def link_frames(self, links):
+        d = self.d
+        return [
+            (d.xpos[self._link_body[k]].copy(), np.array(_xyzw(d.xquat[self._link_body[k]])))
+            for k in links
+        ]
+
+    def link_kinematics(self, links):
+        m, d = self.m, self.d
+        out = []
+        vel = np.zeros(6)
+        q = np.zeros(4)
+        for k in links:
+            b = self._link_body[k]
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)
+            mujoco.mju_mat2Quat(q, d.ximat[b])
+            out.append(
+                LinkState(
+                    tuple(d.xipos[b]),
+                    _xyzw(q),
+                    tuple(m.body_ipos[b]),
+                    _xyzw(m.body_iquat[b]),
+                    tuple(d.xpos[b]),
+                    _xyzw(d.xquat[b]),
+                    tuple(vel[3:6]),
+                    tuple(vel[0:3]),
+                )
+            )
+        return out
+
+    def contacts(self, other: int | None = None) -> list[Contact]:
+        """The robot's contacts with the world (MuJoCo filters robot-robot pairs out)."""
+        d = self.d
+        n = d.ncon
+        if n == 0:
+            return []
+        con = d.contact
+        geom = con.geom
+        gl = self._geom_link
+        gb = self._geom_body
+        efc = d.efc_force
+        out = []
+        for i in range(n):
+            g1, g2 = int(geom[i, 0]), int(geom[i, 1])
+            if g1 in gb:  # world geom first: the normal points from it to the robot
+                body, link, sign = gb[g1], gl[g2], 1.0
+            elif g2 in gb:
+                body, link, sign = gb[g2], gl[g1], -1.0
+            else:
+                continue
+            if other is not None and body != other:
+                continue
+            nrm = con.frame[i, :3] * sign
+            out.append(
+                Contact(
+                    body,
+                    int(link),
+                    -1,
+                    tuple(con.pos[i]),
+                    (float(nrm[0]), float(nrm[1]), float(nrm[2])),
+                    float(efc[con.efc_address[i]]),
+                )
+            )
+        return out
+
+    def ray_test(self, starts, ends):
+        """(hit body id or -1, hit fraction, hit point) per ray; the rays see the world
+        only (the robot never blocks them)."""
+        starts = np.asarray(starts, dtype=float).reshape(-1, 3)
+        ends = np.asarray(ends, dtype=float).reshape(-1, 3)
+        group = np.zeros(6, dtype=np.uint8)
+        group[WORLD_GROUP] = 1
+        gid = np.zeros(1, dtype=np.int32)
+        out = []
+        for a, b in zip(starts, ends, strict=True):
+            vec = b - a
+            dist = mujoco.mj_ray(self.m, self.d, a, vec, group, 1, -1, gid)
+            if 0.0 <= dist <= 1.0 and int(gid[0]) in self._geom_body:
+                out.append((self._geom_body[int(gid[0])], float(dist), a + vec * dist))
+            else:
+                out.append((-1, 1.0, b.copy()))
+        return out
+
+    def render_rgb(self, eye, target, up=(0, 0, 1), width=480, height=320, fov_deg=40.0):
+        try:
+            renderer = mujoco.Renderer(self.m, height, width)
+        except Exception as exc:  # no OpenGL context on a headless machine
+            raise SimError(f"MuJoCo cannot render here: {exc}") from None
+        cam = mujoco.MjvCamera()
+        e, t = np.asarray(eye, float), np.asarray(target, float)
+        dv = e - t
+        cam.lookat[:] = t
+        cam.distance = float(np.linalg.norm(dv))
+        cam.azimuth = math.degrees(math.atan2(dv[1], dv[0])) + 180.0
+        cam.elevation = -math.degrees(math.asin(dv[2] / cam.distance))
+        renderer.update_scene(self.d, cam)
+        img = renderer.render()
+        renderer.close()
+        return img
+
+    @staticmethod
+    def euler(orientation_quat) -> np.ndarray:
+        """Roll, pitch, yaw of a quaternion (x, y, z, w): PyBullet's convention."""
+        x, y, z, w = orientation_quat
+        roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+        pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+        yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        return np.array([roll, pitch, yaw])
+
+    @staticmethod
+    def rotation(orientation_quat) -> np.ndarray:
+        x, y, z, w = orientation_quat
+        return np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+            ]
+        )
+
+    @staticmethod
+    def quaternion(euler_rad) -> tuple:
+        r, p, y = (0.5 * float(v) for v in euler_rad)
+        cr, sr, cp, sp, cy, sy = (
+            math.cos(r),
+            math.sin(r),
+            math.cos(p),
+            math.sin(p),
+            math.cos(y),
+            math.sin(y),
+        )
+        return (
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy,
+        )
+
+    @staticmethod
+    def engine_version() -> str:
+        return f"mujoco {mujoco.__version__}"
+
+
+class _ServoDrive:
+    """``Robot``'s servo on MuJoCo: targets to the position actuators; per step, the
+    speed rule, and the last step's actuator torques and speeds for the meter."""
+
+    def __init__(self, eng: MujocoEngine):
+        self.eng = eng
+
+    def hold(self, q_rad, qd_rad_s=None) -> None:
+        self.eng._servo_targets = (q_rad, qd_rad_s)
+        self.eng._servos.hold(q_rad, qd_rad_s)
+
+    def step(self) -> tuple[list[float], list[float]]:
+        d = self.eng.d
+        return (
+            d.actuator_force[:N_LEG_JOINTS].tolist(),
+            d.actuator_velocity[:N_LEG_JOINTS].tolist(),
+        )
+
+
+class _BeltDrive:
+    """The seam's ``TrackDrive`` on MuJoCo: commands the belt speeds, returns the last
+    step's drive torques and speeds."""
+
+    def __init__(self, eng: MujocoEngine):
+        self.eng = eng
+
+    def apply(self, belt_speed_m_s) -> tuple[list[float], list[float]]:
+        b = self.eng._belts
+        b.command_speeds(belt_speed_m_s)
+        tau, om = b.drive_torque_speed()
+        return tau.tolist(), om.tolist()
