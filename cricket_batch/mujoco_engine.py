@@ -77,6 +77,7 @@ class MujocoEngine:
 
     REVOLUTE = 0  # PyBullet's constants, so JointInfo.kind reads the same on both
     FIXED = 4
+    mj_step = staticmethod(mujoco.mj_step)  # the bare engine step (the bench times it)
 
     def __init__(self, dt_s: float, solver_iterations: int = 50, gui: bool = False):
         if gui:
@@ -308,7 +309,7 @@ class MujocoEngine:
         belts = self._belts
         if belts is not None:
             belts.before_step()
-        mujoco.mj_step(self.m, self.d)
+        self.mj_step(self.m, self.d)
         if belts is not None:
             belts.after_step()
         if self._pending_force:

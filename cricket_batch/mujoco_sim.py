@@ -55,7 +55,8 @@ class MujocoServos:
     def before_step(self) -> None:
         qd = self.d.qvel[self.vs]
         vmax = self.vmax
-        if qd.max() > vmax or qd.min() < -vmax:
+        # |qd|^2 <= vmax^2: no joint past the limit (one dot product, the common case)
+        if qd @ qd > vmax * vmax and (qd.max() > vmax or qd.min() < -vmax):
             q = self.d.qpos[self.qs]
             tau = self.kp * (self.ctrl - q) - self.kd * qd
             cut = (np.abs(qd) > vmax) & (tau * qd > 0.0)
@@ -108,7 +109,7 @@ class MujocoBelts:
             self.force_per_speed = kt * kt / (drv.ra_ohm * r * r)
         self.alpha = min(1.0, cfg.sim.dt_s / cfg.mujoco.belt_response_s)
         self.command = np.zeros(4)
-        self._hi_cmd, self._lo_cmd = self.limits(self.command)
+        self._set_cmd_limits()
         self._steady = True  # belts at their command and within the drive's limits
         self.speed = np.zeros(4)  # the belts' actual surface speeds (m/s)
         self.force = np.zeros(4)  # drive forces of the last step (N)
@@ -123,8 +124,15 @@ class MujocoBelts:
         cmd = np.array(speed_m_s, dtype=float)
         if not np.array_equal(cmd, self.command):
             self.command = cmd
-            self._hi_cmd, self._lo_cmd = self.limits(cmd)
+            self._set_cmd_limits()
             self._steady = False
+
+    def _set_cmd_limits(self) -> None:
+        self._hi_cmd, self._lo_cmd = self.limits(self.command)
+        # |f|^2 below this: every drive within its limits at the command (quick test)
+        self._f_in2 = float(min(self._hi_cmd.min(), -self._lo_cmd.max(), 1e300)) ** 2
+        if self._hi_cmd.min() <= 0 or self._lo_cmd.max() >= 0:
+            self._f_in2 = -1.0
 
     def limits(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Largest forward and backward drive force at belt speeds ``v`` (N)."""
@@ -136,7 +144,9 @@ class MujocoBelts:
     def before_step(self) -> None:
         """Belt speeds for the coming step from the last step's drive forces."""
         f, v = self.force, self.speed
-        if self._steady and (f <= self._hi_cmd).all() and (f >= self._lo_cmd).all():
+        if self._steady and (
+            f @ f <= self._f_in2 or ((f <= self._hi_cmd).all() and (f >= self._lo_cmd).all())
+        ):
             return
         hi, lo = self.limits(v)
         over, under = f > hi, f < lo
