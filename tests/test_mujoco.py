@@ -10,34 +10,47 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from cricket_batch.config import LEGS  # noqa: E402
-from cricket_batch.kinematics import (  # noqa: E402
-    home_angles,
+from cricket_batch.engine.mujoco_model import belt_geoms, robot_spec  # noqa: E402
+from cricket_batch.model.config import LEGS  # noqa: E402
+from cricket_batch.model.kinematics import (  # noqa: E402
     joint_limits,
     leg_base_transform,
     leg_frames,
 )
-from cricket_batch.mujoco_model import belt_geoms, robot_spec  # noqa: E402
-from cricket_batch.mujoco_sim import MujocoSim  # noqa: E402
+from cricket_batch.robot.robot import make_tracks  # noqa: E402
+from cricket_batch.study.trial import setup  # noqa: E402
 
 
-def _home(cfg) -> np.ndarray:
-    return np.concatenate([home_angles(cfg.robot, leg) for leg in LEGS])
+def _mj(cfg):
+    return cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"engine": "mujoco"})})
 
 
-def _rest_z(cfg, q) -> float:
-    r = cfg.robot.track_tip_radius_m
-    low = min(
-        (leg_base_transform(cfg.robot, leg) @ F)[2, 3] - r
-        for k, leg in enumerate(LEGS)
-        for F in leg_frames(cfg.robot, q[4 * k : 4 * k + 4])[3:5]
-    )
-    return -low + 1e-3
+class _Rig:
+    """A MuJoCo trial's set-up (robot at home in front of a step), its belts driven."""
+
+    def __init__(self, cfg, step_height_m=0.06, distance_m=None):
+        cfg = _mj(cfg)
+        if distance_m is not None:
+            w = cfg.world.model_copy(update={"step_distance_m": distance_m})
+            cfg = cfg.model_copy(update={"world": w})
+        self.sim, self.robot, self.world, _ = setup(cfg, step_height_m, 0)
+        self.tracks = make_tracks(self.robot, self.world.surface_friction)
+        self.belts = self.sim._belts
+        self.d = self.sim.d
+        self.body_id = self.sim._link_body[-1]
+        self.cmd = [0.0] * 4
+
+    def step(self):
+        self.robot.servo_step()
+        self.tracks.apply(self.cmd)
+        self.sim.step()
+
+    def body_pose(self):
+        return self.sim.body_pose()
 
 
-def _sim(cfg, step_height_m=0.06, step_x_m=2.0, friction=0.9) -> MujocoSim:
-    q = _home(cfg)
-    return MujocoSim(cfg, step_height_m, step_x_m, friction, (0.0, 0.0, _rest_z(cfg, q)), 0.0, q)
+def _sim(cfg, step_height_m=0.06, distance_m=2.0) -> _Rig:
+    return _Rig(cfg, step_height_m, distance_m)
 
 
 def test_fk_of_model_equals_dh_table(cfg):
@@ -98,7 +111,7 @@ def test_rolls_at_belt_speed(cfg):
     sim = _sim(cfg)
     for _ in range(250):
         sim.step()
-    sim.belts.command_speeds([0.2] * 4)
+    sim.cmd = [0.2] * 4
     x0 = None
     for n in range(1000):
         sim.step()
@@ -135,7 +148,7 @@ def test_overloaded_dc_belt_slows_onto_the_motor_line(cfg):
     assert 4 * b.force_per_speed * (b.v_noload - cmd) < pull  # overloaded at the command
     for _ in range(250):
         sim.step()
-    b.command_speeds([cmd] * 4)
+    sim.cmd = [cmd] * 4
     sim.d.xfrc_applied[sim.body_id, 0] = -pull
     v_hist, f_hist, x = [], [], []
     for n in range(1500):
@@ -155,7 +168,7 @@ def test_speed_source_belt_holds_its_command_within_the_torque_limit(cfg):
     sim = _sim(cfg)
     for _ in range(250):
         sim.step()
-    sim.belts.command_speeds([0.2] * 4)
+    sim.cmd = [0.2] * 4
     sim.d.xfrc_applied[sim.body_id, 0] = -60.0
     for _ in range(750):
         sim.step()
@@ -165,12 +178,13 @@ def test_speed_source_belt_holds_its_command_within_the_torque_limit(cfg):
 
 def test_two_runs_are_bit_identical(cfg):
     def run():
-        sim = _sim(cfg, step_height_m=0.12, step_x_m=0.5)
-        sim.belts.command_speeds([0.2] * 4)
+        sim = _sim(cfg, step_height_m=0.12, distance_m=0.15)
+        sim.cmd = [0.2] * 4
         acc = np.zeros(4)
         for _ in range(1500):
             sim.step()
             acc += sim.belts.force
+        sim.sim.close()
         return sim.d.qpos.copy(), acc
 
     (q1, f1), (q2, f2) = run(), run()
@@ -182,7 +196,7 @@ def test_servo_law_is_the_pybullet_one(cfg):
     """Native position actuators give ``clip(kp (q* - q) + kd (qd* - qd))``, and no torque
     that speeds up a joint past the speed limit (``Robot.servo_step``)."""
     sim = _sim(cfg)
-    sv, d = sim.servos, sim.d
+    sv, d = sim.sim._servos, sim.d
     rng = np.random.default_rng(1)
     q = d.qpos[sv.qs] + rng.uniform(-0.3, 0.3, 16)
     qd = rng.uniform(-3.0, 3.0, 16)
@@ -194,7 +208,7 @@ def test_servo_law_is_the_pybullet_one(cfg):
     d.qpos[sv.qs], d.qvel[sv.vs] = q, qd
     sv.hold(qt, qdt)
     sv.before_step()
-    mujoco.mj_forward(sim.m, d)
+    mujoco.mj_forward(sim.sim.m, d)
     want = np.clip(sv.kp * (qt - q) + sv.kd * (qdt - qd), -sv.tau_max, sv.tau_max)
     want[(np.abs(qd) > sv.vmax) & (want * qd > 0)] = 0.0
     assert want[5] == 0.0 and want[9] != 0.0

@@ -1,0 +1,238 @@
+"""The autonomous rolling-to-walking transition (the paper's contribution).
+
+Three separate parts:
+
+* :class:`StepSensor` - a simulated range sensor on the body (a fan of ray casts ahead and
+  down) that estimates the step height and the distance to its face.  The supervisor
+  never reads the world's configured height.
+* :class:`EnergyCriterion` - the decision logic, pure and unit-tested on synthetic traces:
+  switch to the rear-body gait when the rear legs' rolling energy ``E_Rr`` passes ``T_rb``,
+  to the whole-body gait when the whole robot's ``E_Rw`` passes ``T_wb`` while the front is
+  still below; an optional persistence window (CLAWAR 2016) guards against chattering.
+* :class:`TransitionSupervisor` - a controller: rolls, senses, accumulates energy from the
+  start of the step negotiation, and hands over to a walking gait when the criterion says.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.config import Config
+from .base import Controller, Rolling
+from .registry import make_controller
+
+
+@dataclass(frozen=True)
+class Decision:
+    gait: str  # "rear_body" or "whole_body"
+    reason: str  # "E_Rr>T_rb" or "E_Rw>T_wb"
+    t_s: float
+    threshold_j: float
+
+
+class EnergyCriterion:
+    """Online energy criterion with a persistence window.
+
+    ``update`` is called with the time and the energies accumulated since the start of the
+    step negotiation; it returns a :class:`Decision` the first time a threshold has been
+    exceeded continuously for ``persistence_s``, else ``None``.  A NaN threshold never
+    fires."""
+
+    def __init__(self, t_wb_j: float, t_rb_j: float, persistence_s: float = 0.0):
+        self.t_wb = t_wb_j
+        self.t_rb = t_rb_j
+        self.persistence_s = persistence_s
+        self._since: dict[str, float | None] = {"rb": None, "wb": None}
+        self.decision: Decision | None = None
+
+    def _held(self, key: str, exceeded: bool, t_s: float) -> bool:
+        if not exceeded:
+            self._since[key] = None
+            return False
+        if self._since[key] is None:
+            self._since[key] = t_s
+        return t_s - self._since[key] >= self.persistence_s - 1e-12
+
+    def update(self, t_s: float, e_rw_j: float, e_rr_j: float, front_up: bool) -> Decision | None:
+        if self.decision is not None:
+            return self.decision
+        rb = self._held("rb", bool(e_rr_j > self.t_rb), t_s)
+        wb = self._held("wb", bool(e_rw_j > self.t_wb) and not front_up, t_s)
+        if rb:
+            self.decision = Decision("rear_body", "E_Rr>T_rb", t_s, self.t_rb)
+        elif wb:
+            self.decision = Decision("whole_body", "E_Rw>T_wb", t_s, self.t_wb)
+        return self.decision
+
+
+class StepSensor:
+    """A fan of rays from a sensor at the body's front, pitched down at the terrain ahead.
+
+    Returns the step height (top hits minus ground hits, medians) and the distance from the
+    sensor to the step face along x, or ``None`` where no step is seen."""
+
+    def __init__(self, cfg: Config):
+        tr = cfg.transition
+        self.range_m = tr.sensor_range_m
+        # just ahead of the body's front face, at its top edge
+        self.mount = np.array(
+            [cfg.robot.body_length_m / 2 + tr.sensor_ahead_m, 0.0, cfg.robot.body_height_m / 2]
+        )
+        # rays hit the ground plane between 0.05 m and range ahead of the sensor
+        self.n = tr.sensor_rays
+        self.tip_links: list[int] | None = None
+
+    def sense(self, sim) -> tuple[float, float] | None:
+        if self.tip_links is None:
+            self.tip_links = [
+                sim.link_index(f"{leg}_track_tip") for leg in ("fl", "fr", "rl", "rr")
+            ]
+        pos, orn = sim.body_pose()
+        R = sim.rotation(orn)
+        origin = pos + R @ self.mount
+        yaw = math.atan2(R[1, 0], R[0, 0])
+        fwd = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+        # aim each ray at the robot's own support plane (from its track tips: proprioception)
+        # d metres ahead, and extend it 3x so raised terrain is hit too
+        r = sim_support_z(sim, self.tip_links)
+        drop = max(origin[2] - r, 0.05)
+        starts, ends = [], []
+        for d in np.linspace(0.05, self.range_m, self.n):
+            target = origin + 3.0 * (d * fwd + np.array([0.0, 0.0, -drop]))
+            starts.append(origin.tolist())
+            ends.append(target.tolist())
+        hits = sim.ray_test(starts, ends)
+        pts = np.array([h[2] for h in hits if h[0] >= 0 and h[0] != sim.robot])
+        if len(pts) < 4:
+            return None
+        z = pts[:, 2]
+        ground = np.median(z[z < z.min() + 0.005])
+        top = z > z.max() - 0.005  # the step's top surface (face hits lie between)
+        height = float(np.median(z[top]) - ground)
+        if height < 0.01:
+            return None
+        dist = float(np.min((pts[top] - origin) @ fwd))
+        return height, dist
+
+
+def sim_support_z(sim, tip_links) -> float:
+    """Lowest track-tip height of the robot (its own support plane, roughly)."""
+    frames = sim.link_frames(tip_links)
+    return float(min(f[0][2] for f in frames))
+
+
+class TransitionSupervisor(Controller):
+    """Roll; sense the step; accumulate E_Rw, E_Rr from the start of the negotiation; switch
+    to walking when the :class:`EnergyCriterion` fires; else rolling finishes the step.
+
+    ``lookup(height_m) -> {"T_wb": J, "T_rb": J}`` comes from the threshold table."""
+
+    name = "transition"
+
+    def __init__(self, cfg: Config, lookup):
+        super().__init__(cfg)
+        self.lookup = lookup
+        self.sensor = StepSensor(cfg)
+        self.rolling = Rolling(cfg)
+        self.active: Controller = self.rolling
+        self.perceived_height_m: float | None = None
+        self.thresholds = {"T_wb": math.nan, "T_rb": math.nan}
+        self.criterion: EnergyCriterion | None = None
+        self.e0_total = self.e0_rear = None
+        self.decision: Decision | None = None
+        self._n = 0
+        self._sense_every = max(1, int(round(cfg.transition.sense_period_s / cfg.sim.dt_s)))
+
+    def start(self, ctx) -> None:
+        self.rolling.start(ctx)
+        ctx.phase = "approach"
+
+    @property
+    def phase_after_contact(self) -> str:  # the runner's hint on first contact
+        return "rolling" if self.decision is None else self.active.phase_after_contact
+
+    def update(self, ctx) -> None:
+        self._n += 1
+        if self.decision is not None:
+            self.active.update(ctx)
+            self.done, self.failure = self.active.done, self.active.failure
+            self._record(ctx, *self._energies(ctx))
+            return
+        if self.criterion is None and self._n % self._sense_every == 0:
+            seen = self.sensor.sense(ctx.sim)
+            if seen is not None:
+                h, dist = seen
+                self.perceived_height_m = h
+                if dist < self.cfg.transition.sense_distance_m:
+                    self.thresholds = self.lookup(h)
+                    self.criterion = EnergyCriterion(
+                        self.thresholds["T_wb"],
+                        self.thresholds["T_rb"],
+                        self.cfg.transition.persistence_s,
+                    )
+                    self.e0_total = ctx.meter.total_j
+                    self.e0_rear = ctx.meter.group_j("rear")
+                    ctx.phase = "rolling"
+        e_rw = e_rr = 0.0
+        if self.criterion is not None:
+            e_rw, e_rr = self._energies(ctx)
+            # where is the front? only asked when it matters (E_Rw above T_wb)
+            front_up = e_rw > self.criterion.t_wb and self._front_up(ctx)
+            d = self.criterion.update(ctx.t_s, e_rw, e_rr, front_up)
+            if d is not None:
+                self.decision = d
+                self.active = make_controller(d.gait, self.cfg, self.perceived_height_m)
+                self.active.start(ctx)
+        self._record(ctx, e_rw, e_rr)
+
+    def _front_up(self, ctx) -> bool:
+        """Are the front pods up the step? Their lowest (ankle) ends above the robot's
+        rear support by most of the sensed height (proprioception only)."""
+        rob = ctx.robot
+        ankles = ctx.sim.link_frames(rob.pod_links[:2])
+        ground = float(rob.tip_positions()[2:, 2].min())
+        lowest = min(f[0][2] for f in ankles)
+        frac = self.cfg.transition.front_up_frac
+        return lowest - ground > frac * (self.perceived_height_m or 0.0)
+
+    def _energies(self, ctx) -> tuple[float, float]:
+        """E_Rw and E_Rr since the start of the negotiation (0 before it)."""
+        if self.criterion is None:
+            return 0.0, 0.0
+        return (ctx.meter.total_j - self.e0_total, ctx.meter.group_j("rear") - self.e0_rear)
+
+    def _record(self, ctx, e_rw: float, e_rr: float) -> None:
+        ctx.extra["E_Rw_j"] = e_rw
+        ctx.extra["E_Rr_j"] = e_rr
+        ctx.extra["T_wb_j"] = self.thresholds["T_wb"]
+        ctx.extra["T_rb_j"] = self.thresholds["T_rb"]
+        ctx.extra["mode"] = "rolling" if self.decision is None else self.decision.gait
+
+    def finished(self, ctx) -> bool:
+        return self.active.finished(ctx)
+
+    def expects_progress(self, ctx) -> bool:
+        return self.active.expects_progress(ctx)
+
+    def gait_energy_j(self, ctx) -> float:
+        return ctx.meter.total_j
+
+    def summary(self, ctx) -> dict:
+        d = self.decision
+        return {
+            "perceived_height_m": (
+                float(self.perceived_height_m) if self.perceived_height_m is not None else math.nan
+            ),
+            "switched": d is not None,
+            "switch_gait": d.gait if d else None,
+            "switch_reason": d.reason if d else None,
+            "switch_time_s": float(d.t_s) if d else math.nan,
+            "threshold_j": float(d.threshold_j) if d else math.nan,
+            "T_wb_j": float(self.thresholds["T_wb"]),
+            "T_rb_j": float(self.thresholds["T_rb"]),
+            "E_Rw_final_j": float(ctx.extra.get("E_Rw_j", math.nan)),
+            "E_Rr_final_j": float(ctx.extra.get("E_Rr_j", math.nan)),
+        }

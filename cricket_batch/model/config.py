@@ -1,0 +1,537 @@
+"""Typed, frozen, validated configuration loaded from TOML.
+
+Every number the simulation depends on lives here (with its unit in its name) and in
+``configs/*.toml``; nothing physical is a constant buried in code.  An unknown key or a
+wrong type is a :class:`ConfigError` that names the key and the file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+import tomllib
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+LEGS = ("fl", "fr", "rl", "rr")
+
+
+class ConfigError(ValueError):
+    """A configuration file is missing, malformed or invalid."""
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class DHLink(_Frozen):
+    """One row of a standard D-H table (metres, radians)."""
+
+    b_m: float
+    a_m: float
+    alpha_rad: float
+
+
+class LinkMass(_Frozen):
+    mass_kg: float = Field(gt=0)
+    width_m: float = Field(gt=0)
+    thickness_m: float = Field(gt=0)
+
+
+class RobotConfig(_Frozen):
+    """Geometry and mass of the robot (used by the URDF generator and the kinematics)."""
+
+    urdf: str = "urdf/cricket/cricket.urdf"
+    dh: tuple[DHLink, DHLink, DHLink, DHLink]
+    body_length_m: float = Field(gt=0)
+    body_width_m: float = Field(gt=0)
+    body_height_m: float = Field(gt=0)
+    body_mass_kg: float = Field(gt=0)
+    shoulder_x_m: float = Field(gt=0, description="|x| of the shoulders from the body centre")
+    shoulder_y_m: float = Field(gt=0, description="|y| of the shoulders from the body centre")
+    shoulder_z_m: float = Field(description="z of the shoulders from the body centre")
+    link1_mass_kg: float = Field(gt=0)
+    link2: LinkMass
+    link3: LinkMass
+    track_mass_kg: float = Field(gt=0, description="outer segment with track and drive")
+    track_height_m: float = Field(gt=0, description="h: height of the track pod")
+    track_width_m: float = Field(gt=0)
+    track_overhang_m: float = Field(
+        ge=0, description="how far the belt reaches past the D-H segment at each end"
+    )
+    # home configuration, D-H angles of the front-left leg (rad); others mirror it
+    home_front_rad: tuple[float, float, float, float]
+    home_rear_rad: tuple[float, float, float, float]
+    joint_range_rad: tuple[float, float, float, float] = Field(
+        description="half range of each joint about its home (central) position"
+    )
+    link_friction: float = Field(
+        gt=0, description="engine friction coefficient of the body and the leg links (not pods)"
+    )
+
+    @property
+    def track_tip_radius_m(self) -> float:
+        return self.track_height_m / 2.0
+
+
+class MotorConfig(_Frozen):
+    """DC motor + gearbox.  ``kt_nm_per_a`` is the motor's own torque constant; the energy
+    meter uses the joint-side constant ``kt * gear_ratio`` (current = joint torque /
+    (kt * gear_ratio)), i.e. an ideal, lossless gearbox."""
+
+    kt_nm_per_a: float = Field(gt=0)
+    ra_ohm: float = Field(gt=0)
+    gear_ratio: float = Field(gt=0)
+    torque_limit_nm: float = Field(gt=0, description="joint-side torque limit")
+    speed_limit_rad_s: float = Field(gt=0, description="joint-side speed limit")
+    rotor_inertia_kg_m2: float = Field(ge=0, default=0.0, description="motor side")
+
+    @property
+    def reflected_inertia_kg_m2(self) -> float:
+        """Rotor inertia seen at the joint: J_rotor * G^2."""
+        return self.rotor_inertia_kg_m2 * self.gear_ratio**2
+
+    @property
+    def kt_joint_nm_per_a(self) -> float:
+        return self.kt_nm_per_a * self.gear_ratio
+
+
+class TrackDriveConfig(MotorConfig):
+    """A track's drive.  ``drive = "speed_source"``: the belt runs at the commanded speed
+    whatever the load, up to ``torque_limit_nm``.  ``drive = "dc_motor"``: a speed-
+    controlled DC motor on a ``supply_voltage_v`` supply: the belt runs at the commanded
+    speed while the motor can give the traction that takes, and otherwise falls onto the
+    motor's torque-speed line ``tau = Kt (V - Kt w) / Ra`` (joint side), so a loaded belt
+    slows down and draws more current (see ``TractionTracks``)."""
+
+    sprocket_radius_m: float = Field(gt=0)
+    drive: Literal["speed_source", "dc_motor"] = "speed_source"
+    supply_voltage_v: float | None = Field(default=None, gt=0)
+
+    @model_validator(mode="after")
+    def _dc_needs_voltage(self):
+        if self.drive == "dc_motor" and self.supply_voltage_v is None:
+            raise ValueError("drive = 'dc_motor' needs supply_voltage_v")
+        return self
+
+
+class MotorsConfig(_Frozen):
+    leg: MotorConfig
+    track: TrackDriveConfig
+    kp_nm_per_rad: float = Field(gt=0, description="leg servo stiffness (PD, torque mode)")
+    kd_nm_s_per_rad: float = Field(ge=0, description="leg servo damping (PD, torque mode)")
+
+
+class TrackConfig(_Frozen):
+    """The track model: a rigid pod per leg plus traction forces applied at its contacts."""
+
+    model: Literal["traction"] = "traction"
+    speed_m_s: float = Field(gt=0, description="belt speed commanded in rolling")
+    friction: float = Field(gt=0, description="belt-ground friction coefficient mu")
+    slip_velocity_m_s: float = Field(
+        gt=0, description="slip at which traction saturates at mu*N (linear below)"
+    )
+    lateral_friction: float = Field(gt=0, description="engine friction across the belt")
+    along_friction_scale: float = Field(
+        gt=0, le=1, description="anisotropic scale of engine friction along the belt"
+    )
+    shear_modulus_m: float = Field(
+        0.0,
+        ge=0,
+        description="shear deformation modulus K of the belt-ground interface "
+        "(Janosi-Hanamoto); 0 = off: traction at a contact is mu N sat(slip / slip_velocity)",
+    )
+    min_patch_length_m: float = Field(
+        0.01, gt=0, description="contact patch length of a point or line contact (belt indentation)"
+    )
+
+
+class WorldConfig(_Frozen):
+    ground_friction: float = Field(gt=0)
+    step_friction: float | None = Field(
+        default=None, gt=0, description="the step's faces and top (default: the ground's)"
+    )
+    step_distance_m: float = Field(
+        gt=0, description="gap from the robot's foremost point to the step face at start"
+    )
+    step_depth_m: float = Field(gt=0)
+    step_width_m: float = Field(gt=0)
+    max_step_height_m: float = Field(gt=0, description="larger heights are refused as absurd")
+
+
+class MujocoConfig(_Frozen):
+    """MuJoCo-only choices (unpublished; see urdf/cricket/README.md).  Contacts are MuJoCo's
+    soft constraints: ``solref = (contact_timeconst_s, contact_dampratio)``, ``solimp`` its
+    defaults; friction cones elliptic.  The belts are ``geom/surfacevel`` on the pod geoms."""
+
+    contact_timeconst_s: float = Field(
+        0.02, gt=0, description="solref time constant of every contact (MuJoCo's default)"
+    )
+    contact_dampratio: float = Field(1.0, gt=0, description="solref damping ratio")
+    impratio: float = Field(
+        10.0,
+        ge=1,
+        description="frictional-to-normal impedance ratio (10: braked belts creep <0.3 mm/s)",
+    )
+    belt_response_s: float = Field(
+        0.02,
+        gt=0,
+        description="time constant with which an overloaded belt's speed moves onto the "
+        "drive's limit (torque limit or DC-motor line) and back to the command",
+    )
+    torsional_friction: float = Field(0.005, ge=0, description="MuJoCo's default, m")
+    rolling_friction: float = Field(0.0001, ge=0, description="MuJoCo's default, m")
+
+
+class SimConfig(_Frozen):
+    engine: Literal["pybullet", "mujoco"] = "pybullet"
+    dt_s: float = Field(gt=0, le=0.02)
+    solver_iterations: int = Field(ge=1, le=500)
+    sample_rate_hz: float = Field(gt=0)
+    settle_s: float = Field(ge=0, description="time at rest before the trial clock starts")
+
+
+class TrialConfig(_Frozen):
+    max_duration_s: float = Field(gt=0)
+    success_margin_m: float = Field(ge=0, description="track tips past the step edge by this")
+    stuck_window_s: float = Field(gt=0)
+    stuck_progress_m: float = Field(gt=0)
+    tip_angle_deg: float = Field(gt=0, lt=180, description="tilt that counts as tipped over")
+    upright_tilt_deg: float = Field(gt=0, lt=90, description="max tilt of a finished robot")
+    diverge_speed_m_s: float = Field(gt=0)
+
+
+class SeedConfig(_Frozen):
+    """Seed 0 is nominal; other seeds draw uniformly within these half ranges."""
+
+    friction_frac: float = Field(ge=0, lt=1)
+    payload_kg: float = Field(ge=0)
+    start_distance_m: float = Field(ge=0)
+
+
+class GaitConfig(_Frozen):
+    """Walking-gait parameters (see ``gaits``); lengths are metres, times seconds, angles
+    degrees.  Step-dependent targets are derived from the sensed step height and the
+    model's dimensions (pod length a4, pod radius h/2) plus these margins."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    stability_margin_m: float = Field(
+        ge=0, default=0.02, description="least planned CoM distance to the support edge"
+    )
+    lift_clearance_m: float = Field(
+        ge=0, default=0.04, description="a lifted pod's lowest point above the step top"
+    )
+    press_m: float = Field(
+        ge=0, default=0.01, description="a pod is set down this far into the surface"
+    )
+    stride_m: float = Field(
+        gt=0, default=0.08, description="whole_body: a front pod's tip lands this far past the face"
+    )
+    contact_memory_s: float = Field(
+        ge=0, default=0.2, description="a pod that lost contact this recently still supports"
+    )
+    contact_memory_move_m: float = Field(
+        gt=0, default=0.01, description="... unless its ends moved more than this meanwhile"
+    )
+    surface_tol_m: float = Field(
+        gt=0, default=0.01, description="a contact this close to the step top counts as on it"
+    )
+    near_m: float = Field(
+        gt=0, default=0.005, description="a pod this close to the face or the top is at it"
+    )
+    face_ray_back_m: float = Field(
+        ge=0, default=0.6, description="the face-sensing ray starts this far behind the body"
+    )
+    face_ray_range_m: float = Field(gt=0, default=3.0, description="... and is this long")
+    reach_delay_s: float = Field(
+        ge=0, default=0.02, description="a standing pod out of contact this long reaches down"
+    )
+    reach_speed_m_s: float = Field(
+        gt=0, default=0.1, description="how fast a standing pod reaches down to the surface"
+    )
+    sway_m: float = Field(ge=0, default=0.08, description="largest body shift over the pods")
+    max_yaw_step_rad: float = Field(
+        gt=0, default=0.3, description="largest theta1 change of a leg in one keyframe"
+    )
+    body_raise_m: float = Field(
+        ge=0, default=0.05, description="a sway may also raise the body this much (reach)"
+    )
+    sway_target_margin_m: float = Field(
+        ge=0, default=0.06, description="a sway seeks this margin for the coming leg lift"
+    )
+    move_time_s: float = Field(gt=0, default=0.6, description="duration of a keyframe move")
+    settle_time_s: float = Field(ge=0, default=0.1, description="hold after a keyframe")
+    settle_max_s: float = Field(
+        ge=0, default=1.0, description="wait at most this for all pods to touch before a lift"
+    )
+    backup_clearance_m: float = Field(
+        ge=0, default=0.03, description="rear pods' front ends this far behind the face"
+    )
+    backup_speed_m_s: float = Field(gt=0, default=0.1, description="belt speed backing up")
+    track_speed_m_s: float = Field(gt=0, default=0.2, description="belt speed rolling")
+    rear_on_step_m: float = Field(
+        gt=0, default=0.06, description="a rear pod lands with its front end this far past the face"
+    )
+    land_pitch_deg: float = Field(
+        default=20.0, description="a landing pod's leading end is this much higher (world)"
+    )
+    rear_creep_m: float = Field(
+        ge=0,
+        default=0.05,
+        description="before the second rear lift, if it needs it, all tracks drive this far",
+    )
+    front_retract_m: float = Field(
+        ge=0, default=0.05, description="front pods roll back this far if a rear lift needs it"
+    )
+    retract_below_extra_m: float = Field(
+        ge=0, default=0.01, description="retract if the best sway's margin is below margin + this"
+    )
+    front_retract_pitch_deg: float = Field(
+        default=30.0, description="front pods' world pitch at most, rolled back"
+    )
+    approach_gap_m: float = Field(
+        ge=0, default=0.03, description="whole_body: front pods stop this short of the face"
+    )
+    phase_timeout_s: float = Field(
+        gt=0, default=12.0, description="a rolling phase fails stuck after this"
+    )
+
+
+class SweepConfig(_Frozen):
+    heights: list[str] = ["1h", "2h", "3h"]
+    gaits: list[str] = ["rolling"]
+    seeds: int = Field(ge=1, default=1)
+
+
+class TransitionConfig(_Frozen):
+    persistence_s: float = Field(ge=0, default=0.0, description="excess must last this long")
+    sensor_range_m: float = Field(gt=0, default=1.5, description="range sensor reach ahead")
+    sense_distance_m: float = Field(
+        gt=0, default=0.15, description="negotiation starts when the step face is this near"
+    )
+    sensor_rays: int = Field(ge=4, default=64, description="rays in the range sensor's fan")
+    sensor_ahead_m: float = Field(
+        ge=0, default=0.01, description="sensor mount ahead of the body's front face"
+    )
+    sense_period_s: float = Field(gt=0, default=0.02, description="range sensor update period")
+    front_up_frac: float = Field(
+        gt=0,
+        le=1,
+        default=0.8,
+        description="front counts as up when its pods' ankles are this share of the height up",
+    )
+    table: str | None = Field(default=None, description="threshold table (set by the CLI)")
+
+
+# Keys added after results were published, each with the value that gives the physics of
+# before it existed: at that value a key is left out of the hash, so those results keep
+# their config hash and trial ids.
+HASH_AS_BEFORE: dict[tuple[str, str], object] = {
+    ("world", "step_friction"): None,  # the ground's friction
+    ("robot", "link_friction"): 0.5,  # was written in robot.py
+}
+
+
+class Config(_Frozen):
+    robot: RobotConfig
+    motors: MotorsConfig
+    track: TrackConfig
+    world: WorldConfig
+    sim: SimConfig
+    mujoco: MujocoConfig = MujocoConfig()
+    trial: TrialConfig
+    seeds: SeedConfig
+    gait: GaitConfig = GaitConfig()
+    sweep: SweepConfig = SweepConfig()
+    transition: TransitionConfig = TransitionConfig()
+
+    @model_validator(mode="after")
+    def _shear_needs_speed_source(self):
+        if self.track.shear_modulus_m > 0 and self.motors.track.drive == "dc_motor":
+            raise ValueError(
+                "track.shear_modulus_m > 0 needs motors.track.drive = 'speed_source' "
+                "(the DC-motor solve assumes the plain traction law)"
+            )
+        return self
+
+    @property
+    def h_m(self) -> float:
+        return self.robot.track_height_m
+
+    @property
+    def urdf_path(self) -> Path:
+        return Path(self.robot.urdf)
+
+    def model_hash(self) -> str:
+        """Stable hash of the physics-relevant config and of the URDF file's bytes (not of
+        its path, not of the sweep grid, not of a threshold table).  The engine is part of
+        it: a MuJoCo config hashes ``sim.engine`` and ``[mujoco]``; a PyBullet one hashes
+        neither, so its hash is the one it had before MuJoCo existed."""
+        exclude: dict = {"sweep": True, "robot": {"urdf"}, "transition": {"table"}}
+        if self.sim.engine == "pybullet":
+            # the PyBullet hash predates the engine choice: it stays what it was
+            exclude.update({"sim": {"engine"}, "mujoco": True})
+        payload = self.model_dump(mode="json", exclude=exclude)
+        for (section, key), before in HASH_AS_BEFORE.items():
+            if payload[section].get(key, before) == before:
+                payload[section].pop(key, None)
+        blob = json.dumps(payload, sort_keys=True).encode()
+        digest = hashlib.sha256(blob)
+        try:
+            digest.update(self.urdf_path.read_bytes())
+        except OSError:
+            pass
+        return digest.hexdigest()[:16]
+
+    def hash(self) -> str:
+        """:meth:`model_hash`, plus the threshold table's bytes when one is set."""
+        if self.transition.table is None:
+            return self.model_hash()
+        digest = hashlib.sha256(self.model_hash().encode())
+        try:
+            digest.update(Path(self.transition.table).read_bytes())
+        except OSError:
+            pass
+        return digest.hexdigest()[:16]
+
+
+def _format_loc(loc: tuple) -> str:
+    return ".".join(str(p) for p in loc)
+
+
+def _deep_merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _deep_merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def _read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
+    if not path.is_file():
+        raise ConfigError(f"config file not found: {path}")
+    try:
+        data = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"malformed config {path}: {exc}") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read config {path}: {exc.strerror or exc}") from None
+    urdf = data.get("robot", {}).get("urdf") if isinstance(data.get("robot"), dict) else None
+    if isinstance(urdf, str) and not Path(urdf).is_absolute():
+        # relative to the file's folder, or to the project root above a configs/ folder
+        cands = [path.parent / urdf, path.parent.parent / urdf]
+        hit = next((c for c in cands if c.exists()), cands[0])
+        data["robot"]["urdf"] = str(hit.resolve())
+    parent = data.pop("extends", None)
+    if parent is not None:
+        if not isinstance(parent, str):
+            raise ConfigError(f"{path}: 'extends' must be a file name")
+        ppath = (path.parent / parent).resolve()
+        if ppath in seen:
+            raise ConfigError(f"{path}: circular 'extends'")
+        data = _deep_merge(_read_toml(ppath, seen + (path.resolve(),)), data)
+    return data
+
+
+def default_config_path() -> Path:
+    return Path(__file__).resolve().parents[2] / "configs" / "default.toml"
+
+
+def load_config(path: str | Path | None = None) -> Config:
+    """Load and validate a config file (``extends = "default.toml"`` inherits another).
+
+    A relative ``robot.urdf`` resolves against the folder of the file that sets it, or the
+    project root above it (the parent of a ``configs/`` folder).  The hash covers the
+    URDF's bytes, not its path.
+    """
+    path = Path(path) if path is not None else default_config_path()
+    data = _read_toml(path)
+    try:
+        return Config.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = _format_loc(err["loc"])
+        if err["type"] == "extra_forbidden":
+            raise ConfigError(f"{path}: unknown config key '{loc}'") from None
+        if err["type"] == "missing":
+            raise ConfigError(f"{path}: missing config key '{loc}'") from None
+        raise ConfigError(f"{path}: invalid value for '{loc}': {err['msg']}") from None
+
+
+MIN_STEP_HEIGHT_M = 1e-3  # below a millimetre a "step" is a typo, not a study
+MAX_RANGE_HEIGHTS = 1000  # heights one range may give
+
+
+_HEIGHT_RE = re.compile(r"^\s*([-+]?[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(h|m)?\s*$")
+
+
+def parse_height(text: str, h_m: float, max_m: float | None = None) -> float:
+    """Parse a step height: ``2h``, ``2.5h`` (multiples of the track height) or metres
+    (``0.12``, ``0.12m``).  Returns metres; raises ValueError naming the problem."""
+    if not isinstance(text, str):
+        text = str(text)
+    m = _HEIGHT_RE.match(text)
+    if not m:
+        raise ValueError(f"unparsable step height '{text}' (use e.g. 2h, 2.5h, 0.12 or 0.12m)")
+    value = float(m.group(1))
+    metres = value * h_m if m.group(2) == "h" else value
+    if not math.isfinite(metres) or metres <= 0:
+        raise ValueError(f"step height must be positive, got '{text}'")
+    if metres < MIN_STEP_HEIGHT_M:
+        raise ValueError(
+            f"step height '{text}' = {metres:.3g} m is below {MIN_STEP_HEIGHT_M * 1000:g} mm"
+        )
+    if max_m is not None and metres > max_m:
+        raise ValueError(f"step height '{text}' = {metres:.3f} m is absurd (limit {max_m} m)")
+    return metres
+
+
+def parse_heights(text: str, h_m: float, max_m: float | None = None) -> list[float]:
+    """A comma list (``1h,2h,3h``) or a range ``start:stop:step`` (inclusive of stop)."""
+    text = text.strip()
+    if not text:
+        raise ValueError("empty list of step heights")
+    out: list[float] = []
+    for part in text.split(","):
+        part = part.strip()
+        if ":" in part:
+            pieces = part.split(":")
+            if len(pieces) != 3:
+                raise ValueError(f"height range '{part}' must be start:stop:step")
+            start, stop = (parse_height(p, h_m, None) for p in pieces[:2])
+            try:
+                step = parse_height(pieces[2], h_m, None)
+            except ValueError:
+                raise ValueError(
+                    f"height range '{part}': the step '{pieces[2].strip()}' must be a "
+                    f"height of at least {MIN_STEP_HEIGHT_M * 1000:g} mm (e.g. 0.25h)"
+                ) from None
+            if stop < start:
+                raise ValueError(f"height range '{part}' has stop below start")
+            n = int(math.floor((stop - start) / step + 1e-9)) + 1
+            if n > MAX_RANGE_HEIGHTS:
+                raise ValueError(
+                    f"height range '{part}' gives {n} heights (limit {MAX_RANGE_HEIGHTS})"
+                )
+            vals = [start + i * step for i in range(n)]
+            for v in vals:
+                if max_m is not None and v > max_m:
+                    raise ValueError(f"step height {v:.3f} m in '{part}' is absurd")
+            out.extend(vals)
+        else:
+            out.append(parse_height(part, h_m, max_m))
+    return [round(v, 9) for v in out]
+
+
+def height_label(height_m: float, h_m: float) -> str:
+    """``2h``-style label when the height is a tidy multiple of h, else metres."""
+    k = height_m / h_m
+    if abs(k * 4 - round(k * 4)) < 1e-6:
+        return f"{round(k * 4) / 4:g}h"
+    return f"{height_m:.4g}m"

@@ -1,0 +1,322 @@
+"""One trial: a world, the robot, a controller, the energy meter, and the judge.
+
+A trial composes three separate parts (robot model, world, controller) and runs the
+simulation loop, metering every step and sampling the series at ``sim.sample_rate_hz``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .. import __version__
+from ..control.base import Controller
+from ..control.context import TrialContext
+from ..control.registry import make_controller
+from ..engine import engine_version, make_sim
+from ..engine.world import build_world
+from ..model.config import Config, height_label
+from ..model.kinematics import leg_base_transform, leg_frames
+from ..robot.energy import EnergyMeter
+from ..robot.robot import Robot, actuator_groups, actuator_names, make_tracks
+
+SCHEMA_VERSION = 1
+GAITS = ("rolling", "whole_body", "rear_body")
+
+
+def trial_id(
+    config_hash: str, gait: str, step_height_m: float, seed: int, overrides: tuple = ()
+) -> str:
+    """A trial's id; ``overrides`` are the config values its axes change (those equal to
+    the config's own left out: see :func:`overrides.effective`)."""
+    from ..model.overrides import id_suffix
+
+    key = f"{config_hash}|{gait}|{step_height_m:.6f}|{seed}" + id_suffix(tuple(overrides))
+    return hashlib.sha1(key.encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    friction: float
+    payload_kg: float
+    start_offset_m: float
+    step_friction: float = math.nan  # NaN: the ground's
+
+    @property
+    def step_friction_or_ground(self) -> float:
+        return self.friction if math.isnan(self.step_friction) else self.step_friction
+
+
+def perturbation(cfg: Config, seed: int) -> Perturbation:
+    """Seed 0 is nominal; other seeds draw within the configured ranges.  The friction
+    factor a seed draws scales the ground and the step alike."""
+    sf = cfg.world.step_friction
+    if seed == 0:
+        return Perturbation(cfg.world.ground_friction, 0.0, 0.0, math.nan if sf is None else sf)
+    rng = np.random.default_rng(seed)
+    s = cfg.seeds
+    k = 1 + rng.uniform(-s.friction_frac, s.friction_frac)
+    return Perturbation(
+        float(cfg.world.ground_friction * k),
+        float(rng.uniform(0.0, s.payload_kg)),
+        float(rng.uniform(-s.start_distance_m, s.start_distance_m)),
+        math.nan if sf is None else float(sf * k),
+    )
+
+
+@dataclass
+class TrialResult:
+    row: dict
+    series: pd.DataFrame
+    meta: dict
+
+
+def _tilt_deg(orn) -> float:
+    x, y, z, w = orn
+    czz = 1 - 2 * (x * x + y * y)  # body z axis . world z
+    return math.degrees(math.acos(max(-1.0, min(1.0, czz))))
+
+
+def setup(cfg: Config, step_height_m: float, seed: int, gui: bool = False):
+    """Build sim, world and robot at rest in the home pose in front of the step."""
+    pert = perturbation(cfg, seed)
+    sim = make_sim(cfg, gui=gui)
+    sim.load_model(cfg, (0.0, 0.0, 1.0))
+    robot = Robot(sim, cfg)
+    robot.reset_pose(robot.home_q)
+    robot.add_payload(pert.payload_kg)
+    # rest the robot on the ground: lowest pod point at z = 0
+    tips = robot.tip_positions()
+    pos, _ = sim.body_pose()
+    r = cfg.robot.track_tip_radius_m
+    # lowest belt point: from the ankle (frame 4) and tip (frame 5) heights
+    lowest = np.inf
+    for k, leg in enumerate(("fl", "fr", "rl", "rr")):
+        fr = leg_frames(cfg.robot, robot.home_q[4 * k : 4 * k + 4])
+        T = leg_base_transform(cfg.robot, leg)
+        for F in (fr[3], fr[4]):
+            lowest = min(lowest, (T @ F)[2, 3] - r)
+    z0 = -lowest + 1e-3
+    front_x = float(tips[:2, 0].max() - pos[0] + r)
+    sim.reset_base((0.0, 0.0, z0))
+    step_x = front_x + cfg.world.step_distance_m + pert.start_offset_m
+    world = build_world(
+        sim, cfg, step_height_m, step_x, pert.friction, pert.step_friction_or_ground
+    )
+    robot.hold(robot.home_q)
+    return sim, robot, world, pert
+
+
+def run_trial(
+    cfg: Config,
+    gait: str,
+    step_height_m: float,
+    seed: int,
+    gui: bool = False,
+    controller: Controller | None = None,
+    observer=None,
+    overrides: tuple = (),
+) -> TrialResult:
+    """Run one trial and return its result row, its series and its metadata.
+
+    ``observer(ctx)``, when given, is called at every sample (e.g. to render frames).
+    ``overrides`` (``((key, value), ...)``, a point of ``--set`` axes) are applied to
+    ``cfg`` for this trial; the row keeps ``cfg``'s hash, an id that includes the
+    overrides that change it, and one column per key."""
+    from ..model.overrides import apply_overrides, effective
+
+    cfg_hash = cfg.hash()
+    overrides = tuple(overrides)
+    tid = trial_id(cfg_hash, gait, step_height_m, seed, effective(cfg, overrides))
+    cfg = apply_overrides(cfg, overrides)
+    sim, robot, world, pert = setup(cfg, step_height_m, seed, gui)
+    try:
+        res = _run(
+            cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, controller, observer
+        )
+    finally:
+        sim.close()
+    res.row["trial_id"] = tid
+    for key, value in overrides:
+        res.row[key] = value
+    res.series["trial_id"] = tid
+    return res
+
+
+def _run(
+    cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, controller, observer=None
+):
+    names = actuator_names()
+    mot = cfg.motors
+    kt = [mot.leg.kt_joint_nm_per_a] * 16 + [mot.track.kt_joint_nm_per_a] * 4
+    ra = [mot.leg.ra_ohm] * 16 + [mot.track.ra_ohm] * 4
+    meter = EnergyMeter(names, kt, ra, actuator_groups(), dt_s=cfg.sim.dt_s)
+    tracks = make_tracks(robot, world.surface_friction)
+    ctx = TrialContext(cfg, sim, robot, world, meter)
+    if controller is not None:
+        ctrl = controller
+    elif gait == "transition":
+        from ..control.supervisor import TransitionSupervisor
+        from .table import Thresholds, read_table
+
+        if cfg.transition.table is None:
+            raise ValueError("a transition trial needs transition.table")
+        table, _ = read_table(Path(cfg.transition.table), cfg.model_hash())
+        ctrl = TransitionSupervisor(cfg, Thresholds(table).at)
+    else:
+        ctrl = make_controller(gait, cfg, step_height_m)
+
+    dt = cfg.sim.dt_s
+    servo, drive, step = robot.servo_step, tracks.apply, sim.step
+    # settle at rest, belts braked, legs holding home; not metered
+    for _ in range(int(round(cfg.sim.settle_s / dt))):
+        servo()
+        drive(ctx.belt_speed_m_s)
+        step()
+
+    sample_every = max(1, int(round(1.0 / (cfg.sim.sample_rate_hz * dt))))
+    n_max = int(round(cfg.trial.max_duration_s / dt))
+    stuck_n = max(1, int(round(cfg.trial.stuck_window_s * cfg.sim.sample_rate_hz)))
+    tr = cfg.trial
+    r_tip = cfg.robot.track_tip_radius_m
+    on_top_x = world.step_x_m + tr.success_margin_m
+    on_top_z = world.step_height_m + 0.5 * r_tip
+    diverge_v, diverge_w = tr.diverge_speed_m_s, 10 * tr.diverge_speed_m_s
+    tip_links = robot.tip_links
+    samples: list[tuple] = []
+    energy_rows: list[np.ndarray] = []
+    extras: list[dict] = []
+    xs: list[float] = []
+    record = meter.record
+    update = ctrl.update
+    failure: str | None = None
+    success = False
+    touched_step = False
+    min_margin = math.inf
+    ctrl.start(ctx)
+    n = 0
+    while True:
+        # ---- the per-step hot path: control, servo, traction, engine step, meter
+        ctx.t_s = n * dt
+        ctx.sample_due = (n + 1) % sample_every == 0
+        update(ctx)
+        tau, qd = servo()
+        tau_d, om_d = drive(ctx.belt_speed_m_s)
+        step()
+        record(tau + tau_d, qd + om_d)
+        n += 1
+        if n % sample_every:
+            continue
+        # ---- sample and judge at the sample rate (plain Python on PyBullet's tuples)
+        pos, orn = sim.body_pose_raw()
+        if not touched_step and sim.contacts(world.step):
+            touched_step = True
+            if ctx.phase == "approach":
+                ctx.phase = ctrl.phase_after_contact
+        t = n * dt
+        samples.append((t, ctx.phase, *pos, *sim.euler(orn)))
+        energy_rows.append(meter.joint_j.copy())
+        extras.append(dict(ctx.extra))
+        xs.append(pos[0])
+        if observer is not None:
+            observer(ctx)
+        margin = ctx.extra.get("stability_margin_m", math.inf)
+        if margin < min_margin:
+            min_margin = margin
+        v, w = sim.body_velocity_raw()
+        if not all(map(math.isfinite, (*pos, *v, *w))) or (
+            math.hypot(*v) > diverge_v or math.hypot(*w) > diverge_w
+        ):
+            failure = "diverged"
+            break
+        tilt = _tilt_deg(orn)
+        if tilt > tr.tip_angle_deg:
+            failure = "tipped"
+            break
+        if ctrl.failure:
+            failure = ctrl.failure
+            break
+        on_top = tilt < tr.upright_tilt_deg and all(
+            tip[0] > on_top_x and tip[2] > on_top_z for tip in sim.link_positions(tip_links)
+        )
+        if on_top and ctrl.finished(ctx):
+            success = True
+            break
+        if ctrl.done and not on_top:
+            failure = "stuck"
+            break
+        if len(xs) > stuck_n and ctrl.expects_progress(ctx):
+            if abs(xs[-1] - xs[-1 - stuck_n]) < tr.stuck_progress_m:
+                failure = "stuck"
+                break
+        if n >= n_max:
+            failure = "timeout"
+            break
+
+    duration = n * dt
+    snap = meter.snapshot()
+    row = {
+        "trial_id": trial_id(cfg_hash, gait, step_height_m, seed),
+        "gait": gait,
+        "step_height_m": float(step_height_m),
+        "step_height_h": float(step_height_m / cfg.h_m),
+        "step_label": height_label(step_height_m, cfg.h_m),
+        "seed": int(seed),
+        "success": bool(success),
+        "failure_reason": failure,
+        "duration_s": float(duration),
+        "energy_total_j": snap["energy_total_j"],
+        "energy_mech_j": snap["energy_mech_j"],
+        "energy_heat_j": snap["energy_heat_j"],
+        "energy_front_j": snap["energy_front_j"],
+        "energy_rear_j": snap["energy_rear_j"],
+        "energy_joints_j": snap["energy_joints_j"],
+        "energy_tracks_j": snap["energy_tracks_j"],
+        "energy_gait_j": float(ctrl.gait_energy_j(ctx)),
+        "stability_margin_min_m": float(min_margin) if math.isfinite(min_margin) else math.nan,
+        "robot_mass_kg": float(robot.mass_kg),
+        "ground_friction": float(pert.friction),
+        "step_friction": float(pert.step_friction_or_ground),
+        "payload_kg": float(pert.payload_kg),
+        "start_offset_m": float(pert.start_offset_m),
+        "final_x_m": float(xs[-1]) if xs else math.nan,
+        "engine": cfg.sim.engine,
+        "config_hash": cfg_hash,
+    }
+    for leg in ("fl", "fr", "rl", "rr"):
+        row[f"energy_{leg}_j"] = snap[f"energy_{leg}_j"]
+    for nm in names:
+        row[f"energy_{nm}_j"] = snap[f"energy_{nm}_j"]
+    row.update(ctrl.summary(ctx))
+    series = _series_frame(samples, energy_rows, extras, names, row["trial_id"], seed)
+    meta = {
+        "schema_version": str(SCHEMA_VERSION),
+        "config_hash": cfg_hash,
+        "package_version": __version__,
+        "engine": engine_version(cfg.sim.engine),
+    }
+    return TrialResult(row, series, meta)
+
+
+def _series_frame(samples, energy_rows, extras, names, tid, seed) -> pd.DataFrame:
+    cols = ["t_s", "phase", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"]
+    df = pd.DataFrame(samples, columns=cols)
+    E = np.array(energy_rows) if energy_rows else np.zeros((0, len(names)))
+    groups = actuator_groups()
+    idx = {nm: i for i, nm in enumerate(names)}
+    data = {f"energy_{nm}_j": E[:, i] for i, nm in enumerate(names)}
+    for g, members in groups.items():
+        data[f"energy_{g}_j"] = E[:, [idx[m] for m in members]].sum(axis=1)
+    data["energy_total_j"] = E.sum(axis=1)
+    df = pd.concat([df, pd.DataFrame(data)], axis=1)
+    if extras and any(extras):
+        ex = pd.DataFrame(extras)
+        df = pd.concat([df, ex.reset_index(drop=True)], axis=1)
+    df.insert(0, "trial_id", tid)
+    df.insert(1, "seed", seed)
+    return df
