@@ -47,11 +47,27 @@ SetOpt = Annotated[
 ]
 
 
-def _config(path: Path | None):
+EngineOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--engine",
+        help="physics engine: pybullet or mujoco (default: the config's [sim] engine)",
+    ),
+]
+
+
+def _config(path: Path | None, engine: str | None = None):
     try:
-        return load_config(path)
+        cfg = load_config(path)
     except ConfigError as exc:
         fail(str(exc))
+    if engine is not None:
+        from ..engine import ENGINES
+
+        if engine not in ENGINES:
+            fail(f"unknown engine '{engine}' (choose {', '.join(ENGINES)})")
+        cfg = cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"engine": engine})})
+    return cfg
 
 
 def _check_urdf(cfg) -> None:

@@ -11,7 +11,7 @@ from typing import Annotated
 import typer
 
 from ..model.config import parse_height, parse_heights
-from .common import ConfigOpt, SweepBar, _check_out_dir, _check_urdf, _config, app, fail
+from .common import ConfigOpt, EngineOpt, SweepBar, _check_out_dir, _check_urdf, _config, app, fail
 
 
 def _echo_columns(df, cols: list[str], fmt: str) -> None:
@@ -108,6 +108,7 @@ def run_transition_cmd(
     heights: Annotated[str, typer.Option(help="1h,2h,3h or a range")] = "1h,2h,3h",
     seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1")] = 1,
     config: ConfigOpt = None,
+    engine: EngineOpt = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/transition"),
     jobs: Annotated[int | None, typer.Option(help="worker processes")] = None,
     executor: Annotated[str, typer.Option(help="local or ray")] = "local",
@@ -121,7 +122,7 @@ def run_transition_cmd(
     from ..study.sweep import SweepInputError
     from ..study.transitions import run_transitions
 
-    cfg = _config(config)
+    cfg = _config(config, engine)
     try:
         hs = parse_heights(heights, cfg.h_m, cfg.world.max_step_height_m)
     except ValueError as exc:
@@ -181,6 +182,7 @@ def reproduce(
             "--config", help="TOML config with a [sweep] grid (default: configs/paper.toml)"
         ),
     ] = None,
+    engine: EngineOpt = None,
     out: Annotated[Path, typer.Option(help="results folder")] = Path("results"),
     dense: Annotated[str, typer.Option(help="dense height grid for the table ('' for none)")] = (
         "0.5h:3.5h:0.25h"
@@ -209,7 +211,7 @@ def reproduce(
         from ..model.config import default_config_path
 
         config = default_config_path().parent / "paper.toml"
-    cfg = _config(config)
+    cfg = _config(config, engine)
     try:
         dense_m = parse_heights(dense, cfg.h_m, cfg.world.max_step_height_m) if dense else []
         make_grid(cfg, None, None, None, check_available=False)  # the config's [sweep]

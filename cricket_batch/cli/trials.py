@@ -12,6 +12,7 @@ from ..model.config import parse_height
 from .common import (
     MAX_SEED,
     ConfigOpt,
+    EngineOpt,
     SetOpt,
     SweepBar,
     _check_out_dir,
@@ -28,6 +29,7 @@ def trial(
     height: Annotated[str, typer.Option(help="step height: 2h, 2.5h, 0.12 or 0.12m")] = "1h",
     seed: Annotated[int, typer.Option(help="0 = nominal; others perturb the trial")] = 0,
     config: ConfigOpt = None,
+    engine: EngineOpt = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/trial"),
     gui: Annotated[bool, typer.Option(help="watch in PyBullet's window")] = False,
 ) -> None:
@@ -41,7 +43,7 @@ def trial(
     from ..io import write_parquet
     from ..study.trial import GAITS, run_trial
 
-    cfg = _config(config)
+    cfg = _config(config, engine)
     if gait not in GAITS:
         fail(f"unknown gait '{gait}' (choose {', '.join(GAITS)})")
     try:
@@ -110,6 +112,7 @@ def sweep(
         int | None, typer.Option(help="seeds 0 .. N-1 (default: the config's [sweep] seeds)")
     ] = None,
     config: ConfigOpt = None,
+    engine: EngineOpt = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/sweep"),
     jobs: Annotated[
         int | None, typer.Option(help="worker processes / local Ray CPUs (default: cores)")
@@ -143,7 +146,7 @@ def sweep(
     from ..study.executors import EXECUTORS, ray_available, stop_helpers
     from ..study.sweep import SweepInputError, check_out, make_grid, run_sweep, summarize
 
-    cfg = _config(config)
+    cfg = _config(config, engine)
     try:
         grid = make_grid(cfg, heights, gaits, seeds, sets=set_)
     except SweepInputError as exc:
