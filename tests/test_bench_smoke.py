@@ -51,4 +51,9 @@ def test_bench_writes_every_figure(tmp_path, capsys):
         assert report[key] > 0, key
     assert report["sweeps"]["grid"]["n_trials"] >= 8
     assert set(report["targets"]) == set(bench.TARGETS)
+    assert set(report["engine_targets"]) == set(bench.ENGINE_TARGETS)
+    for name in ("pybullet", "mujoco"):
+        for key in ("real_time_factor", "overhead_ratio", "python_per_step_frac"):
+            assert report["engines"][name][key] > 0, (name, key)
+    assert report["mujoco_speedup"] > 0
     assert "python_per_step_frac" in capsys.readouterr().out

@@ -94,11 +94,12 @@ class MujocoBelts:
         self.gids = bg.geom_ids
         self.pod_lookup = np.full(model.ngeom, 4, dtype=int)  # 4: not a pod geom
         self._lat = np.zeros((5, 3))  # signed lateral axes of the pods, and a zero row
-        self._ar3 = np.arange(3)
+        self._ar12 = np.arange(1, 3)
         self.pod_lookup[bg.geom_ids] = bg.pod_of_geom
         self.pod_of_geom = bg.pod_of_geom
         self.pod_bodies = np.array([model.body(f"{leg}_l4").id for leg in LEGS], dtype=int)
         self.sign = np.array([1.0 if leg in ("fl", "rl") else -1.0 for leg in LEGS])
+        self._sign3 = self.sign[:, None]
         drv = cfg.motors.track
         self.radius = drv.sprocket_radius_m
         self.f_max = drv.torque_limit_nm / self.radius
@@ -109,6 +110,7 @@ class MujocoBelts:
             self.force_per_speed = kt * kt / (drv.ra_ohm * r * r)
         self.alpha = min(1.0, cfg.sim.dt_s / cfg.mujoco.belt_response_s)
         self.command = np.zeros(4)
+        self._cmd_list = [0.0] * 4
         self._set_cmd_limits()
         self._steady = True  # belts at their command and within the drive's limits
         self.speed = np.zeros(4)  # the belts' actual surface speeds (m/s)
@@ -121,6 +123,9 @@ class MujocoBelts:
         self._applied = self.speed.copy()
 
     def command_speeds(self, speed_m_s) -> None:
+        if speed_m_s == self._cmd_list:  # the common case: a list equal to the last one
+            return
+        self._cmd_list = list(speed_m_s)
         cmd = np.array(speed_m_s, dtype=float)
         if not np.array_equal(cmd, self.command):
             self.command = cmd
@@ -181,12 +186,11 @@ class MujocoBelts:
         con = d.contact
         kk = self.pod_lookup[con.geom].min(axis=1)  # pod index 0..3, or 4: not a pod
         lat = self._lat
-        lat[:4] = d.xmat[self.pod_bodies][:, 2::3]
-        lat[:4] *= self.sign[:, None]
-        fr = con.frame
-        fc = d.efc_force[con.efc_address[:, None] + self._ar3]
-        lk = lat[kk]
-        f = fc[:, 1] * (lk * fr[:, 6:9]).sum(1) - fc[:, 2] * (lk * fr[:, 3:6]).sum(1)
+        lat[:4] = d.xmat[self.pod_bodies, 2::3] * self._sign3
+        fr = con.frame.reshape(-1, 3, 3)[:, 1:, :]  # t1, t2
+        lt = (fr * lat[kk][:, None, :]).sum(axis=2)  # (L . t1, L . t2)
+        fc = d.efc_force[con.efc_address[:, None] + self._ar12]  # f1, f2
+        f = fc[:, 0] * lt[:, 1] - fc[:, 1] * lt[:, 0]
         self.force = np.bincount(kk, weights=f, minlength=5)[:4]
 
     def drive_torque_speed(self) -> tuple[np.ndarray, np.ndarray]:

@@ -18,6 +18,11 @@ Measures, on the default config unless ``--config`` says otherwise:
 - ``real_time_factor``: simulated seconds (settle + trial) per wall second, one core.
 - ``parallel_speedup_2``: a sweep of ``--trials`` (>= 8) trials with ``--jobs 2`` against
   ``--jobs 1`` (whole sweeps: pool start-up and file writes included).
+- ``engines.pybullet`` and ``engines.mujoco``: the same trial (rolling 1h, seed 0) on each
+  engine in the same run, each with ``real_time_factor``, ``overhead_ratio`` (over its
+  bare engine steps: ``stepSimulation``, ``mj_step``) and ``python_per_step_frac``;
+  ``mujoco_speedup`` = PyBullet's trial wall time over MuJoCo's (targets in
+  ``engine_targets``).
 - ``peak_rss_mb``: the largest peak resident set of a worker process (MB).
 - ``series_bytes_per_sim_s``: bytes of series Parquet per simulated (sampled) second.
 
@@ -49,32 +54,42 @@ def _steps(cfg, row) -> int:
 
 
 def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple[float, float, float, dict]:
-    """Run one trial, timing the whole of it and, separately, every engine step inside it
-    (``Sim.step`` wrapped: two clock reads a step, charged to the overhead)."""
-    from ..engine import bullet as simmod
+    """Run one trial, timing the whole of it and, separately, every bare engine step inside
+    it (two clock reads a step, charged to the overhead): PyBullet's ``Sim.step`` (one
+    ``stepSimulation``), MuJoCo's ``mj_step`` (the engine's own Python around it, servo
+    speed rule and belt metering, counts as overhead)."""
     from .trial import run_trial
 
-    orig = simmod.Sim.step
+    if cfg.sim.engine == "mujoco":
+        from ..engine.mujoco import MujocoEngine as owner
+
+        name = "mj_step"
+    else:
+        from ..engine.bullet import Sim as owner
+
+        name = "step"
+    orig = owner.__dict__[name]
+    inner = orig.__func__ if isinstance(orig, staticmethod) else orig
     engine = [0.0]
     span = [None, 0.0]  # first engine step's start, last one's end
     clock = time.perf_counter
 
-    def step(self) -> None:
+    def timed(*args) -> None:
         t = clock()
-        orig(self)
+        inner(*args)
         t2 = clock()
         engine[0] += t2 - t
         if span[0] is None:
             span[0] = t
         span[1] = t2
 
-    simmod.Sim.step = step
+    setattr(owner, name, staticmethod(timed) if isinstance(orig, staticmethod) else timed)
     try:
         c0, t0 = time.process_time(), clock()
         res = run_trial(cfg, gait, height_m, seed)
         wall, cpu = clock() - t0, time.process_time() - c0
     finally:
-        simmod.Sim.step = orig
+        setattr(owner, name, orig)
     return wall, engine[0], cpu, res.row, span[1] - span[0]
 
 
@@ -243,9 +258,56 @@ def measure_sweeps(cfg, heights: str, seeds: int, workdir: Path, repeats: int) -
     return out
 
 
-def _verdict(figures: dict) -> dict:
+ENGINE_TARGETS = {
+    "mujoco_speedup": (">=", 3.0),
+    "mujoco_overhead_ratio": ("<=", 1.25),
+    "mujoco_python_per_step_frac": ("<=", 0.25),
+}
+
+
+def measure_engines(cfg, gait: str, height_m: float, seed: int, repeats: int) -> dict:
+    """The same trial on each engine, in the same run: ``engines.<name>`` with its
+    ``real_time_factor``, ``overhead_ratio`` (trial wall time over its bare engine steps)
+    and ``python_per_step_frac``; ``mujoco_speedup`` = PyBullet's trial wall time over
+    MuJoCo's (medians of ``repeats``, the engines alternated)."""
+    from ..engine import ENGINES
+
+    keys = (
+        "real_time_factor",
+        "overhead_ratio",
+        "python_per_step_frac",
+        "us_per_step_trial",
+        "us_per_step_engine_in_trial",
+        "us_per_step_python_in_loop",
+        "trial_wall_s",
+    )
+    runs: dict[str, list[dict]] = {name: [] for name in ENGINES}
+    for _ in range(repeats):
+        for name in ENGINES:
+            c = cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"engine": name})})
+            runs[name].append(measure_overhead(c, gait, height_m, seed, 1))
+    out: dict = {"engines": {}}
+    for name, rs in runs.items():
+        fig = {k: statistics.median(r[k] for r in rs) for k in keys}
+        fig["trial"] = rs[0]["trial"]
+        fig["steps"] = rs[0]["steps"]
+        out["engines"][name] = fig
+    pb, mj = out["engines"]["pybullet"], out["engines"]["mujoco"]
+    out["mujoco_speedup"] = pb["trial_wall_s"] / mj["trial_wall_s"]
+    out["engine_targets"] = _verdict(
+        {
+            "mujoco_speedup": out["mujoco_speedup"],
+            "mujoco_overhead_ratio": mj["overhead_ratio"],
+            "mujoco_python_per_step_frac": mj["python_per_step_frac"],
+        },
+        ENGINE_TARGETS,
+    )
+    return out
+
+
+def _verdict(figures: dict, targets: dict = TARGETS) -> dict:
     out = {}
-    for key, (op, target) in TARGETS.items():
+    for key, (op, target) in targets.items():
         v = figures[key]
         ok = v <= target if op == "<=" else v >= target
         out[key] = {"value": round(v, 3), "target": f"{op} {target:g}", "met": bool(ok)}
@@ -266,6 +328,7 @@ def run(
     load_before = os.getloadavg()
     over = measure_overhead(cfg, "rolling", h_m, 0, repeats)
     floor = measure_api_floor(cfg, "rolling", h_m, 0)
+    engines = measure_engines(cfg, "rolling", h_m, 0, repeats)
     seeds = max(1, -(-trials // 2))  # two heights
     with tempfile.TemporaryDirectory(prefix="cricket-bench-", dir=workdir) as tmp:
         sw = measure_sweeps(cfg, "1h,2h", seeds, Path(tmp), sweep_repeats)
@@ -283,6 +346,7 @@ def run(
         "overhead_ratio_vs_bare_model": round(over["overhead_ratio_vs_bare_model"], 4),
         "real_time_factor_cpu": round(over["real_time_factor_cpu"], 4),
         "targets": _verdict(figures),
+        **engines,
         "overhead": over,
         "api_floor": floor,
         "sweeps": sw,
@@ -328,7 +392,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     atomic_write_json(args.out, report)
-    for key, v in report["targets"].items():
+    for key, v in {**report["targets"], **report["engine_targets"]}.items():
         print(
             f"{key:24s} {v['value']:>10.3f}  (target {v['target']}: "
             f"{'met' if v['met'] else 'NOT met'})"
