@@ -195,8 +195,9 @@ def reproduce(
 ) -> None:
     """The paper's study end to end: the sweep of the config's grid (OUT/paper), a dense
     sweep (OUT/dense), the threshold table (OUT/table.parquet), the transition trials beside
-    rolling-only baselines (OUT/transition), the report (OUT/RESULTS.md, or --report) and
-    the figures (OUT/figures).  `make reproduce` writes the report to docs/RESULTS.md.
+    rolling-only baselines (OUT/transition), on PyBullet a smaller MuJoCo cross-check of
+    all of it (OUT/mujoco), the report (OUT/RESULTS.md, or --report) and the figures
+    (OUT/figures).  `make reproduce` writes the report to docs/RESULTS.md.
 
     Example: cricket reproduce --config configs/paper.toml --out results
     """
@@ -297,6 +298,12 @@ def reproduce(
         _echo_columns(merged, cols, "{:.1f}")
     else:
         typer.echo("walking gaits unavailable: no transition trials", err=True)
+    if cfg.sim.engine == "pybullet":
+        from ..study.crossengine import run_cross_engine
+
+        with SweepBar("MuJoCo cross-check") as bar:
+            cx = run_cross_engine(cfg, out / "mujoco", gaits, jobs=jobs, progress=bar.update)
+        typer.echo(f"MuJoCo grid: {_counts(cx['sweep'])} -> {out / 'mujoco'}")
     write_results(out, report, cfg)
     typer.echo(f"report -> {report}")
     from ..report.figures import make_figures

@@ -11,6 +11,7 @@ import pandas as pd
 from .. import __version__
 from ..io import atomic_write_text
 from ..model.config import Config, height_label
+from .crossengine import cross_engine_markdown
 
 PAPER_TRANSITION = {
     1: ("rolling only (no switch)", "-", "-"),
@@ -137,6 +138,7 @@ def results_markdown(results: Path, cfg: Config) -> str:
         "",
     ]
     out += _differences(trans, tab)
+    out += cross_engine_markdown(results, cfg)
     return "\n".join(out) + "\n"
 
 

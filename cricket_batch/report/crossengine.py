@@ -1,0 +1,179 @@
+"""The cross-engine section of ``RESULTS.md``: PyBullet (traction forces applied from
+Python) beside MuJoCo (native belts, ``geom/surfacevel``), same config, generated from the
+result files of ``cricket reproduce`` (``OUT/paper``, ``OUT/dense``, ``OUT/transition``
+and ``OUT/mujoco/...``)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pandas as pd
+
+from ..model.config import Config, height_label
+
+DISAGREE_FRAC = 0.15  # energies further apart than this are called a disagreement
+
+
+def _read(p: Path) -> pd.DataFrame | None:
+    return pd.read_parquet(p) if p.is_file() else None
+
+
+def _cat(*frames) -> pd.DataFrame | None:
+    have = [f for f in frames if f is not None and len(f)]
+    return pd.concat(have, ignore_index=True) if have else None
+
+
+def rolling_limit(rows: pd.DataFrame | None, h_m: float) -> tuple[float, float, float]:
+    """(highest height every seed climbed with every lower height too, highest any seed
+    climbed, lowest height some seed failed), in units of h; NaN where none."""
+    if rows is None:
+        return (math.nan,) * 3
+    g = rows[rows.gait == "rolling"]
+    if g.empty:
+        return (math.nan,) * 3
+    rate = g.groupby((g.step_height_m / h_m).round(4))["success"].mean().sort_index()
+    all_ok = rate[(rate == 1).cumprod().astype(bool)]
+    top_all = float(all_ok.index[-1]) if len(all_ok) else math.nan
+    top_any = float(rate.index[rate > 0].max()) if (rate > 0).any() else math.nan
+    fails = rate.index[rate < 1]
+    return top_all, top_any, float(fails.min()) if len(fails) else math.nan
+
+
+def _gait_energy(rows, gait: str, k: float, h_m: float, col: str) -> tuple[float, int, int]:
+    """Mean of ``col`` over the successful seeds at ``k`` h; (mean, successes, trials)."""
+    if rows is None:
+        return math.nan, 0, 0
+    g = rows[(rows.gait == gait) & ((rows.step_height_m / h_m).round(4) == round(k, 4))]
+    ok = g[g.success]
+    return (float(ok[col].mean()) if len(ok) else math.nan), len(ok), len(g)
+
+
+def _e(v: float, n: int, total: int) -> str:
+    if total == 0:
+        return "not run"
+    if not math.isfinite(v):
+        return f"failed ({n}/{total})"
+    return f"{v:.0f} J ({n}/{total})"
+
+
+def _lim(t: tuple[float, float, float]) -> str:
+    a, b, c = t
+    if not math.isfinite(b):
+        return "none climbed"
+    first = f"; first failure {c:g}h" if math.isfinite(c) else "; no failure in the grid"
+    return f"every seed up to {a:g}h, some seed {b:g}h{first}"
+
+
+def _switch(trans, k: float, h_m: float) -> tuple[str, dict | None]:
+    if trans is None:
+        return "not run", None
+    r = trans[
+        (trans.gait == "transition")
+        & (trans.seed == 0)
+        & ((trans.step_height_m / h_m).round(4) == round(k, 4))
+    ]
+    if r.empty:
+        return "not run", None
+    r = r.iloc[0]
+    if r.switched:
+        txt = f"{r.switch_gait} at {r.switch_time_s:.1f} s"
+    else:
+        txt = "no switch (rolled)"
+    if not r.success:
+        txt += f", failed ({r.failure_reason})"
+    return txt, r.to_dict()
+
+
+def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
+    results = Path(results)
+    h = cfg.h_m
+    pb = _cat(
+        _read(results / "paper" / "trials.parquet"), _read(results / "dense" / "trials.parquet")
+    )
+    mj = _read(results / "mujoco" / "sweep" / "trials.parquet")
+    pbt = _read(results / "transition" / "trials.parquet")
+    mjt = _read(results / "mujoco" / "transition" / "trials.parquet")
+    out = ["", "## Cross-engine check: PyBullet beside MuJoCo", ""]
+    if mj is None:
+        return out + ["(no MuJoCo trials: `cricket reproduce` on PyBullet runs them)"]
+    mj_hash = str(mj.config_hash.iloc[0]) if "config_hash" in mj else "-"
+    out += [
+        "The same config on two engines. PyBullet has no belt: traction is a force law "
+        "applied at each pod contact from Python (`robot.TractionTracks`). MuJoCo has belts: "
+        "each pod's surface moves at the belt speed (`geom/surfacevel`) and the solver's "
+        "soft, elliptic-cone Coulomb friction drives whatever it touches. Servos, masses, "
+        "the meter, the gaits and the supervisor are the same code. MuJoCo trials: "
+        f"`OUT/mujoco/` (config `{mj_hash}`), seeds 0-{int(mj.seed.max())}; energies are "
+        "means over the seeds that succeeded (successes/trials).",
+        "",
+        "| finding | PyBullet | MuJoCo |",
+        "|---|---|---|",
+    ]
+    lp, lm = rolling_limit(pb, h), rolling_limit(mj, h)
+    out.append(f"| rolling limit | {_lim(lp)} | {_lim(lm)} |")
+    disagree = []
+    for gait, col, label in (
+        ("rolling", "energy_total_j", "rolling energy"),
+        ("whole_body", "energy_total_j", "whole-body gait energy"),
+        ("rear_body", "energy_gait_j", "rear-body gait energy (T_rb's source)"),
+    ):
+        for k in (1.0, 2.0, 3.0):
+            ep, ne, te = _gait_energy(pb, gait, k, h, col)
+            em, nm, tm = _gait_energy(mj, gait, k, h, col)
+            out.append(f"| {label} at {k:g}h | {_e(ep, ne, te)} | {_e(em, nm, tm)} |")
+            if math.isfinite(ep) and math.isfinite(em) and abs(em / ep - 1) > DISAGREE_FRAC:
+                disagree.append((label, k, ep, em))
+            elif (te and tm) and (math.isfinite(ep) != math.isfinite(em)):
+                disagree.append((label, k, ep, em))
+    for k in (2.0, 3.0):
+        cells = []
+        for t in (pbt, mjt):
+            _, r = _switch(t, k, h)
+            if r is None:
+                cells.append("not run")
+            else:
+                cells.append(f"E_Rr {r['E_Rr_final_j']:.0f} J vs T_rb {r['T_rb_j']:.0f} J")
+        out.append(f"| E_Rr against T_rb at {k:g}h (seed 0) | {cells[0]} | {cells[1]} |")
+    switches = []
+    for k in (1.0, 2.0, 3.0):
+        sp, _ = _switch(pbt, k, h)
+        sm, _ = _switch(mjt, k, h)
+        out.append(f"| where the robot switches, {k:g}h (seed 0) | {sp} | {sm} |")
+        switches.append((k, sp, sm))
+    out += ["", "Where the engines disagree:", ""]
+    notes = []
+    if lp[1] != lm[1] or lp[2] != lm[2]:
+        notes.append(
+            f"- The rolling limit: PyBullet climbs {lp[1]:g}h (some seed), MuJoCo {lm[1]:g}h; "
+            f"first failures {lp[2]:g}h and {lm[2]:g}h. At the face both engines' traction "
+            "is the contact's friction in both, by different laws: on PyBullet "
+            "mu N sat(slip / slip_velocity) per contact along the belt, the pod's sum "
+            "clipped to the drive's force limit; on MuJoCo Coulomb friction (soft contact, "
+            "elliptic cone, impratio 10) against a surface moving at belt speed. Which of "
+            "these differences moves the limit is not isolated here."
+        )
+    for label, k, ep, em in disagree:
+        if math.isfinite(ep) and math.isfinite(em):
+            notes.append(
+                f"- {label} at {k:g}h: PyBullet {ep:.0f} J, MuJoCo {em:.0f} J ({em / ep - 1:+.0%})."
+            )
+        else:
+            notes.append(
+                f"- {label} at {k:g}h: succeeded on "
+                f"{'PyBullet' if math.isfinite(ep) else 'MuJoCo'} only."
+            )
+    for k, sp, sm in switches:
+        if sp.split(" at ")[0] != sm.split(" at ")[0]:
+            notes.append(f"- The switch at {k:g}h: PyBullet {sp}, MuJoCo {sm}.")
+    if not notes:
+        notes.append(
+            f"- None beyond {DISAGREE_FRAC:.0%} in energy; same rolling limit and switches."
+        )
+    top = max((v for v in (lp[1], lm[1]) if math.isfinite(v)), default=math.nan)
+    if math.isfinite(top):
+        notes.append(
+            f"- Heights are multiples of h = {h} m; the highest rolled, "
+            f"{height_label(top * h, h)}, is {top * h:.3f} m."
+        )
+    return out + notes
