@@ -69,6 +69,16 @@ class TrackDrive(Protocol):
     def apply(self, belt_speed_m_s) -> tuple[list[float], list[float]]: ...
 
 
+class ServoDrive(Protocol):
+    """The 16 leg servos run by the engine.  ``hold`` sets their targets; ``step`` is called
+    every step before the engine steps and returns the torques (N m) and speeds (rad/s)
+    that the energy meter integrates."""
+
+    def hold(self, q_rad, qd_rad_s=None) -> None: ...
+
+    def step(self) -> tuple[list[float], list[float]]: ...
+
+
 class Engine(Protocol):
     """What the layers above ask of a physics engine (one world, one robot in it).
 
@@ -89,6 +99,10 @@ class Engine(Protocol):
     def add_box(self, half_extents_m, position_m, friction: float, rgba=...) -> int: ...
     def load_model(self, cfg: Config, position_m) -> int:
         """Load the robot of ``cfg`` (its URDF, or a model the engine builds from it)."""
+
+    def servo_drive(self, robot) -> ServoDrive | None:
+        """The engine's own leg servos (the PD law of ``Robot.servo_step``), or None: then
+        the robot layer computes the torques in Python and commands them."""
 
     def track_drive(self, robot, surface_friction: dict[int, float]) -> TrackDrive | None:
         """The engine's own belt drive, or None: then ``robot.tracks`` drives the belts

@@ -147,6 +147,10 @@ class Sim:
         """Load the config's robot: its URDF (``robot.urdf``)."""
         return self.load_robot(str(cfg.urdf_path), position_m)
 
+    def servo_drive(self, robot):
+        """PyBullet has no servo of the PD law: None, so the robot layer runs it in Python."""
+        return None
+
     def track_drive(self, robot, surface_friction: dict[int, float]):
         """PyBullet has no belts: None, so the robot layer drives the tracks from Python."""
         return None

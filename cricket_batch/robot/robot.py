@@ -55,6 +55,9 @@ class Robot:
         self.kd = m.kd_nm_s_per_rad
         self.tau_max = m.leg.torque_limit_nm
         self.speed_max = m.leg.speed_limit_rad_s
+        self._native_servo = sim.servo_drive(self)  # None: the PD law in Python below
+        if self._native_servo is not None:
+            self.servo_step = self._native_servo.step
         self.hold(self.home_q)
         sim.disable_default_motors(self.leg_joints)
         for j in self.leg_joints:
@@ -85,6 +88,8 @@ class Robot:
         self._servo_targets = list(
             zip(self.q_target.tolist(), self.qd_target.tolist(), strict=True)
         )
+        if self._native_servo is not None:
+            self._native_servo.hold(self.q_target, self.qd_target)
 
     def servo_step(self) -> tuple[list[float], list[float]]:
         """Read the leg joints and apply this step's PD servo torques (torque mode):
