@@ -48,30 +48,47 @@ def _save(fig, out: Path, name: str) -> list[Path]:
     return paths
 
 
+def _read(f: Path) -> pd.DataFrame | None:
+    """A Parquet file, or None when it is missing or damaged (a figure is then skipped or
+    drawn without it, never a traceback)."""
+    try:
+        return pd.read_parquet(f) if f.is_file() else None
+    except Exception:  # noqa: BLE001 - empty, garbled, truncated: not drawable
+        return None
+
+
 def _trials(folder: Path) -> pd.DataFrame | None:
-    f = folder / "trials.parquet"
-    return pd.read_parquet(f) if f.is_file() else None
+    t = _read(folder / "trials.parquet")
+    need = {"trial_id", "gait", "step_height_m", "seed", "success"}
+    return t if t is not None and need <= set(t.columns) else None
 
 
 def _series(folder: Path, trial_id: str) -> pd.DataFrame | None:
-    f = folder / "series" / f"{trial_id}.parquet"
-    return pd.read_parquet(f) if f.is_file() else None
+    s = _read(folder / "series" / f"{trial_id}.parquet")
+    return s if s is not None and {"t_s", "energy_total_j"} <= set(s.columns) else None
 
 
 def _label(row) -> str:
     return row.get("step_label") or f"{row['step_height_h']:g}h"
 
 
-def fig_gait_energy(sweep: Path, gait: str, out: Path, name: str, title: str, gait_phase=False):
-    """Cumulative energy over time of one gait, one line per height (seed 0)."""
+LINESTYLES = ("-", "--", "-.", (0, (1, 1)))
+
+
+def fig_gait_energy(
+    sweep: Path, gait: str, out: Path, name: str, title: str, gait_phase=False, seed: int = 0
+):
+    """Cumulative energy over time of one gait, one line per height, of one seed (named in
+    the title).  Heights get distinct colours (tab10) and line styles; a failed trial ends
+    in a cross and names its reason."""
     t = _trials(sweep)
     if t is None:
         return []
-    rows = t[(t.gait == gait) & (t.seed == 0)].sort_values("step_height_m")
+    rows = t[(t.gait == gait) & (t.seed == seed)].sort_values("step_height_m")
     if rows.empty:
         return []
     fig, ax = plt.subplots(figsize=(COL_W_IN, 2.4))
-    cmap = plt.get_cmap("viridis")
+    cmap = plt.get_cmap("tab10")
     drawn = 0
     for i, (_, r) in enumerate(rows.iterrows()):
         s = _series(sweep, r.trial_id)
@@ -86,61 +103,134 @@ def fig_gait_energy(sweep: Path, gait: str, out: Path, name: str, title: str, ga
                 e = e - e[m.argmax()]
                 tt = tt - tt[m.argmax()]
                 e, tt = e[m], tt[m]
-        style = "-" if r.success else ":"
-        lab = f"{_label(r)}" + ("" if r.success else f" ({r.failure_reason})")
-        ax.plot(tt, e, style, color=cmap(0.85 * i / max(1, len(rows) - 1)), label=lab, lw=1.2)
+        ok = bool(r.success)
+        lab = f"{_label(r)}" + ("" if ok else f" (failed: {r.failure_reason})")
+        c = cmap(i % 10)
+        ls = LINESTYLES[(i // 10 + i) % len(LINESTYLES)] if len(rows) > 4 else "-"
+        ax.plot(tt, e, linestyle=ls, color=c, label=lab, lw=1.2)
+        if not ok and len(tt):
+            ax.plot(tt[-1], e[-1], "x", color=c, ms=5, mew=1.5)
     if not drawn:  # no series files: no figure (reported as skipped)
         plt.close(fig)
         return []
     ax.set_xlabel("time (s)")
     ax.set_ylabel("cumulative energy (J)")
-    ax.set_title(title)
-    ax.legend(title="step height", loc="upper left", frameon=False)
+    ax.set_title(f"{title} (seed {seed})")
+    if drawn > 5:  # many heights: the legend beside the plot, not over the lines
+        ax.legend(
+            title="step height",
+            loc="upper left",
+            bbox_to_anchor=(1.02, 1.0),
+            frameon=False,
+            fontsize=6.5,
+        )
+    else:
+        ax.legend(title="step height", loc="upper left", frameon=False)
     return _save(fig, out, name)
 
 
-def fig_table(table_path: Path, out: Path) -> list[Path]:
+# line styles of the table figure: rolling drawn wide and pale underneath, the gaits on top
+TABLE_STYLE = {
+    "rolling": dict(marker="o", ls="-", lw=2.6, ms=4.5, alpha=0.55, zorder=2),
+    "whole_body": dict(marker="s", ls="--", lw=1.2, ms=3.0, alpha=1.0, zorder=3),
+    "rear_body": dict(marker="^", ls="-", lw=1.0, ms=3.0, alpha=1.0, zorder=4),
+}
+
+
+def fig_table(table_path: Path | pd.DataFrame, out: Path, name: str = "table_energy_vs_height"):
     """Energy against step height for every gait (seed spread as a band) above the success
-    rate, so a reader sees where each gait stops succeeding."""
-    if not table_path.is_file():
+    rate, so a reader sees where each gait stops succeeding.  One legend for both panels."""
+    tab = table_path if isinstance(table_path, pd.DataFrame) else _read(Path(table_path))
+    need = {"gait", "step_height_h", "usable", "success_rate", "energy_mean_j", "energy_std_j"}
+    if tab is None or tab.empty or not need <= set(tab.columns):
         return []
-    tab = pd.read_parquet(table_path)
     fig, (ax, ax2) = plt.subplots(
-        2, 1, figsize=(COL_W_IN, 3.6), sharex=True, gridspec_kw={"height_ratios": [3, 1.2]}
+        2,
+        1,
+        figsize=(COL_W_IN, 3.8),
+        sharex=True,
+        gridspec_kw={"height_ratios": [3, 1.3]},
+        layout="constrained",
     )
-    for gait, g in tab.groupby("gait"):
+    top = 0.0
+    order = {g: k for k, g in enumerate(GAIT_LABEL)}
+    handles = []
+    for gait, g in sorted(tab.groupby("gait"), key=lambda kv: order.get(kv[0], 99)):
         g = g.sort_values("step_height_h")
-        ok = g[g.usable]
+        ok = g[g.usable.astype(bool)]
         c = GAIT_COLOR.get(gait, None)
-        col = "energy_gait_mean_j" if gait == "rear_body" else "energy_mean_j"
-        sd = "energy_gait_std_j" if gait == "rear_body" else "energy_std_j"
-        lab = GAIT_LABEL.get(gait, gait) + (" (gait phase)" if gait == "rear_body" else "")
-        y = g[col].where(g.usable)  # NaN breaks the line where the gait never succeeded
-        ax.plot(g.step_height_h, y, "-", color=c, label=lab, lw=1.2)
+        st = TABLE_STYLE.get(gait, dict(marker="o", ls="-", lw=1.0, ms=3, alpha=1, zorder=3))
+        phase = gait == "rear_body" and "energy_gait_mean_j" in g
+        col = "energy_gait_mean_j" if phase else "energy_mean_j"
+        sd = "energy_gait_std_j" if phase else "energy_std_j"
+        lab = GAIT_LABEL.get(gait, gait) + (" (gait phase)" if phase else "")
+        y = g[col].where(g.usable.astype(bool))  # NaN breaks the line where it never succeeded
+        e = g[sd].where(g.usable.astype(bool))
+        ax.plot(
+            g.step_height_h,
+            y,
+            color=c,
+            label=lab,
+            ls=st["ls"],
+            lw=min(st["lw"], 1.4),
+            zorder=st["zorder"],
+        )
+        handles.append(
+            matplotlib.lines.Line2D(
+                [], [], color=c, ls=st["ls"], lw=1.2, marker=st["marker"], ms=3, label=lab
+            )
+        )
         full = ok[ok.success_rate >= 1]
         part = ok[ok.success_rate < 1]
-        ax.plot(full.step_height_h, full[col], "o", ms=3, color=c)
-        ax.plot(part.step_height_h, part[col], "o", ms=3, mfc="white", color=c)
-        e = g[sd].where(g.usable)
-        ax.fill_between(g.step_height_h, y - e, y + e, color=c, alpha=0.2)
-        ax2.plot(g.step_height_h, 100 * g.success_rate, "o-", ms=2.5, color=c, lw=1)
+        ax.plot(full.step_height_h, full[col], st["marker"], ms=3, color=c, zorder=st["zorder"])
+        ax.plot(
+            part.step_height_h,
+            part[col],
+            st["marker"],
+            ms=3,
+            mfc="white",
+            color=c,
+            zorder=st["zorder"],
+        )
+        ax.fill_between(g.step_height_h, y - e, y + e, color=c, alpha=0.2, lw=0)
+        top = max(top, float(np.nanmax((y + e).to_numpy(float), initial=0.0)))
+        ax2.plot(
+            g.step_height_h,
+            100 * g.success_rate,
+            marker=st["marker"],
+            ls=st["ls"],
+            lw=st["lw"],
+            ms=st["ms"],
+            alpha=st["alpha"],
+            zorder=st["zorder"],
+            color=c,
+        )
     ax.set_ylabel("energy (J)")
-    ax.set_title(
-        "Threshold table: energy per gait and step height\n"
-        "(band: +-1 s.d. over seeds; open marker: some seeds failed)"
-    )
-    lo, hi = ax.get_ylim()
-    ax.set_ylim(lo, hi + 0.45 * (hi - lo))  # room for the legend above the curves
-    ax.legend(frameon=False, loc="upper left", fontsize=6.5, ncol=2)
+    ax.set_ylim(0, top * 1.08 if top > 0 else 1.0)
     ax2.set_ylabel("success (%)")
-    ax2.set_ylim(-5, 105)
+    ax2.set_ylim(-8, 108)
     ax2.set_xlabel("step height (multiples of track height h)")
-    fig.align_ylabels()
-    return _save(fig, out, "table_energy_vs_height")
+    fig.suptitle(
+        "Threshold table: energy per gait and step height\n"
+        "(band: \u00b11 s.d. over seeds; open marker: some seeds failed)",
+        fontsize=8,
+    )
+    fig.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncol=3,
+        frameon=False,
+        fontsize=6.5,
+        handlelength=2.2,
+        columnspacing=1.0,
+    )
+    return _save(fig, out, name)
 
 
-def fig_breakdown(sweep: Path, out: Path) -> list[Path]:
-    """Energy per joint group (leg joints vs tracks, front vs rear) and mech vs heat."""
+def fig_breakdown(sweep: Path, out: Path, name: str = "energy_breakdown") -> list[Path]:
+    """Energy per joint group (leg joints vs tracks, front vs rear) and mech vs heat, of
+    the whole trial for every gait (the table's T_rb uses the rear-body gait phase only:
+    said under the title)."""
     t = _trials(sweep)
     if t is None or t.empty:
         return []
@@ -149,7 +239,7 @@ def fig_breakdown(sweep: Path, out: Path) -> list[Path]:
         f"energy_{leg}_{j}_j"
         for leg in ("fl", "fr", "rl", "rr")
         for j in ("j1", "j2", "j3", "j4", "track")
-    ]
+    ] + ["energy_mech_j", "energy_heat_j", "step_height_h"]
     if ok.empty or not set(need) <= set(ok.columns):
         return []
     parts = {}
@@ -178,8 +268,13 @@ def fig_breakdown(sweep: Path, out: Path) -> list[Path]:
     ):
         axs[0].bar(x, m[k], bottom=bottom, color=c, label=k, width=0.7)
         bottom += m[k].to_numpy()
+    for a in axs:
+        a.set_axisbelow(True)  # grid lines behind the bars
     axs[0].set_ylabel("energy (J)")
-    axs[0].set_title("Energy by joint group (mean over successful seeds)")
+    axs[0].set_title(
+        "Energy by joint group (mean over successful seeds), whole trial\n"
+        "(rear-body too; the table's T_rb is its gait phase only)"
+    )
     axs[0].legend(frameon=False, ncol=2)
     axs[1].bar(x, m.mech, color="#555555", label="mechanical (positive work)", width=0.7)
     axs[1].bar(x, m.heat, bottom=m.mech, color="#ffbb78", label="copper loss (heat)", width=0.7)
@@ -197,7 +292,7 @@ def fig_breakdown(sweep: Path, out: Path) -> list[Path]:
             ha="center",
             va="top",
         )
-    return _save(fig, out, "energy_breakdown")
+    return _save(fig, out, name)
 
 
 def fig_transition(trans: Path, out: Path) -> list[Path]:
@@ -257,10 +352,95 @@ def fig_transition(trans: Path, out: Path) -> list[Path]:
     return paths
 
 
+REPRODUCE_INPUTS = ("paper", "dense", "table.parquet", "transition")
+
+
+def is_sweep_folder(folder: Path) -> bool:
+    """Does ``folder`` hold a sweep's or a trial's results (trials.parquet, rows/)?"""
+    folder = Path(folder)
+    return (folder / "trials.parquet").is_file() or (folder / "rows").is_dir()
+
+
+def sweep_folders(results: Path) -> list[Path]:
+    """The sweep folders figures can be drawn from: ``results`` itself when it is one,
+    else its sub-folders that are (sorted by name)."""
+    results = Path(results)
+    if is_sweep_folder(results):
+        return [results]
+    if not results.is_dir():
+        return []
+    return sorted(d for d in results.iterdir() if d.is_dir() and is_sweep_folder(d))
+
+
+def has_results(results: Path) -> bool:
+    """Anything to draw: what `cricket reproduce` writes, or any sweep folder."""
+    results = Path(results)
+    return (results / "table.parquet").is_file() or bool(sweep_folders(results))
+
+
+def _table_of(sweep: Path) -> pd.DataFrame | None:
+    """A threshold table built in memory from a sweep folder's trials (for its figure)."""
+    from .io import read_parquet_meta
+    from .table import build_table
+
+    t = _trials(sweep)
+    if t is None or "energy_total_j" not in t or "duration_s" not in t:
+        return None
+    t = t[t.gait.isin(list(GAIT_LABEL))]
+    if t.empty or t.step_height_m.nunique() < 2:
+        return None
+    try:
+        h_m = float(read_parquet_meta(sweep / "trials.parquet").get("track_height_m", "nan"))
+    except Exception:  # noqa: BLE001
+        h_m = float("nan")
+    if not np.isfinite(h_m) and "step_height_h" in t:
+        k = t.step_height_h.to_numpy(float)
+        h_m = float(np.nanmedian(t.step_height_m.to_numpy(float) / k))
+    try:
+        return build_table(t, h_m)
+    except Exception:  # noqa: BLE001 - a table that cannot be built is a figure skipped
+        return None
+
+
+def _sweep_figures(sweep: Path, out: Path, prefix: str) -> dict[str, list[Path]]:
+    """Every figure a sweep folder's trials allow: the energy of each gait it holds
+    (seed 0), the energy breakdown, a table figure over its heights and, for a folder of
+    transition trials, the transition figures."""
+    made: dict[str, list[Path]] = {}
+    t = _trials(sweep)
+    if t is None:
+        return made
+    gaits = [g for g in GAIT_LABEL if g in set(t.gait)]
+    for g in gaits:
+        made[f"{prefix}{g}"] = fig_gait_energy(
+            sweep, g, out, f"{prefix}{g}_energy", f"{GAIT_LABEL[g]}: cumulative energy"
+        )
+    if gaits:
+        made[f"{prefix}breakdown"] = fig_breakdown(sweep, out, f"{prefix}energy_breakdown")
+        tab = _table_of(sweep)
+        made[f"{prefix}table"] = (
+            fig_table(tab, out, f"{prefix}table_energy_vs_height") if tab is not None else []
+        )
+    if "transition" in set(t.gait):
+        made[f"{prefix}transition"] = fig_transition(sweep, out)
+    return made
+
+
 def make_figures(
     results: Path, out: Path, filmstrips: bool = True, config: Path | None = None
 ) -> dict[str, list[Path]]:
+    """The figures of a results folder: the layout `cricket reproduce` writes (paper/,
+    dense/, table.parquet, transition/), or any sweep folder (or a folder of them), for
+    which every figure its trials allow is drawn (names prefixed by the sweep's folder
+    when there are several)."""
     results, out = Path(results), Path(out)
+    if not any((results / f).exists() for f in REPRODUCE_INPUTS):
+        sweeps = sweep_folders(results)
+        made: dict[str, list[Path]] = {}
+        for sw in sweeps:
+            prefix = "" if len(sweeps) == 1 else f"{sw.name}_"
+            made.update(_sweep_figures(sw, out, prefix))
+        return made
     paper = results / "paper"
     made = {
         "fig09_whole_body": fig_gait_energy(

@@ -1,16 +1,94 @@
-"""Side-view filmstrips of a gait climbing a step, rendered headlessly (TinyRenderer)."""
+"""Filmstrips of a gait climbing a step, rendered headlessly (TinyRenderer).
+
+A three-quarter view from behind on the right, each leg in its own colour (so one sees which
+leg lifts), a scale bar on the ground and the step height marked at the step's face.  The
+marks are drawn over the image at the projection of their world points (the camera's own
+pinhole model), so they are as true as the picture.
+"""
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 from .config import Config, height_label, load_config  # noqa: E402
 from .trial import run_trial  # noqa: E402
+
+LEG_COLOR = {  # front: warm, rear: cool; left darker than right
+    "fl": "#d62728",
+    "fr": "#ff9f1c",
+    "rl": "#1f5fb4",
+    "rr": "#17becf",
+}
+LEG_NAME = {"fl": "front left", "fr": "front right", "rl": "rear left", "rr": "rear right"}
+SCALE_BAR_M = 0.2
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A pinhole camera as PyBullet's computeViewMatrix/ProjectionMatrixFOV build it."""
+
+    eye: tuple[float, float, float]
+    target: tuple[float, float, float]
+    fov_deg: float
+    width: int
+    height: int
+    up: tuple[float, float, float] = (0.0, 0.0, 1.0)
+
+    def project(self, points) -> np.ndarray:
+        """World points (N x 3, metres) -> image pixels (N x 2: column, row from the top)."""
+        pts = np.atleast_2d(np.asarray(points, float))
+        eye, tgt, up = (np.asarray(v, float) for v in (self.eye, self.target, self.up))
+        f = (tgt - eye) / np.linalg.norm(tgt - eye)
+        s = np.cross(f, up)
+        s /= np.linalg.norm(s)
+        u = np.cross(s, f)
+        d = pts - eye
+        x, y, z = d @ s, d @ u, d @ f
+        t = math.tan(math.radians(self.fov_deg) / 2)
+        aspect = self.width / self.height
+        col = (x / (z * t * aspect) + 1) / 2 * self.width
+        row = (1 - y / (z * t)) / 2 * self.height
+        return np.stack([col, row], axis=1)
+
+
+def camera_for(body_x_m: float, body_z_m: float, width: int = 560, height: int = 340) -> Camera:
+    """Three-quarter view from behind on the right (the step's face ahead of the robot,
+    its right legs near), following the body."""
+    z = body_z_m - 0.12
+    return Camera(
+        eye=(body_x_m - 1.0, -1.7, z + 0.75),
+        target=(body_x_m + 0.3, 0.0, z),
+        fov_deg=30.0,
+        width=width,
+        height=height,
+    )
+
+
+@dataclass
+class Frame:
+    t_s: float
+    image: np.ndarray
+    camera: Camera
+
+
+def _shade(hex_color: str, k: float) -> tuple[float, float, float, float]:
+    r, g, b = (int(hex_color[i : i + 2], 16) / 255 for i in (1, 3, 5))
+    return (r * k, g * k, b * k, 1.0)
+
+
+def _colour_legs(sim) -> None:
+    for leg, c in LEG_COLOR.items():
+        for k in (1, 2, 3):
+            sim.set_link_rgba(sim.link_index(f"{leg}_l{k}"), _shade(c, 1.0))
+        sim.set_link_rgba(sim.link_index(f"{leg}_l4"), _shade(c, 0.45))  # the track pod
 
 
 def render_frames(
@@ -19,50 +97,106 @@ def render_frames(
     height_m: float,
     n_frames: int = 8,
     seed: int = 0,
-    width: int = 360,
-    height: int = 220,
+    width: int = 560,
+    height: int = 340,
 ):
-    """Run the trial once, keeping frames every ``frame_dt``; returns (row, [(t, rgb)])."""
-    frames: list[tuple[float, object]] = []
-    every = [None]
+    """Run the trial once, keeping a frame every 0.25 s; returns (row, frames, world)
+    with ``n_frames`` frames spread over the trial."""
+    frames: list[Frame] = []
+    state = {"next": 0.0, "world": None}
 
     def observe(ctx):
-        if every[0] is None:
-            every[0] = 0.0
-        if ctx.t_s + 1e-9 >= every[0]:
+        if state["world"] is None:
+            state["world"] = ctx.world
+            _colour_legs(ctx.sim)
+        if ctx.t_s + 1e-9 >= state["next"]:
             pos, _ = ctx.sim.body_pose()
-            cx = float(pos[0])
+            cam = camera_for(float(pos[0]), float(pos[2]), width, height)
             img = ctx.sim.render_rgb(
-                eye=(cx, -3.4, 0.32), target=(cx, 0.0, 0.16), width=width, height=height, fov_deg=22
+                eye=cam.eye, target=cam.target, width=width, height=height, fov_deg=cam.fov_deg
             )
-            hgt = img.shape[0]
-            frames.append((ctx.t_s, img[int(0.18 * hgt) : int(0.78 * hgt)]))  # robot band
-            every[0] += 0.25
+            frames.append(Frame(ctx.t_s, img, cam))
+            state["next"] += 0.25
 
     res = run_trial(cfg, gait, height_m, seed, observer=observe)
     if len(frames) > n_frames:
         idx = [round(i * (len(frames) - 1) / (n_frames - 1)) for i in range(n_frames)]
         frames = [frames[i] for i in idx]
-    return res.row, frames
+    return res.row, frames, state["world"]
+
+
+def _marks(ax, frame: Frame, world, h_m: float, label: bool) -> None:
+    """The step height at the face (a dimension line) and a scale bar on the ground."""
+    cam = frame.camera
+    y = -0.4  # the near side, beside the robot's right legs
+    x0, hh = world.step_x_m, world.step_height_m
+    (c0, r0), (c1, r1) = cam.project([(x0, y, 0.0), (x0, y, hh)])
+    ax.plot([c0, c1], [r0, r1], color="#c00000", lw=1.6, solid_capstyle="butt")
+    for c, r in ((c0, r0), (c1, r1)):
+        ax.plot([c - 6, c + 6], [r, r], color="#c00000", lw=1.0)
+    if label:
+        ax.text(
+            min(c0, c1) - 8,
+            (r0 + r1) / 2,
+            f"{hh:.2f} m\n({height_label(hh, h_m)})",
+            color="#c00000",
+            fontsize=6.5,
+            va="center",
+            ha="right",
+        )
+    xs = x0 + 0.1  # on the step's top, ahead of the face
+    (a0, b0), (a1, b1) = cam.project([(xs, y, hh), (xs + SCALE_BAR_M, y, hh)])
+    ax.plot([a0, a1], [b0, b1], color="k", lw=2.2, solid_capstyle="butt")
+    if label:
+        ax.text(
+            (a0 + a1) / 2,
+            min(b0, b1) - 5,
+            f"{SCALE_BAR_M:g} m",
+            fontsize=6.5,
+            ha="center",
+            va="bottom",
+        )
 
 
 def filmstrip(cfg: Config, gait: str, height_m: float, out: Path, n_frames: int = 8):
-    row, frames = render_frames(cfg, gait, height_m, n_frames)
-    cols = 4
+    row, frames, world = render_frames(cfg, gait, height_m, n_frames)
+    cols = 2
     rows = (len(frames) + cols - 1) // cols
-    fig, axs = plt.subplots(rows, cols, figsize=(7.0, 0.85 * rows + 0.45))
-    for ax in getattr(axs, "flat", [axs]):
+    w, h = frames[0].camera.width, frames[0].camera.height
+    top, bottom = int(0.1 * h), h  # crop the far floor
+    fig_w = 7.0
+    frame_h = fig_w / cols * (bottom - top) / w
+    fig, axs = plt.subplots(rows, cols, figsize=(fig_w, frame_h * rows + 0.75), squeeze=False)
+    for ax in axs.flat:
         ax.axis("off")
-    for ax, (t, img) in zip(getattr(axs, "flat", [axs]), frames, strict=False):
-        ax.imshow(img)
-        ax.set_title(f"t = {t:.1f} s", fontsize=7)
+    for k, (ax, fr) in enumerate(zip(axs.flat, frames, strict=False)):
+        ax.imshow(fr.image)
+        _marks(ax, fr, world, cfg.h_m, label=k == 0)
+        ax.set_xlim(0, w)
+        ax.set_ylim(bottom, top)
+        ax.set_title(f"t = {fr.t_s:.1f} s", fontsize=7, pad=2)
     status = "success" if row["success"] else f"failed ({row['failure_reason']})"
     fig.suptitle(
-        f"{gait.replace('_', '-')} at {height_label(height_m, cfg.h_m)}: {status}, "
-        f"{row['energy_total_j']:.0f} J, {row['duration_s']:.1f} s",
+        f"{gait.replace('_', '-')} at {height_label(height_m, cfg.h_m)} ({height_m:.2f} m), "
+        f"seed 0: {status}, {row['energy_total_j']:.0f} J, {row['duration_s']:.1f} s",
         fontsize=8,
     )
-    fig.tight_layout()
+    handles = [
+        matplotlib.patches.Patch(color=c, label=LEG_NAME[leg]) for leg, c in LEG_COLOR.items()
+    ]
+    handles += [
+        matplotlib.lines.Line2D([], [], color="#c00000", lw=1.6, label="step height"),
+        matplotlib.lines.Line2D([], [], color="k", lw=2.2, label=f"{SCALE_BAR_M:g} m scale"),
+    ]
+    fig.legend(
+        handles=handles,
+        loc="lower center",
+        ncol=6,
+        frameon=False,
+        fontsize=6.5,
+        bbox_to_anchor=(0.5, 0.0),
+    )
+    fig.tight_layout(rect=(0, 0.04, 1, 0.97), h_pad=0.4, w_pad=0.3)
     out.mkdir(parents=True, exist_ok=True)
     name = f"filmstrip_{gait}_{height_label(height_m, cfg.h_m)}"
     paths = []

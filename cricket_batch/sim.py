@@ -328,6 +328,10 @@ class Sim:
         res = p.rayTestBatch(starts, ends, physicsClientId=self.client)
         return [(r[0], r[2], np.array(r[3])) for r in res]
 
+    def set_link_rgba(self, link: int, rgba) -> None:
+        """Colour a link of the robot (drawing only: the physics does not see it)."""
+        p.changeVisualShape(self.robot, link, rgbaColor=list(rgba), physicsClientId=self.client)
+
     def render_rgb(self, eye, target, up=(0, 0, 1), width=480, height=320, fov_deg=40.0):
         view = p.computeViewMatrix(eye, target, up, physicsClientId=self.client)
         proj = p.computeProjectionMatrixFOV(

@@ -1,0 +1,266 @@
+"""Figures: drawn from any sweep folder, never a traceback on a damaged file, and the
+fixes a reader asked for (one legend for both table panels, a y-axis fitted to the data,
+"±", the seed named, distinct line colours, grid lines behind the bars, which energy each
+bar is).  Pure matplotlib on synthetic result files: no physics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import cricket_batch.figures as F
+from cricket_batch.io import write_parquet
+from cricket_batch.table import build_table
+
+H = 0.06
+LEGS = ("fl", "fr", "rl", "rr")
+JOINTS = ("j1", "j2", "j3", "j4", "track")
+
+
+def fake_sweep(folder, gaits=("rolling", "whole_body", "rear_body"), ks=(1, 2, 3), seeds=2):
+    recs = []
+    for gait, base in (("rolling", 60.0), ("whole_body", 300.0), ("rear_body", 120.0)):
+        if gait not in gaits:
+            continue
+        for k in ks:
+            for s in range(seeds):
+                tid = f"{gait}-{k}-{s}"
+                ok = not (gait == "rolling" and k == ks[-1] and s == 1)
+                e = base + 5 * k + s
+                recs.append(
+                    dict(
+                        trial_id=tid,
+                        gait=gait,
+                        step_height_m=H * k,
+                        step_height_h=float(k),
+                        step_label=f"{k:g}h",
+                        seed=s,
+                        success=ok,
+                        failure_reason=None if ok else "stuck",
+                        duration_s=10.0 + k,
+                        energy_total_j=e,
+                        energy_gait_j=e / 2,
+                        energy_mech_j=e / 2,
+                        energy_heat_j=e / 2,
+                        **{f"energy_{leg}_{j}_j": e / 20 for leg in LEGS for j in JOINTS},
+                    )
+                )
+                t = np.linspace(0, 10 + k, 50)
+                write_parquet(
+                    folder / "series" / f"{tid}.parquet",
+                    pd.DataFrame({"t_s": t, "energy_total_j": e * t / t[-1]}),
+                    {"config_hash": "x"},
+                )
+    write_parquet(folder / "trials.parquet", pd.DataFrame(recs), {"config_hash": "x"})
+    return pd.DataFrame(recs)
+
+
+@pytest.fixture
+def figs(monkeypatch):
+    """Capture the figures instead of saving them (``figs`` maps a name to the figure)."""
+    caught = {}
+
+    def save(fig, out, name):
+        caught[name] = fig
+        return [out / f"{name}.png"]
+
+    monkeypatch.setattr(F, "_save", save)
+    yield caught
+    F.plt.close("all")
+
+
+# ------------------------------------------------------------------ any sweep folder
+@pytest.mark.parametrize("layout", ["one", "several", "nested_trailing_slash"])
+def test_figures_draw_what_any_sweep_folder_holds(tmp_path, layout):
+    if layout == "one":
+        fake_sweep(tmp_path / "custom")
+        results = tmp_path / "custom"
+    else:
+        fake_sweep(tmp_path / "custom" / "a", gaits=("rolling",))
+        fake_sweep(tmp_path / "custom" / "b", gaits=("whole_body", "rear_body"))
+        results = tmp_path / "custom"
+    if layout == "nested_trailing_slash":
+        results = str(results) + "/"
+    assert F.has_results(results)
+    made = F.make_figures(results, tmp_path / "figs", filmstrips=False)
+    pngs = {p.name for paths in made.values() for p in paths if p.suffix == ".png"}
+    if layout == "one":
+        assert {
+            "rolling_energy.png",
+            "whole_body_energy.png",
+            "rear_body_energy.png",
+            "energy_breakdown.png",
+            "table_energy_vs_height.png",
+        } <= pngs
+    else:
+        assert {"a_rolling_energy.png", "b_whole_body_energy.png", "b_energy_breakdown.png"} <= (
+            pngs
+        )
+    for p in pngs:
+        assert (tmp_path / "figs" / p).stat().st_size > 1000
+
+
+@pytest.mark.parametrize("what", ["empty", "no_results", "a_file"])
+def test_nothing_to_draw_is_said_not_a_traceback(tmp_path, what):
+    target = tmp_path / "r"
+    if what == "empty":
+        target.mkdir()
+    elif what == "no_results":
+        (target / "sub").mkdir(parents=True)
+        (target / "sub" / "notes.txt").write_text("x")
+    else:
+        target.write_text("x")
+    assert not F.has_results(target)
+    assert all(not v for v in F.make_figures(target, tmp_path / "f", filmstrips=False).values())
+
+
+DAMAGE = {
+    "empty": b"",
+    "garbled": b"\x00\x01garbage" * 40,
+    "text": b"trial_id,gait\n1,rolling\n",
+    "truncated_parquet": None,  # the first half of a real file
+}
+
+
+@given(
+    which=st.sampled_from(["series", "trials", "both"]),
+    damage=st.sampled_from(sorted(DAMAGE)),
+    n=st.integers(1, 6),
+)
+@settings(max_examples=25)
+def test_damaged_files_never_make_figures_traceback(tmp_path_factory, which, damage, n):
+    d = tmp_path_factory.mktemp("dmg")
+    fake_sweep(d / "paper")
+    files = []
+    if which in ("series", "both"):
+        files += sorted((d / "paper" / "series").glob("*.parquet"))[:n]
+    if which in ("trials", "both"):
+        files.append(d / "paper" / "trials.parquet")
+    for f in files:
+        data = DAMAGE[damage]
+        if data is None:
+            raw = f.read_bytes()
+            data = raw[: len(raw) // 2]
+        f.write_bytes(data)
+    made = F.make_figures(d, d / "figs", filmstrips=False)  # must not raise
+    if which == "series":
+        assert made["breakdown"]  # the trials table is fine: what it alone gives is drawn
+
+
+# ------------------------------------------------------------------ the table figure
+def _table():
+    return build_table(fake_sweep_rows(), H)
+
+
+def fake_sweep_rows():
+    recs = []
+    for gait, base in (("rolling", 60.0), ("whole_body", 300.0), ("rear_body", 120.0)):
+        for k in (0.5, 1, 1.5, 2, 2.5, 3, 3.5):
+            for s in range(3):
+                ok = k <= 3 or (gait == "rear_body" and s == 0)
+                e = base + 10 * k + 3 * s
+                recs.append(
+                    dict(
+                        trial_id=f"{gait}{k}{s}",
+                        gait=gait,
+                        step_height_m=H * k,
+                        seed=s,
+                        success=ok,
+                        energy_total_j=e,
+                        energy_gait_j=e / 2,
+                        duration_s=10.0,
+                    )
+                )
+    return pd.DataFrame(recs)
+
+
+def test_table_figure_one_legend_fitted_axis_and_plus_minus(tmp_path, figs):
+    tab = _table()
+    F.fig_table(tab, tmp_path)
+    fig = figs["table_energy_vs_height"]
+    ax, ax2 = fig.axes
+    assert len(fig.legends) == 1 and ax.get_legend() is None and ax2.get_legend() is None
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels == ["rolling", "whole-body gait", "rear-body gait (gait phase)"]
+    peak = max(
+        (tab.energy_gait_mean_j + tab.energy_gait_std_j)[tab.gait == "rear_body"].max(),
+        (tab.energy_mean_j + tab.energy_std_j)[tab.gait != "rear_body"].max(),
+    )
+    lo, hi = ax.get_ylim()
+    assert lo == 0 and peak <= hi <= 1.15 * peak
+    title = fig._suptitle.get_text()
+    assert "±" in title and "+-" not in title
+
+
+def test_table_figure_success_lines_stay_visible_on_top_of_each_other(tmp_path, figs):
+    F.fig_table(_table(), tmp_path)
+    ax2 = figs["table_energy_vs_height"].axes[1]
+    lines = {ln.get_color(): ln for ln in ax2.get_lines()}
+    roll, rear = lines[F.GAIT_COLOR["rolling"]], lines[F.GAIT_COLOR["rear_body"]]
+    # the same success rates: rolling wide and underneath, rear-body thin on top
+    assert roll.get_linewidth() > 2 * rear.get_linewidth()
+    assert roll.get_zorder() < rear.get_zorder()
+    assert roll.get_marker() != rear.get_marker()
+
+
+@given(st.floats(1, 5000), st.floats(0, 0.5))
+@settings(max_examples=20)
+def test_table_figure_axis_follows_the_data_at_any_scale(tmp_path_factory, scale, spread):
+    rows = fake_sweep_rows()
+    rows["energy_total_j"] = rows["energy_total_j"] * scale / 300 * (1 + spread * rows["seed"])
+    rows["energy_gait_j"] = rows["energy_total_j"] / 2
+    tab = build_table(rows, H)
+    caught = {}
+    F_save = F._save
+    try:
+        F._save = lambda fig, out, name: caught.setdefault(name, fig) and []
+        F.fig_table(tab, tmp_path_factory.mktemp("t"))
+    finally:
+        F._save = F_save
+    ax = caught["table_energy_vs_height"].axes[0]
+    u = tab[tab.usable]
+    peak = np.nanmax(
+        np.where(
+            u.gait == "rear_body",
+            u.energy_gait_mean_j + u.energy_gait_std_j,
+            u.energy_mean_j + u.energy_std_j,
+        )
+    )
+    top = ax.get_ylim()[1]
+    F.plt.close("all")
+    assert peak <= top <= 1.15 * peak
+
+
+# ------------------------------------------------------------------ gait energy, breakdown
+@pytest.mark.parametrize("n_heights", [1, 3, 7, 10])
+def test_gait_energy_names_the_seed_and_tells_heights_apart(tmp_path, figs, n_heights):
+    fake_sweep(tmp_path, gaits=("whole_body",), ks=tuple(range(1, n_heights + 1)), seeds=1)
+    F.fig_gait_energy(tmp_path, "whole_body", tmp_path, "wb", "Whole-body")
+    ax = figs["wb"].axes[0]
+    assert "seed 0" in ax.get_title()
+    curves = [ln for ln in ax.get_lines() if ln.get_marker() in ("None", None, "")]
+    assert len(curves) == n_heights
+    assert len({ln.get_color() for ln in curves}) == n_heights  # no two alike
+    legend = ax.get_legend()
+    assert legend is not None and len(legend.get_texts()) == n_heights
+
+
+def test_gait_energy_marks_a_failed_trial(tmp_path, figs):
+    fake_sweep(tmp_path, gaits=("rolling",), ks=(1, 2), seeds=2)
+    F.fig_gait_energy(tmp_path, "rolling", tmp_path, "r", "Rolling", seed=1)
+    ax = figs["r"].axes[0]
+    assert "seed 1" in ax.get_title()
+    assert any("failed: stuck" in t.get_text() for t in ax.get_legend().get_texts())
+    assert any(ln.get_marker() == "x" for ln in ax.get_lines())
+
+
+def test_breakdown_grid_behind_bars_and_says_which_energy(tmp_path, figs):
+    fake_sweep(tmp_path)
+    F.fig_breakdown(tmp_path, tmp_path)
+    fig = figs["energy_breakdown"]
+    assert all(a.get_axisbelow() is True for a in fig.axes)
+    title = fig.axes[0].get_title()
+    assert "whole trial" in title and "gait phase" in title
