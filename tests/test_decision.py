@@ -5,7 +5,7 @@ import math
 import pandas as pd
 import pytest
 
-from cricket_batch.decision import (
+from cricket_batch.study.decision import (
     DECISIONS,
     add_decisions,
     competitive_bound_j,
