@@ -11,9 +11,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import cricket_batch.figures as F
+import cricket_batch.report.figures as F
 from cricket_batch.io import write_parquet
-from cricket_batch.table import build_table
+from cricket_batch.study.table import build_table
 
 H = 0.06
 LEGS = ("fl", "fr", "rl", "rr")

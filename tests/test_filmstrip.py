@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cricket_batch.filmstrip import LEG_COLOR, Camera, _colour_legs, camera_for
+from cricket_batch.report.filmstrip import LEG_COLOR, Camera, _colour_legs, camera_for
 
 
 @pytest.mark.parametrize(

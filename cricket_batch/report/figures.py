@@ -380,8 +380,8 @@ def has_results(results: Path) -> bool:
 
 def _table_of(sweep: Path) -> pd.DataFrame | None:
     """A threshold table built in memory from a sweep folder's trials (for its figure)."""
-    from .io import read_parquet_meta
-    from .table import build_table
+    from ..io import read_parquet_meta
+    from ..study.table import build_table
 
     t = _trials(sweep)
     if t is None or "energy_total_j" not in t or "duration_s" not in t:
