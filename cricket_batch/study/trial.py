@@ -285,6 +285,7 @@ def _run(
         "payload_kg": float(pert.payload_kg),
         "start_offset_m": float(pert.start_offset_m),
         "final_x_m": float(xs[-1]) if xs else math.nan,
+        "engine": cfg.sim.engine,
         "config_hash": cfg_hash,
     }
     for leg in ("fl", "fr", "rl", "rr"):
@@ -297,7 +298,7 @@ def _run(
         "schema_version": str(SCHEMA_VERSION),
         "config_hash": cfg_hash,
         "package_version": __version__,
-        "engine": engine_version(),
+        "engine": engine_version(cfg.sim.engine),
     }
     return TrialResult(row, series, meta)
 
