@@ -11,6 +11,7 @@ from ..model.config import Config, height_label
 from ..study.decision import COMPETITIVE_RATIO, DECISIONS, some_mode_climbs_share
 
 RATIO_TARGET = 2.5  # the acceptance figure for a climb after a switch
+GAIT_EXCESS = 1.05  # a gait after the switch "cost more than from rest" beyond this factor
 CLIMB_SHARE_TARGET = 0.9
 GAIT_NAME = {"rolling": "rolling", "whole_body": "whole-body", "rear_body": "rear-body"}
 
@@ -94,7 +95,7 @@ def why_over(r) -> str:
             f"best mode costs here alone ({oracle_e:.0f} J), so rolling paid {rent:.0f} J of "
             "rent before the switch, more than the break-even"
         )
-    if after == after and alone_e == alone_e and after > alone_e:
+    if after == after and alone_e == alone_e and after > GAIT_EXCESS * alone_e:
         parts.append(
             f"the {GAIT_NAME.get(gait, gait)} gait after the switch cost {after:.0f} J, more "
             f"than from rest ({alone_e:.0f} J)"
@@ -156,6 +157,14 @@ def switch_section(trans: pd.DataFrame | None, cfg: Config) -> list[str]:
             f"\nWhere some mode climbs alone ({n} conditions), the robot climbs too in {ok}: "
             f"**{share:.0%}** ({verdict} the {CLIMB_SHARE_TARGET:.0%} target)."
         )
+        rescued = t[t.oracle_gait.isna() & t.success.map(_ok)]
+        for _, r in rescued.iterrows():
+            where = ", ".join(f"{k} = {r[k]:g}" for k in keys)
+            out.append(
+                f"- climbed where no mode climbs alone: {height_label(r.step_height_m, h)}"
+                f"{', ' + where if where else ''}, seed {r.seed}: {_did(r)} "
+                f"({r.energy_total_j:.0f} J)"
+            )
         missed = t[t.oracle_gait.notna() & ~t.success.map(_ok)]
         for _, r in missed.iterrows():
             where = ", ".join(f"{k} = {r[k]:g}" for k in keys)
@@ -189,6 +198,12 @@ def switch_section(trans: pd.DataFrame | None, cfg: Config) -> list[str]:
             + "".join(f", {k} = {worst[k]:g}" for k in keys)
             + f", seed {worst.seed} ({worst.energy_total_j:.0f} J against "
             f"{worst.oracle_energy_j:.0f} J; bound {worst.competitive_bound_j:.0f} J)."
+        )
+        inside = int((sw.within_bound == True).sum())  # noqa: E712
+        target = int((sw.energy_ratio_to_oracle <= RATIO_TARGET).sum())
+        out.append(
+            f"Within the bound: {inside} of {len(sw)}; ratio at most {RATIO_TARGET}: "
+            f"{target} of {len(sw)}."
         )
         bad = sw[(sw.within_bound == False) | (sw.energy_ratio_to_oracle > RATIO_TARGET)]  # noqa: E712
         if len(bad):

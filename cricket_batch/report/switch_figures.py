@@ -20,11 +20,10 @@ from .figures import COL_W_IN, GAIT_COLOR, _label, _save, plt
 
 MODE_COLOR = {**GAIT_COLOR, None: "#bbbbbb", "none": "#bbbbbb"}
 MODE_SHORT = {"rolling": "R", "whole_body": "W", "rear_body": "B", None: "-"}
-DECISION_SHORT = {
+DECISION_SHORT = {  # written in a cell under the ratio ("none works": the grey triangle)
     "switched needlessly": "needless",
-    "switched too late": "too late",
-    "should have switched": "should switch",
-    "none works": "none works",
+    "switched too late": "late",
+    "should have switched": "should",
 }
 PREP_COLOR = "#ffbf00"
 GAIT_SPAN_COLOR = "#9467bd"
@@ -200,8 +199,11 @@ def fig_negotiation(folder: Path, r, out: Path, name: str, wide: bool = False) -
     draw_negotiation(ax, r, s, roll)
     _legend_below(ax, _ok(r.get("switched")))
     status = "climbed" if _ok(r.success) else f"failed ({r.failure_reason})"
+    short = {"world.ground_friction": "floor $\\mu$", "world.step_friction": "step $\\mu$"}
     terrain = "".join(
-        f", {k.split('.')[-1]} {r[k]:g}" for k in r.index if k.startswith("world.") and r[k] == r[k]
+        f", {short.get(k, k.split('.')[-1])} {r[k]:g}"
+        for k in r.index
+        if k.startswith("world.") and r[k] == r[k]
     )
     ax.set_title(
         f"Transition at {_label(r)}{terrain}, seed {r.seed}: {status}, "
@@ -272,11 +274,11 @@ def fig_decision_map(t: pd.DataFrame, out: Path, axis: str | None) -> list[Path]
         ratio = r.get("energy_ratio_to_oracle", math.nan)
         txt = f"{ratio:.2f}" if ratio == ratio else "-"
         ax.text(x0 + 0.5, y0 + 0.5, txt, ha="center", va="center", fontsize=6, weight="bold")
-        if r.decision != "right":
+        if r.decision in DECISION_SHORT:
             ax.text(
                 x0 + 0.5,
-                y0 + 0.27,
-                DECISION_SHORT.get(r.decision, r.decision),
+                y0 + 0.3,
+                DECISION_SHORT[r.decision],
                 ha="center",
                 va="center",
                 fontsize=4.5,
@@ -289,7 +291,10 @@ def fig_decision_map(t: pd.DataFrame, out: Path, axis: str | None) -> list[Path]
     ax.set_yticklabels([f"{y:g}" for y in ys] if axis else [""])
     ax.set_ylabel(axis or "")
     ax.set_xlabel(
-        f"step height (each cell: seeds {', '.join(str(s) for s in seeds)}, left to right)"
+        f"step height (each cell: seeds {', '.join(str(s) for s in seeds)}, left to right)\n"
+        "under the number, a decision other than right: late = switched too late, "
+        "should = should have switched, needless = switched needlessly",
+        fontsize=7,
     )
     ax.grid(False)
     ax.set_title(
@@ -303,14 +308,15 @@ def fig_decision_map(t: pd.DataFrame, out: Path, axis: str | None) -> list[Path]
         for m in GAIT_COLOR
     ]
     handles += [
-        Patch(color=MODE_COLOR[None], alpha=0.6, label="no mode climbs (oracle none)"),
+        Patch(color=MODE_COLOR[None], alpha=0.6, label="no mode climbs alone"),
         Patch(facecolor="white", edgecolor="k", hatch="////", label="robot failed"),
     ]
+
     ax.legend(
         handles=handles,
         frameon=False,
         loc="upper center",
-        bbox_to_anchor=(0.5, -0.2 if len(ys) > 2 else -0.35),
+        bbox_to_anchor=(0.5, -0.3 if len(ys) > 2 else -0.5),
         ncol=5,
         fontsize=6.5,
     )
