@@ -276,6 +276,19 @@ class GaitConfig(_Frozen):
     front_retract_pitch_deg: float = Field(
         gt=-90, lt=90, default=30.0, description="front pods' world pitch at most, rolled back"
     )
+    raise_pitch_max_deg: float = Field(
+        default=70.0, description="a lifting pod turns about its trailing end up to this pitch"
+    )
+    level_pitch_deg: float = Field(
+        default=90.0,
+        description="before each rear lift, a body pitched nose-up more than this is tilted "
+        "down to it about its rear shoulders (the standing pods kept)",
+    )
+    front_shoulder_over_step_m: float = Field(
+        default=-1.0,
+        description="whole_body: before a front lift the body tilts nose-up about its rear "
+        "shoulders until the front shoulders are this far above the step top",
+    )
     approach_gap_m: float = Field(
         ge=0, default=0.03, description="whole_body: front pods stop this short of the face"
     )

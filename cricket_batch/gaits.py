@@ -55,6 +55,17 @@ _IDX = {leg: k for k, leg in enumerate(LEGS)}
 _FWD = {"fl": 1.0, "fr": 1.0, "rl": -1.0, "rr": -1.0}  # which way a pod's tip points
 
 
+def tilted(R, tilt_rad: float) -> np.ndarray:
+    """Body rotation ``R`` pitched a further ``tilt_rad`` nose-up about the body's
+    horizontal lateral axis (Rodrigues)."""
+    h = np.array([R[0, 0], R[1, 0], 0.0])
+    h /= np.linalg.norm(h)
+    axis = np.array([h[1], -h[0], 0.0])  # right-hand: x -> +z is a rotation about -y
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    c, s = math.cos(tilt_rad), math.sin(tilt_rad)
+    return (np.eye(3) + s * K + (1 - c) * K @ K) @ R
+
+
 def _wrap_near(q, ref):
     return ref + (np.asarray(q) - ref + math.pi) % (2 * math.pi) - math.pi
 
@@ -293,11 +304,15 @@ class WalkingGait(Controller):
         self.ik_error_max_m = max(self.ik_error_max_m, float(np.linalg.norm(tip - p_body)))
         return q
 
-    def plan_q(self, ctx, targets: dict | None = None, shift=(0.0, 0.0, 0.0), base=None):
+    def plan_q(
+        self, ctx, targets: dict | None = None, shift=(0.0, 0.0, 0.0), base=None, tilt_rad=0.0
+    ):
         """Joint angles and predicted world CoM of a keyframe.
 
         ``targets``: leg -> (tip world position, pod world elevation rad) for moving legs;
         ``shift``: a world translation of the body, the other legs' pods staying put;
+        ``tilt_rad``: a nose-up rotation of the body about its lateral axis (through its
+        origin, after the shift), the other legs' pods staying put;
         ``base``: (joint angles, body position, body rotation) to plan from, for
         keyframes further ahead (default: the commanded angles and the body now)."""
         targets = targets or {}
@@ -306,23 +321,28 @@ class WalkingGait(Controller):
             pos, R = self.pose(ctx)
         else:
             q_base, pos, R = base
-        theta = self.nose_up(R)
         shift = np.asarray(shift, dtype=float)
         pos_new = pos + shift
+        R_new = tilted(R, tilt_rad) if tilt_rad else R
+        theta = self.nose_up(R_new)
         q1 = np.array(q_base, dtype=float)
         for leg in LEGS:
             k = _IDX[leg]
             if leg in targets:
                 p_w, elev = targets[leg]
-                p_b = R.T @ (np.asarray(p_w, float) - pos_new)
+                p_b = R_new.T @ (np.asarray(p_w, float) - pos_new)
                 pitch_b = elev - _FWD[leg] * theta
+            elif tilt_rad:
+                tip_b, pitch_b = self._leg_body(leg, q1[4 * k : 4 * k + 4])
+                p_b = R_new.T @ (pos + R @ tip_b - pos_new)
+                pitch_b = pitch_b - _FWD[leg] * tilt_rad
             elif np.any(shift != 0):
                 tip_b, pitch_b = self._leg_body(leg, q1[4 * k : 4 * k + 4])
                 p_b = tip_b - R.T @ shift
             else:
                 continue
             q1[4 * k : 4 * k + 4] = self._ik(leg, p_b, pitch_b, q1[4 * k : 4 * k + 4])
-        com = pos_new + R @ com_body_model(self.cfg.robot, q1, self.payload_kg)
+        com = pos_new + R_new @ com_body_model(self.cfg.robot, q1, self.payload_kg)
         return q1, com
 
     def plan(self, ctx, targets: dict | None = None, shift=(0.0, 0.0, 0.0), support=None):
@@ -648,8 +668,11 @@ class WalkingGait(Controller):
                 math.radians(g.land_pitch_deg),
                 math.asin(max(-1.0, min(1.0, (z_land - trail_min) / self.a4))),
             )
-        lam1 = max(lam0, lam)
-        lam1 = min(lam1, math.asin(max(-1.0, min(1.0, (z_clear - trail_min) / self.a4))))
+        # raise: the pod turns about its trailing end, kept just off the ground, until the
+        # leading end clears the edge (the same move at every height, steeper for a
+        # taller step), no steeper than raise_pitch_max_deg
+        lam1 = math.asin(max(-1.0, min(1.0, (z_clear - trail_min) / self.a4)))
+        lam1 = min(lam1, math.radians(g.raise_pitch_max_deg))
         # sideways, the swinging pod goes back to its home place (body frame): sways and
         # drift may have moved it in or out
         pos, R = self.pose(ctx)
@@ -983,6 +1006,58 @@ class WalkingGait(Controller):
         )
         return ok
 
+    def level_body(self, ctx):
+        """Tilt a body pitched nose-up more than ``level_pitch_deg`` down to it, about its
+        rear shoulders (their midpoint stays put), every pod kept where it stands; as
+        large a part of the tilt as the legs reach (quarters)."""
+        ok = yield from self.tilt_to(ctx, math.radians(self.g.level_pitch_deg), down=True)
+        return ok
+
+    def tilt_to(self, ctx, pitch_rad: float, down: bool, pivot_x_m: float | None = None):
+        """Tilt the body down (``down``) or up to ``pitch_rad`` if it is pitched beyond
+        it, about a lateral axis through body x ``pivot_x_m`` (default: the rear
+        shoulders); see :meth:`level_body`."""
+        pos, R = self.pose(ctx)
+        if (self.nose_up(R) - pitch_rad) * (1 if down else -1) <= 0:
+            return True
+        yield from self.touch_down(ctx)
+        pos, R = self.pose(ctx)
+        excess = self.nose_up(R) - pitch_rad
+        if excess * (1 if down else -1) <= 0:
+            return True
+        if pivot_x_m is None:
+            pivot_x_m = -self.cfg.robot.shoulder_x_m
+        s_rear = np.array([pivot_x_m, 0.0, self.cfg.robot.shoulder_z_m])
+        stance = [x for x in LEGS if self.pod_contacts(ctx)[x]]
+        for frac in (1.0, 0.75, 0.5, 0.25):
+            tilt = -frac * excess
+            shift = R @ s_rear - tilted(R, tilt) @ s_rear
+            try:
+                q1, com = self.plan_q(ctx, {}, shift, tilt_rad=tilt)
+            except IKError:
+                continue
+            margin = support_margin(com[:2], self.support_points(ctx, stance))
+            ok = yield from self.execute(ctx, q1, margin)
+            return ok
+        return True
+
+    def raise_front(self, ctx):
+        """Before a front lift: tilt the body nose-up about its rear shoulders until the
+        front shoulders are ``front_shoulder_over_step_m`` above the step top (if they
+        are lower): the lifting leg then reaches over the edge the same way at every
+        height."""
+        rb = self.cfg.robot
+        pos, R = self.pose(ctx)
+        s_front = pos + R @ np.array([rb.shoulder_x_m, 0.0, rb.shoulder_z_m])
+        s_rear = pos + R @ np.array([-rb.shoulder_x_m, 0.0, rb.shoulder_z_m])
+        z_goal = self.H + self.g.front_shoulder_over_step_m
+        span = float(np.linalg.norm(s_front - s_rear))
+        dz = z_goal - float(s_rear[2])
+        if s_front[2] >= z_goal or abs(dz) >= span:
+            return True
+        ok = yield from self.tilt_to(ctx, math.asin(dz / span), down=False)
+        return ok
+
     def lift_front_leg(self, ctx, leg: str):
         """Put a front pod's tip ``stride_m`` onto the step top (see
         :meth:`step_on_keyframes`), swaying the body back over the other pods, and
@@ -1005,6 +1080,9 @@ class WalkingGait(Controller):
         yield from self.wait(ctx, g.settle_time_s)
         for leg in ("rl", "rr"):
             ctx.phase = f"lift_{leg}"
+            ok = yield from self.level_body(ctx)
+            if not ok:
+                return
             ok = yield from self.lift_rear_leg(ctx, leg)
             if not ok:
                 return
@@ -1127,6 +1205,9 @@ class WholeBody(WalkingGait):
             yield from self.wait(ctx, g.settle_time_s)
             for leg in ("fr", "fl"):
                 ctx.phase = f"lift_{leg}"
+                ok = yield from self.raise_front(ctx)
+                if not ok:
+                    return
                 ok = yield from self.lift_front_leg(ctx, leg)
                 if not ok:
                     return
