@@ -2,10 +2,10 @@
 
 import pytest
 
-from cricket_batch.config import ConfigError, load_config
-from cricket_batch.overrides import apply_overrides, effective, parse_set, points
-from cricket_batch.sweep import Grid, SweepInputError, make_grid
-from cricket_batch.trial import perturbation, trial_id
+from cricket_batch.model.config import ConfigError, load_config
+from cricket_batch.model.overrides import apply_overrides, effective, parse_set, points
+from cricket_batch.study.sweep import Grid, SweepInputError, make_grid
+from cricket_batch.study.trial import perturbation, trial_id
 
 
 @pytest.fixture(scope="module")

@@ -33,10 +33,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import __version__
-from .config import Config, height_label, parse_heights
+from .. import __version__
+from ..io import atomic_write_json, read_parquet_meta, write_parquet
+from ..model.config import Config, height_label, parse_heights
 from .executors import ExecutorUnavailable, Outcome, TrialSpec, is_broken, make_executor
-from .io import atomic_write_json, read_parquet_meta, write_parquet
 from .trial import GAITS, SCHEMA_VERSION, trial_id
 
 SORT_KEYS = ["gait", "step_height_m", "seed"]
@@ -71,7 +71,7 @@ class Grid:
     def specs(self, config_hash: str, cfg: Config | None = None) -> list[TrialSpec]:
         """One spec per trial; with axes, ``cfg`` tells which values change the config
         (a value equal to the config's own gives the same trial id as no value)."""
-        from .overrides import effective, points
+        from ..model.overrides import effective, points
 
         pts = points(self.axes)
         if self.axes and cfg is None:
@@ -85,7 +85,7 @@ class Grid:
         ]
 
     def describe(self, h_m: float) -> dict:
-        from .overrides import describe
+        from ..model.overrides import describe
 
         return {
             "heights_m": list(self.heights_m),
@@ -141,7 +141,8 @@ def make_grid(
         if g not in GAITS:
             raise SweepInputError(f"{g_from}: unknown gait '{g}' (choose {', '.join(GAITS)})")
     if check_available:
-        from .controllers import GaitUnavailable, make_controller
+        from ..control.base import GaitUnavailable
+        from ..control.registry import make_controller
 
         for g in gs:
             try:
@@ -168,8 +169,8 @@ def make_grid(
 def parse_axes(cfg: Config, sets: list[str] | None) -> tuple:
     """The ``--set KEY=V1,V2`` axes, every combination validated through the config
     model (:class:`SweepInputError` naming the key otherwise)."""
-    from .config import ConfigError
-    from .overrides import check_combinations, parse_set
+    from ..model.config import ConfigError
+    from ..model.overrides import check_combinations, parse_set
 
     try:
         axes = parse_set(cfg, sets)
@@ -315,24 +316,24 @@ def _now() -> str:
 
 
 def table_meta(config_hash: str) -> dict:
-    from .sim import Sim
+    from ..engine import engine_version
 
     return {
         "schema_version": str(SCHEMA_VERSION),
         "config_hash": config_hash,
         "package_version": __version__,
-        "engine": Sim.engine_version(),
+        "engine": engine_version(),
     }
 
 
 def _versions() -> dict:
     from importlib import metadata
 
-    from .sim import Sim
+    from ..engine import engine_version
 
     out = {
         "cricket_batch": __version__,
-        "engine": Sim.engine_version(),
+        "engine": engine_version(),
         "python": platform.python_version(),
     }
     for dist in ("pybullet", "numpy", "pandas", "pyarrow", "ray"):
@@ -357,7 +358,7 @@ def assemble(rows: list[dict]) -> pd.DataFrame:
 def fill_axis_columns(table: pd.DataFrame, cfg: Config, keys) -> pd.DataFrame:
     """A swept key's column holds the config's own value in rows run without that key
     (e.g. reused from a sweep of the plain config)."""
-    from .overrides import get_key
+    from ..model.overrides import get_key
 
     for k in keys:
         v = get_key(cfg, k)

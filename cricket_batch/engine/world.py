@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .config import Config
-from .sim import Sim
+from ..model.config import Config
+from .base import Engine
 
 
 @dataclass(frozen=True)
@@ -24,7 +24,7 @@ class World:
 
 
 def build_world(
-    sim: Sim,
+    sim: Engine,
     cfg: Config,
     step_height_m: float,
     step_x_m: float,
