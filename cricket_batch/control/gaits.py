@@ -50,6 +50,7 @@ from .base import Controller, GaitUnavailable
 from .trajectory import Quintic
 
 FRONT = ("fl", "fr")
+LIFT_OVERHANG_FRACS = (1.0, 0.75, 0.5)  # a lift's overhang, shortened if out of reach
 REAR = ("rl", "rr")
 _IDX = {leg: k for k, leg in enumerate(LEGS)}
 _FWD = {"fl": 1.0, "fr": 1.0, "rl": -1.0, "rr": -1.0}  # which way a pod's tip points
@@ -636,7 +637,7 @@ class WalkingGait(Controller):
             d = d + float((tip[k] - ank[k]) @ side) * side
         return np.asarray(ankle_w, dtype=float) + d
 
-    def step_on_keyframes(self, ctx, leg: str, overhang_m: float) -> list[dict]:
+    def step_on_keyframes(self, ctx, leg: str, overhang_m: float, steep: bool = False) -> list[dict]:
         """World keyframes that put a pod's leading end (the tip of a front pod, the
         ankle of a rear pod) onto the step top.
 
@@ -668,11 +669,15 @@ class WalkingGait(Controller):
                 math.radians(g.land_pitch_deg),
                 math.asin(max(-1.0, min(1.0, (z_land - trail_min) / self.a4))),
             )
-        # raise: the pod turns about its trailing end, kept just off the ground, until the
-        # leading end clears the edge (the same move at every height, steeper for a
-        # taller step), no steeper than raise_pitch_max_deg
-        lam1 = math.asin(max(-1.0, min(1.0, (z_clear - trail_min) / self.a4)))
-        lam1 = min(lam1, math.radians(g.raise_pitch_max_deg))
+        # raise: the leading end rises over the edge, the pod at least at its landing
+        # pitch and its trailing end off the ground.  ``steep`` (front pods, tall steps,
+        # where that raise folds the leg into its shoulder): the pod turns as steep as
+        # keeping its ankle just off the ground needs, up to raise_pitch_max_deg
+        lam_low = math.asin(max(-1.0, min(1.0, (z_clear - trail_min) / self.a4)))
+        if front and steep:
+            lam1 = min(lam_low, math.radians(g.raise_pitch_max_deg))
+        else:
+            lam1 = min(max(lam0, lam), lam_low)
         # sideways, the swinging pod goes back to its home place (body frame): sways and
         # drift may have moved it in or out
         pos, R = self.pose(ctx)
@@ -756,6 +761,24 @@ class WalkingGait(Controller):
                 best, best_score = (shift, m_min), score
         return best
 
+    def lift_options(self, ctx, leg: str, overhang_m: float) -> list[list[dict]]:
+        """The keyframe sets a lift tries in turn: the full overhang, then shorter ones
+        (:data:`LIFT_OVERHANG_FRACS`); for a front pod the same again with the steep
+        raise."""
+        styles = (False, True) if leg in FRONT else (False,)
+        return [
+            self.step_on_keyframes(ctx, leg, f * overhang_m, steep=st)
+            for st in styles
+            for f in LIFT_OVERHANG_FRACS
+        ]
+
+    def lift_reachable(self, ctx, leg: str, overhang_m: float, prefer, lateral=True) -> bool:
+        """Whether some sway makes one of the lift's keyframe sets reachable."""
+        return any(
+            self.best_lift_shift(ctx, leg, keys, prefer, lateral=lateral) is not None
+            for keys in self.lift_options(ctx, leg, overhang_m)
+        )
+
     def lift_leg(
         self, ctx, leg: str, overhang_m: float, prefer, sway_back: bool = True, lateral: bool = True
     ):
@@ -766,8 +789,7 @@ class WalkingGait(Controller):
         reachable with ``overhang_m``, or a keyframe turns out of reach once the body has
         moved, shorter overhangs (3/4, 1/2) are tried."""
         yield from self.touch_down(ctx)
-        fracs = (1.0, 0.75, 0.5)
-        options = [self.step_on_keyframes(ctx, leg, f * overhang_m) for f in fracs]
+        options = self.lift_options(ctx, leg, overhang_m)
         found, j0 = None, 0
         for j0 in range(len(options)):  # noqa: B007 - j0 is the option used below
             found = self.best_lift_shift(ctx, leg, options[j0], prefer, lateral=lateral)
@@ -966,18 +988,28 @@ class WalkingGait(Controller):
         need = g.stability_margin_m + g.retract_below_extra_m
 
         def lift_margin(c, q_base=None, moved=None) -> float:
-            keys = self.step_on_keyframes(c, leg, g.rear_on_step_m)
-            found = self.best_lift_shift(
-                c, leg, keys, (1.0, 0.0), lateral=False, q_base=q_base, moved=moved
-            )
-            return -math.inf if found is None else float(found[1])
+            # the margin of the lift as lift_leg will make it: the first overhang (of the
+            # same fractions) whose keyframes some sway reaches
+            for keys in self.lift_options(c, leg, g.rear_on_step_m):
+                found = self.best_lift_shift(
+                    c, leg, keys, (1.0, 0.0), lateral=False, q_base=q_base, moved=moved
+                )
+                if found is not None:
+                    return float(found[1])
+            return -math.inf
 
         def short(c) -> bool:
             return lift_margin(c) < need
 
         other = "rr" if leg == "rl" else "rl"
+        yield from self.touch_down(ctx)  # a pod just set down may hang a little
+        if short(ctx):
+            # a body pitched steeply nose-up (tall steps) carries its CoM back and its rear
+            # shoulders low: level it first
+            ok = yield from self.level_body(ctx)
+            if not ok:
+                return False
         if g.rear_creep_m > 0 and self.on_step(ctx, other):
-            yield from self.touch_down(ctx)
             if short(ctx):
                 ok = yield from self.creep_forward(ctx, leg, g.rear_creep_m)
                 if not ok:
@@ -1062,7 +1094,14 @@ class WalkingGait(Controller):
         """Put a front pod's tip ``stride_m`` onto the step top (see
         :meth:`step_on_keyframes`), swaying the body back over the other pods, and
         forward again after."""
-        ok = yield from self.lift_leg(ctx, leg, self.g.stride_m, prefer=(-1.0, 0.0), sway_back=True)
+        g = self.g
+        if g.front_shoulder_over_step_m > 0:
+            yield from self.touch_down(ctx)
+            if not self.lift_reachable(ctx, leg, g.stride_m, (-1.0, 0.0)):
+                ok = yield from self.raise_front(ctx)
+                if not ok:
+                    return False
+        ok = yield from self.lift_leg(ctx, leg, g.stride_m, prefer=(-1.0, 0.0), sway_back=True)
         return ok
 
     def back_up_and_lift_rears(self, ctx):
@@ -1080,9 +1119,6 @@ class WalkingGait(Controller):
         yield from self.wait(ctx, g.settle_time_s)
         for leg in ("rl", "rr"):
             ctx.phase = f"lift_{leg}"
-            ok = yield from self.level_body(ctx)
-            if not ok:
-                return
             ok = yield from self.lift_rear_leg(ctx, leg)
             if not ok:
                 return
@@ -1205,9 +1241,6 @@ class WholeBody(WalkingGait):
             yield from self.wait(ctx, g.settle_time_s)
             for leg in ("fr", "fl"):
                 ctx.phase = f"lift_{leg}"
-                ok = yield from self.raise_front(ctx)
-                if not ok:
-                    return
                 ok = yield from self.lift_front_leg(ctx, leg)
                 if not ok:
                     return

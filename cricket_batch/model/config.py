@@ -283,12 +283,12 @@ class GaitConfig(_Frozen):
         default=70.0, description="a lifting pod turns about its trailing end up to this pitch"
     )
     level_pitch_deg: float = Field(
-        default=90.0,
+        default=10.0,
         description="before each rear lift, a body pitched nose-up more than this is tilted "
         "down to it about its rear shoulders (the standing pods kept)",
     )
     front_shoulder_over_step_m: float = Field(
-        default=-1.0,
+        default=0.09,
         description="whole_body: before a front lift the body tilts nose-up about its rear "
         "shoulders until the front shoulders are this far above the step top",
     )

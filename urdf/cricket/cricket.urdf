@@ -31,7 +31,7 @@
     <collision><origin xyz="0.2196 0 0.0285" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.05"/></geometry></collision>
   </link>
   <joint name="fl_j1" type="revolute"><parent link="body"/><child link="fl_l1"/><origin xyz="0.2 0.1 0" rpy="3.14159265 -0 0"/><axis xyz="0 0 1"/><limit lower="-1.04719755" upper="1.04719755" effort="40" velocity="4"/><!-- home 0.000000 rad --></joint>
-  <joint name="fl_j2" type="revolute"><parent link="fl_l1"/><child link="fl_l2"/><origin xyz="0 0 0" rpy="1.57079633 0 0"/><axis xyz="0 0 1"/><limit lower="-0.63381599" upper="2.50777666" effort="40" velocity="4"/><!-- home 0.936980 rad --></joint>
+  <joint name="fl_j2" type="revolute"><parent link="fl_l1"/><child link="fl_l2"/><origin xyz="0 0 0" rpy="1.57079633 0 0"/><axis xyz="0 0 1"/><limit lower="-1.15741477" upper="3.03137544" effort="40" velocity="4"/><!-- home 0.936980 rad --></joint>
   <joint name="fl_j3" type="revolute"><parent link="fl_l2"/><child link="fl_l3"/><origin xyz="0.133 0 0.102" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-0.690723984" upper="3.49806622" effort="40" velocity="4"/><!-- home 1.403671 rad --></joint>
   <joint name="fl_j4" type="revolute"><parent link="fl_l3"/><child link="fl_l4"/><origin xyz="0.185 0 0.0185" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-5.13317826" upper="-0.944388053" effort="40" velocity="4"/><!-- home -3.038783 rad --></joint>
   <link name="fl_track_tip"><inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.0001"/><inertia ixx="1e-08" ixy="0" ixz="0" iyy="1e-08" iyz="0" izz="1e-08"/></inertial></link>
@@ -62,7 +62,7 @@
     <collision><origin xyz="0.2196 0 0.0285" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.05"/></geometry></collision>
   </link>
   <joint name="fr_j1" type="revolute"><parent link="body"/><child link="fr_l1"/><origin xyz="0.2 -0.1 0" rpy="0 -0 0"/><axis xyz="0 0 1"/><limit lower="-1.04719755" upper="1.04719755" effort="40" velocity="4"/><!-- home 0.000000 rad --></joint>
-  <joint name="fr_j2" type="revolute"><parent link="fr_l1"/><child link="fr_l2"/><origin xyz="0 0 0" rpy="1.57079633 0 0"/><axis xyz="0 0 1"/><limit lower="-2.50777666" upper="0.63381599" effort="40" velocity="4"/><!-- home -0.936980 rad --></joint>
+  <joint name="fr_j2" type="revolute"><parent link="fr_l1"/><child link="fr_l2"/><origin xyz="0 0 0" rpy="1.57079633 0 0"/><axis xyz="0 0 1"/><limit lower="-3.03137544" upper="1.15741477" effort="40" velocity="4"/><!-- home -0.936980 rad --></joint>
   <joint name="fr_j3" type="revolute"><parent link="fr_l2"/><child link="fr_l3"/><origin xyz="0.133 0 0.102" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-3.49806622" upper="0.690723984" effort="40" velocity="4"/><!-- home -1.403671 rad --></joint>
   <joint name="fr_j4" type="revolute"><parent link="fr_l3"/><child link="fr_l4"/><origin xyz="0.185 0 0.0185" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="0.944388053" upper="5.13317826" effort="40" velocity="4"/><!-- home 3.038783 rad --></joint>
   <link name="fr_track_tip"><inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.0001"/><inertia ixx="1e-08" ixy="0" ixz="0" iyy="1e-08" iyz="0" izz="1e-08"/></inertial></link>
@@ -93,7 +93,7 @@
     <collision><origin xyz="0.2196 0 0.0285" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.05"/></geometry></collision>
   </link>
   <joint name="rl_j1" type="revolute"><parent link="body"/><child link="rl_l1"/><origin xyz="-0.2 0.1 0" rpy="0 -0 3.14159265"/><axis xyz="0 0 1"/><limit lower="-1.04719755" upper="1.04719755" effort="40" velocity="4"/><!-- home 0.000000 rad --></joint>
-  <joint name="rl_j2" type="revolute"><parent link="rl_l1"/><child link="rl_l2"/><origin xyz="0 0 0" rpy="1.57079633 0 0"/><axis xyz="0 0 1"/><limit lower="-2.01613776" upper="1.12545489" effort="40" velocity="4"/><!-- home -0.445341 rad --></joint>
+  <joint name="rl_j2" type="revolute"><parent link="rl_l1"/><child link="rl_l2"/><origin xyz="0 0 0" rpy="1.57079633 0 0"/><axis xyz="0 0 1"/><limit lower="-2.53973654" upper="1.64905367" effort="40" velocity="4"/><!-- home -0.445341 rad --></joint>
   <joint name="rl_j3" type="revolute"><parent link="rl_l2"/><child link="rl_l3"/><origin xyz="0.133 0 0.102" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-4.38556018" upper="-0.196769977" effort="40" velocity="4"/><!-- home -2.291165 rad --></joint>
   <joint name="rl_j4" type="revolute"><parent link="rl_l3"/><child link="rl_l4"/><origin xyz="0.185 0 0.0185" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="0.118512638" upper="4.30730284" effort="40" velocity="4"/><!-- home 2.212908 rad --></joint>
   <link name="rl_track_tip"><inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.0001"/><inertia ixx="1e-08" ixy="0" ixz="0" iyy="1e-08" iyz="0" izz="1e-08"/></inertial></link>
@@ -124,7 +124,7 @@
     <collision><origin xyz="0.2196 0 0.0285" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.05"/></geometry></collision>
   </link>
   <joint name="rr_j1" type="revolute"><parent link="body"/><child link="rr_l1"/><origin xyz="-0.2 -0.1 0" rpy="3.14159265 -0 3.14159265"/><axis xyz="0 0 1"/><limit lower="-1.04719755" upper="1.04719755" effort="40" velocity="4"/><!-- home 0.000000 rad --></joint>
-  <joint name="rr_j2" type="revolute"><parent link="rr_l1"/><child link="rr_l2"/><origin xyz="0 0 0" rpy="1.57079633 0 0"/><axis xyz="0 0 1"/><limit lower="-1.12545489" upper="2.01613776" effort="40" velocity="4"/><!-- home 0.445341 rad --></joint>
+  <joint name="rr_j2" type="revolute"><parent link="rr_l1"/><child link="rr_l2"/><origin xyz="0 0 0" rpy="1.57079633 0 0"/><axis xyz="0 0 1"/><limit lower="-1.64905367" upper="2.53973654" effort="40" velocity="4"/><!-- home 0.445341 rad --></joint>
   <joint name="rr_j3" type="revolute"><parent link="rr_l2"/><child link="rr_l3"/><origin xyz="0.133 0 0.102" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="0.196769977" upper="4.38556018" effort="40" velocity="4"/><!-- home 2.291165 rad --></joint>
   <joint name="rr_j4" type="revolute"><parent link="rr_l3"/><child link="rr_l4"/><origin xyz="0.185 0 0.0185" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-4.30730284" upper="-0.118512638" effort="40" velocity="4"/><!-- home -2.212908 rad --></joint>
   <link name="rr_track_tip"><inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0.0001"/><inertia ixx="1e-08" ixy="0" ixz="0" iyy="1e-08" iyz="0" izz="1e-08"/></inertial></link>
