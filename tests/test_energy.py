@@ -194,3 +194,14 @@ def test_meter_does_not_modify_its_inputs():
     m.add(tau, om, 0.002)
     np.testing.assert_array_equal(tau, tau0)
     np.testing.assert_array_equal(om, om0)
+
+
+def test_cost_of_transport_by_hand():
+    from cricket_batch.robot.energy import GRAVITY_M_S2, cost_of_transport
+
+    # 98.1 J to move 10 kg by 1 m: E / (m g d) = 98.1 / (10 * 9.81 * 1) = 1
+    assert GRAVITY_M_S2 == 9.81
+    assert cost_of_transport(98.1, 10.0, 1.0) == pytest.approx(1.0)
+    assert cost_of_transport(32.1, 16.8, 0.18) == pytest.approx(32.1 / (16.8 * 9.81 * 0.18))
+    for bad in ((1.0, 10.0, 0.0), (1.0, 0.0, 1.0), (math.nan, 10.0, 1.0), (1.0, 10.0, -1.0)):
+        assert math.isnan(cost_of_transport(*bad))

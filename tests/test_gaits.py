@@ -106,6 +106,12 @@ def _check_success(res, cfg, height_m):
     assert row["tip_error_air_max_m"] < TIP_TOLERANCE_AIR_M
     assert row["tip_error_contact_max_m"] < cfg.gait.press_m + TIP_TOLERANCE_CONTACT_EXTRA_M
     assert "stability_margin_m" in res.series.columns
+    # cost of transport: E / (m g d) over the body's net travel along x, E / (m g H)
+    x = res.series["x_m"].to_numpy()
+    m_g = row["robot_mass_kg"] * 9.81
+    assert row["distance_m"] == pytest.approx(abs(x[-1] - x[0]))
+    assert row["cot_total"] == pytest.approx(row["energy_total_j"] / (m_g * row["distance_m"]))
+    assert row["cot_vertical"] == pytest.approx(row["energy_total_j"] / (m_g * height_m))
 
 
 def test_rear_body_smoke_1h(cfg):

@@ -120,3 +120,18 @@ def test_the_default_robot_reaches_4h_and_not_a_metre(cfg):
         assert found is not None, lift
         assert reach.body_clear(cfg.robot, found.body, found.face_x_m, 4 * h)
     assert reach.lift_feasible(cfg, reach.Lift("rl", ("fl", "fr")), 1.0) is None
+
+
+@pytest.mark.slow
+def test_reach_cli_prints_each_gait(root):
+    import subprocess
+    import sys
+
+    r = subprocess.run(
+        [sys.executable, "-m", "cricket_batch.cli", "reach"],
+        cwd=root,
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    assert "whole_body: up to" in r.stdout and "rear_body: up to" in r.stdout

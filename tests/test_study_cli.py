@@ -20,7 +20,8 @@ def run(*args):
     return subprocess.run([*CRICKET, *args], cwd=ROOT, capture_output=True, text=True)
 
 
-def _fake_sweep(folder: Path, chash: str) -> None:
+def _fake_sweep(folder: Path, chash: str, failed: tuple = ()) -> None:
+    """Three gaits at 1h-3h; the (gait, k) in ``failed`` fail at kh."""
     recs = []
     for gait, base in (("whole_body", 300.0), ("rear_body", 120.0), ("rolling", 60.0)):
         for k in (1, 2, 3):
@@ -32,8 +33,8 @@ def _fake_sweep(folder: Path, chash: str) -> None:
                     step_height_h=float(k),
                     step_label=f"{k}h",
                     seed=0,
-                    success=True,
-                    failure_reason=None,
+                    success=(gait, k) not in failed,
+                    failure_reason="unstable" if (gait, k) in failed else None,
                     duration_s=10.0 + k,
                     energy_total_j=base + 5 * k,
                     energy_gait_j=base / 2 + 5 * k,
@@ -66,6 +67,22 @@ def test_lookup_inside_and_outside(table):
     r = run("lookup", "--table", str(table), "--height", "4h")
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and "outside the table" in r.stderr
+
+
+def test_lookup_keeps_the_gaits_apart(tmp_path):
+    """rear_body fails at 3h: T_wb is still given there (and between 2h and 3h), and the
+    line names the missing gait; only a height with neither threshold is refused."""
+    _fake_sweep(tmp_path / "s", load_config().model_hash(), failed=(("rear_body", 3),))
+    t = tmp_path / "t.parquet"
+    assert run("build-table", "--sweep", str(tmp_path / "s"), "--out", str(t)).returncode == 0
+    for h in ("3h", "2.5h"):
+        r = run("lookup", "--table", str(t), "--height", h)
+        assert r.returncode == 0, r.stderr
+        assert "T_wb = " in r.stdout and "T_rb = " not in r.stdout
+        assert "T_rb: none - no rear_body threshold here" in r.stdout
+    r = run("lookup", "--table", str(t), "--height", "1.5h")
+    assert r.returncode == 0 and "T_wb = " in r.stdout and "T_rb = " in r.stdout
+    assert "none" not in r.stdout
 
 
 def test_build_table_refuses_other_config(tmp_path):

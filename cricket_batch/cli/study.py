@@ -67,23 +67,31 @@ def lookup(
     height: Annotated[str, typer.Option(help="step height: 2.3h or 0.14m")],
     config: ConfigOpt = None,
 ) -> None:
-    """Print the thresholds T_wb and T_rb at a step height (PCHIP between rows).
+    """Print the thresholds T_wb and T_rb at a step height (shape-preserving PCHIP
+    interpolation between table rows, each gait on its own rows).
+
+    Where the table gives only one of them (the other gait failed there, or has no rows),
+    prints that one and names the missing gait; exit status 2 only if it gives neither.
 
     Example: cricket lookup --table results/table.parquet --height 2.3h
     """
-    from ..study.table import OutOfRange, TableError, Thresholds, read_table
+    from ..study.table import THRESHOLD_GAIT, TableError, Thresholds, read_table
 
     cfg = _config(config)
     try:
         h_m = parse_height(height, cfg.h_m, cfg.world.max_step_height_m)
         tab, _ = read_table(table, cfg.model_hash())
-        th = Thresholds(tab)
-        vals = {k: th.value(k, h_m) for k in ("T_wb", "T_rb")}
-    except (ValueError, TableError, OutOfRange) as exc:
+    except (ValueError, TableError) as exc:
         fail(str(exc))
-    typer.echo(
-        f"{height.strip()} ({h_m:.4f} m): T_wb = {vals['T_wb']:.2f} J, T_rb = {vals['T_rb']:.2f} J"
-    )
+    vals = Thresholds(tab, cfg.h_m).each(h_m)
+    found = {k: v for k, v in vals.items() if isinstance(v, float)}
+    if not found:
+        fail("; ".join(str(v) for v in vals.values()))
+    parts = [f"{k} = {v:.2f} J" for k, v in found.items()]
+    typer.echo(f"{height.strip()} ({h_m:.4f} m): " + ", ".join(parts))
+    for k, v in vals.items():
+        if k not in found:
+            typer.echo(f"{k}: none - no {THRESHOLD_GAIT[k][0]} threshold here ({v})")
 
 
 def _table_or_fail(table: Path, cfg, heights_m):
@@ -354,3 +362,24 @@ def figures(
 
         g = write_gallery(made, gallery)
         typer.echo(f"{len(g)} gallery images -> {gallery}")
+
+
+@app.command()
+def reach(config: ConfigOpt = None) -> None:
+    """Print the highest step each walking gait can reach in principle (kinematics only:
+    the D-H table, joint ranges, shoulders, body box and pod radius; no physics, no
+    stability), with the limit of each of its leg lifts.
+
+    Example: cricket reach --config configs/default.toml
+    """
+    from ..model.reach import reach_limits
+
+    cfg = _config(config)
+    h = cfg.h_m
+    for lim in reach_limits(cfg):
+        lifts = ", ".join(f"{leg} {v:.3f} m ({v / h:.2f}h)" for leg, v in lim.per_lift_m.items())
+        typer.echo(
+            f"{lim.gait}: up to {lim.step_height_max_m:.3f} m "
+            f"({lim.step_height_max_m / h:.2f}h), limited by the {lim.limiting_leg} lift "
+            f"[lifts: {lifts}]"
+        )

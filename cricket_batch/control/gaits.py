@@ -637,7 +637,9 @@ class WalkingGait(Controller):
             d = d + float((tip[k] - ank[k]) @ side) * side
         return np.asarray(ankle_w, dtype=float) + d
 
-    def step_on_keyframes(self, ctx, leg: str, overhang_m: float, steep: bool = False) -> list[dict]:
+    def step_on_keyframes(
+        self, ctx, leg: str, overhang_m: float, steep: bool = False
+    ) -> list[dict]:
         """World keyframes that put a pod's leading end (the tip of a front pod, the
         ankle of a rear pod) onto the step top.
 
@@ -1096,11 +1098,9 @@ class WalkingGait(Controller):
         forward again after."""
         g = self.g
         if g.front_shoulder_over_step_m > 0:
-            yield from self.touch_down(ctx)
-            if not self.lift_reachable(ctx, leg, g.stride_m, (-1.0, 0.0)):
-                ok = yield from self.raise_front(ctx)
-                if not ok:
-                    return False
+            ok = yield from self.raise_front(ctx)
+            if not ok:
+                return False
         ok = yield from self.lift_leg(ctx, leg, g.stride_m, prefer=(-1.0, 0.0), sway_back=True)
         return ok
 

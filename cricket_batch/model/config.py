@@ -280,15 +280,21 @@ class GaitConfig(_Frozen):
         gt=-90, lt=90, default=30.0, description="front pods' world pitch at most, rolled back"
     )
     raise_pitch_max_deg: float = Field(
-        default=70.0, description="a lifting pod turns about its trailing end up to this pitch"
+        gt=0,
+        lt=90,
+        default=70.0,
+        description="a front pod's steep raise (tall steps) turns it up to this pitch",
     )
     level_pitch_deg: float = Field(
+        ge=0,
+        lt=90,
         default=10.0,
-        description="before each rear lift, a body pitched nose-up more than this is tilted "
-        "down to it about its rear shoulders (the standing pods kept)",
+        description="before a rear lift short of margin, a body pitched nose-up more than "
+        "this is tilted down to it about its rear shoulders (the standing pods kept)",
     )
     front_shoulder_over_step_m: float = Field(
-        default=0.09,
+        ge=0,
+        default=0.12,
         description="whole_body: before a front lift the body tilts nose-up about its rear "
         "shoulders until the front shoulders are this far above the step top",
     )

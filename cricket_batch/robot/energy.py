@@ -18,9 +18,22 @@ per-call cost once per sample, not once per step.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
+
+# standard gravity (m/s^2): the value the engine simulates with (engine/bullet.py)
+GRAVITY_M_S2 = 9.81
+
+
+def cost_of_transport(energy_j: float, mass_kg: float, length_m: float) -> float:
+    """Dimensionless cost of transport ``E / (m g L)``: energy per unit weight and length
+    (``L`` a horizontal distance covered, or a height climbed).  NaN where ``L`` or ``m``
+    is not positive, or ``E`` not finite."""
+    if not (length_m > 0 and mass_kg > 0 and math.isfinite(energy_j)):
+        return math.nan
+    return float(energy_j) / (float(mass_kg) * GRAVITY_M_S2 * float(length_m))
 
 
 class EnergyMeter:

@@ -297,8 +297,9 @@ def table_notes(table: pd.DataFrame) -> list[str]:
 
 @dataclass
 class Thresholds:
-    """Monotone (PCHIP) interpolation of T_wb and T_rb over the usable rows.  ``h_m`` (the
-    track height, when known) lets messages give heights in h too."""
+    """Shape-preserving (PCHIP) interpolation of T_wb and T_rb, each over its own gait's
+    usable rows.  ``h_m`` (the track height, when known) lets messages give heights in h
+    too."""
 
     table: pd.DataFrame
     h_m: float | None = None
@@ -375,6 +376,17 @@ class Thresholds:
             return None
         parts = ", ".join(f"{format_height(h, self.h_m)}: {k} of {n} seeds" for h, k, n in thin)
         return f"note: {name} rests on rows where not every seed succeeded ({parts})"
+
+    def each(self, height_m: float) -> dict[str, float | str]:
+        """Each threshold at a height, apart: its value, or (where the table cannot give
+        it) the one-line reason as a string."""
+        out: dict[str, float | str] = {}
+        for name in THRESHOLD_GAIT:
+            try:
+                out[name] = self.value(name, height_m)
+            except OutOfRange as exc:
+                out[name] = str(exc)
+        return out
 
     def at(self, height_m: float) -> dict[str, float]:
         """Both thresholds at a height; a threshold the table cannot give is NaN."""

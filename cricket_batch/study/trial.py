@@ -22,7 +22,7 @@ from ..engine import engine_version, make_sim
 from ..engine.world import build_world
 from ..model.config import Config, height_label
 from ..model.kinematics import leg_base_transform, leg_frames
-from ..robot.energy import EnergyMeter
+from ..robot.energy import EnergyMeter, cost_of_transport
 from ..robot.robot import Robot, actuator_groups, actuator_names, make_tracks
 
 SCHEMA_VERSION = 1
@@ -287,6 +287,14 @@ def _run(
         "final_x_m": float(xs[-1]) if xs else math.nan,
         "config_hash": cfg_hash,
     }
+    # cost of transport: per unit weight (robot with payload) and per metre covered along
+    # x (the body's net horizontal travel, start to end), and per metre of step height
+    d_m = abs(xs[-1] - xs[0]) if xs else math.nan
+    row["distance_m"] = float(d_m)
+    row["cot_total"] = cost_of_transport(row["energy_total_j"], row["robot_mass_kg"], d_m)
+    row["cot_vertical"] = cost_of_transport(
+        row["energy_total_j"], row["robot_mass_kg"], float(step_height_m)
+    )
     for leg in ("fl", "fr", "rl", "rr"):
         row[f"energy_{leg}_j"] = snap[f"energy_{leg}_j"]
     for nm in names:
