@@ -8,7 +8,10 @@ import importlib
 from .base import Contact, Engine, JointInfo, LinkState, SimError, TrackDrive, display_available
 
 # engine name -> "module:class" (a second engine is one more entry and one more module)
-ENGINES = {"pybullet": "cricket_batch.engine.bullet:Sim"}
+ENGINES = {
+    "pybullet": "cricket_batch.engine.bullet:Sim",
+    "mujoco": "cricket_batch.engine.mujoco:MujocoEngine",
+}
 
 
 def engine_class(name: str = "pybullet"):
@@ -19,9 +22,11 @@ def engine_class(name: str = "pybullet"):
     return getattr(importlib.import_module(module), cls)
 
 
-def make_sim(cfg, gui: bool = False, engine: str = "pybullet") -> Engine:
-    """A fresh engine with the config's step and solver settings (no world, no robot)."""
-    return engine_class(engine)(cfg.sim.dt_s, cfg.sim.solver_iterations, gui=gui)
+def make_sim(cfg, gui: bool = False, engine: str | None = None) -> Engine:
+    """A fresh engine (``engine``, default the config's ``sim.engine``) with the config's
+    step and solver settings (no world, no robot)."""
+    name = cfg.sim.engine if engine is None else engine
+    return engine_class(name)(cfg.sim.dt_s, cfg.sim.solver_iterations, gui=gui)
 
 
 def engine_version(engine: str = "pybullet") -> str:

@@ -147,6 +147,10 @@ class Sim:
         """Load the config's robot: its URDF (``robot.urdf``)."""
         return self.load_robot(str(cfg.urdf_path), position_m)
 
+    def servo_drive(self, robot):
+        """PyBullet has no servo of the PD law: None, so the robot layer runs it in Python."""
+        return None
+
     def track_drive(self, robot, surface_friction: dict[int, float]):
         """PyBullet has no belts: None, so the robot layer drives the tracks from Python."""
         return None
@@ -327,6 +331,10 @@ class Sim:
         """Batch ray casts: (hit body id or -1, hit fraction, hit position) per ray."""
         res = p.rayTestBatch(starts, ends, physicsClientId=self.client)
         return [(r[0], r[2], np.array(r[3])) for r in res]
+
+    def set_link_rgba(self, link: int, rgba) -> None:
+        """Colour a link of the robot (drawing only: the physics does not see it)."""
+        p.changeVisualShape(self.robot, link, rgbaColor=list(rgba), physicsClientId=self.client)
 
     def render_rgb(self, eye, target, up=(0, 0, 1), width=480, height=320, fov_deg=40.0):
         view = p.computeViewMatrix(eye, target, up, physicsClientId=self.client)

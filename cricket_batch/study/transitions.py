@@ -1,5 +1,6 @@
-"""Batch runs of the transition: transition trials beside their rolling baselines, run
-like a sweep (parallel, resumable) into one ``trials.parquet``."""
+"""Batch runs of the transition: transition trials beside each mode alone (rolling, and
+with the oracle the whole-body and rear-body gaits) at the same conditions, run like a
+sweep (parallel, resumable) into one ``trials.parquet``, judged by :mod:`.decision`."""
 
 from __future__ import annotations
 
@@ -9,31 +10,57 @@ import pandas as pd
 
 from ..io import write_parquet
 from ..model.config import Config
-from .sweep import Grid, read_table, run_sweep, table_meta
+from .decision import add_decisions
+from .sweep import Grid, fill_axis_columns, read_table, run_sweep, table_meta
 
 BASELINE_COLUMNS = {
     "success": "baseline_success",
     "energy_total_j": "baseline_energy_j",
     "duration_s": "baseline_duration_s",
 }
+ALONE_GAITS = ("rolling", "whole_body", "rear_body")  # each mode alone, from the same start
 
 
-def merge_baseline(rows):
-    """Transition rows beside their rolling-only baselines (same height and seed)."""
+def _mode_columns(gait: str) -> dict[str, str]:
+    if gait == "rolling":
+        return {
+            **BASELINE_COLUMNS,
+            "failure_reason": "baseline_failure_reason",
+            "trial_id": "baseline_trial_id",
+        }
+    return {
+        "success": f"{gait}_success",
+        "energy_total_j": f"{gait}_energy_j",
+        "duration_s": f"{gait}_duration_s",
+        "failure_reason": f"{gait}_failure_reason",
+        "trial_id": f"{gait}_trial_id",
+    }
+
+
+def merge_baseline(rows, keys=()):
+    """Transition rows beside each mode alone at the same condition (height, seed and the
+    swept ``keys``): rolling as ``baseline_*``, the gaits as ``whole_body_*`` and
+    ``rear_body_*`` (when those rows are there), and the saving against rolling alone."""
+    keys = [k for k in keys if k in rows]
     tr = rows[rows["gait"] == "transition"].copy()
-    base = rows[rows["gait"] == "rolling"]
     tr["h_key"] = tr["step_height_m"].round(6)
-    if len(base):
-        b = base[["step_height_m", "seed", *BASELINE_COLUMNS]].rename(columns=BASELINE_COLUMNS)
-        b["h_key"] = b.pop("step_height_m").round(6)
-        tr = tr.merge(b, on=["h_key", "seed"], how="left")
-    else:
-        for c in BASELINE_COLUMNS.values():
-            tr[c] = pd.NA
+    on = ["h_key", "seed", *keys]
+    for gait in ALONE_GAITS:
+        alone = rows[rows["gait"] == gait]
+        cols = _mode_columns(gait)
+        if len(alone):
+            cols = {k: v for k, v in cols.items() if k in alone}
+            b = alone[["step_height_m", "seed", *keys, *cols]].rename(columns=cols)
+            b["h_key"] = b.pop("step_height_m").round(6)
+            b = b.drop_duplicates(subset=on, keep="last")
+            tr = tr.merge(b, on=on, how="left")
+        elif gait == "rolling":
+            for c in cols.values():
+                tr[c] = pd.NA
     saving = (tr["baseline_energy_j"] - tr["energy_total_j"]) / tr["baseline_energy_j"]
     # the same energy summed in another order differs in the last bits: that is no saving
     tr["energy_saving_frac"] = saving.mask(saving.abs() < 1e-12, 0.0)
-    tr = tr.drop(columns=["h_key"]).sort_values(["step_height_m", "seed"], ignore_index=True)
+    tr = tr.drop(columns=["h_key"]).sort_values([*keys, "step_height_m", "seed"], ignore_index=True)
     return tr
 
 
@@ -41,6 +68,43 @@ def with_table(cfg: Config, table_path) -> Config:
     """``cfg`` with its threshold table set (the table's bytes enter :meth:`Config.hash`)."""
     table = str(Path(table_path).resolve())
     return cfg.model_copy(update={"transition": cfg.transition.model_copy(update={"table": table})})
+
+
+ALONE = "alone"  # OUT/alone: the sweep folder of each mode alone (no table in its hash)
+
+
+def run_alone(
+    cfg: Config,
+    heights_m,
+    seeds: int,
+    out,
+    *,
+    oracle=False,
+    axes=(),
+    reuse=(),
+    executor="local",
+    jobs=None,
+    ray_address=None,
+    fresh=False,
+    progress=None,
+):
+    """Each mode alone at every condition into ``out`` (a sweep folder of ``cfg``, no
+    table): rolling (the baseline), and with ``oracle`` the whole-body and rear-body
+    gaits.  A trial already finished in a ``reuse`` folder of the same config (the same
+    trial id) is taken from there, not run again."""
+    gaits = ALONE_GAITS if oracle else ("rolling",)
+    grid = Grid(tuple(heights_m), gaits, seeds, tuple(axes))
+    return run_sweep(
+        cfg,
+        grid,
+        out,
+        executor=executor,
+        jobs=jobs,
+        ray_address=ray_address,
+        fresh=fresh,
+        progress=progress,
+        reuse=tuple(reuse),
+    )
 
 
 def run_transitions(
@@ -51,17 +115,25 @@ def run_transitions(
     out,
     *,
     baseline=True,
+    alone=None,
+    axes=(),
+    grid_axes=None,
     executor="local",
     jobs=None,
     ray_address=None,
     fresh=False,
     progress=None,
 ):
-    """Transition trials (and rolling baselines) at every height and seed, in parallel and
-    resumable like a sweep; writes ``out/trials.parquet`` with the baseline columns."""
+    """Transition trials at every condition (height x seed x ``axes``), in parallel and
+    resumable like a sweep; writes ``out/trials.parquet`` with each mode alone beside
+    (``alone``: the table of :func:`run_alone`; with the gaits in it, the oracle columns of
+    :mod:`decision` too).  Without ``alone`` and with ``baseline`` the rolling baselines
+    run in ``out`` itself (as before the oracle).  ``grid_axes`` (default ``axes``): the
+    axes this call runs; ``axes`` also names the keys rows are matched on, so a grid
+    without axes can be merged with the rows of an earlier one that had them."""
     tcfg = with_table(cfg, table_path)
-    gaits = ("transition", "rolling") if baseline else ("transition",)
-    grid = Grid(tuple(heights_m), gaits, seeds)
+    gaits = ("transition", "rolling") if (baseline and alone is None) else ("transition",)
+    grid = Grid(tuple(heights_m), gaits, seeds, tuple(axes if grid_axes is None else grid_axes))
     res = run_sweep(
         tcfg,
         grid,
@@ -72,7 +144,13 @@ def run_transitions(
         fresh=fresh,
         progress=progress,
     )
-    rows = read_table(Path(out))
-    merged = merge_baseline(rows)
+    keys = [k for k, _ in axes]
+    rows = fill_axis_columns(read_table(Path(out)), cfg, keys)
+    rows = rows[rows["gait"].isin(gaits)]
+    if alone is not None:
+        rows = pd.concat([rows, alone[alone["gait"].isin(ALONE_GAITS)]], ignore_index=True)
+    merged = merge_baseline(rows, keys)
+    if alone is not None and {"whole_body", "rear_body"} <= set(alone["gait"]):
+        merged = add_decisions(merged)
     write_parquet(Path(out) / "trials.parquet", merged, table_meta(tcfg.hash()))
     return res, merged

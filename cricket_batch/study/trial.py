@@ -162,11 +162,12 @@ def _run(
         ctrl = controller
     elif gait == "transition":
         from ..control.supervisor import TransitionSupervisor
-        from .table import Thresholds, read_table
+        from .table import Thresholds, read_table, terrain_note
 
         if cfg.transition.table is None:
             raise ValueError("a transition trial needs transition.table")
-        table, _ = read_table(Path(cfg.transition.table), cfg.model_hash())
+        table, meta = read_table(Path(cfg.transition.table))
+        terrain_note(meta, cfg)  # refuses a table of another robot
         ctrl = TransitionSupervisor(cfg, Thresholds(table).at)
     else:
         ctrl = make_controller(gait, cfg, step_height_m)
@@ -285,6 +286,7 @@ def _run(
         "payload_kg": float(pert.payload_kg),
         "start_offset_m": float(pert.start_offset_m),
         "final_x_m": float(xs[-1]) if xs else math.nan,
+        "engine": cfg.sim.engine,
         "config_hash": cfg_hash,
     }
     # cost of transport: per unit weight (robot with payload) and per metre covered along
@@ -305,7 +307,7 @@ def _run(
         "schema_version": str(SCHEMA_VERSION),
         "config_hash": cfg_hash,
         "package_version": __version__,
-        "engine": engine_version(),
+        "engine": engine_version(cfg.sim.engine),
     }
     return TrialResult(row, series, meta)
 
