@@ -169,3 +169,29 @@ def test_gaits_climb_3h_perturbed(cfg, gait, seed):
     below zero at 3h: pods hanging off while the body rocked across a diagonal)."""
     res = run_trial(cfg, gait, 3 * cfg.h_m, seed)
     _check_success(res, cfg, 3 * cfg.h_m)
+
+
+@pytest.mark.slow
+def test_rear_body_climbs_4h(cfg):
+    """Above rolling's limit (it stalls from 3.5h): the body levels before the rear lifts."""
+    res = run_trial(cfg, "rear_body", 4 * cfg.h_m, 0)
+    _check_success(res, cfg, 4 * cfg.h_m)
+
+
+@pytest.mark.slow
+def test_whole_body_climbs_3_5h(cfg):
+    """The tallest step whole_body climbs today: the body tilts nose-up before the front
+    lifts (front shoulders 0.12 m over the top)."""
+    res = run_trial(cfg, "whole_body", 3.5 * cfg.h_m, 0)
+    _check_success(res, cfg, 3.5 * cfg.h_m)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 11 open: at 4h the body sags nose-down towards the lifting front corner "
+    "and the next front-lift keyframe is outside the fr leg's joint range (unreachable)",
+)
+def test_whole_body_climbs_4h(cfg):
+    res = run_trial(cfg, "whole_body", 4 * cfg.h_m, 0)
+    _check_success(res, cfg, 4 * cfg.h_m)
