@@ -213,3 +213,38 @@ def test_servo_law_is_the_pybullet_one(cfg):
     want[(np.abs(qd) > sv.vmax) & (want * qd > 0)] = 0.0
     assert want[5] == 0.0 and want[9] != 0.0
     np.testing.assert_allclose(d.actuator_force[:16], want, atol=1e-9)
+
+
+def _short(cfg, seconds: float):
+    t = cfg.trial.model_copy(update={"max_duration_s": seconds})
+    return _mj(cfg).model_copy(update={"trial": t})
+
+
+def test_mujoco_trial_energies_are_bit_identical(cfg):
+    from cricket_batch.study.trial import run_trial
+
+    c = _short(cfg, 1.5)
+    a, b = run_trial(c, "rolling", 0.12, 1), run_trial(c, "rolling", 0.12, 1)
+    keys = [k for k in a.row if k.startswith("energy_")]
+    assert keys and all(a.row[k] == b.row[k] for k in keys)
+    assert a.series.equals(b.series)
+    assert a.row["engine"] == "mujoco" and a.meta["engine"].startswith("mujoco")
+
+
+def test_mujoco_rolling_climbs_1h_and_rows_record_the_engine(cfg):
+    from cricket_batch.study.trial import run_trial
+
+    r = run_trial(_mj(cfg), "rolling", cfg.h_m, 0)
+    assert r.row["success"], r.row["failure_reason"]
+    assert r.row["energy_tracks_j"] > 0 and r.row["energy_joints_j"] > 0
+    assert r.row["engine"] == "mujoco"
+    assert r.row["config_hash"] != cfg.hash()  # the engine is part of the hash
+
+
+def test_mujoco_rear_body_gait_climbs_1h(cfg):
+    """The walking gait's code, unchanged, on MuJoCo's contacts and rays."""
+    from cricket_batch.study.trial import run_trial
+
+    r = run_trial(_mj(cfg), "rear_body", cfg.h_m, 0)
+    assert r.row["success"], r.row["failure_reason"]
+    assert r.row["stability_margin_min_m"] > 0
