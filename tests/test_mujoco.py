@@ -248,3 +248,15 @@ def test_mujoco_rear_body_gait_climbs_1h(cfg):
     r = run_trial(_mj(cfg), "rear_body", cfg.h_m, 0)
     assert r.row["success"], r.row["failure_reason"]
     assert r.row["stability_margin_min_m"] > 0
+
+
+def test_rays_see_ground_and_step_not_the_robot(cfg):
+    rig = _sim(cfg, step_height_m=0.12, distance_m=0.15)
+    sim, w = rig.sim, rig.world
+    o = [0.0, 0.0, 0.05]  # inside the robot's legs: the rays pass through the robot
+    fan = sim.ray_test([o] * 2, [[0.0, 0.0, -1.0], [5.0, 0.0, 0.05]])
+    one = sim.ray_test([o], [[5.0, 0.0, 0.05]])
+    assert fan[0][0] == w.ground and fan[0][2][2] == pytest.approx(0.0, abs=1e-9)
+    assert fan[1][0] == w.step and fan[1][2][0] == pytest.approx(w.step_x_m, abs=1e-9)
+    assert one[0][0] == w.step and np.allclose(one[0][2], fan[1][2])
+    assert sim.ray_test([o], [[0.0, 0.0, 0.5]])[0][0] == -1  # up: nothing

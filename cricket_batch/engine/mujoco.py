@@ -65,6 +65,8 @@ class MujocoEngine:
         self._belts: MujocoBelts | None = None
         self._python_servo = False
         self._pending_force = False
+        self._world_group = np.zeros(6, dtype=np.uint8)
+        self._world_group[WORLD_GROUP] = 1
 
     # ------------------------------------------------------------------ lifecycle
     def close(self) -> None:
@@ -407,20 +409,43 @@ class MujocoEngine:
 
     def ray_test(self, starts, ends):
         """(hit body id or -1, hit fraction, hit point) per ray; the rays see the world
-        only (the robot never blocks them)."""
+        only (the robot never blocks them).  Rays from one point (the range sensor's fan)
+        are cast in one ``mj_multiRay``."""
         starts = np.asarray(starts, dtype=float).reshape(-1, 3)
         ends = np.asarray(ends, dtype=float).reshape(-1, 3)
-        group = np.zeros(6, dtype=np.uint8)
-        group[WORLD_GROUP] = 1
-        gid = np.zeros(1, dtype=np.int32)
+        n = len(ends)
+        group = self._world_group
+        vec = ends - starts
+        gid = np.full(n, -1, dtype=np.int32)
+        dist = np.full(n, -1.0)
+        if n > 1 and np.all(starts == starts[0]):
+            mujoco.mj_multiRay(
+                self.m,
+                self.d,
+                starts[0],
+                vec.ravel(),
+                group,
+                1,
+                -1,
+                gid,
+                dist,
+                None,
+                n,
+                mujoco.mjMAXVAL,
+            )
+        else:
+            one = np.zeros(1, dtype=np.int32)
+            for i in range(n):
+                dist[i] = mujoco.mj_ray(self.m, self.d, starts[i], vec[i], group, 1, -1, one)
+                gid[i] = one[0]
         out = []
-        for a, b in zip(starts, ends, strict=True):
-            vec = b - a
-            dist = mujoco.mj_ray(self.m, self.d, a, vec, group, 1, -1, gid)
-            if 0.0 <= dist <= 1.0 and int(gid[0]) in self._geom_body:
-                out.append((self._geom_body[int(gid[0])], float(dist), a + vec * dist))
+        gb = self._geom_body
+        for i in range(n):
+            g, x = int(gid[i]), float(dist[i])
+            if 0.0 <= x <= 1.0 and g in gb:  # within the segment (units of |vec|)
+                out.append((gb[g], x, starts[i] + vec[i] * x))
             else:
-                out.append((-1, 1.0, b.copy()))
+                out.append((-1, 1.0, ends[i].copy()))
         return out
 
     def render_rgb(self, eye, target, up=(0, 0, 1), width=480, height=320, fov_deg=40.0):
