@@ -65,6 +65,32 @@ def _lim(t: tuple[float, float, float]) -> str:
     return f"every seed up to {a:g}h, some seed {b:g}h{first}"
 
 
+PARTS = (
+    ("energy_joints_j", "the leg joints"),
+    ("energy_tracks_j", "the track drives"),
+)
+
+
+def _where(pb, mj, gait: str, k: float, h_m: float) -> str:
+    """Where a gait's energy difference sits: the trial's duration and its split into the
+    leg joints (and their copper loss: holding torque) and the track drives."""
+    vals = {}
+    for col in ("duration_s", "energy_joints_j", "energy_heat_j", "energy_tracks_j"):
+        vals[col] = (_gait_energy(pb, gait, k, h_m, col)[0], _gait_energy(mj, gait, k, h_m, col)[0])
+    if not all(math.isfinite(a) and math.isfinite(b) for a, b in vals.values()):
+        return ""
+    d, j, q, t = (
+        vals[c] for c in ("duration_s", "energy_joints_j", "energy_heat_j", "energy_tracks_j")
+    )
+    big = max(PARTS, key=lambda p: abs(vals[p[0]][1] - vals[p[0]][0]))
+    return (
+        f"Duration {d[0]:.1f} s vs {d[1]:.1f} s; leg joints {j[0]:.0f} J vs "
+        f"{j[1]:.0f} J (copper loss of all drives {q[0]:.0f} J vs {q[1]:.0f} J), track "
+        f"drives {t[0]:.0f} J vs {t[1]:.0f} J: most of the difference is in {big[1]} "
+        "(whole trials, PyBullet vs MuJoCo)."
+    )
+
+
 def _switch(trans, k: float, h_m: float) -> tuple[str, dict | None]:
     if trans is None:
         return "not run", None
@@ -123,9 +149,9 @@ def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
             em, nm, tm = _gait_energy(mj, gait, k, h, col)
             out.append(f"| {label} at {k:g}h | {_e(ep, ne, te)} | {_e(em, nm, tm)} |")
             if math.isfinite(ep) and math.isfinite(em) and abs(em / ep - 1) > DISAGREE_FRAC:
-                disagree.append((label, k, ep, em))
+                disagree.append((label, k, ep, em, gait))
             elif (te and tm) and (math.isfinite(ep) != math.isfinite(em)):
-                disagree.append((label, k, ep, em))
+                disagree.append((label, k, ep, em, gait))
     for k in (2.0, 3.0):
         cells = []
         for t in (pbt, mjt):
@@ -141,8 +167,19 @@ def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
         sm, _ = _switch(mjt, k, h)
         out.append(f"| where the robot switches, {k:g}h (seed 0) | {sp} | {sm} |")
         switches.append((k, sp, sm))
-    out += ["", "Where the engines disagree:", ""]
+    out += ["", "Where the engines agree and disagree:", ""]
     notes = []
+    if lp == lm and math.isfinite(lp[1]):
+        notes.append(
+            f"- They agree on the rolling limit (every seed up to {lp[0]:g}h, first failure "
+            f"{lp[2]:g}h) although their traction laws differ."
+        )
+    if all(sp.split(" at ")[0] == sm.split(" at ")[0] for _, sp, sm in switches):
+        notes.append(
+            "- They agree on where the robot switches: "
+            + "; ".join(f"{k:g}h {sp}" for k, sp, _ in switches)
+            + "."
+        )
     if lp[1] != lm[1] or lp[2] != lm[2]:
         notes.append(
             f"- The rolling limit: PyBullet climbs {lp[1]:g}h (some seed), MuJoCo {lm[1]:g}h; "
@@ -153,10 +190,11 @@ def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
             "elliptic cone, impratio 10) against a surface moving at belt speed. Which of "
             "these differences moves the limit is not isolated here."
         )
-    for label, k, ep, em in disagree:
+    for label, k, ep, em, gait in disagree:
         if math.isfinite(ep) and math.isfinite(em):
             notes.append(
-                f"- {label} at {k:g}h: PyBullet {ep:.0f} J, MuJoCo {em:.0f} J ({em / ep - 1:+.0%})."
+                f"- {label} at {k:g}h: PyBullet {ep:.0f} J, MuJoCo {em:.0f} J "
+                f"({em / ep - 1:+.0%}). {_where(pb, mj, gait, k, h)}"
             )
         else:
             notes.append(
@@ -166,10 +204,8 @@ def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
     for k, sp, sm in switches:
         if sp.split(" at ")[0] != sm.split(" at ")[0]:
             notes.append(f"- The switch at {k:g}h: PyBullet {sp}, MuJoCo {sm}.")
-    if not notes:
-        notes.append(
-            f"- None beyond {DISAGREE_FRAC:.0%} in energy; same rolling limit and switches."
-        )
+    if not disagree:
+        notes.append(f"- No energy differs by more than {DISAGREE_FRAC:.0%}.")
     top = max((v for v in (lp[1], lm[1]) if math.isfinite(v)), default=math.nan)
     if math.isfinite(top):
         notes.append(
