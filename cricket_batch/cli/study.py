@@ -303,7 +303,10 @@ def reproduce(
 
         with SweepBar("MuJoCo cross-check") as bar:
             cx = run_cross_engine(cfg, out / "mujoco", gaits, jobs=jobs, progress=bar.update)
-        typer.echo(f"MuJoCo grid: {_counts(cx['sweep'])} -> {out / 'mujoco'}")
+        for name, r in zip(("MuJoCo grid", "MuJoCo rolling limit"), cx["sweeps"], strict=False):
+            typer.echo(f"{name}: {_counts(r)} -> {out / 'mujoco' / 'sweep'}")
+        if cx["transition"] is not None:
+            typer.echo(f"MuJoCo transitions: {_counts(cx['transition'])}")
     write_results(out, report, cfg)
     typer.echo(f"report -> {report}")
     from ..report.figures import make_figures

@@ -62,7 +62,8 @@ def _lim(t: tuple[float, float, float]) -> str:
     if not math.isfinite(b):
         return "none climbed"
     first = f"; first failure {c:g}h" if math.isfinite(c) else "; no failure in the grid"
-    return f"every seed up to {a:g}h, some seed {b:g}h{first}"
+    some = f", some seed {b:g}h" if b != a else ""
+    return f"every seed up to {a:g}h{some}{first}"
 
 
 PARTS = (

@@ -29,8 +29,8 @@ def mujoco_config(cfg: Config) -> Config:
 
 
 def run_cross_engine(cfg: Config, out: Path, gaits, jobs=None, progress=None) -> dict:
-    """Run the MuJoCo grid, its table and its transitions under ``out``; returns the sweep
-    and transition results (for the CLI's counts)."""
+    """Run the MuJoCo grid, its table and its transitions under ``out``; returns the sweeps'
+    and the transitions' results (for the CLI's counts)."""
     out = Path(out)
     mcfg = mujoco_config(cfg)
     h = cfg.h_m
@@ -39,11 +39,12 @@ def run_cross_engine(cfg: Config, out: Path, gaits, jobs=None, progress=None) ->
     grid = replace(grid, heights_m=tuple(round(k * h, 9) for k in PAPER_H + WALK_EXTRA_H))
     sweep = out / "sweep"
     res = run_sweep(mcfg, grid, sweep, jobs=jobs, progress=progress)
+    sweeps = [res]
     if "rolling" in gaits:
         rgrid = replace(
             grid, gaits=("rolling",), heights_m=tuple(round(k * h, 9) for k in ROLL_EXTRA_H)
         )
-        res = run_sweep(mcfg, rgrid, sweep, jobs=jobs, progress=progress)
+        sweeps.append(run_sweep(mcfg, rgrid, sweep, jobs=jobs, progress=progress))
     rows, chash = load_sweep_rows([sweep])
     table = build_table(rows, h)
     tpath = write_table(out / "table.parquet", table, chash, h)
@@ -64,4 +65,4 @@ def run_cross_engine(cfg: Config, out: Path, gaits, jobs=None, progress=None) ->
             fresh=stale,
             progress=progress,
         )
-    return {"sweep": res, "transition": tres, "table": tpath}
+    return {"sweeps": sweeps, "transition": tres, "table": tpath}
