@@ -6,11 +6,18 @@ Three separate parts:
   down) that estimates the step height and the distance to its face.  The supervisor
   never reads the world's configured height.
 * :class:`EnergyCriterion` - the decision logic, pure and unit-tested on synthetic traces:
-  switch to the rear-body gait when the rear legs' rolling energy ``E_Rr`` passes ``T_rb``,
-  to the whole-body gait when the whole robot's ``E_Rw`` passes ``T_wb`` while the front is
-  still below; an optional persistence window (CLAWAR 2016) guards against chattering.
+  switch to the rear-body gait when the rear legs' rolling energy ``E_Rr`` passes ``T_rb``
+  with the front up the step, to the whole-body gait when the whole robot's ``E_Rw``
+  passes ``T_wb`` while the front is still below (where the table has only one of the
+  thresholds, that one fires wherever the front is); an optional persistence window
+  (CLAWAR 2016) guards against chattering.
 * :class:`TransitionSupervisor` - a controller: rolls, senses, accumulates energy from the
   start of the step negotiation, and hands over to a walking gait when the criterion says.
+  It is patient: while a threshold is still ahead, rolling without progress is not a
+  failure (the criterion, not a stuck time-out, decides when to stop rolling; the trial's
+  time limit still holds).  Before the whole-body gait it backs up from a stalled front
+  (``prepare``) until no pod touches the step and it has backed ``prepare_clearance_m``
+  further, so the gait starts from a pose it starts from at rest.
 """
 
 from __future__ import annotations
@@ -56,11 +63,31 @@ class EnergyCriterion:
             self._since[key] = t_s
         return t_s - self._since[key] >= self.persistence_s - 1e-12
 
+    @property
+    def alternatives(self) -> bool:
+        """Does the table give any walking threshold here?"""
+        return not (math.isnan(self.t_wb) and math.isnan(self.t_rb))
+
+    def can_fire(self, e_rw_j: float, e_rr_j: float) -> bool:
+        """Is a threshold still ahead (so stalled rolling is waiting, not failing)?"""
+        if self.decision is not None:
+            return False
+        return bool(e_rr_j <= self.t_rb) or bool(e_rw_j <= self.t_wb)
+
+    def needs_front(self, e_rw_j: float, e_rr_j: float) -> bool:
+        """Does the decision now depend on where the front is (a threshold is passed)?"""
+        return bool(e_rr_j > self.t_rb) or bool(e_rw_j > self.t_wb)
+
     def update(self, t_s: float, e_rw_j: float, e_rr_j: float, front_up: bool) -> Decision | None:
         if self.decision is not None:
             return self.decision
-        rb = self._held("rb", bool(e_rr_j > self.t_rb), t_s)
-        wb = self._held("wb", bool(e_rw_j > self.t_wb) and not front_up, t_s)
+        # the rear-body gait rolls its front up first: it needs the front up (a front
+        # stall defeats it), unless the table has no whole-body threshold here; the
+        # whole-body gait is for a front still below, unless there is no rear-body one
+        rb_front = front_up or math.isnan(self.t_wb)
+        wb_front = (not front_up) or math.isnan(self.t_rb)
+        rb = self._held("rb", bool(e_rr_j > self.t_rb) and rb_front, t_s)
+        wb = self._held("wb", bool(e_rw_j > self.t_wb) and wb_front, t_s)
         if rb:
             self.decision = Decision("rear_body", "E_Rr>T_rb", t_s, self.t_rb)
         elif wb:
@@ -115,6 +142,7 @@ class StepSensor:
         if height < 0.01:
             return None
         dist = float(np.min((pts[top] - origin) @ fwd))
+        self.last_face_x_m = float(origin[0] + dist * fwd[0])
         return height, dist
 
 
@@ -143,6 +171,14 @@ class TransitionSupervisor(Controller):
         self.criterion: EnergyCriterion | None = None
         self.e0_total = self.e0_rear = None
         self.decision: Decision | None = None
+        self.gait: Controller | None = None  # the gait chosen, started after preparing
+        self.preparing = False
+        self._free_x: float | None = None  # body x where the pods left the step
+        self.prep_start_j = self.prep_end_j = math.nan
+        self.prep_time_s = math.nan
+        self._prep_t0 = math.nan
+        self._prep_last_j: float | None = None
+        self.prep_energy_j = 0.0  # every "prepare" phase after the switch (the gait's too)
         self._n = 0
         self._sense_every = max(1, int(round(cfg.transition.sense_period_s / cfg.sim.dt_s)))
 
@@ -157,8 +193,13 @@ class TransitionSupervisor(Controller):
     def update(self, ctx) -> None:
         self._n += 1
         if self.decision is not None:
-            self.active.update(ctx)
-            self.done, self.failure = self.active.done, self.active.failure
+            if self.preparing:
+                self._prepare(ctx)
+            else:
+                self.active.update(ctx)
+                self.done, self.failure = self.active.done, self.active.failure
+            if ctx.sample_due:
+                self._meter_preparation(ctx)
             self._record(ctx, *self._energies(ctx))
             return
         if self.criterion is None and self._n % self._sense_every == 0:
@@ -179,14 +220,53 @@ class TransitionSupervisor(Controller):
         e_rw = e_rr = 0.0
         if self.criterion is not None:
             e_rw, e_rr = self._energies(ctx)
-            # where is the front? only asked when it matters (E_Rw above T_wb)
-            front_up = e_rw > self.criterion.t_wb and self._front_up(ctx)
+            # where is the front? only asked when it matters (a threshold passed)
+            front_up = self.criterion.needs_front(e_rw, e_rr) and self._front_up(ctx)
             d = self.criterion.update(ctx.t_s, e_rw, e_rr, front_up)
             if d is not None:
                 self.decision = d
-                self.active = make_controller(d.gait, self.cfg, self.perceived_height_m)
-                self.active.start(ctx)
+                self.gait = make_controller(d.gait, self.cfg, self.perceived_height_m)
+                self.prep_start_j = ctx.meter.total_j
+                self._prep_t0 = ctx.t_s
+                if d.gait == "whole_body" and not front_up:
+                    self.preparing = True
+                    ctx.phase = "prepare"
+                    ctx.set_belts(-self.cfg.gait.backup_speed_m_s)
+                else:
+                    self._start_gait(ctx)
         self._record(ctx, e_rw, e_rr)
+
+    def _start_gait(self, ctx) -> None:
+        self.preparing = False
+        self.prep_end_j = ctx.meter.total_j
+        self.prep_time_s = ctx.t_s - self._prep_t0
+        self.active = self.gait
+        ctx.set_belts(0.0)
+        self.active.start(ctx)
+
+    def _prepare(self, ctx) -> None:
+        """Back up, legs at home, until no pod touches the step and the body has backed
+        ``prepare_clearance_m`` further (the pose the whole-body gait starts from at rest:
+        on the ground in front of the step); checked at the sample rate."""
+        if not ctx.sample_due:
+            return
+        x = float(ctx.sim.body_pose_raw()[0][0])
+        if self._free_x is None:
+            if not ctx.sim.contacts(ctx.world.step):
+                self._free_x = x
+            return
+        if x <= self._free_x - self.cfg.transition.prepare_clearance_m:
+            self._start_gait(ctx)
+
+    def _meter_preparation(self, ctx) -> None:
+        """Energy of every ``prepare`` phase after the switch (ours and the gait's)."""
+        e = ctx.meter.total_j
+        if ctx.phase == "prepare":
+            if self._prep_last_j is not None:
+                self.prep_energy_j += e - self._prep_last_j
+            self._prep_last_j = e
+        else:
+            self._prep_last_j = None
 
     def _front_up(self, ctx) -> bool:
         """Are the front pods up the step? Their lowest (ankle) ends above the robot's
@@ -215,6 +295,14 @@ class TransitionSupervisor(Controller):
         return self.active.finished(ctx)
 
     def expects_progress(self, ctx) -> bool:
+        """Patient: before the switch, no progress is no failure while a threshold is
+        still ahead (once both are passed the criterion fires at its next update: a
+        passed threshold fires for one front state or the other); with no threshold here
+        (no walking alternative), rolling is judged like rolling alone."""
+        if self.decision is None and self.criterion is not None and self.criterion.alternatives:
+            return False
+        if self.preparing:  # the stuck window starts with the preparation
+            return ctx.t_s - self._prep_t0 > self.cfg.trial.stuck_window_s
         return self.active.expects_progress(ctx)
 
     def gait_energy_j(self, ctx) -> float:
@@ -222,13 +310,30 @@ class TransitionSupervisor(Controller):
 
     def summary(self, ctx) -> dict:
         d = self.decision
+        if d is not None:
+            reason = d.reason
+        elif self.criterion is not None and not self.criterion.alternatives:
+            reason = "no walking alternative"
+        else:
+            reason = None
+        if self.preparing:  # the trial ended while backing up
+            self.prep_end_j = ctx.meter.total_j
+            self.prep_time_s = ctx.t_s - self._prep_t0
+        if d is not None:
+            self._meter_preparation(ctx)
         return {
             "perceived_height_m": (
                 float(self.perceived_height_m) if self.perceived_height_m is not None else math.nan
             ),
             "switched": d is not None,
             "switch_gait": d.gait if d else None,
-            "switch_reason": d.reason if d else None,
+            "switch_reason": reason,
+            "negotiation_start_energy_j": (
+                float(self.e0_total) if self.e0_total is not None else math.nan
+            ),
+            "switch_energy_j": float(self.prep_start_j - self.e0_total) if d else math.nan,
+            "preparation_energy_j": float(self.prep_energy_j) if d else math.nan,
+            "preparation_time_s": float(self.prep_time_s) if d else math.nan,
             "switch_time_s": float(d.t_s) if d else math.nan,
             "threshold_j": float(d.threshold_j) if d else math.nan,
             "T_wb_j": float(self.thresholds["T_wb"]),

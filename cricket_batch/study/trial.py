@@ -162,11 +162,12 @@ def _run(
         ctrl = controller
     elif gait == "transition":
         from ..control.supervisor import TransitionSupervisor
-        from .table import Thresholds, read_table
+        from .table import Thresholds, read_table, terrain_note
 
         if cfg.transition.table is None:
             raise ValueError("a transition trial needs transition.table")
-        table, _ = read_table(Path(cfg.transition.table), cfg.model_hash())
+        table, meta = read_table(Path(cfg.transition.table))
+        terrain_note(meta, cfg)  # refuses a table of another robot
         ctrl = TransitionSupervisor(cfg, Thresholds(table).at)
     else:
         ctrl = make_controller(gait, cfg, step_height_m)
