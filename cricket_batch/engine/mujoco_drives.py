@@ -100,6 +100,10 @@ class MujocoBelts:
         self.pod_bodies = np.array([model.body(f"{leg}_l4").id for leg in LEGS], dtype=int)
         self.sign = np.array([1.0 if leg in ("fl", "rl") else -1.0 for leg in LEGS])
         self._sign3 = self.sign[:, None]
+        pb = self.pod_bodies  # evenly spaced bodies (one leg after another): a view, no copy
+        step = int(pb[1] - pb[0])
+        even = step > 0 and np.array_equal(pb, pb[0] + step * np.arange(4))
+        self._pod_rows = slice(int(pb[0]), int(pb[-1]) + 1, step) if even else pb
         drv = cfg.motors.track
         self.radius = drv.sprocket_radius_m
         self.f_max = drv.torque_limit_nm / self.radius
@@ -186,7 +190,7 @@ class MujocoBelts:
         con = d.contact
         kk = self.pod_lookup[con.geom].min(axis=1)  # pod index 0..3, or 4: not a pod
         lat = self._lat
-        lat[:4] = d.xmat[self.pod_bodies, 2::3] * self._sign3
+        np.multiply(d.xmat[self._pod_rows, 2::3], self._sign3, out=lat[:4])
         fr = con.frame.reshape(-1, 3, 3)[:, 1:, :]  # t1, t2
         lt = (fr * lat[kk][:, None, :]).sum(axis=2)  # (L . t1, L . t2)
         fc = d.efc_force[con.efc_address[:, None] + self._ar12]  # f1, f2
