@@ -1,5 +1,5 @@
 """``python -m cricket_batch.cli``."""
 
-from .main import main
+from . import main
 
 main()

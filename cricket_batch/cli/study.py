@@ -314,6 +314,13 @@ def reproduce(
     typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
 
 
+def _path_exists(path: Path) -> bool:
+    try:
+        return path.exists()
+    except OSError:
+        return False
+
+
 def _counts(res) -> str:
     c = res.manifest["counts"]
     return (
@@ -324,9 +331,12 @@ def _counts(res) -> str:
 
 @app.command()
 def figures(
-    results: Annotated[Path, typer.Option(help="folder `cricket reproduce` wrote")] = Path(
-        "results"
-    ),
+    results: Annotated[
+        Path,
+        typer.Option(
+            help="folder `cricket reproduce` wrote, or any sweep folder (or a folder of them)"
+        ),
+    ] = Path("results"),
     out: Annotated[Path, typer.Option(help="folder for the PNG and PDF figures")] = Path(
         "results/figures"
     ),
@@ -335,17 +345,24 @@ def figures(
         Path | None, typer.Option(help="also write small PNG copies here (the README gallery)")
     ] = None,
 ) -> None:
-    """Draw the paper's figures 9-13 and more from result files (PNG and PDF).
+    """Draw the paper's figures 9-13 and more from result files (PNG and PDF): from what
+    `cricket reproduce` wrote, or from any sweep folder (every figure its trials allow).
 
     Example: cricket figures --results results --out results/figures
-    """
-    from ..report.figures import make_figures
 
+    Example: cricket figures --results results/try/sweep --out results/try/figures
+    """
+    from ..report.figures import has_results, make_figures
+
+    if _path_exists(results) and not results.is_dir():
+        fail(f"--results {results} is a file, not a folder")
     if not results.is_dir():
         fail(f"results folder {results} does not exist (run `make reproduce` first)")
-    inputs = ("paper/trials.parquet", "dense/trials.parquet", "table.parquet")
-    if not any((results / f).is_file() for f in inputs + ("transition/trials.parquet",)):
-        fail(f"{results} holds no results (paper/, dense/, table.parquet, transition/)")
+    if not has_results(results):
+        fail(
+            f"{results} holds no results: neither what `cricket reproduce` writes (paper/, "
+            "dense/, table.parquet, transition/) nor a sweep folder (trials.parquet, rows/)"
+        )
     _check_out_dir(out)
     if gallery is not None:
         _check_out_dir(gallery)

@@ -39,7 +39,7 @@ def trial(
     """
     from ..control.base import GaitUnavailable
     from ..control.registry import make_controller
-    from ..engine import SimError, display_available
+    from ..engine import SimError, display_problem
     from ..io import write_parquet
     from ..study.trial import GAITS, run_trial
 
@@ -52,8 +52,8 @@ def trial(
         fail(str(exc))
     if not 0 <= seed <= MAX_SEED:
         fail(f"seed must be between 0 and {MAX_SEED}, got {seed}")
-    if gui and not display_available():
-        fail("--gui needs a display, and none is available (DISPLAY is unset)")
+    if gui and (problem := display_problem()) is not None:
+        fail(problem)
     _check_urdf(cfg)
     try:
         make_controller(gait, cfg, h_m)
@@ -144,7 +144,14 @@ def sweep(
     Example: cricket sweep --heights 1h,2h --set world.ground_friction=0.5,0.7,0.9
     """
     from ..study.executors import EXECUTORS, ray_available, stop_helpers
-    from ..study.sweep import SweepInputError, check_out, make_grid, run_sweep, summarize
+    from ..study.sweep import (
+        SweepInputError,
+        SweepStopped,
+        check_out,
+        make_grid,
+        run_sweep,
+        summarize,
+    )
 
     cfg = _config(config, engine)
     try:
@@ -165,7 +172,7 @@ def sweep(
         fail(str(exc))
 
     bar = SweepBar("sweep", enabled=not quiet)
-    on_progress = bar.update
+    on_progress = jobs_noted(bar.update)
     try:
         with bar:
             res = run_sweep(
@@ -182,9 +189,14 @@ def sweep(
             stop_helpers()
     except SweepInputError as exc:
         fail(str(exc))
+    except SweepStopped as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        _sweep_exit(1)
     except KeyboardInterrupt:
         print(
-            f"interrupted: finished trials are kept in {out}; run again to resume", file=sys.stderr
+            f"interrupted: finished trials are kept in {out} (trials.parquet has them); "
+            "run again to resume",
+            file=sys.stderr,
         )
         _sweep_exit(130)
 
@@ -225,7 +237,44 @@ def sweep(
         f"-> {out}/trials.parquet"
     )
     earlier_note(res)
+    damaged_note(res)
     _sweep_exit(res.exit_status)
+
+
+def jobs_noted(update):
+    """A progress callback that first says so when --jobs was capped (at the cores, or
+    at the trials to run), then passes each report on to ``update``."""
+    said = [False]
+
+    def progress(p) -> None:
+        if not said[0] and p.jobs is not None:
+            said[0] = True
+            if p.jobs_requested is not None and p.jobs < p.jobs_requested:
+                from ..study.sweep import default_jobs
+
+                typer.echo(
+                    f"note: --jobs {p.jobs_requested} capped at {p.jobs} worker processes "
+                    f"({default_jobs()} cores here, {p.total - p.done} trials to run)"
+                )
+        update(p)
+
+    return progress
+
+
+def damaged_note(res, limit: int = 5) -> None:
+    """Name the damaged files a sweep set aside (and so ran again)."""
+    dmg = getattr(res, "damaged", [])
+    for d in dmg[:limit]:
+        where = f"set aside as {res.out}/{d.moved_to}" if d.moved_to else "left in place"
+        if not d.trial_id:
+            what = "rebuilt"
+        elif d.rerun:
+            what = f"trial {d.trial_id} run again"
+        else:
+            what = f"trial {d.trial_id} (of an earlier grid) left out; run its grid to redo it"
+        typer.echo(f"note: damaged file {res.out}/{d.path} ({d.problem}): {where}; {what}")
+    if len(dmg) > limit:
+        typer.echo(f"note: ... and {len(dmg) - limit} more damaged files (see manifest.json)")
 
 
 def earlier_note(res) -> None:

@@ -5,7 +5,16 @@ from __future__ import annotations
 
 import importlib
 
-from .base import Contact, Engine, JointInfo, LinkState, SimError, TrackDrive, display_available
+from .base import (
+    Contact,
+    Engine,
+    JointInfo,
+    LinkState,
+    SimError,
+    TrackDrive,
+    display_available,
+    display_problem,
+)
 
 # engine name -> "module:class" (a second engine is one more entry and one more module)
 ENGINES = {
@@ -42,6 +51,7 @@ __all__ = [
     "SimError",
     "TrackDrive",
     "display_available",
+    "display_problem",
     "engine_class",
     "engine_version",
     "make_sim",

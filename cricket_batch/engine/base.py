@@ -150,3 +150,44 @@ class Engine(Protocol):
 
 def display_available() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def display_problem(timeout_s: float = 5.0) -> str | None:
+    """Why a GUI window cannot open here, in words (None when it can): no display set, or
+    an X display (``DISPLAY``) that does not open (tried with libX11, at most
+    ``timeout_s``), so a GUI engine is never started only to fail in its own threads."""
+    disp = os.environ.get("DISPLAY")
+    if not disp:
+        if os.environ.get("WAYLAND_DISPLAY"):
+            return None
+        return "--gui needs a display, and none is available (DISPLAY is unset)"
+    import ctypes
+    import ctypes.util
+    import threading
+
+    lib = ctypes.util.find_library("X11")
+    if lib is None:
+        return f"--gui: DISPLAY={disp}, but there is no X11 library (libX11) to open it"
+    result: list[bool] = []
+
+    def probe() -> None:
+        try:
+            x11 = ctypes.CDLL(lib)
+            x11.XOpenDisplay.restype = ctypes.c_void_p
+            x11.XOpenDisplay.argtypes = [ctypes.c_char_p]
+            x11.XCloseDisplay.argtypes = [ctypes.c_void_p]
+            d = x11.XOpenDisplay(disp.encode())
+            if d:
+                x11.XCloseDisplay(d)
+            result.append(bool(d))
+        except (OSError, AttributeError):
+            result.append(False)
+
+    t = threading.Thread(target=probe, daemon=True)
+    t.start()
+    t.join(timeout_s)
+    if not result:
+        return f"--gui: the display DISPLAY={disp} does not answer"
+    if not result[0]:
+        return f"--gui: the display DISPLAY={disp} cannot be opened"
+    return None

@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 
-from .base import Contact, JointInfo, LinkState, SimError, display_available
+from .base import Contact, JointInfo, LinkState, SimError, display_available, display_problem
 
 
 def _quiet_import():
@@ -48,8 +48,8 @@ class Sim:
     FIXED = p.JOINT_FIXED
 
     def __init__(self, dt_s: float, solver_iterations: int = 50, gui: bool = False):
-        if gui and not display_available():
-            raise SimError("--gui needs a display, and none is available (DISPLAY is unset)")
+        if gui and (problem := display_problem()) is not None:
+            raise SimError(problem)
         self.client = p.connect(p.GUI if gui else p.DIRECT)
         if self.client < 0:
             raise SimError("could not connect to the PyBullet physics server")

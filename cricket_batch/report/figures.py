@@ -58,7 +58,13 @@ def _read(f: Path) -> pd.DataFrame | None:
 
 
 def _trials(folder: Path) -> pd.DataFrame | None:
+    """A folder's trials: its trials.parquet, else (a sweep stopped before writing it)
+    the row files that read."""
     t = _read(folder / "trials.parquet")
+    if t is None and (folder / "rows").is_dir():
+        rows = [_read(p) for p in sorted((folder / "rows").glob("*.parquet"))]
+        rows = [r for r in rows if r is not None and len(r) == 1]
+        t = pd.concat(rows, ignore_index=True) if rows else None
     need = {"trial_id", "gait", "step_height_m", "seed", "success"}
     return t if t is not None and need <= set(t.columns) else None
 

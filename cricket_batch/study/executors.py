@@ -204,6 +204,26 @@ def _worker_main(conn, cfg: Config, config_hash: str) -> None:  # pragma: no cov
             return
 
 
+def _start_helpers_deaf_to_ctrl_c() -> None:
+    """Start multiprocessing's fork server (and its resource tracker) with SIGINT ignored,
+    which they inherit (and so does every worker the fork server forks): a Ctrl-C sent to
+    the whole process group, as a terminal sends it, then reaches only this process, which
+    stops the workers itself.  Otherwise a Ctrl-C while the fork server is still importing
+    the package prints its KeyboardInterrupt traceback.  The window with SIGINT ignored
+    here is the spawn only (the fork server imports in its own time)."""
+    import threading
+    from multiprocessing import forkserver
+
+    if threading.current_thread() is not threading.main_thread():
+        forkserver.ensure_running()
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
 class _Worker:
     def __init__(self, ctx, cfg: Config, config_hash: str):
         self.conn, child = ctx.Pipe(duplex=True)
@@ -261,7 +281,8 @@ class LocalPool:
 
         ctx = mp.get_context(self.start_method)
         if self.start_method == "forkserver":
-            ctx.set_forkserver_preload(["cricket_batch.executors"])
+            ctx.set_forkserver_preload([__name__])
+            _start_helpers_deaf_to_ctrl_c()
         return ctx
 
     def run(self, cfg: Config, config_hash: str, specs: Iterable[TrialSpec]) -> Iterator[Outcome]:

@@ -8,10 +8,15 @@ Layout of an output folder ``OUT``::
                             (same config), sorted by gait, step_height_m, seed
     OUT/rows/<id>.parquet   the row of each finished trial, written as it finishes
     OUT/series/<id>.parquet the series of each finished trial (none for errors, crashes)
+    OUT/damaged/            files found damaged (unreadable, empty, another trial's or
+                            config's), set aside here, never deleted
 
 Every file is written whole or not at all (temporary file, then rename); a trial counts
-as done once its row file exists (its series is written first).  Resume is the default: a
-trial of the grid whose row is already in ``OUT`` is not run again.  ``fresh=True``
+as done when its row file and (unless it errored or crashed) its series file read back.
+A trial whose files do not is set aside in ``OUT/damaged/``, named in
+``SweepResult.damaged``, and run again.  Resume is the default: a trial of the grid that
+is done in ``OUT`` is not run again.  An interrupted sweep (Ctrl-C, SIGTERM, a full
+disk) still writes ``OUT/trials.parquet`` of the trials that finished, when it can.  ``fresh=True``
 removes the sweep's files first.  A folder holding results of another config hash is
 refused.  Library code never prints: pass ``progress`` to hear about each trial.
 """
@@ -19,6 +24,7 @@ refused.  Library code never prints: pass ``progress`` to hear about each trial.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import datetime as _dt
 import json
 import math
@@ -51,6 +57,26 @@ MAX_TRIALS = 100_000  # trials of one grid
 
 class SweepInputError(ValueError):
     """Bad input to a sweep (grid, jobs, output folder): nothing has been written."""
+
+
+class SweepStopped(RuntimeError):
+    """The sweep could not go on (the disk is full, ...): the finished trials are kept,
+    the manifest says ``interrupted``, running it again resumes."""
+
+
+DAMAGED = "damaged"
+NO_SPACE_ERRNOS = {28, 122}  # ENOSPC, EDQUOT (a full disk, a full quota)
+
+
+@dataclass(frozen=True)
+class DamagedFile:
+    """A trial's file that did not read back, and where it was set aside."""
+
+    trial_id: str
+    path: str  # relative to the sweep folder, where it was
+    problem: str
+    moved_to: str | None = None
+    rerun: bool = False  # a trial of the grid being run (so run again now)
 
 
 # --------------------------------------------------------------------------- the grid
@@ -181,34 +207,43 @@ def parse_axes(cfg: Config, sets: list[str] | None) -> tuple:
 
 
 # --------------------------------------------------------------------------- the folder
-def _read_manifest(out: Path) -> dict | None:
+def _read_manifest(out: Path, damaged_ok: bool = False) -> dict | None:
+    """The folder's manifest, or None when there is none.  A manifest that does not read
+    back is bad input, unless ``damaged_ok`` (then None: a sweep folder whose rows still
+    read is rebuilt from them)."""
     path = out / MANIFEST
     if not path.exists():
         return None
     try:
         data = json.loads(path.read_text())
+        if not isinstance(data, dict) or "config_hash" not in data:
+            raise ValueError("not a manifest")
     except (OSError, ValueError, UnicodeDecodeError):
+        if damaged_ok:
+            return None
         raise SweepInputError(f"{path} is not a sweep manifest (unreadable)") from None
-    if not isinstance(data, dict):
-        raise SweepInputError(f"{path} is not a sweep manifest")
     return data
 
 
 def _folder_hash(out: Path) -> str | None:
-    """The config hash of results already in ``out`` (None when there are none)."""
-    man = _read_manifest(out)
+    """The config hash of results already in ``out`` (None when there are none): from
+    its manifest, else from the first of its table and row files that reads (a damaged
+    one is skipped here, and set aside by the sweep that runs into the folder)."""
+    has_rows = (out / ROWS).is_dir() or (out / TABLE).is_file()
+    man = _read_manifest(out, damaged_ok=has_rows)
     if man is not None:
         return str(man.get("config_hash"))
     candidates = [out / TABLE]
-    rows = out / ROWS
-    if rows.is_dir():
-        candidates += sorted(rows.glob("*.parquet"))[:1]
+    if (out / ROWS).is_dir():
+        candidates += sorted((out / ROWS).glob("*.parquet"))
     for path in candidates:
         if path.is_file():
             try:
-                return read_parquet_meta(path).get("config_hash")
-            except Exception:  # noqa: BLE001 - not ours; the check below names it
-                raise SweepInputError(f"{path} is not a results file (unreadable)") from None
+                found = read_parquet_meta(path).get("config_hash")
+            except Exception:  # noqa: BLE001 - damaged: try the next one
+                continue
+            if found:
+                return found
     return None
 
 
@@ -269,6 +304,110 @@ def _read_row(out: Path, tid: str) -> dict:
     return df.iloc[0].to_dict()
 
 
+ROW_KEYS = ("trial_id", "gait", "step_height_m", "seed", "success")
+
+
+def _problem(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    return text[:120]
+
+
+def check_row_file(path: Path, tid: str, config_hash: str) -> dict:
+    """The row of a row file, read back; raises ValueError naming what is wrong."""
+    try:
+        if path.stat().st_size == 0:
+            raise ValueError("empty file")
+        meta = read_parquet_meta(path)
+        df = pd.read_parquet(path)
+    except ValueError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - garbled, truncated, not Parquet
+        raise ValueError(f"unreadable ({_problem(exc)})") from None
+    if meta.get("config_hash") != config_hash:
+        raise ValueError(f"of another config ({meta.get('config_hash')})")
+    if len(df) != 1:
+        raise ValueError(f"{len(df)} rows, not 1")
+    missing = [k for k in ROW_KEYS if k not in df.columns]
+    if missing:
+        raise ValueError(f"lacks columns {missing}")
+    row = df.iloc[0].to_dict()
+    if row["trial_id"] != tid:
+        raise ValueError(f"holds trial {row['trial_id']}")
+    return row
+
+
+def check_series_file(path: Path, tid: str) -> None:
+    """A series file reads back whole (and is of trial ``tid`` when it says);
+    raises ValueError naming what is wrong."""
+    import pyarrow.parquet as pq
+
+    try:
+        if not path.is_file():
+            raise ValueError("missing")
+        if path.stat().st_size == 0:
+            raise ValueError("empty file")
+        tab = pq.read_table(path)
+    except ValueError:
+        raise
+    except Exception as exc:  # noqa: BLE001
+        raise ValueError(f"unreadable ({_problem(exc)})") from None
+    if tab.num_rows == 0:
+        raise ValueError("no samples")
+    if "trial_id" in tab.column_names:
+        ids = set(tab.column("trial_id").to_pylist())
+        if ids != {tid}:
+            raise ValueError(f"holds trial {sorted(map(str, ids))[:1]}")
+
+
+def _set_aside(out: Path, path: Path) -> str | None:
+    """Move a damaged file to ``out/damaged/`` (a new name if one is there already)."""
+    dest_dir = out / DAMAGED
+    try:
+        dest_dir.mkdir(exist_ok=True)
+        dest = dest_dir / f"{path.parent.name}-{path.name}"
+        k = 1
+        while dest.exists():
+            dest = dest_dir / f"{path.parent.name}-{path.name}.{k}"
+            k += 1
+        os.replace(path, dest)
+        return str(dest.relative_to(out))
+    except OSError:
+        return None
+
+
+def scan_done(out: Path, config_hash: str) -> tuple[dict[str, dict], list[DamagedFile]]:
+    """Every trial done in ``out``: its row read back, and its series unless the trial
+    errored or crashed.  The files of a trial that does not read back are set aside in
+    ``out/damaged/`` (so the trial is not done, and a sweep runs it again)."""
+    out = Path(out)
+    done: dict[str, dict] = {}
+    damaged: list[DamagedFile] = []
+    folder = out / ROWS
+    if not folder.is_dir():
+        return done, damaged
+    for path in sorted(folder.glob("*.parquet")):
+        tid = path.stem
+        series = out / SERIES / f"{tid}.parquet"
+        try:
+            row = check_row_file(path, tid, config_hash)
+        except ValueError as exc:
+            moved = _set_aside(out, path)
+            damaged.append(DamagedFile(tid, f"{ROWS}/{path.name}", str(exc), moved))
+            if series.is_file():  # without its row, the series is an orphan: rerun both
+                _set_aside(out, series)
+            continue
+        if not is_broken(row.get("failure_reason")):
+            try:
+                check_series_file(series, tid)
+            except ValueError as exc:
+                moved = _set_aside(out, series) if series.exists() else None
+                damaged.append(DamagedFile(tid, f"{SERIES}/{series.name}", str(exc), moved))
+                _set_aside(out, path)  # the row alone does not make the trial done
+                continue
+        done[tid] = row
+    return done, damaged
+
+
 # --------------------------------------------------------------------------- running
 @dataclass
 class Progress:
@@ -281,6 +420,8 @@ class Progress:
     failures: int  # physical failures: stuck, tipped, timeout, ...
     broken: int  # errored or crashed
     outcome: Outcome | None = None
+    jobs: int | None = None  # worker processes used (after the cap)
+    jobs_requested: int | None = None  # what was asked for (None: the default)
 
 
 @dataclass
@@ -291,6 +432,7 @@ class SweepResult:
     ran: int
     resumed: int
     outcomes: list[Outcome] = field(default_factory=list)
+    damaged: list[DamagedFile] = field(default_factory=list)
 
     @property
     def errors(self) -> int:
@@ -435,8 +577,12 @@ def _copy_reused(out: Path, specs: list[TrialSpec], config_hash: str, reuse) -> 
             tid = s.trial_id
             if tid in have or tid not in theirs:
                 continue
-            row = _read_row(src, tid)
-            if is_broken(row.get("failure_reason")):
+            try:  # only what reads back whole is copied (theirs is not ours to set aside)
+                row = check_row_file(src / ROWS / f"{tid}.parquet", tid, config_hash)
+                if is_broken(row.get("failure_reason")):
+                    continue
+                check_series_file(src / SERIES / f"{tid}.parquet", tid)
+            except ValueError:
                 continue
             (out / SERIES).mkdir(parents=True, exist_ok=True)
             (out / ROWS).mkdir(parents=True, exist_ok=True)
@@ -454,18 +600,28 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
     if fresh:
         _clear(out)
     _drop_temporaries(out)
-    previous = _read_manifest(out) or {}
+    damaged: list[DamagedFile] = []
+    previous = _read_manifest(out, damaged_ok=True)
+    if previous is None and (out / MANIFEST).exists():  # does not read back: set aside
+        damaged.append(
+            DamagedFile("", MANIFEST, "unreadable manifest", _set_aside(out, out / MANIFEST))
+        )
+    previous = previous or {}
     specs = grid.specs(config_hash, cfg)
     if reuse:
         _copy_reused(out, specs, config_hash, reuse)
-    have = done_ids(out)
-    rows: dict[str, dict] = {
-        s.trial_id: _read_row(out, s.trial_id) for s in specs if s.trial_id in have
-    }
+    known, bad = scan_done(out, config_hash)
+    in_grid = {s.trial_id for s in specs}
+    damaged += [dataclasses.replace(d, rerun=d.trial_id in in_grid) for d in bad]
+    rows: dict[str, dict] = {s.trial_id: known[s.trial_id] for s in specs if s.trial_id in known}
     if retry_failed:
         for tid in [t for t, r in rows.items() if is_broken(r.get("failure_reason"))]:
             del rows[tid]
     pending = [s for s in specs if s.trial_id not in rows]
+    jobs_requested = jobs
+    if getattr(ex, "name", None) in ("local", "ray") and hasattr(ex, "jobs"):
+        cores = None if getattr(ex, "address", None) in (None, "local") else 10**9
+        ex.jobs = cap_jobs(jobs, len(pending), cores)  # a cluster: only the pending cap
     started = _now()
     t0 = time.perf_counter()
     meta = table_meta(config_hash)
@@ -478,6 +634,7 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
         "versions": _versions(),
         "executor": getattr(ex, "name", type(ex).__name__),
         "jobs": getattr(ex, "jobs", jobs),
+        "jobs_requested": jobs_requested,
         "created_at": previous.get("created_at", started),
         "started_at": started,
         "finished_at": None,
@@ -485,6 +642,8 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
         "counts": {"total": grid.size, "resumed": len(rows), "to_run": len(pending)},
         "history": list(previous.get("history", [])),
     }
+    if damaged:
+        manifest["damaged"] = [vars(d) for d in damaged]
     if previous.get("status") == "running":  # we hold the lock: that run was killed
         manifest["history"].append(
             {"started_at": previous.get("started_at"), "finished_at": None, "status": "killed"}
@@ -505,6 +664,8 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
                     counts["failure"],
                     counts["broken"],
                     outcome,
+                    getattr(ex, "jobs", jobs),
+                    jobs_requested,
                 )
             )
 
@@ -512,12 +673,40 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
     outcomes: list[Outcome] = []
     peak_rss = 0.0
     status = "running"
+    table = None
+    spec_ids = {s.trial_id for s in specs}
+
+    def finished_table():
+        """The table of every trial done in the folder (the grid's and earlier grids')."""
+        earlier = [r for t, r in sorted(known.items()) if t not in spec_ids]
+        return fill_axis_columns(
+            assemble([rows[s.trial_id] for s in specs if s.trial_id in rows] + earlier),
+            cfg,
+            [k for k, _ in grid.axes],
+        )
+
+    def write_partial_table():
+        """On an interrupt: the table of the trials that finished, if it can be written."""
+        with contextlib.suppress(Exception):
+            write_parquet(out / TABLE, finished_table(), meta)
+
     try:
         for oc in ex.run(cfg, config_hash, pending):
             tid = oc.spec.trial_id
-            if oc.series is not None:
-                write_parquet(out / SERIES / f"{tid}.parquet", oc.series, oc.meta or meta)
-            write_parquet(out / ROWS / f"{tid}.parquet", pd.DataFrame([oc.row]), oc.meta or meta)
+            try:
+                if oc.series is not None:
+                    write_parquet(out / SERIES / f"{tid}.parquet", oc.series, oc.meta or meta)
+                write_parquet(
+                    out / ROWS / f"{tid}.parquet", pd.DataFrame([oc.row]), oc.meta or meta
+                )
+            except OSError as exc:
+                if exc.errno in NO_SPACE_ERRNOS:
+                    raise SweepStopped(
+                        f"no space left on the device writing trial {tid} into {out} "
+                        f"({exc.strerror or exc}): the {len(rows)} finished trials are kept; "
+                        "free some space and run the same command again to resume"
+                    ) from None
+                raise
             rows[tid] = oc.row
             outcomes.append(oc)
             counts[_kind(oc.row)] += 1
@@ -530,18 +719,26 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
         # from the files, so a resumed sweep's table is built exactly like a fresh one's;
         # trials of earlier grids in the folder (same config) stay in the table
         ran = {oc.spec.trial_id for oc in outcomes}
-        earlier = sorted(done_ids(out) - {s.trial_id for s in specs})
+        earlier = [r for t, r in sorted(known.items()) if t not in spec_ids]
         table = assemble(
             [_read_row(out, s.trial_id) if s.trial_id in ran else rows[s.trial_id] for s in specs]
-            + [_read_row(out, tid) for tid in earlier]
+            + earlier
         )
         table = fill_axis_columns(table, cfg, [k for k, _ in grid.axes])
         write_parquet(out / TABLE, table, meta)
         manifest["table_rows"] = len(table)
         status = "complete"
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, SweepStopped):
         status = "interrupted"
+        write_partial_table()
         raise
+    except OSError as exc:
+        status = "interrupted"
+        write_partial_table()
+        raise SweepStopped(
+            f"cannot write into {out} ({exc.strerror or exc}): the {len(rows)} finished "
+            "trials are kept; run the same command again to resume"
+        ) from None
     except BaseException:
         status = "failed"
         raise
@@ -577,8 +774,24 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
                 "worker_peak_rss_mb": round(peak_rss, 1) if peak_rss else None,
             }
         )
-        atomic_write_json(out / MANIFEST, manifest)
-    return SweepResult(out, table, manifest, len(outcomes), len(rows) - len(outcomes), outcomes)
+        _write_manifest_somehow(out / MANIFEST, manifest)
+    return SweepResult(
+        out, table, manifest, len(outcomes), len(rows) - len(outcomes), outcomes, damaged
+    )
+
+
+def _write_manifest_somehow(path: Path, manifest: dict) -> None:
+    """The last manifest of a run: atomically; on a full disk, over the old file (its
+    blocks are freed first, so it fits where a new file might not); else left as it is
+    (the next run then records this one as killed)."""
+    try:
+        atomic_write_json(path, manifest)
+        return
+    except OSError:
+        pass
+    text = json.dumps(manifest, indent=2, sort_keys=True, default=str) + "\n"
+    with contextlib.suppress(OSError), open(path, "w") as fh:
+        fh.write(text)
 
 
 def _kind(row: dict) -> str:
@@ -616,4 +829,16 @@ def summarize(table: pd.DataFrame, keys=()) -> pd.DataFrame:
 
 
 def default_jobs() -> int:
-    return os.cpu_count() or 1
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0)) or 1
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def cap_jobs(requested: int | None, pending: int, cores: int | None = None) -> int:
+    """Worker processes for ``pending`` trials: what was asked (default: one per core),
+    but never more than the cores, nor than the trials to run (at least 1)."""
+    cores = default_jobs() if cores is None else cores
+    want = cores if requested is None else requested
+    return max(1, min(want, cores, pending))
