@@ -163,9 +163,8 @@ def test_any_pattern_of_damaged_rows_resumes_to_the_same_table(tmp_path_factory,
     out = tmp_path_factory.mktemp("h") / "s"
     first, _ = run(out)
     rows = sorted((out / "rows").glob("*.parquet"))
-    for i, how in hits:
-        if rows[i].exists():
-            damage(out, rows[i], how)
+    for i, how in dict(hits).items():  # one damage per file
+        damage(out, rows[i], how)
     res, ex = run(out)
     assert len(res.table) == 6 and res.table["trial_id"].is_unique
     assert set(res.table["trial_id"]) == set(first.table["trial_id"])
