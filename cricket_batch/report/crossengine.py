@@ -139,6 +139,16 @@ def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
     ]
     lp, lm = rolling_limit(pb, h), rolling_limit(mj, h)
     out.append(f"| rolling limit | {_lim(lp)} | {_lim(lm)} |")
+    rows, disagree, switches = _rows(pb, mj, pbt, mjt, h)
+    out += rows
+    out += ["", "Where the engines agree and disagree:", ""]
+    return out + _notes(pb, mj, lp, lm, disagree, switches, h)
+
+
+def _rows(pb, mj, pbt, mjt, h: float) -> tuple[list[str], list, list]:
+    """The table's energy, threshold and switch rows; the energy disagreements and the
+    switches found."""
+    out: list[str] = []
     disagree = []
     for gait, col, label in (
         ("rolling", "energy_total_j", "rolling energy"),
@@ -168,7 +178,10 @@ def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
         sm, _ = _switch(mjt, k, h)
         out.append(f"| where the robot switches, {k:g}h (seed 0) | {sp} | {sm} |")
         switches.append((k, sp, sm))
-    out += ["", "Where the engines agree and disagree:", ""]
+    return out, disagree, switches
+
+
+def _notes(pb, mj, lp, lm, disagree, switches, h: float) -> list[str]:
     notes = []
     if lp == lm and math.isfinite(lp[1]):
         notes.append(
@@ -184,8 +197,8 @@ def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
     if lp[1] != lm[1] or lp[2] != lm[2]:
         notes.append(
             f"- The rolling limit: PyBullet climbs {lp[1]:g}h (some seed), MuJoCo {lm[1]:g}h; "
-            f"first failures {lp[2]:g}h and {lm[2]:g}h. At the face both engines' traction "
-            "is the contact's friction in both, by different laws: on PyBullet "
+            f"first failures {lp[2]:g}h and {lm[2]:g}h. At the face, traction is the "
+            "contact's friction on both engines, by different laws: on PyBullet "
             "mu N sat(slip / slip_velocity) per contact along the belt, the pod's sum "
             "clipped to the drive's force limit; on MuJoCo Coulomb friction (soft contact, "
             "elliptic cone, impratio 10) against a surface moving at belt speed. Which of "
@@ -213,4 +226,4 @@ def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
             f"- Heights are multiples of h = {h} m; the highest rolled, "
             f"{height_label(top * h, h)}, is {top * h:.3f} m."
         )
-    return out + notes
+    return notes

@@ -1,0 +1,173 @@
+"""MuJoCo engine queries in the project's own types (contacts, rays, link kinematics,
+rendering, PyBullet's quaternion conventions): the bulk of ``MujocoEngine``'s read side."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from .base import Contact, LinkState, SimError
+
+
+def xyzw(q_wxyz) -> tuple:
+    return (float(q_wxyz[1]), float(q_wxyz[2]), float(q_wxyz[3]), float(q_wxyz[0]))
+
+
+def link_kinematics(eng, links):
+    m, d = eng.m, eng.d
+    out = []
+    vel = np.zeros(6)
+    q = np.zeros(4)
+    for k in links:
+        b = eng._link_body[k]
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)
+        mujoco.mju_mat2Quat(q, d.ximat[b])
+        out.append(
+            LinkState(
+                tuple(d.xipos[b]),
+                xyzw(q),
+                tuple(m.body_ipos[b]),
+                xyzw(m.body_iquat[b]),
+                tuple(d.xpos[b]),
+                xyzw(d.xquat[b]),
+                tuple(vel[3:6]),
+                tuple(vel[0:3]),
+            )
+        )
+    return out
+
+
+def contacts(eng, other: int | None = None) -> list[Contact]:
+    """The robot's contacts with the world (MuJoCo filters robot-robot pairs out)."""
+    d = eng.d
+    n = d.ncon
+    if n == 0:
+        return []
+    con = d.contact
+    geom = con.geom
+    gl = eng._geom_link
+    gb = eng._geom_body
+    efc = d.efc_force
+    out = []
+    for i in range(n):
+        g1, g2 = int(geom[i, 0]), int(geom[i, 1])
+        if g1 in gb:  # world geom first: the normal points from it to the robot
+            body, link, sign = gb[g1], gl[g2], 1.0
+        elif g2 in gb:
+            body, link, sign = gb[g2], gl[g1], -1.0
+        else:
+            continue
+        if other is not None and body != other:
+            continue
+        nrm = con.frame[i, :3] * sign
+        out.append(
+            Contact(
+                body,
+                int(link),
+                -1,
+                tuple(con.pos[i]),
+                (float(nrm[0]), float(nrm[1]), float(nrm[2])),
+                float(efc[con.efc_address[i]]),
+            )
+        )
+    return out
+
+
+def ray_test(eng, starts, ends):
+    """(hit body id or -1, hit fraction, hit point) per ray; the rays see the world
+    only (the robot never blocks them).  Rays from one point (the range sensor's fan)
+    are cast in one ``mj_multiRay``."""
+    starts = np.asarray(starts, dtype=float).reshape(-1, 3)
+    ends = np.asarray(ends, dtype=float).reshape(-1, 3)
+    n = len(ends)
+    group = eng._world_group
+    vec = ends - starts
+    gid = np.full(n, -1, dtype=np.int32)
+    dist = np.full(n, -1.0)
+    if n > 1 and np.all(starts == starts[0]):
+        mujoco.mj_multiRay(
+            eng.m,
+            eng.d,
+            starts[0],
+            vec.ravel(),
+            group,
+            1,
+            -1,
+            gid,
+            dist,
+            None,
+            n,
+            mujoco.mjMAXVAL,
+        )
+    else:
+        one = np.zeros(1, dtype=np.int32)
+        for i in range(n):
+            dist[i] = mujoco.mj_ray(eng.m, eng.d, starts[i], vec[i], group, 1, -1, one)
+            gid[i] = one[0]
+    out = []
+    gb = eng._geom_body
+    for i in range(n):
+        g, x = int(gid[i]), float(dist[i])
+        if 0.0 <= x <= 1.0 and g in gb:  # within the segment (units of |vec|)
+            out.append((gb[g], x, starts[i] + vec[i] * x))
+        else:
+            out.append((-1, 1.0, ends[i].copy()))
+    return out
+
+
+def render_rgb(eng, eye, target, up=(0, 0, 1), width=480, height=320, fov_deg=40.0):
+    try:
+        renderer = mujoco.Renderer(eng.m, height, width)
+    except Exception as exc:  # no OpenGL context on a headless machine
+        raise SimError(f"MuJoCo cannot render here: {exc}") from None
+    cam = mujoco.MjvCamera()
+    e, t = np.asarray(eye, float), np.asarray(target, float)
+    dv = e - t
+    cam.lookat[:] = t
+    cam.distance = float(np.linalg.norm(dv))
+    cam.azimuth = math.degrees(math.atan2(dv[1], dv[0])) + 180.0
+    cam.elevation = -math.degrees(math.asin(dv[2] / cam.distance))
+    renderer.update_scene(eng.d, cam)
+    img = renderer.render()
+    renderer.close()
+    return img
+
+
+def euler(orientation_quat) -> np.ndarray:
+    """Roll, pitch, yaw of a quaternion (x, y, z, w): PyBullet's convention."""
+    x, y, z, w = orientation_quat
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.array([roll, pitch, yaw])
+
+
+def rotation(orientation_quat) -> np.ndarray:
+    x, y, z, w = orientation_quat
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def quaternion(euler_rad) -> tuple:
+    r, p, y = (0.5 * float(v) for v in euler_rad)
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r),
+        math.sin(r),
+        math.cos(p),
+        math.sin(p),
+        math.cos(y),
+        math.sin(y),
+    )
+    return (
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    )
