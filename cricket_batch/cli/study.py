@@ -77,23 +77,31 @@ def lookup(
     height: Annotated[str, typer.Option(help="step height: 2.3h or 0.14m")],
     config: ConfigOpt = None,
 ) -> None:
-    """Print the thresholds T_wb and T_rb at a step height (PCHIP between rows).
+    """Print the thresholds T_wb and T_rb at a step height (shape-preserving PCHIP
+    interpolation between table rows, each gait on its own rows).
+
+    Where the table gives only one of them (the other gait failed there, or has no rows),
+    prints that one and names the missing gait; exit status 2 only if it gives neither.
 
     Example: cricket lookup --table results/table.parquet --height 2.3h
     """
-    from ..study.table import OutOfRange, TableError, Thresholds, read_table
+    from ..study.table import THRESHOLD_GAIT, TableError, Thresholds, read_table
 
     cfg = _config(config)
     try:
         h_m = parse_height(height, cfg.h_m, cfg.world.max_step_height_m)
         tab, _ = read_table(table, cfg.model_hash())
-        th = Thresholds(tab)
-        vals = {k: th.value(k, h_m) for k in ("T_wb", "T_rb")}
-    except (ValueError, TableError, OutOfRange) as exc:
+    except (ValueError, TableError) as exc:
         fail(str(exc))
-    typer.echo(
-        f"{height.strip()} ({h_m:.4f} m): T_wb = {vals['T_wb']:.2f} J, T_rb = {vals['T_rb']:.2f} J"
-    )
+    vals = Thresholds(tab, cfg.h_m).each(h_m)
+    found = {k: v for k, v in vals.items() if isinstance(v, float)}
+    if not found:
+        fail("; ".join(str(v) for v in vals.values()))
+    parts = [f"{k} = {v:.2f} J" for k, v in found.items()]
+    typer.echo(f"{height.strip()} ({h_m:.4f} m): " + ", ".join(parts))
+    for k, v in vals.items():
+        if k not in found:
+            typer.echo(f"{k}: none - no {THRESHOLD_GAIT[k][0]} threshold here ({v})")
 
 
 def _table_or_fail(table: Path, cfg, heights_m, axes=()) -> list[str]:
@@ -398,7 +406,10 @@ def reproduce(
 
         with SweepBar("MuJoCo cross-check") as bar:
             cx = run_cross_engine(cfg, out / "mujoco", gaits, jobs=jobs, progress=bar.update)
-        typer.echo(f"MuJoCo grid: {_counts(cx['sweep'])} -> {out / 'mujoco'}")
+        for name, r in zip(("MuJoCo grid", "MuJoCo rolling limit"), cx["sweeps"], strict=False):
+            typer.echo(f"{name}: {_counts(r)} -> {out / 'mujoco' / 'sweep'}")
+        if cx["transition"] is not None:
+            typer.echo(f"MuJoCo transitions: {_counts(cx['transition'])}")
     write_results(out, report, cfg)
     typer.echo(f"report -> {report}")
     from ..report.figures import make_figures
@@ -407,6 +418,13 @@ def reproduce(
     n = sum(1 for paths in made.values() for p in paths if p.suffix == ".png")
     typer.echo(f"figures: {n} PNG (+ PDF) -> {out / 'figures'}")
     typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
+
+
+def _path_exists(path: Path) -> bool:
+    try:
+        return path.exists()
+    except OSError:
+        return False
 
 
 def _transition_study(cfg, tpath, out, study_m, terrain_m, axes, seeds, oracle, jobs, sweeps):
@@ -477,9 +495,12 @@ def _counts(res) -> str:
 
 @app.command()
 def figures(
-    results: Annotated[Path, typer.Option(help="folder `cricket reproduce` wrote")] = Path(
-        "results"
-    ),
+    results: Annotated[
+        Path,
+        typer.Option(
+            help="folder `cricket reproduce` wrote, or any sweep folder (or a folder of them)"
+        ),
+    ] = Path("results"),
     out: Annotated[Path, typer.Option(help="folder for the PNG and PDF figures")] = Path(
         "results/figures"
     ),
@@ -488,17 +509,24 @@ def figures(
         Path | None, typer.Option(help="also write small PNG copies here (the README gallery)")
     ] = None,
 ) -> None:
-    """Draw the paper's figures 9-13 and more from result files (PNG and PDF).
+    """Draw the paper's figures 9-13 and more from result files (PNG and PDF): from what
+    `cricket reproduce` wrote, or from any sweep folder (every figure its trials allow).
 
     Example: cricket figures --results results --out results/figures
-    """
-    from ..report.figures import make_figures
 
+    Example: cricket figures --results results/try/sweep --out results/try/figures
+    """
+    from ..report.figures import has_results, make_figures
+
+    if _path_exists(results) and not results.is_dir():
+        fail(f"--results {results} is a file, not a folder")
     if not results.is_dir():
         fail(f"results folder {results} does not exist (run `make reproduce` first)")
-    inputs = ("paper/trials.parquet", "dense/trials.parquet", "table.parquet")
-    if not any((results / f).is_file() for f in inputs + ("transition/trials.parquet",)):
-        fail(f"{results} holds no results (paper/, dense/, table.parquet, transition/)")
+    if not has_results(results):
+        fail(
+            f"{results} holds no results: neither what `cricket reproduce` writes (paper/, "
+            "dense/, table.parquet, transition/) nor a sweep folder (trials.parquet, rows/)"
+        )
     _check_out_dir(out)
     if gallery is not None:
         _check_out_dir(gallery)
@@ -516,3 +544,24 @@ def figures(
 
         g = write_gallery(made, gallery)
         typer.echo(f"{len(g)} gallery images -> {gallery}")
+
+
+@app.command()
+def reach(config: ConfigOpt = None) -> None:
+    """Print the highest step each walking gait can reach in principle (kinematics only:
+    the D-H table, joint ranges, shoulders, body box and pod radius; no physics, no
+    stability), with the limit of each of its leg lifts.
+
+    Example: cricket reach --config configs/default.toml
+    """
+    from ..model.reach import reach_limits
+
+    cfg = _config(config)
+    h = cfg.h_m
+    for lim in reach_limits(cfg):
+        lifts = ", ".join(f"{leg} {v:.3f} m ({v / h:.2f}h)" for leg, v in lim.per_lift_m.items())
+        typer.echo(
+            f"{lim.gait}: up to {lim.step_height_max_m:.3f} m "
+            f"({lim.step_height_max_m / h:.2f}h), limited by the {lim.limiting_leg} lift "
+            f"[lifts: {lifts}]"
+        )

@@ -62,7 +62,34 @@ def _lim(t: tuple[float, float, float]) -> str:
     if not math.isfinite(b):
         return "none climbed"
     first = f"; first failure {c:g}h" if math.isfinite(c) else "; no failure in the grid"
-    return f"every seed up to {a:g}h, some seed {b:g}h{first}"
+    some = f", some seed {b:g}h" if b != a else ""
+    return f"every seed up to {a:g}h{some}{first}"
+
+
+PARTS = (
+    ("energy_joints_j", "the leg joints"),
+    ("energy_tracks_j", "the track drives"),
+)
+
+
+def _where(pb, mj, gait: str, k: float, h_m: float) -> str:
+    """Where a gait's energy difference sits: the trial's duration and its split into the
+    leg joints (and their copper loss: holding torque) and the track drives."""
+    vals = {}
+    for col in ("duration_s", "energy_joints_j", "energy_heat_j", "energy_tracks_j"):
+        vals[col] = (_gait_energy(pb, gait, k, h_m, col)[0], _gait_energy(mj, gait, k, h_m, col)[0])
+    if not all(math.isfinite(a) and math.isfinite(b) for a, b in vals.values()):
+        return ""
+    d, j, q, t = (
+        vals[c] for c in ("duration_s", "energy_joints_j", "energy_heat_j", "energy_tracks_j")
+    )
+    big = max(PARTS, key=lambda p: abs(vals[p[0]][1] - vals[p[0]][0]))
+    return (
+        f"Duration {d[0]:.1f} s vs {d[1]:.1f} s; leg joints {j[0]:.0f} J vs "
+        f"{j[1]:.0f} J (copper loss of all drives {q[0]:.0f} J vs {q[1]:.0f} J), track "
+        f"drives {t[0]:.0f} J vs {t[1]:.0f} J: most of the difference is in {big[1]} "
+        "(whole trials, PyBullet vs MuJoCo)."
+    )
 
 
 def _switch(trans, k: float, h_m: float) -> tuple[str, dict | None]:
@@ -112,6 +139,16 @@ def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
     ]
     lp, lm = rolling_limit(pb, h), rolling_limit(mj, h)
     out.append(f"| rolling limit | {_lim(lp)} | {_lim(lm)} |")
+    rows, disagree, switches = _rows(pb, mj, pbt, mjt, h)
+    out += rows
+    out += ["", "Where the engines agree and disagree:", ""]
+    return out + _notes(pb, mj, lp, lm, disagree, switches, h)
+
+
+def _rows(pb, mj, pbt, mjt, h: float) -> tuple[list[str], list, list]:
+    """The table's energy, threshold and switch rows; the energy disagreements and the
+    switches found."""
+    out: list[str] = []
     disagree = []
     for gait, col, label in (
         ("rolling", "energy_total_j", "rolling energy"),
@@ -123,9 +160,9 @@ def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
             em, nm, tm = _gait_energy(mj, gait, k, h, col)
             out.append(f"| {label} at {k:g}h | {_e(ep, ne, te)} | {_e(em, nm, tm)} |")
             if math.isfinite(ep) and math.isfinite(em) and abs(em / ep - 1) > DISAGREE_FRAC:
-                disagree.append((label, k, ep, em))
+                disagree.append((label, k, ep, em, gait))
             elif (te and tm) and (math.isfinite(ep) != math.isfinite(em)):
-                disagree.append((label, k, ep, em))
+                disagree.append((label, k, ep, em, gait))
     for k in (2.0, 3.0):
         cells = []
         for t in (pbt, mjt):
@@ -141,22 +178,37 @@ def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
         sm, _ = _switch(mjt, k, h)
         out.append(f"| where the robot switches, {k:g}h (seed 0) | {sp} | {sm} |")
         switches.append((k, sp, sm))
-    out += ["", "Where the engines disagree:", ""]
+    return out, disagree, switches
+
+
+def _notes(pb, mj, lp, lm, disagree, switches, h: float) -> list[str]:
     notes = []
+    if lp == lm and math.isfinite(lp[1]):
+        notes.append(
+            f"- They agree on the rolling limit (every seed up to {lp[0]:g}h, first failure "
+            f"{lp[2]:g}h) although their traction laws differ."
+        )
+    if all(sp.split(" at ")[0] == sm.split(" at ")[0] for _, sp, sm in switches):
+        notes.append(
+            "- They agree on where the robot switches: "
+            + "; ".join(f"{k:g}h {sp}" for k, sp, _ in switches)
+            + "."
+        )
     if lp[1] != lm[1] or lp[2] != lm[2]:
         notes.append(
             f"- The rolling limit: PyBullet climbs {lp[1]:g}h (some seed), MuJoCo {lm[1]:g}h; "
-            f"first failures {lp[2]:g}h and {lm[2]:g}h. At the face both engines' traction "
-            "is the contact's friction in both, by different laws: on PyBullet "
+            f"first failures {lp[2]:g}h and {lm[2]:g}h. At the face, traction is the "
+            "contact's friction on both engines, by different laws: on PyBullet "
             "mu N sat(slip / slip_velocity) per contact along the belt, the pod's sum "
             "clipped to the drive's force limit; on MuJoCo Coulomb friction (soft contact, "
             "elliptic cone, impratio 10) against a surface moving at belt speed. Which of "
             "these differences moves the limit is not isolated here."
         )
-    for label, k, ep, em in disagree:
+    for label, k, ep, em, gait in disagree:
         if math.isfinite(ep) and math.isfinite(em):
             notes.append(
-                f"- {label} at {k:g}h: PyBullet {ep:.0f} J, MuJoCo {em:.0f} J ({em / ep - 1:+.0%})."
+                f"- {label} at {k:g}h: PyBullet {ep:.0f} J, MuJoCo {em:.0f} J "
+                f"({em / ep - 1:+.0%}). {_where(pb, mj, gait, k, h)}"
             )
         else:
             notes.append(
@@ -166,14 +218,12 @@ def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
     for k, sp, sm in switches:
         if sp.split(" at ")[0] != sm.split(" at ")[0]:
             notes.append(f"- The switch at {k:g}h: PyBullet {sp}, MuJoCo {sm}.")
-    if not notes:
-        notes.append(
-            f"- None beyond {DISAGREE_FRAC:.0%} in energy; same rolling limit and switches."
-        )
+    if not disagree:
+        notes.append(f"- No energy differs by more than {DISAGREE_FRAC:.0%}.")
     top = max((v for v in (lp[1], lm[1]) if math.isfinite(v)), default=math.nan)
     if math.isfinite(top):
         notes.append(
             f"- Heights are multiples of h = {h} m; the highest rolled, "
             f"{height_label(top * h, h)}, is {top * h:.3f} m."
         )
-    return out + notes
+    return notes
