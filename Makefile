@@ -53,5 +53,8 @@ format: install-dev
 urdf: install
 	$(BIN)/python -m cricket_batch.model.urdfgen --config configs/default.toml
 
+columns: install
+	$(BIN)/python -m cricket_batch.study.row --out docs/COLUMNS.md
+
 clean:
 	rm -rf results

@@ -81,6 +81,18 @@ def _check_out_dir(out: Path) -> None:
 MAX_SEED = 2**31 - 1
 
 
+def _at_least_one(value: int | None) -> int | None:
+    if value is not None and value < 1:
+        raise typer.BadParameter(f"must be >= 1, got {value}")
+    return value
+
+
+JobsOpt = Annotated[
+    int | None,
+    typer.Option(help="worker processes / local Ray CPUs (default: cores)", callback=_at_least_one),
+]
+
+
 class SweepBar:
     """A rich progress bar (done / total, failures, ETA) on a terminal's stderr; when
     stderr is not a terminal (a log file, CI), one plain line per tenth of the work.

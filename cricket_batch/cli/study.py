@@ -11,7 +11,17 @@ from typing import Annotated
 import typer
 
 from ..model.config import parse_height, parse_heights
-from .common import ConfigOpt, SweepBar, _check_out_dir, _check_urdf, _config, app, fail
+from ..study.layout import FIGURES, RESULTS_MD
+from .common import (
+    ConfigOpt,
+    JobsOpt,
+    SweepBar,
+    _check_out_dir,
+    _check_urdf,
+    _config,
+    app,
+    fail,
+)
 
 
 def _echo_columns(df, cols: list[str], fmt: str) -> None:
@@ -109,7 +119,7 @@ def run_transition_cmd(
     seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1")] = 1,
     config: ConfigOpt = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/transition"),
-    jobs: Annotated[int | None, typer.Option(help="worker processes")] = None,
+    jobs: JobsOpt = None,
     executor: Annotated[str, typer.Option(help="local or ray")] = "local",
     baseline: Annotated[bool, typer.Option(help="run the rolling-only baseline too")] = True,
     fresh: Annotated[bool, typer.Option(help="start over")] = False,
@@ -130,8 +140,6 @@ def run_transition_cmd(
 
     if not 1 <= seeds <= MAX_SEEDS:
         fail(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
-    if jobs is not None and jobs < 1:
-        fail(f"--jobs must be >= 1, got {jobs}")
     _table_or_fail(table, cfg, hs)
     _check_out_dir(out)
     try:
@@ -185,7 +193,7 @@ def reproduce(
     dense: Annotated[str, typer.Option(help="dense height grid for the table ('' for none)")] = (
         "0.5h:3.5h:0.25h"
     ),
-    jobs: Annotated[int | None, typer.Option(help="worker processes")] = None,
+    jobs: JobsOpt = None,
     report: Annotated[
         Path | None,
         typer.Option(help="where to write the results report (default: OUT/RESULTS.md)"),
@@ -198,12 +206,10 @@ def reproduce(
 
     Example: cricket reproduce --config configs/paper.toml --out results
     """
-    from ..control.base import GaitUnavailable
-    from ..control.registry import make_controller
+    from ..report.figures import make_figures
     from ..report.results import write_results
-    from ..study.sweep import SweepInputError, check_out, make_grid, run_sweep
-    from ..study.table import build_table, write_table
-    from ..study.transitions import run_transitions, with_table
+    from ..study.reproduce import TRANSITION_SUMMARY, check_outputs, reproduce
+    from ..study.sweep import SweepInputError, make_grid
 
     if config is None:
         from ..model.config import default_config_path
@@ -215,102 +221,32 @@ def reproduce(
         make_grid(cfg, None, None, None, check_available=False)  # the config's [sweep]
     except (ValueError, SweepInputError) as exc:
         fail(str(exc))
-    if jobs is not None and jobs < 1:
-        fail(f"--jobs must be >= 1, got {jobs}")
     _check_urdf(cfg)
-    report = out / "RESULTS.md" if report is None else report
+    report = out / RESULTS_MD if report is None else report
     if report.is_dir():
         fail(f"--report {report} is a folder, not a file")
     _check_out_dir(out)
     _check_out_dir(report.parent)
-    for sub in ("paper", "dense"):
-        try:
-            check_out(out / sub, cfg.hash())
-        except SweepInputError as exc:
-            fail(str(exc))
-    t0 = time.perf_counter()
-    gaits = []
-    for g in cfg.sweep.gaits:
-        try:
-            make_controller(g, cfg, cfg.h_m)
-            gaits.append(g)
-        except GaitUnavailable:
-            typer.echo(f"note: gait {g} is not available; skipped", err=True)
     try:
-        grid = make_grid(cfg, None, ",".join(gaits), None)
+        check_outputs(cfg, out)
+        t0 = time.perf_counter()
+        done = reproduce(cfg, out, dense_m, jobs=jobs, bar=SweepBar, say=typer.echo)
     except SweepInputError as exc:
         fail(str(exc))
-    with SweepBar("paper grid") as bar:
-        res = run_sweep(cfg, grid, out / "paper", jobs=jobs, progress=bar.update)
-    typer.echo(f"paper grid: {_counts(res)} -> {out / 'paper'}")
-    sweeps = [out / "paper"]
-    # the dense grid skips the paper grid's heights (same trials, already in OUT/paper)
-    have = {round(h, 6) for h in grid.heights_m}
-    dense_m = [h for h in dense_m if round(h, 6) not in have]
-    if dense_m:
-        from dataclasses import replace
-
-        dgrid = replace(grid, heights_m=tuple(dense_m))
-        with SweepBar("dense grid") as bar:
-            dres = run_sweep(cfg, dgrid, out / "dense", jobs=jobs, progress=bar.update)
-        typer.echo(f"dense grid: {_counts(dres)} -> {out / 'dense'}")
-        sweeps.append(out / "dense")
-    from ..study.table import load_sweep_rows
-
-    rows, chash = load_sweep_rows(sweeps)
-    table = build_table(rows, cfg.h_m)
-    tpath = write_table(out / "table.parquet", table, chash, cfg.h_m)
-    typer.echo(f"table: {len(table)} rows -> {tpath}")
-    if {"whole_body", "rear_body"} <= set(gaits):
-        heights = [float(h) for h in grid.heights_m]
-        # the transition trials are derived from the table: if it changed, run them again
-        stale = False
-        try:
-            check_out(out / "transition", with_table(cfg, tpath).hash())
-        except SweepInputError:
-            stale = True
-            typer.echo(f"note: the table changed; {out / 'transition'} is run again", err=True)
-        with SweepBar("transitions") as bar:
-            tres, merged = run_transitions(
-                cfg,
-                tpath,
-                heights,
-                1,
-                out / "transition",
-                jobs=jobs,
-                fresh=stale,
-                progress=bar.update,
-            )
-        typer.echo(f"transitions: {_counts(tres)} -> {out / 'transition'}")
-        cols = [
-            "step_label",
-            "switched",
-            "switch_gait",
-            "success",
-            "energy_total_j",
-            "baseline_energy_j",
-            "duration_s",
-            "baseline_duration_s",
-        ]
-        _echo_columns(merged, cols, "{:.1f}")
-    else:
-        typer.echo("walking gaits unavailable: no transition trials", err=True)
+    if done.transition_rows is not None:
+        _echo_columns(done.transition_rows, TRANSITION_SUMMARY, "{:.1f}")
     write_results(out, report, cfg)
     typer.echo(f"report -> {report}")
-    from ..report.figures import make_figures
-
-    made = make_figures(out, out / "figures", config=config)
+    made = make_figures(out, out / FIGURES, config=config)
     n = sum(1 for paths in made.values() for p in paths if p.suffix == ".png")
-    typer.echo(f"figures: {n} PNG (+ PDF) -> {out / 'figures'}")
+    typer.echo(f"figures: {n} PNG (+ PDF) -> {out / FIGURES}")
     typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
 
 
 def _counts(res) -> str:
-    c = res.manifest["counts"]
-    return (
-        f"{c['total']} trials ({res.ran} run, {res.resumed} resumed), {c['successes']} "
-        f"succeeded, {c['failures']} failed, {c['errors']} errors, {c['crashed']} crashed"
-    )
+    from ..study.reproduce import counts
+
+    return counts(res)
 
 
 @app.command()

@@ -8,10 +8,13 @@ from typing import Annotated
 
 import typer
 
+from ..control.registry import GAITS, choices
 from ..model.config import parse_height
+from ..study.layout import MANIFEST, ROWS, SERIES_FILE, TRIALS
 from .common import (
     MAX_SEED,
     ConfigOpt,
+    JobsOpt,
     SetOpt,
     SweepBar,
     _check_out_dir,
@@ -24,7 +27,7 @@ from .common import (
 
 @app.command()
 def trial(
-    gait: Annotated[str, typer.Option(help="rolling, whole_body or rear_body")] = "rolling",
+    gait: Annotated[str, typer.Option(help=choices(" or "))] = "rolling",
     height: Annotated[str, typer.Option(help="step height: 2h, 2.5h, 0.12 or 0.12m")] = "1h",
     seed: Annotated[int, typer.Option(help="0 = nominal; others perturb the trial")] = 0,
     config: ConfigOpt = None,
@@ -39,11 +42,11 @@ def trial(
     from ..control.registry import make_controller
     from ..engine import SimError, display_available
     from ..io import write_parquet
-    from ..study.trial import GAITS, run_trial
+    from ..study.trial import run_trial
 
     cfg = _config(config)
     if gait not in GAITS:
-        fail(f"unknown gait '{gait}' (choose {', '.join(GAITS)})")
+        fail(f"unknown gait '{gait}' (choose {choices()})")
     try:
         h_m = parse_height(height, cfg.h_m, cfg.world.max_step_height_m)
     except ValueError as exc:
@@ -58,7 +61,7 @@ def trial(
     except GaitUnavailable as exc:
         fail(str(exc))
     _check_out_dir(out)
-    if (out / "manifest.json").exists() or (out / "rows").is_dir():
+    if (out / MANIFEST).exists() or (out / ROWS).is_dir():
         fail(f"{out} holds a sweep (manifest.json, rows/): give `cricket trial` another --out")
     try:
         res = run_trial(cfg, gait, h_m, seed, gui=gui)
@@ -66,28 +69,14 @@ def trial(
         fail(str(exc))
     import pandas as pd
 
-    write_parquet(out / "trials.parquet", pd.DataFrame([res.row]), res.meta)
-    write_parquet(out / "series.parquet", res.series, res.meta)
+    write_parquet(out / TRIALS, pd.DataFrame([res.row]), res.meta)
+    write_parquet(out / SERIES_FILE, res.series, res.meta)
     r = res.row
     status = "success" if r["success"] else f"failed ({r['failure_reason']})"
     typer.echo(
         f"{gait} at {r['step_label']} ({h_m:.3f} m), seed {seed}: {status} in "
         f"{r['duration_s']:.2f} s, {r['energy_total_j']:.1f} J -> {out}/trials.parquet"
     )
-
-
-def _sweep_exit(code: int) -> None:
-    """Leave with ``code``.  ``main()`` cannot pass a non-zero status through yet (its
-    ``except click.exceptions.Abort``/``Exit`` clauses name attributes that typer's
-    vendored click lacks, so any SystemExit becomes an AttributeError traceback): flush
-    and leave at once instead.  Everything (files, workers, Ray) is closed by then."""
-    import os
-
-    if code == 0:
-        return
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
 
 
 @app.command()
@@ -101,19 +90,14 @@ def sweep(
     ] = None,
     gaits: Annotated[
         str | None,
-        typer.Option(
-            help="comma list of rolling, whole_body, rear_body "
-            "(default: the config's [sweep] gaits)"
-        ),
+        typer.Option(help=f"comma list of {choices()} (default: the config's [sweep] gaits)"),
     ] = None,
     seeds: Annotated[
         int | None, typer.Option(help="seeds 0 .. N-1 (default: the config's [sweep] seeds)")
     ] = None,
     config: ConfigOpt = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/sweep"),
-    jobs: Annotated[
-        int | None, typer.Option(help="worker processes / local Ray CPUs (default: cores)")
-    ] = None,
+    jobs: JobsOpt = None,
     executor: Annotated[str, typer.Option(help="local (process pool) or ray")] = "local",
     ray_address: Annotated[
         str | None,
@@ -140,16 +124,47 @@ def sweep(
 
     Example: cricket sweep --heights 1h,2h --set world.ground_friction=0.5,0.7,0.9
     """
-    from ..study.executors import EXECUTORS, ray_available, stop_helpers
-    from ..study.sweep import SweepInputError, check_out, make_grid, run_sweep, summarize
+    from ..study.executors import stop_helpers
+    from ..study.sweep import SweepInputError, run_sweep
 
     cfg = _config(config)
+    grid = _sweep_grid(cfg, heights, gaits, seeds, set_, executor, out, fresh)
+    bar = SweepBar("sweep", enabled=not quiet)
+    opts = dict(jobs=jobs, ray_address=ray_address, fresh=fresh, retry_failed=retry_failed)
     try:
-        grid = make_grid(cfg, heights, gaits, seeds, sets=set_)
+        with bar:
+            res = run_sweep(cfg, grid, out, executor=executor, progress=bar.update, **opts)
+            stop_helpers()
     except SweepInputError as exc:
         fail(str(exc))
-    if jobs is not None and jobs < 1:
-        fail(f"--jobs must be >= 1, got {jobs}")
+    except KeyboardInterrupt:
+        print(
+            f"interrupted: finished trials are kept in {out}; run again to resume", file=sys.stderr
+        )
+        sys.exit(130)
+
+    if not quiet:
+        _print_summary(res, grid, out)
+    c = res.manifest["counts"]
+    typer.echo(
+        f"{c['total']} trials ({res.ran} run, {res.resumed} resumed): {c['successes']} "
+        f"succeeded, {c['failures']} failed, {c['errors']} errors, {c['crashed']} crashed "
+        f"-> {out}/trials.parquet"
+    )
+    earlier_note(res)
+    if res.exit_status:
+        sys.exit(res.exit_status)
+
+
+def _sweep_grid(cfg, heights, gaits, seeds, sets, executor: str, out: Path, fresh: bool):
+    """The sweep's grid, once every input is checked (bad input: exit 2)."""
+    from ..study.executors import EXECUTORS, ray_available
+    from ..study.sweep import SweepInputError, check_out, make_grid
+
+    try:
+        grid = make_grid(cfg, heights, gaits, seeds, sets=sets)
+    except SweepInputError as exc:
+        fail(str(exc))
     if executor not in EXECUTORS:
         fail(f"unknown executor '{executor}' (choose {', '.join(EXECUTORS)})")
     if executor == "ray" and not ray_available():
@@ -160,69 +175,42 @@ def sweep(
         check_out(out, cfg.hash(), fresh)
     except SweepInputError as exc:
         fail(str(exc))
+    return grid
 
-    bar = SweepBar("sweep", enabled=not quiet)
-    on_progress = bar.update
-    try:
-        with bar:
-            res = run_sweep(
-                cfg,
-                grid,
-                out,
-                executor=executor,
-                jobs=jobs,
-                ray_address=ray_address,
-                fresh=fresh,
-                retry_failed=retry_failed,
-                progress=on_progress,
-            )
-            stop_helpers()
-    except SweepInputError as exc:
-        fail(str(exc))
-    except KeyboardInterrupt:
-        print(
-            f"interrupted: finished trials are kept in {out}; run again to resume", file=sys.stderr
-        )
-        _sweep_exit(130)
 
-    if not quiet:
-        from rich.console import Console
-        from rich.table import Table
+def _print_summary(res, grid, out: Path) -> None:
+    """The sweep's table: per gait, height (and --set point) the counts and energies."""
+    from rich.console import Console
+    from rich.table import Table
 
-        def _j(v: float) -> str:
-            return "-" if v != v else f"{v:.1f}"
+    from ..study.sweep import summarize
 
-        tab = Table(
-            title=f"{out}: config {res.manifest['config_hash']}",
-            caption="ok: successes; err: errors + crashes; mean energy (J) of the successes "
-            "and of every trial that ran",
-        )
-        tab.add_column("gait", no_wrap=True, min_width=10)
-        keys = [k for k, _ in grid.axes]
-        for col in (*keys, "height", "m", "trials", "ok", "err", "mean J ok", "mean J all"):
-            tab.add_column(col, justify="right", no_wrap=True)
-        summ = summarize(res.table, keys)
-        for r, axv in zip(summ.itertuples(), summ[keys].to_dict("records"), strict=True):
-            tab.add_row(
-                r.gait,
-                *(f"{axv[k]:g}" if isinstance(axv[k], float) else str(axv[k]) for k in keys),
-                r.step_label,
-                f"{r.step_height_m:.3f}",
-                str(r.trials),
-                str(r.successes),
-                str(r.broken),
-                _j(r.mean_energy_success_j),
-                _j(r.mean_energy_j),
-            )
-        Console().print(tab)
-    c = res.manifest["counts"]
-    typer.echo(
-        f"{c['total']} trials ({res.ran} run, {res.resumed} resumed): {c['successes']} "
-        f"succeeded, {c['failures']} failed, {c['errors']} errors, {c['crashed']} crashed "
-        f"-> {out}/trials.parquet"
+    def _j(v: float) -> str:
+        return "-" if v != v else f"{v:.1f}"
+
+    tab = Table(
+        title=f"{out}: config {res.manifest['config_hash']}",
+        caption="ok: successes; err: errors + crashes; mean energy (J) of the successes "
+        "and of every trial that ran",
     )
-    earlier_note(res)
-    _sweep_exit(res.exit_status)
+    tab.add_column("gait", no_wrap=True, min_width=10)
+    keys = [k for k, _ in grid.axes]
+    for col in (*keys, "height", "m", "trials", "ok", "err", "mean J ok", "mean J all"):
+        tab.add_column(col, justify="right", no_wrap=True)
+    summ = summarize(res.table, keys)
+    for r, axv in zip(summ.itertuples(), summ[keys].to_dict("records"), strict=True):
+        tab.add_row(
+            r.gait,
+            *(f"{axv[k]:g}" if isinstance(axv[k], float) else str(axv[k]) for k in keys),
+            r.step_label,
+            f"{r.step_height_m:.3f}",
+            str(r.trials),
+            str(r.successes),
+            str(r.broken),
+            _j(r.mean_energy_success_j),
+            _j(r.mean_energy_j),
+        )
+    Console().print(tab)
 
 
 def earlier_note(res) -> None:

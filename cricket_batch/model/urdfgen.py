@@ -92,10 +92,124 @@ def _cyl(r, length) -> str:
     return f'<cylinder radius="{r:.9g}" length="{length:.9g}"/>'
 
 
+def _leg_links(cfg: Config, leg: str, track_model: str) -> list[tuple[str, str]]:
+    """(name, inner XML) of the four links of one leg."""
+    rb = cfg.robot
+    dh = rb.dh
+    jr = cfg.motors.leg.reflected_inertia_kg_m2
+    r_pod = rb.track_tip_radius_m
+    w_pod = rb.track_width_m
+    # link 1: shoulder housing (between frame 1 and frame 2 origins, a1 = b1 = 0)
+    links = []
+    m1 = rb.link1_mass_kg
+    links.append(
+        (
+            f"{leg}_l1",
+            _inertial(m1, (0, 0, 0), _cyl_inertia_z(m1, 0.03, 0.06), jr)
+            + _shape("visual", _cyl(0.03, 0.06), (0, 0, 0), _COLORS["leg"]),
+        )
+    )
+    for i, lm in ((1, rb.link2), (2, rb.link3)):
+        b, a = dh[i].b_m, dh[i].a_m
+        beam = _box(a, lm.thickness_m, lm.width_m)
+        links.append(
+            (
+                f"{leg}_l{i + 1}",
+                _inertial(
+                    lm.mass_kg,
+                    (a / 2, 0, b),
+                    _box_inertia(lm.mass_kg, a, lm.thickness_m, lm.width_m),
+                    jr,
+                )
+                + _shape("visual", beam, (a / 2, 0, b), _COLORS["leg"])
+                + _shape("visual", _box(0.03, 0.03, abs(b) + 1e-3), (0, 0, b / 2), _COLORS["leg"])
+                + _shape("collision", beam, (a / 2, 0, b)),
+            )
+        )
+    b4, a4 = dh[3].b_m, dh[3].a_m
+    ov = rb.track_overhang_m
+    mt = rb.track_mass_kg
+    pod_len = a4 + 2 * ov
+    pod = _inertial(
+        mt, (a4 / 2, 0, b4), _box_inertia(mt, pod_len + 2 * r_pod, 2 * r_pod, w_pod), jr
+    )
+    pod += _shape("visual", _box(pod_len, 2 * r_pod, w_pod), (a4 / 2, 0, b4), _COLORS["track"])
+    for xe in (-ov, a4 + ov):
+        pod += _shape("visual", _cyl(r_pod, w_pod), (xe, 0, b4), _COLORS["track"])
+    if track_model == "traction":
+        pod += _shape("collision", _box(pod_len, 2 * r_pod, w_pod), (a4 / 2, 0, b4))
+        for xe in (-ov, a4 + ov):
+            pod += _shape("collision", _cyl(r_pod, w_pod), (xe, 0, b4))
+    links.append((f"{leg}_l4", pod))
+
+    return links
+
+
+def _leg(cfg: Config, leg: str, track_model: str, n_rollers: int) -> list[str]:
+    """The links and joints of one leg: links 1-4, joints j1-j4, the track tip, and the
+    rollers of the ``rollers`` track model."""
+    rb = cfg.robot
+    dh = rb.dh
+    out: list[str] = []
+    T = leg_base_transform(rb, leg)
+    lo, hi = joint_limits(rb, leg)
+    q0 = home_angles(rb, leg)
+    links = _leg_links(cfg, leg, track_model)
+    b4, a4 = dh[3].b_m, dh[3].a_m
+    ov = rb.track_overhang_m
+    mt = rb.track_mass_kg
+    r_pod = rb.track_tip_radius_m
+    w_pod = rb.track_width_m
+    for name, body in links:
+        out.append(f'  <link name="{name}">\n{body}  </link>\n')
+    # joints j1..j4
+    parents = ["body", f"{leg}_l1", f"{leg}_l2", f"{leg}_l3"]
+    for i in range(4):
+        if i == 0:
+            xyz, rpy = tuple(T[:3, 3]), _rpy(T[:3, :3])
+        else:
+            prev = dh[i - 1]
+            xyz, rpy = (prev.a_m, 0.0, prev.b_m), (prev.alpha_rad, 0.0, 0.0)
+        mot = cfg.motors.leg
+        out.append(
+            f'  <joint name="{leg}_j{i + 1}" type="revolute">'
+            f'<parent link="{parents[i]}"/><child link="{leg}_l{i + 1}"/>'
+            f'<origin xyz="{_f(*xyz)}" rpy="{_f(*rpy)}"/><axis xyz="0 0 1"/>'
+            f'<limit lower="{lo[i]:.9g}" upper="{hi[i]:.9g}" '
+            f'effort="{mot.torque_limit_nm:.9g}" velocity="{mot.speed_limit_rad_s:.9g}"/>'
+            f"<!-- home {q0[i]:.6f} rad --></joint>\n"
+        )
+    # track tip: fixed at the D-H frame 5 origin
+    out.append(
+        f'  <link name="{leg}_track_tip">'
+        + _inertial(1e-4, (0, 0, 0), (1e-8, 1e-8, 1e-8)).strip()
+        + "</link>\n"
+    )
+    out.append(
+        f'  <joint name="{leg}_track_tip_joint" type="fixed"><parent link="{leg}_l4"/>'
+        f'<child link="{leg}_track_tip"/><origin xyz="{_f(a4, 0, b4)}" rpy="0 0 0"/></joint>\n'
+    )
+    if track_model == "rollers":
+        mr = 0.05 * mt / n_rollers
+        xs = np.linspace(-ov, a4 + ov, n_rollers)
+        for k, xk in enumerate(xs):
+            out.append(
+                f'  <link name="{leg}_roller{k}">'
+                + _inertial(mr, (0, 0, 0), _cyl_inertia_z(mr, r_pod, w_pod)).strip()
+                + _shape("collision", _cyl(r_pod, w_pod), (0, 0, 0)).strip()
+                + "</link>\n"
+            )
+            out.append(
+                f'  <joint name="{leg}_roller{k}_joint" type="continuous">'
+                f'<parent link="{leg}_l4"/><child link="{leg}_roller{k}"/>'
+                f'<origin xyz="{_f(xk, 0, b4)}" rpy="0 0 0"/><axis xyz="0 0 1"/></joint>\n'
+            )
+    return out
+
+
 def build_urdf(cfg: Config, track_model: str = "traction", n_rollers: int = 6) -> str:
     """The URDF text for ``cfg``'s robot with the given track model."""
     rb = cfg.robot
-    dh = rb.dh
     out = ['<?xml version="1.0"?>\n', f"<robot name={quoteattr('cricket')}>\n"]
     out.append('  <link name="body">\n')
     out.append(
@@ -110,102 +224,8 @@ def build_urdf(cfg: Config, track_model: str = "traction", n_rollers: int = 6) -
     out.append(_shape("collision", geom, (0, 0, 0)))
     out.append("  </link>\n")
 
-    jr = cfg.motors.leg.reflected_inertia_kg_m2
-    r_pod = rb.track_tip_radius_m
-    w_pod = rb.track_width_m
     for leg in LEGS:
-        T = leg_base_transform(rb, leg)
-        lo, hi = joint_limits(rb, leg)
-        q0 = home_angles(rb, leg)
-        # link 1: shoulder housing (between frame 1 and frame 2 origins, a1 = b1 = 0)
-        links = []
-        m1 = rb.link1_mass_kg
-        links.append(
-            (
-                f"{leg}_l1",
-                _inertial(m1, (0, 0, 0), _cyl_inertia_z(m1, 0.03, 0.06), jr)
-                + _shape("visual", _cyl(0.03, 0.06), (0, 0, 0), _COLORS["leg"]),
-            )
-        )
-        for i, lm in ((1, rb.link2), (2, rb.link3)):
-            b, a = dh[i].b_m, dh[i].a_m
-            beam = _box(a, lm.thickness_m, lm.width_m)
-            links.append(
-                (
-                    f"{leg}_l{i + 1}",
-                    _inertial(
-                        lm.mass_kg,
-                        (a / 2, 0, b),
-                        _box_inertia(lm.mass_kg, a, lm.thickness_m, lm.width_m),
-                        jr,
-                    )
-                    + _shape("visual", beam, (a / 2, 0, b), _COLORS["leg"])
-                    + _shape(
-                        "visual", _box(0.03, 0.03, abs(b) + 1e-3), (0, 0, b / 2), _COLORS["leg"]
-                    )
-                    + _shape("collision", beam, (a / 2, 0, b)),
-                )
-            )
-        b4, a4 = dh[3].b_m, dh[3].a_m
-        ov = rb.track_overhang_m
-        mt = rb.track_mass_kg
-        pod_len = a4 + 2 * ov
-        pod = _inertial(
-            mt, (a4 / 2, 0, b4), _box_inertia(mt, pod_len + 2 * r_pod, 2 * r_pod, w_pod), jr
-        )
-        pod += _shape("visual", _box(pod_len, 2 * r_pod, w_pod), (a4 / 2, 0, b4), _COLORS["track"])
-        for xe in (-ov, a4 + ov):
-            pod += _shape("visual", _cyl(r_pod, w_pod), (xe, 0, b4), _COLORS["track"])
-        if track_model == "traction":
-            pod += _shape("collision", _box(pod_len, 2 * r_pod, w_pod), (a4 / 2, 0, b4))
-            for xe in (-ov, a4 + ov):
-                pod += _shape("collision", _cyl(r_pod, w_pod), (xe, 0, b4))
-        links.append((f"{leg}_l4", pod))
-
-        for name, body in links:
-            out.append(f'  <link name="{name}">\n{body}  </link>\n')
-        # joints j1..j4
-        parents = ["body", f"{leg}_l1", f"{leg}_l2", f"{leg}_l3"]
-        for i in range(4):
-            if i == 0:
-                xyz, rpy = tuple(T[:3, 3]), _rpy(T[:3, :3])
-            else:
-                prev = dh[i - 1]
-                xyz, rpy = (prev.a_m, 0.0, prev.b_m), (prev.alpha_rad, 0.0, 0.0)
-            mot = cfg.motors.leg
-            out.append(
-                f'  <joint name="{leg}_j{i + 1}" type="revolute">'
-                f'<parent link="{parents[i]}"/><child link="{leg}_l{i + 1}"/>'
-                f'<origin xyz="{_f(*xyz)}" rpy="{_f(*rpy)}"/><axis xyz="0 0 1"/>'
-                f'<limit lower="{lo[i]:.9g}" upper="{hi[i]:.9g}" '
-                f'effort="{mot.torque_limit_nm:.9g}" velocity="{mot.speed_limit_rad_s:.9g}"/>'
-                f"<!-- home {q0[i]:.6f} rad --></joint>\n"
-            )
-        # track tip: fixed at the D-H frame 5 origin
-        out.append(
-            f'  <link name="{leg}_track_tip">'
-            + _inertial(1e-4, (0, 0, 0), (1e-8, 1e-8, 1e-8)).strip()
-            + "</link>\n"
-        )
-        out.append(
-            f'  <joint name="{leg}_track_tip_joint" type="fixed"><parent link="{leg}_l4"/>'
-            f'<child link="{leg}_track_tip"/><origin xyz="{_f(a4, 0, b4)}" rpy="0 0 0"/></joint>\n'
-        )
-        if track_model == "rollers":
-            mr = 0.05 * mt / n_rollers
-            xs = np.linspace(-ov, a4 + ov, n_rollers)
-            for k, xk in enumerate(xs):
-                out.append(
-                    f'  <link name="{leg}_roller{k}">'
-                    + _inertial(mr, (0, 0, 0), _cyl_inertia_z(mr, r_pod, w_pod)).strip()
-                    + _shape("collision", _cyl(r_pod, w_pod), (0, 0, 0)).strip()
-                    + "</link>\n"
-                )
-                out.append(
-                    f'  <joint name="{leg}_roller{k}_joint" type="continuous">'
-                    f'<parent link="{leg}_l4"/><child link="{leg}_roller{k}"/>'
-                    f'<origin xyz="{_f(xk, 0, b4)}" rpy="0 0 0"/><axis xyz="0 0 1"/></joint>\n'
-                )
+        out += _leg(cfg, leg, track_model, n_rollers)
     out.append("</robot>\n")
     return "".join(out)
 

@@ -17,8 +17,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from ..control.registry import REGISTRY  # noqa: E402
+from ..study.layout import PAPER, SERIES, THRESHOLD_TABLE, TRANSITION, TRIALS  # noqa: E402
+
 COL_W_IN = 3.5
-GAIT_LABEL = {"rolling": "rolling", "whole_body": "whole-body gait", "rear_body": "rear-body gait"}
+GAIT_LABEL = {name: g.label for name, g in REGISTRY.items()}
 GAIT_COLOR = {"rolling": "#1f77b4", "whole_body": "#d62728", "rear_body": "#2ca02c"}
 
 plt.rcParams.update(
@@ -49,12 +52,12 @@ def _save(fig, out: Path, name: str) -> list[Path]:
 
 
 def _trials(folder: Path) -> pd.DataFrame | None:
-    f = folder / "trials.parquet"
+    f = folder / TRIALS
     return pd.read_parquet(f) if f.is_file() else None
 
 
 def _series(folder: Path, trial_id: str) -> pd.DataFrame | None:
-    f = folder / "series" / f"{trial_id}.parquet"
+    f = folder / SERIES / f"{trial_id}.parquet"
     return pd.read_parquet(f) if f.is_file() else None
 
 
@@ -261,7 +264,7 @@ def make_figures(
     results: Path, out: Path, filmstrips: bool = True, config: Path | None = None
 ) -> dict[str, list[Path]]:
     results, out = Path(results), Path(out)
-    paper = results / "paper"
+    paper = results / PAPER
     made = {
         "fig09_whole_body": fig_gait_energy(
             paper,
@@ -280,9 +283,9 @@ def make_figures(
         "rolling": fig_gait_energy(
             paper, "rolling", out, "rolling_energy", "Rolling only: cumulative energy"
         ),
-        "table": fig_table(results / "table.parquet", out),
+        "table": fig_table(results / THRESHOLD_TABLE, out),
         "breakdown": fig_breakdown(paper, out),
-        "transition": fig_transition(results / "transition", out),
+        "transition": fig_transition(results / TRANSITION, out),
     }
     if filmstrips:
         from .filmstrip import filmstrips_for

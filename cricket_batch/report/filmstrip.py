@@ -76,11 +76,11 @@ def filmstrip(cfg: Config, gait: str, height_m: float, out: Path, n_frames: int 
 
 def filmstrips_for(results: Path, out: Path, config: Path | None = None) -> list[Path]:
     from ..control.base import GaitUnavailable
-    from ..control.registry import make_controller
+    from ..control.registry import GAITS, make_controller
 
     cfg = load_config(config)
     paths = []
-    for gait in ("rolling", "whole_body", "rear_body"):
+    for gait in GAITS:
         try:
             make_controller(gait, cfg, 2 * cfg.h_m)
         except GaitUnavailable:

@@ -11,6 +11,7 @@ import pandas as pd
 from .. import __version__
 from ..io import atomic_write_text
 from ..model.config import Config, height_label
+from ..study.layout import DENSE, PAPER, THRESHOLD_TABLE, TRANSITION, TRIALS
 
 PAPER_TRANSITION = {
     1: ("rolling only (no switch)", "-", "-"),
@@ -52,13 +53,43 @@ def _highest(rows: pd.DataFrame, gait: str, h_m: float) -> str:
     return "; ".join(parts)
 
 
+def _transition_section(trans, h: float) -> list[str]:
+    """The transition trials of seed 0 beside the paper's."""
+    out = ["", "## Autonomous transition (seed 0)", ""]
+    if trans is not None and len(trans):
+        out += [
+            "| height | paper: mode | paper: energy | paper: time | tool: mode | tool: energy "
+            "(J) vs rolling (J) | tool: time (s) vs rolling (s) | sensed height (m) |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for _, r in trans[trans.seed == 0].sort_values("step_height_m").iterrows():
+            k = round(r.step_height_h)
+            pm, pe, pt = PAPER_TRANSITION.get(k, ("-", "-", "-"))
+            mode = (
+                f"switch to {r.switch_gait} at {r.switch_time_s:.1f} s"
+                if r.switched
+                else "rolling only (no switch)"
+            )
+            if not r.success:
+                mode += f"; failed ({r.failure_reason})"
+            out.append(
+                f"| {height_label(r.step_height_m, h)} | {pm} | {pe} | {pt} | {mode} | "
+                f"{_fmt(r.energy_total_j)} vs {_fmt(r.get('baseline_energy_j'))} | "
+                f"{_fmt(r.duration_s)} vs {_fmt(r.get('baseline_duration_s'))} | "
+                f"{_fmt(r.perceived_height_m, '.4f')} |"
+            )
+    else:
+        out.append("(no transition trials)")
+    return out
+
+
 def results_markdown(results: Path, cfg: Config) -> str:
     results = Path(results)
     h = cfg.h_m
-    paper = _read(results / "paper" / "trials.parquet")
-    dense = _read(results / "dense" / "trials.parquet")
-    trans = _read(results / "transition" / "trials.parquet")
-    tab = _read(results / "table.parquet")
+    paper = _read(results / PAPER / TRIALS)
+    dense = _read(results / DENSE / TRIALS)
+    trans = _read(results / TRANSITION / TRIALS)
+    tab = _read(results / THRESHOLD_TABLE)
     allrows = (
         pd.concat([d for d in (paper, dense) if d is not None], ignore_index=True)
         if (paper is not None or dense is not None)
@@ -110,31 +141,7 @@ def results_markdown(results: Path, cfg: Config) -> str:
             )
     else:
         out.append("(no table: the walking gaits did not run)")
-    out += ["", "## Autonomous transition (seed 0)", ""]
-    if trans is not None and len(trans):
-        out += [
-            "| height | paper: mode | paper: energy | paper: time | tool: mode | tool: energy "
-            "(J) vs rolling (J) | tool: time (s) vs rolling (s) | sensed height (m) |",
-            "|---|---|---|---|---|---|---|---|",
-        ]
-        for _, r in trans[trans.seed == 0].sort_values("step_height_m").iterrows():
-            k = round(r.step_height_h)
-            pm, pe, pt = PAPER_TRANSITION.get(k, ("-", "-", "-"))
-            mode = (
-                f"switch to {r.switch_gait} at {r.switch_time_s:.1f} s"
-                if r.switched
-                else "rolling only (no switch)"
-            )
-            if not r.success:
-                mode += f"; failed ({r.failure_reason})"
-            out.append(
-                f"| {height_label(r.step_height_m, h)} | {pm} | {pe} | {pt} | {mode} | "
-                f"{_fmt(r.energy_total_j)} vs {_fmt(r.get('baseline_energy_j'))} | "
-                f"{_fmt(r.duration_s)} vs {_fmt(r.get('baseline_duration_s'))} | "
-                f"{_fmt(r.perceived_height_m, '.4f')} |"
-            )
-    else:
-        out.append("(no transition trials)")
+    out += _transition_section(trans, h)
     out += [
         "",
         "## Where we differ, and why",

@@ -40,8 +40,9 @@ import math
 
 import pandas as pd
 
-MODES = ("rolling", "whole_body", "rear_body")
-WALKING = ("whole_body", "rear_body")
+from ..control.registry import GAITS, WALKING  # noqa: F401 - WALKING: re-exported
+
+MODES = GAITS  # the registered gaits (control/registry.py)
 DECISIONS = (
     "right",
     "switched needlessly",

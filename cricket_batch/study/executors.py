@@ -4,10 +4,10 @@ Both take the config and a list of :class:`TrialSpec` and yield one :class:`Outc
 trial as it finishes, in completion order.  Results come back to the caller (the sweep
 writes the files), so a worker never touches the output folder.
 
-Failure isolation: a trial that raises becomes a row with ``failure_reason = "error:
-<ExcType>: <message>"``; a trial that kills its worker (segfault, out of memory,
-``os._exit``) becomes a row with ``failure_reason = "crashed"``, and the pool starts a
-replacement worker.
+Failure isolation: a trial that raises becomes a row with ``failure_reason =
+row.error_reason(exc)`` ("error: <ExcType>: <message>"); a trial that kills its worker
+(segfault, out of memory, ``os._exit``) becomes a row with ``failure_reason =
+row.CRASHED``, and the pool starts a replacement worker.
 
 Test hooks (checked inside the worker, before the trial runs): ``CRICKET_CRASH_TRIAL`` and
 ``CRICKET_RAISE_TRIAL`` hold a comma list of trial ids or ``gait:height:seed`` selectors
@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import logging
 import os
-import re
 import signal
 import time
 from collections import deque
@@ -28,7 +27,9 @@ from dataclasses import dataclass, field
 
 import pandas as pd
 
-from ..model.config import Config, height_label, parse_height
+from ..model.config import Config, parse_height
+from .row import CRASHED, error_reason, identity, is_broken
+from .row import failed_row as row_of_failure
 from .trial import run_trial
 
 CRASH_ENV = "CRICKET_CRASH_TRIAL"
@@ -72,32 +73,10 @@ class Outcome:
         return is_broken(self.failure_reason)
 
 
-def is_broken(reason) -> bool:
-    return isinstance(reason, str) and (reason == "crashed" or reason.startswith("error:"))
-
-
 def failed_row(cfg: Config, config_hash: str, spec: TrialSpec, reason: str) -> dict:
-    """The row of a trial that produced no result: its keys, ``success = False`` and
-    the reason; every measurement is absent (NaN in the assembled table)."""
-    return {
-        "trial_id": spec.trial_id,
-        "gait": spec.gait,
-        "step_height_m": float(spec.step_height_m),
-        "step_height_h": float(spec.step_height_m / cfg.h_m),
-        "step_label": height_label(spec.step_height_m, cfg.h_m),
-        "seed": int(spec.seed),
-        "success": False,
-        "failure_reason": reason,
-        "config_hash": config_hash,
-        **dict(spec.overrides),
-    }
-
-
-def error_reason(exc: BaseException) -> str:
-    msg = re.sub(r"\s+", " ", str(exc)).strip()
-    if len(msg) > 300:
-        msg = msg[:297] + "..."
-    return f"error: {type(exc).__name__}: {msg}" if msg else f"error: {type(exc).__name__}"
+    """The row of a trial that produced no result (:func:`row.failed_row`)."""
+    ident = identity(cfg.h_m, config_hash, spec.trial_id, spec.gait, spec.step_height_m, spec.seed)
+    return row_of_failure(ident, reason, spec.overrides)
 
 
 # --------------------------------------------------------------------------- one trial
@@ -176,7 +155,7 @@ def run_one(cfg: Config, config_hash: str, spec: TrialSpec) -> Outcome:
 
 
 def crashed(cfg: Config, config_hash: str, spec: TrialSpec, **stats) -> Outcome:
-    return Outcome(spec, failed_row(cfg, config_hash, spec, "crashed"), None, None, stats)
+    return Outcome(spec, failed_row(cfg, config_hash, spec, CRASHED), None, None, stats)
 
 
 # --------------------------------------------------------------------------- local pool
@@ -318,12 +297,7 @@ class LocalPool:
                     died = w.proc.sentinel in ready
                     if w.conn not in ready and not died:
                         continue
-                    out = None
-                    try:
-                        if w.conn.poll():
-                            out = w.conn.recv()
-                    except Exception:  # EOF, or a message cut short by the worker's death
-                        out = None
+                    out = _receive(w.conn)
                     if out is None and not died and w.proc.is_alive():
                         continue  # spurious wake-up
                     spec, wall = w.spec, time.perf_counter() - w.t0
@@ -345,6 +319,16 @@ class LocalPool:
         finally:
             for w in workers:
                 w.stop()
+
+
+def _receive(conn):
+    """A worker's outcome if one is waiting on ``conn``, else None."""
+    try:
+        if conn.poll():
+            return conn.recv()
+    except Exception:  # EOF, or a message cut short by the worker's death
+        pass
+    return None
 
 
 def stop_helpers() -> None:

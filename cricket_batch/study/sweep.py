@@ -34,16 +34,15 @@ from pathlib import Path
 import pandas as pd
 
 from .. import __version__
+from ..control.registry import GAITS, choices
 from ..io import atomic_write_json, read_parquet_meta, write_parquet
 from ..model.config import Config, height_label, parse_heights
-from .executors import ExecutorUnavailable, Outcome, TrialSpec, is_broken, make_executor
-from .trial import GAITS, SCHEMA_VERSION, trial_id
+from .executors import ExecutorUnavailable, Outcome, TrialSpec, make_executor
+from .layout import MANIFEST, ROWS, SERIES
+from .layout import TRIALS as TABLE
+from .row import CRASHED, SCHEMA_VERSION, file_meta, is_broken, is_error, trial_id
 
 SORT_KEYS = ["gait", "step_height_m", "seed"]
-MANIFEST = "manifest.json"
-TABLE = "trials.parquet"
-ROWS = "rows"
-SERIES = "series"
 LOCK = ".sweep.lock"
 MAX_SEEDS = 100_000  # seeds 0 .. N-1 of one sweep
 MAX_TRIALS = 100_000  # trials of one grid
@@ -139,7 +138,7 @@ def make_grid(
         raise SweepInputError(f"{g_from}: empty gait name in '{','.join(g_items)}'")
     for g in gs:
         if g not in GAITS:
-            raise SweepInputError(f"{g_from}: unknown gait '{g}' (choose {', '.join(GAITS)})")
+            raise SweepInputError(f"{g_from}: unknown gait '{g}' (choose {choices()})")
     if check_available:
         from ..control.base import GaitUnavailable
         from ..control.registry import make_controller
@@ -295,11 +294,11 @@ class SweepResult:
     @property
     def errors(self) -> int:
         fr = self.table["failure_reason"]
-        return int(fr.map(lambda r: isinstance(r, str) and r.startswith("error:")).sum())
+        return int(fr.map(is_error).sum())
 
     @property
     def crashed(self) -> int:
-        return int((self.table["failure_reason"] == "crashed").sum())
+        return int((self.table["failure_reason"] == CRASHED).sum())
 
     @property
     def successes(self) -> int:
@@ -315,15 +314,7 @@ def _now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
-def table_meta(config_hash: str) -> dict:
-    from ..engine import engine_version
-
-    return {
-        "schema_version": str(SCHEMA_VERSION),
-        "config_hash": config_hash,
-        "package_version": __version__,
-        "engine": engine_version(),
-    }
+table_meta = file_meta  # the metadata of the sweep's Parquet files
 
 
 def _versions() -> dict:
@@ -456,39 +447,13 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
     _drop_temporaries(out)
     previous = _read_manifest(out) or {}
     specs = grid.specs(config_hash, cfg)
-    if reuse:
-        _copy_reused(out, specs, config_hash, reuse)
-    have = done_ids(out)
-    rows: dict[str, dict] = {
-        s.trial_id: _read_row(out, s.trial_id) for s in specs if s.trial_id in have
-    }
-    if retry_failed:
-        for tid in [t for t, r in rows.items() if is_broken(r.get("failure_reason"))]:
-            del rows[tid]
+    rows = _finished_rows(out, specs, config_hash, reuse, retry_failed)
     pending = [s for s in specs if s.trial_id not in rows]
     started = _now()
     t0 = time.perf_counter()
     meta = table_meta(config_hash)
-    manifest = {
-        "kind": "cricket sweep",
-        "schema_version": SCHEMA_VERSION,
-        "config_hash": config_hash,
-        "config": cfg.model_dump(mode="json"),
-        "grid": grid.describe(cfg.h_m),
-        "versions": _versions(),
-        "executor": getattr(ex, "name", type(ex).__name__),
-        "jobs": getattr(ex, "jobs", jobs),
-        "created_at": previous.get("created_at", started),
-        "started_at": started,
-        "finished_at": None,
-        "status": "running",
-        "counts": {"total": grid.size, "resumed": len(rows), "to_run": len(pending)},
-        "history": list(previous.get("history", [])),
-    }
-    if previous.get("status") == "running":  # we hold the lock: that run was killed
-        manifest["history"].append(
-            {"started_at": previous.get("started_at"), "finished_at": None, "status": "killed"}
-        )
+    manifest = _start_manifest(cfg, grid, ex, jobs, config_hash, previous, started)
+    manifest["counts"] = {"total": grid.size, "resumed": len(rows), "to_run": len(pending)}
     atomic_write_json(out / MANIFEST, manifest)
 
     counts = Counter()
@@ -497,16 +462,8 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
 
     def tell(outcome=None):
         if progress is not None:
-            progress(
-                Progress(
-                    len(rows),
-                    grid.size,
-                    counts["success"],
-                    counts["failure"],
-                    counts["broken"],
-                    outcome,
-                )
-            )
+            n = (counts["success"], counts["failure"], counts["broken"])
+            progress(Progress(len(rows), grid.size, *n, outcome))
 
     tell()
     outcomes: list[Outcome] = []
@@ -527,15 +484,7 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
         missing = [s.trial_id for s in specs if s.trial_id not in rows]
         if missing:
             raise RuntimeError(f"the executor returned no result for {len(missing)} trials")
-        # from the files, so a resumed sweep's table is built exactly like a fresh one's;
-        # trials of earlier grids in the folder (same config) stay in the table
-        ran = {oc.spec.trial_id for oc in outcomes}
-        earlier = sorted(done_ids(out) - {s.trial_id for s in specs})
-        table = assemble(
-            [_read_row(out, s.trial_id) if s.trial_id in ran else rows[s.trial_id] for s in specs]
-            + [_read_row(out, tid) for tid in earlier]
-        )
-        table = fill_axis_columns(table, cfg, [k for k, _ in grid.axes])
+        table = _table_of(out, cfg, grid, specs, rows, outcomes)
         write_parquet(out / TABLE, table, meta)
         manifest["table_rows"] = len(table)
         status = "complete"
@@ -547,23 +496,8 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
         raise
     finally:
         finished = _now()
-        reasons = Counter(
-            str(r.get("failure_reason")) for r in rows.values() if not r.get("success")
-        )
         manifest.update(
-            finished_at=finished,
-            status=status,
-            counts={
-                "total": grid.size,
-                "done": len(rows),
-                "resumed": len(rows) - len(outcomes),
-                "ran": len(outcomes),
-                "successes": counts["success"],
-                "failures": counts["failure"],
-                "errors": sum(n for k, n in reasons.items() if k.startswith("error:")),
-                "crashed": reasons.get("crashed", 0),
-                "failure_reasons": dict(sorted(reasons.items())),
-            },
+            finished_at=finished, status=status, counts=_counts(grid, rows, outcomes, counts)
         )
         manifest["history"].append(
             {
@@ -579,6 +513,74 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
         )
         atomic_write_json(out / MANIFEST, manifest)
     return SweepResult(out, table, manifest, len(outcomes), len(rows) - len(outcomes), outcomes)
+
+
+def _finished_rows(out: Path, specs, config_hash: str, reuse, retry_failed: bool) -> dict:
+    """The rows of the grid's trials already finished in ``out`` (or copied in from the
+    ``reuse`` folders); with ``retry_failed`` the errored and crashed ones are not kept."""
+    if reuse:
+        _copy_reused(out, specs, config_hash, reuse)
+    have = done_ids(out)
+    rows: dict[str, dict] = {
+        s.trial_id: _read_row(out, s.trial_id) for s in specs if s.trial_id in have
+    }
+    if retry_failed:
+        for tid in [t for t, r in rows.items() if is_broken(r.get("failure_reason"))]:
+            del rows[tid]
+    return rows
+
+
+def _start_manifest(cfg, grid, ex, jobs, config_hash: str, previous: dict, started: str):
+    """The manifest of a run that starts now (``previous``: the folder's last one)."""
+    manifest = {
+        "kind": "cricket sweep",
+        "schema_version": SCHEMA_VERSION,
+        "config_hash": config_hash,
+        "config": cfg.model_dump(mode="json"),
+        "grid": grid.describe(cfg.h_m),
+        "versions": _versions(),
+        "executor": getattr(ex, "name", type(ex).__name__),
+        "jobs": getattr(ex, "jobs", jobs),
+        "created_at": previous.get("created_at", started),
+        "started_at": started,
+        "finished_at": None,
+        "status": "running",
+        "counts": {},
+        "history": list(previous.get("history", [])),
+    }
+    if previous.get("status") == "running":  # we hold the lock: that run was killed
+        manifest["history"].append(
+            {"started_at": previous.get("started_at"), "finished_at": None, "status": "killed"}
+        )
+    return manifest
+
+
+def _table_of(out: Path, cfg, grid, specs, rows: dict, outcomes) -> pd.DataFrame:
+    """The folder's table: from the files, so a resumed sweep's table is built exactly
+    like a fresh one's; trials of earlier grids in the folder (same config) stay in it."""
+    ran = {oc.spec.trial_id for oc in outcomes}
+    earlier = sorted(done_ids(out) - {s.trial_id for s in specs})
+    table = assemble(
+        [_read_row(out, s.trial_id) if s.trial_id in ran else rows[s.trial_id] for s in specs]
+        + [_read_row(out, tid) for tid in earlier]
+    )
+    return fill_axis_columns(table, cfg, [k for k, _ in grid.axes])
+
+
+def _counts(grid, rows: dict, outcomes, kinds: Counter) -> dict:
+    """The manifest's counts of a run's trials (``kinds``: success, failure, broken)."""
+    reasons = Counter(str(r.get("failure_reason")) for r in rows.values() if not r.get("success"))
+    return {
+        "total": grid.size,
+        "done": len(rows),
+        "resumed": len(rows) - len(outcomes),
+        "ran": len(outcomes),
+        "successes": kinds["success"],
+        "failures": kinds["failure"],
+        "errors": sum(n for k, n in reasons.items() if is_error(k)),
+        "crashed": reasons.get(CRASHED, 0),
+        "failure_reasons": dict(sorted(reasons.items())),
+    }
 
 
 def _kind(row: dict) -> str:

@@ -19,6 +19,7 @@ from scipy.interpolate import PchipInterpolator
 
 from .. import __version__
 from ..io import atomic_write_text, read_parquet_meta, write_parquet
+from .layout import TRIALS
 
 TABLE_SCHEMA_VERSION = 1
 TABLE_COLUMNS = [
@@ -53,7 +54,7 @@ def load_sweep_rows(dirs: list[Path]) -> tuple[pd.DataFrame, str]:
     """Concatenate the ``trials.parquet`` of sweep folders; they must share a config hash."""
     frames, hashes = [], set()
     for d in dirs:
-        f = Path(d) / "trials.parquet"
+        f = Path(d) / TRIALS
         if not f.is_file():
             raise TableError(f"no trials.parquet in sweep folder {d}")
         try:

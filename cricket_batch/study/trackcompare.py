@@ -97,6 +97,7 @@ def _rel(p: Path | str) -> str:
 
 def climb_job(args: tuple[str, float]) -> dict:
     """One rolling trial, seed 0 (run in a worker process)."""
+    from .row import error_reason
     from .trial import run_trial
 
     name, height_m = args
@@ -110,7 +111,7 @@ def climb_job(args: tuple[str, float]) -> dict:
             "height_m": height_m,
             "height": f"{height_m:.4g}m",
             "success": False,
-            "failure_reason": f"error: {exc}",
+            "failure_reason": error_reason(exc),
             "wall_s": round(time.perf_counter() - t0, 3),
         }
     wall = time.perf_counter() - t0

@@ -9,7 +9,9 @@ import pandas as pd
 
 from ..io import write_parquet
 from ..model.config import Config
-from .sweep import Grid, read_table, run_sweep, table_meta
+from .layout import TRIALS
+from .row import file_meta
+from .sweep import Grid, read_table, run_sweep
 
 BASELINE_COLUMNS = {
     "success": "baseline_success",
@@ -74,5 +76,5 @@ def run_transitions(
     )
     rows = read_table(Path(out))
     merged = merge_baseline(rows)
-    write_parquet(Path(out) / "trials.parquet", merged, table_meta(tcfg.hash()))
+    write_parquet(Path(out) / TRIALS, merged, file_meta(tcfg.hash()))
     return res, merged

@@ -6,7 +6,6 @@ simulation loop, metering every step and sampling the series at ``sim.sample_rat
 
 from __future__ import annotations
 
-import hashlib
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,30 +13,19 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import __version__
 from ..control.base import Controller
 from ..control.context import TrialContext
-from ..control.registry import make_controller
-from ..engine import engine_version, make_sim
+from ..control.registry import GAITS, TRANSITION, make_controller
+from ..engine import make_sim
 from ..engine.world import build_world
-from ..model.config import Config, height_label
+from ..model.config import LEGS, Config
 from ..model.kinematics import leg_base_transform, leg_frames
 from ..robot.energy import EnergyMeter
 from ..robot.robot import Robot, actuator_groups, actuator_names, make_tracks
+from .judge import Judge, Rules, Verdict
+from .row import SCHEMA_VERSION, TrialRow, check_summary, file_meta, identity, trial_id
 
-SCHEMA_VERSION = 1
-GAITS = ("rolling", "whole_body", "rear_body")
-
-
-def trial_id(
-    config_hash: str, gait: str, step_height_m: float, seed: int, overrides: tuple = ()
-) -> str:
-    """A trial's id; ``overrides`` are the config values its axes change (those equal to
-    the config's own left out: see :func:`overrides.effective`)."""
-    from ..model.overrides import id_suffix
-
-    key = f"{config_hash}|{gait}|{step_height_m:.6f}|{seed}" + id_suffix(tuple(overrides))
-    return hashlib.sha1(key.encode()).hexdigest()[:16]
+__all__ = ["GAITS", "SCHEMA_VERSION", "TrialContext", "run_trial", "setup", "trial_id"]
 
 
 @dataclass(frozen=True)
@@ -74,12 +62,6 @@ class TrialResult:
     row: dict
     series: pd.DataFrame
     meta: dict
-
-
-def _tilt_deg(orn) -> float:
-    x, y, z, w = orn
-    czz = 1 - 2 * (x * x + y * y)  # body z axis . world z
-    return math.degrees(math.acos(max(-1.0, min(1.0, czz))))
 
 
 def setup(cfg: Config, step_height_m: float, seed: int, gui: bool = False):
@@ -133,24 +115,52 @@ def run_trial(
     cfg_hash = cfg.hash()
     overrides = tuple(overrides)
     tid = trial_id(cfg_hash, gait, step_height_m, seed, effective(cfg, overrides))
+    ident = identity(cfg.h_m, cfg_hash, tid, gait, step_height_m, seed)
     cfg = apply_overrides(cfg, overrides)
     sim, robot, world, pert = setup(cfg, step_height_m, seed, gui)
     try:
-        res = _run(
-            cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, controller, observer
-        )
+        ctx, ctrl, run = _run(cfg, gait, step_height_m, sim, robot, world, controller, observer)
+        measured = _measurements(ctx, ctrl, run, pert)  # the controller may read the sim
     finally:
         sim.close()
-    res.row["trial_id"] = tid
-    for key, value in overrides:
-        res.row[key] = value
-    res.series["trial_id"] = tid
-    return res
+    row = TrialRow(
+        **ident,
+        success=run.verdict.success,
+        failure_reason=run.verdict.failure,
+        duration_s=float(run.steps * cfg.sim.dt_s),
+        **measured,
+        axes=dict(overrides),
+    )
+    series = _series_frame(run.samples, run.energy_rows, run.extras, actuator_names(), tid, seed)
+    return TrialResult(row.as_dict(), series, file_meta(cfg_hash))
 
 
-def _run(
-    cfg, cfg_hash, gait, step_height_m, seed, sim, robot, world, pert, controller, observer=None
-):
+def _controller(cfg: Config, gait: str, step_height_m: float) -> Controller:
+    if gait != TRANSITION:
+        return make_controller(gait, cfg, step_height_m)
+    from ..control.supervisor import TransitionSupervisor
+    from .table import Thresholds, read_table
+
+    if cfg.transition.table is None:
+        raise ValueError("a transition trial needs transition.table")
+    table, _ = read_table(Path(cfg.transition.table), cfg.model_hash())
+    return TransitionSupervisor(cfg, Thresholds(table).at)
+
+
+@dataclass
+class _Run:
+    """What the loop of a trial leaves: its verdict, its samples, the judge's trace."""
+
+    verdict: Verdict
+    steps: int
+    samples: list[tuple]
+    energy_rows: list[np.ndarray]
+    extras: list[dict]
+    xs: list[float]
+    min_margin_m: float
+
+
+def _run(cfg, gait, step_height_m, sim, robot, world, controller, observer=None):
     names = actuator_names()
     mot = cfg.motors
     kt = [mot.leg.kt_joint_nm_per_a] * 16 + [mot.track.kt_joint_nm_per_a] * 4
@@ -158,18 +168,7 @@ def _run(
     meter = EnergyMeter(names, kt, ra, actuator_groups(), dt_s=cfg.sim.dt_s)
     tracks = make_tracks(robot, world.surface_friction)
     ctx = TrialContext(cfg, sim, robot, world, meter)
-    if controller is not None:
-        ctrl = controller
-    elif gait == "transition":
-        from ..control.supervisor import TransitionSupervisor
-        from .table import Thresholds, read_table
-
-        if cfg.transition.table is None:
-            raise ValueError("a transition trial needs transition.table")
-        table, _ = read_table(Path(cfg.transition.table), cfg.model_hash())
-        ctrl = TransitionSupervisor(cfg, Thresholds(table).at)
-    else:
-        ctrl = make_controller(gait, cfg, step_height_m)
+    ctrl = controller if controller is not None else _controller(cfg, gait, step_height_m)
 
     dt = cfg.sim.dt_s
     servo, drive, step = robot.servo_step, tracks.apply, sim.step
@@ -180,24 +179,16 @@ def _run(
         step()
 
     sample_every = max(1, int(round(1.0 / (cfg.sim.sample_rate_hz * dt))))
-    n_max = int(round(cfg.trial.max_duration_s / dt))
-    stuck_n = max(1, int(round(cfg.trial.stuck_window_s * cfg.sim.sample_rate_hz)))
-    tr = cfg.trial
-    r_tip = cfg.robot.track_tip_radius_m
-    on_top_x = world.step_x_m + tr.success_margin_m
-    on_top_z = world.step_height_m + 0.5 * r_tip
-    diverge_v, diverge_w = tr.diverge_speed_m_s, 10 * tr.diverge_speed_m_s
+    judge = Judge(Rules.of(cfg, world.step_x_m, world.step_height_m))
     tip_links = robot.tip_links
-    samples: list[tuple] = []
-    energy_rows: list[np.ndarray] = []
-    extras: list[dict] = []
-    xs: list[float] = []
+
+    def tips():
+        return sim.link_positions(tip_links)
+
+    run = _Run(None, 0, [], [], [], judge.xs, math.inf)
     record = meter.record
     update = ctrl.update
-    failure: str | None = None
-    success = False
     touched_step = False
-    min_margin = math.inf
     ctrl.start(ctx)
     n = 0
     while True:
@@ -212,94 +203,57 @@ def _run(
         n += 1
         if n % sample_every:
             continue
-        # ---- sample and judge at the sample rate (plain Python on PyBullet's tuples)
+        # ---- sample and judge at the sample rate (plain Python on the engine's tuples)
         pos, orn = sim.body_pose_raw()
         if not touched_step and sim.contacts(world.step):
             touched_step = True
             if ctx.phase == "approach":
                 ctx.phase = ctrl.phase_after_contact
-        t = n * dt
-        samples.append((t, ctx.phase, *pos, *sim.euler(orn)))
-        energy_rows.append(meter.joint_j.copy())
-        extras.append(dict(ctx.extra))
-        xs.append(pos[0])
+        run.samples.append((n * dt, ctx.phase, *pos, *sim.euler(orn)))
+        run.energy_rows.append(meter.joint_j.copy())
+        run.extras.append(dict(ctx.extra))
         if observer is not None:
             observer(ctx)
         margin = ctx.extra.get("stability_margin_m", math.inf)
-        if margin < min_margin:
-            min_margin = margin
+        if margin < run.min_margin_m:
+            run.min_margin_m = margin
         v, w = sim.body_velocity_raw()
-        if not all(map(math.isfinite, (*pos, *v, *w))) or (
-            math.hypot(*v) > diverge_v or math.hypot(*w) > diverge_w
-        ):
-            failure = "diverged"
-            break
-        tilt = _tilt_deg(orn)
-        if tilt > tr.tip_angle_deg:
-            failure = "tipped"
-            break
-        if ctrl.failure:
-            failure = ctrl.failure
-            break
-        on_top = tilt < tr.upright_tilt_deg and all(
-            tip[0] > on_top_x and tip[2] > on_top_z for tip in sim.link_positions(tip_links)
-        )
-        if on_top and ctrl.finished(ctx):
-            success = True
-            break
-        if ctrl.done and not on_top:
-            failure = "stuck"
-            break
-        if len(xs) > stuck_n and ctrl.expects_progress(ctx):
-            if abs(xs[-1] - xs[-1 - stuck_n]) < tr.stuck_progress_m:
-                failure = "stuck"
-                break
-        if n >= n_max:
-            failure = "timeout"
-            break
+        verdict = judge(n, pos, orn, v, w, tips, ctrl, ctx)
+        if verdict is not None:
+            run.verdict, run.steps = verdict, n
+            return ctx, ctrl, run
 
-    duration = n * dt
-    snap = meter.snapshot()
-    row = {
-        "trial_id": trial_id(cfg_hash, gait, step_height_m, seed),
-        "gait": gait,
-        "step_height_m": float(step_height_m),
-        "step_height_h": float(step_height_m / cfg.h_m),
-        "step_label": height_label(step_height_m, cfg.h_m),
-        "seed": int(seed),
-        "success": bool(success),
-        "failure_reason": failure,
-        "duration_s": float(duration),
-        "energy_total_j": snap["energy_total_j"],
-        "energy_mech_j": snap["energy_mech_j"],
-        "energy_heat_j": snap["energy_heat_j"],
-        "energy_front_j": snap["energy_front_j"],
-        "energy_rear_j": snap["energy_rear_j"],
-        "energy_joints_j": snap["energy_joints_j"],
-        "energy_tracks_j": snap["energy_tracks_j"],
+
+def _measurements(ctx, ctrl, run: _Run, pert) -> dict:
+    """The measured fields of the row (everything but the identity and the verdict)."""
+    snap = ctx.meter.snapshot()
+    energies = {f"energy_{leg}_j": snap[f"energy_{leg}_j"] for leg in LEGS}
+    energies.update({f"energy_{nm}_j": snap[f"energy_{nm}_j"] for nm in actuator_names()})
+    m = run.min_margin_m
+    return {
+        **{k: snap[k] for k in _ENERGY_FIELDS},
         "energy_gait_j": float(ctrl.gait_energy_j(ctx)),
-        "stability_margin_min_m": float(min_margin) if math.isfinite(min_margin) else math.nan,
-        "robot_mass_kg": float(robot.mass_kg),
+        "stability_margin_min_m": float(m) if math.isfinite(m) else math.nan,
+        "robot_mass_kg": float(ctx.robot.mass_kg),
         "ground_friction": float(pert.friction),
         "step_friction": float(pert.step_friction_or_ground),
         "payload_kg": float(pert.payload_kg),
         "start_offset_m": float(pert.start_offset_m),
-        "final_x_m": float(xs[-1]) if xs else math.nan,
-        "config_hash": cfg_hash,
+        "final_x_m": float(run.xs[-1]) if run.xs else math.nan,
+        "energies": energies,
+        "summary": check_summary(ctrl.summary(ctx)),
     }
-    for leg in ("fl", "fr", "rl", "rr"):
-        row[f"energy_{leg}_j"] = snap[f"energy_{leg}_j"]
-    for nm in names:
-        row[f"energy_{nm}_j"] = snap[f"energy_{nm}_j"]
-    row.update(ctrl.summary(ctx))
-    series = _series_frame(samples, energy_rows, extras, names, row["trial_id"], seed)
-    meta = {
-        "schema_version": str(SCHEMA_VERSION),
-        "config_hash": cfg_hash,
-        "package_version": __version__,
-        "engine": engine_version(),
-    }
-    return TrialResult(row, series, meta)
+
+
+_ENERGY_FIELDS = (
+    "energy_total_j",
+    "energy_mech_j",
+    "energy_heat_j",
+    "energy_front_j",
+    "energy_rear_j",
+    "energy_joints_j",
+    "energy_tracks_j",
+)
 
 
 def _series_frame(samples, energy_rows, extras, names, tid, seed) -> pd.DataFrame:

@@ -1,0 +1,20 @@
+"""Names of the files and folders the studies write (one place for each)."""
+
+from __future__ import annotations
+
+# a sweep folder (also a transition run's)
+TRIALS = "trials.parquet"  # one row per trial
+SERIES = "series"  # series/<trial_id>.parquet: the sampled time series of a trial
+ROWS = "rows"  # rows/<trial_id>.json: finished rows, written as trials finish (resume)
+MANIFEST = "manifest.json"  # the grid, the counts, the run history
+
+# a single trial's folder (`cricket trial`)
+SERIES_FILE = "series.parquet"
+
+# a results folder (`cricket reproduce`)
+PAPER = "paper"  # the sweep of the config's grid
+DENSE = "dense"  # the dense height sweep for the table
+TRANSITION = "transition"  # the transition trials beside their rolling baselines
+THRESHOLD_TABLE = "table.parquet"  # the height-indexed threshold table
+RESULTS_MD = "RESULTS.md"
+FIGURES = "figures"

@@ -1,0 +1,143 @@
+"""The paper's study (``cricket reproduce``): the sweep of the config's grid, a dense
+sweep, the threshold table, the transition trials beside rolling-only baselines, each
+into its place in a results folder (study/layout.py).  The report and the figures are
+drawn from that folder afterwards (``report/``, a layer above this one).
+
+The library never prints: ``say(text, err=False)`` receives the progress notes and
+``bar(label)`` makes a progress context whose ``update`` a sweep calls."""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from ..control.base import GaitUnavailable
+from ..control.registry import WALKING, make_controller
+from ..model.config import Config
+from .layout import DENSE, PAPER, THRESHOLD_TABLE, TRANSITION
+from .sweep import Grid, SweepInputError, check_out, make_grid, run_sweep
+from .table import build_table, load_sweep_rows, write_table
+from .transitions import run_transitions, with_table
+
+TRANSITION_SUMMARY = [
+    "step_label",
+    "switched",
+    "switch_gait",
+    "success",
+    "energy_total_j",
+    "baseline_energy_j",
+    "duration_s",
+    "baseline_duration_s",
+]
+
+
+class _NoBar:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        pass
+
+    def update(self, p) -> None:
+        pass
+
+
+def _quiet(text: str, err: bool = False) -> None:
+    pass
+
+
+@dataclass
+class Reproduced:
+    sweeps: dict  # folder name -> SweepResult
+    table_path: Path
+    transition: object | None  # the transition runs' SweepResult, None without walking
+    transition_rows: object | None  # their merged rows (pandas)
+    wall_s: float
+
+
+def counts(res) -> str:
+    """One line of a sweep's counts."""
+    c = res.manifest["counts"]
+    return (
+        f"{c['total']} trials ({res.ran} run, {res.resumed} resumed), {c['successes']} "
+        f"succeeded, {c['failures']} failed, {c['errors']} errors, {c['crashed']} crashed"
+    )
+
+
+def available_gaits(cfg: Config, say=_quiet) -> list[str]:
+    gaits = []
+    for g in cfg.sweep.gaits:
+        try:
+            make_controller(g, cfg, cfg.h_m)
+            gaits.append(g)
+        except GaitUnavailable:
+            say(f"note: gait {g} is not available; skipped", err=True)
+    return gaits
+
+
+def check_outputs(cfg: Config, out: Path) -> None:
+    """Refuse (SweepInputError) sweep folders of ``out`` that hold another config."""
+    for sub in (PAPER, DENSE):
+        check_out(out / sub, cfg.hash())
+
+
+def _sweeps(cfg, grid: Grid, dense_m, out: Path, jobs, bar, say) -> dict:
+    with bar("paper grid") as b:
+        done = {PAPER: run_sweep(cfg, grid, out / PAPER, jobs=jobs, progress=b.update)}
+    say(f"paper grid: {counts(done[PAPER])} -> {out / PAPER}")
+    # the dense grid skips the paper grid's heights (same trials, already in OUT/paper)
+    have = {round(h, 6) for h in grid.heights_m}
+    dense_m = [h for h in dense_m if round(h, 6) not in have]
+    if dense_m:
+        dgrid = replace(grid, heights_m=tuple(dense_m))
+        with bar("dense grid") as b:
+            done[DENSE] = run_sweep(cfg, dgrid, out / DENSE, jobs=jobs, progress=b.update)
+        say(f"dense grid: {counts(done[DENSE])} -> {out / DENSE}")
+    return done
+
+
+def _transitions(cfg, tpath: Path, heights, out: Path, jobs, bar, say):
+    # the transition trials are derived from the table: if it changed, run them again
+    stale = False
+    try:
+        check_out(out / TRANSITION, with_table(cfg, tpath).hash())
+    except SweepInputError:
+        stale = True
+        say(f"note: the table changed; {out / TRANSITION} is run again", err=True)
+    with bar("transitions") as b:
+        tres, merged = run_transitions(
+            cfg, tpath, heights, 1, out / TRANSITION, jobs=jobs, fresh=stale, progress=b.update
+        )
+    say(f"transitions: {counts(tres)} -> {out / TRANSITION}")
+    return tres, merged
+
+
+def reproduce(
+    cfg: Config,
+    out: Path,
+    dense_m,
+    *,
+    jobs: int | None = None,
+    bar: Callable[[str], contextlib.AbstractContextManager] = lambda label: _NoBar(),
+    say: Callable[..., None] = _quiet,
+) -> Reproduced:
+    """Run the study into ``out``; resumable like its sweeps."""
+    out = Path(out)
+    t0 = time.perf_counter()
+    gaits = available_gaits(cfg, say)
+    grid = make_grid(cfg, None, ",".join(gaits), None)
+    sweeps = _sweeps(cfg, grid, dense_m, out, jobs, bar, say)
+    rows, chash = load_sweep_rows([out / name for name in sweeps])
+    table = build_table(rows, cfg.h_m)
+    tpath = write_table(out / THRESHOLD_TABLE, table, chash, cfg.h_m)
+    say(f"table: {len(table)} rows -> {tpath}")
+    tres = merged = None
+    if set(WALKING) <= set(gaits):
+        heights = [float(h) for h in grid.heights_m]
+        tres, merged = _transitions(cfg, tpath, heights, out, jobs, bar, say)
+    else:
+        say("walking gaits unavailable: no transition trials", err=True)
+    return Reproduced(sweeps, tpath, tres, merged, time.perf_counter() - t0)
