@@ -14,6 +14,7 @@ from ..model.config import parse_height, parse_heights
 from ..study.layout import FIGURES, RESULTS_MD
 from .common import (
     ConfigOpt,
+    EngineOpt,
     JobsOpt,
     SweepBar,
     _check_out_dir,
@@ -118,6 +119,7 @@ def run_transition_cmd(
     heights: Annotated[str, typer.Option(help="1h,2h,3h or a range")] = "1h,2h,3h",
     seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1")] = 1,
     config: ConfigOpt = None,
+    engine: EngineOpt = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/transition"),
     jobs: JobsOpt = None,
     executor: Annotated[str, typer.Option(help="local or ray")] = "local",
@@ -131,7 +133,7 @@ def run_transition_cmd(
     from ..study.sweep import SweepInputError
     from ..study.transitions import run_transitions
 
-    cfg = _config(config)
+    cfg = _config(config, engine)
     try:
         hs = parse_heights(heights, cfg.h_m, cfg.world.max_step_height_m)
     except ValueError as exc:
@@ -189,6 +191,7 @@ def reproduce(
             "--config", help="TOML config with a [sweep] grid (default: configs/paper.toml)"
         ),
     ] = None,
+    engine: EngineOpt = None,
     out: Annotated[Path, typer.Option(help="results folder")] = Path("results"),
     dense: Annotated[str, typer.Option(help="dense height grid for the table ('' for none)")] = (
         "0.5h:3.5h:0.25h"
@@ -201,8 +204,9 @@ def reproduce(
 ) -> None:
     """The paper's study end to end: the sweep of the config's grid (OUT/paper), a dense
     sweep (OUT/dense), the threshold table (OUT/table.parquet), the transition trials beside
-    rolling-only baselines (OUT/transition), the report (OUT/RESULTS.md, or --report) and
-    the figures (OUT/figures).  `make reproduce` writes the report to docs/RESULTS.md.
+    rolling-only baselines (OUT/transition), on PyBullet a smaller MuJoCo cross-check of
+    all of it (OUT/mujoco), the report (OUT/RESULTS.md, or --report) and the figures
+    (OUT/figures).  `make reproduce` writes the report to docs/RESULTS.md.
 
     Example: cricket reproduce --config configs/paper.toml --out results
     """
@@ -215,7 +219,7 @@ def reproduce(
         from ..model.config import default_config_path
 
         config = default_config_path().parent / "paper.toml"
-    cfg = _config(config)
+    cfg = _config(config, engine)
     try:
         dense_m = parse_heights(dense, cfg.h_m, cfg.world.max_step_height_m) if dense else []
         make_grid(cfg, None, None, None, check_available=False)  # the config's [sweep]

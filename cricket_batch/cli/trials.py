@@ -14,6 +14,7 @@ from ..study.layout import MANIFEST, ROWS, SERIES_FILE, TRIALS
 from .common import (
     MAX_SEED,
     ConfigOpt,
+    EngineOpt,
     JobsOpt,
     SetOpt,
     SweepBar,
@@ -31,6 +32,7 @@ def trial(
     height: Annotated[str, typer.Option(help="step height: 2h, 2.5h, 0.12 or 0.12m")] = "1h",
     seed: Annotated[int, typer.Option(help="0 = nominal; others perturb the trial")] = 0,
     config: ConfigOpt = None,
+    engine: EngineOpt = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/trial"),
     gui: Annotated[bool, typer.Option(help="watch in PyBullet's window")] = False,
 ) -> None:
@@ -44,7 +46,7 @@ def trial(
     from ..io import write_parquet
     from ..study.trial import run_trial
 
-    cfg = _config(config)
+    cfg = _config(config, engine)
     if gait not in GAITS:
         fail(f"unknown gait '{gait}' (choose {choices()})")
     try:
@@ -96,6 +98,7 @@ def sweep(
         int | None, typer.Option(help="seeds 0 .. N-1 (default: the config's [sweep] seeds)")
     ] = None,
     config: ConfigOpt = None,
+    engine: EngineOpt = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/sweep"),
     jobs: JobsOpt = None,
     executor: Annotated[str, typer.Option(help="local (process pool) or ray")] = "local",
@@ -127,7 +130,7 @@ def sweep(
     from ..study.executors import stop_helpers
     from ..study.sweep import SweepInputError, run_sweep
 
-    cfg = _config(config)
+    cfg = _config(config, engine)
     grid = _sweep_grid(cfg, heights, gaits, seeds, set_, executor, out, fresh)
     bar = SweepBar("sweep", enabled=not quiet)
     opts = dict(jobs=jobs, ray_address=ray_address, fresh=fresh, retry_failed=retry_failed)

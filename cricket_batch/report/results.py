@@ -12,6 +12,7 @@ from .. import __version__
 from ..io import atomic_write_text
 from ..model.config import Config, height_label
 from ..study.layout import DENSE, PAPER, THRESHOLD_TABLE, TRANSITION, TRIALS
+from .crossengine import cross_engine_markdown
 
 PAPER_TRANSITION = {
     1: ("rolling only (no switch)", "-", "-"),
@@ -151,6 +152,7 @@ def results_markdown(results: Path, cfg: Config) -> str:
         "",
     ]
     out += _differences(trans, tab)
+    out += cross_engine_markdown(results, cfg)
     return "\n".join(out) + "\n"
 
 

@@ -16,5 +16,7 @@ PAPER = "paper"  # the sweep of the config's grid
 DENSE = "dense"  # the dense height sweep for the table
 TRANSITION = "transition"  # the transition trials beside their rolling baselines
 THRESHOLD_TABLE = "table.parquet"  # the height-indexed threshold table
+MUJOCO = "mujoco"  # the MuJoCo cross-check of a PyBullet study (study/crossengine.py):
+CROSS_SWEEP = "sweep"  # mujoco/sweep/, mujoco/table.parquet, mujoco/transition/
 RESULTS_MD = "RESULTS.md"
 FIGURES = "figures"

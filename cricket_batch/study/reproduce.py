@@ -1,6 +1,7 @@
 """The paper's study (``cricket reproduce``): the sweep of the config's grid, a dense
-sweep, the threshold table, the transition trials beside rolling-only baselines, each
-into its place in a results folder (study/layout.py).  The report and the figures are
+sweep, the threshold table, the transition trials beside rolling-only baselines and, on
+PyBullet, a smaller MuJoCo cross-check of all of it, each into its place in a results
+folder (study/layout.py).  The report and the figures are
 drawn from that folder afterwards (``report/``, a layer above this one).
 
 The library never prints: ``say(text, err=False)`` receives the progress notes and
@@ -17,7 +18,7 @@ from pathlib import Path
 from ..control.base import GaitUnavailable
 from ..control.registry import WALKING, make_controller
 from ..model.config import Config
-from .layout import DENSE, PAPER, THRESHOLD_TABLE, TRANSITION
+from .layout import DENSE, MUJOCO, PAPER, THRESHOLD_TABLE, TRANSITION
 from .sweep import Grid, SweepInputError, check_out, make_grid, run_sweep
 from .table import build_table, load_sweep_rows, write_table
 from .transitions import run_transitions, with_table
@@ -55,6 +56,7 @@ class Reproduced:
     table_path: Path
     transition: object | None  # the transition runs' SweepResult, None without walking
     transition_rows: object | None  # their merged rows (pandas)
+    cross_engine: dict | None  # the MuJoCo cross-check (a PyBullet study only)
     wall_s: float
 
 
@@ -140,4 +142,11 @@ def reproduce(
         tres, merged = _transitions(cfg, tpath, heights, out, jobs, bar, say)
     else:
         say("walking gaits unavailable: no transition trials", err=True)
-    return Reproduced(sweeps, tpath, tres, merged, time.perf_counter() - t0)
+    cx = None
+    if cfg.sim.engine == "pybullet":
+        from .crossengine import run_cross_engine
+
+        with bar("MuJoCo cross-check") as b:
+            cx = run_cross_engine(cfg, out / MUJOCO, gaits, jobs=jobs, progress=b.update)
+        say(f"MuJoCo grid: {counts(cx['sweep'])} -> {out / MUJOCO}")
+    return Reproduced(sweeps, tpath, tres, merged, cx, time.perf_counter() - t0)

@@ -114,6 +114,7 @@ class TrialRow:
     payload_kg: float | None = col("kg", "payload added to the body (seed-drawn)", _MEASURED)
     start_offset_m: float | None = col("m", "start distance offset (seed-drawn)", _MEASURED)
     final_x_m: float | None = col("m", "body x at the end of the trial", _MEASURED)
+    engine: str | None = col("-", "the physics engine (sim.engine): pybullet or mujoco", _MEASURED)
     config_hash: str = col("-", "hash of the physics config and the URDF (Config.hash)")
     energies: dict[str, float] = col(
         "J",
@@ -167,7 +168,7 @@ def identity(
     }
 
 
-def file_meta(config_hash: str) -> dict:
+def file_meta(config_hash: str, engine: str = "pybullet") -> dict:
     """The metadata of every Parquet file the studies write."""
     from .. import __version__
     from ..engine import engine_version
@@ -176,7 +177,7 @@ def file_meta(config_hash: str) -> dict:
         "schema_version": str(SCHEMA_VERSION),
         "config_hash": config_hash,
         "package_version": __version__,
-        "engine": engine_version(),
+        "engine": engine_version(engine),
     }
 
 

@@ -132,7 +132,7 @@ def run_trial(
         axes=dict(overrides),
     )
     series = _series_frame(run.samples, run.energy_rows, run.extras, actuator_names(), tid, seed)
-    return TrialResult(row.as_dict(), series, file_meta(cfg_hash))
+    return TrialResult(row.as_dict(), series, file_meta(cfg_hash, cfg.sim.engine))
 
 
 def _controller(cfg: Config, gait: str, step_height_m: float) -> Controller:
@@ -240,6 +240,7 @@ def _measurements(ctx, ctrl, run: _Run, pert) -> dict:
         "payload_kg": float(pert.payload_kg),
         "start_offset_m": float(pert.start_offset_m),
         "final_x_m": float(run.xs[-1]) if run.xs else math.nan,
+        "engine": ctx.cfg.sim.engine,
         "energies": energies,
         "summary": check_summary(ctrl.summary(ctx)),
     }
