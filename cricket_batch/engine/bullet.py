@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import sys
+from operator import itemgetter
 
 import numpy as np
 
@@ -39,6 +40,10 @@ p = _quiet_import()
 
 
 __all__ = ["Sim", "SimError", "display_available"]
+
+# pybullet's contact tuple: (flag, bodyA, bodyB, linkA, linkB, posOnA, posOnB, normalOnB,
+# distance, normalForce, ...), bodyA the robot: the fields of a Contact, in its order
+_CONTACT_FIELDS = itemgetter(2, 3, 4, 5, 7, 9)
 
 
 class Sim:
@@ -315,7 +320,8 @@ class Sim:
     def link_kinematics(self, links) -> list[LinkState]:
         """Centre-of-mass positions, orientations, linear and angular velocities."""
         st = p.getLinkStates(self.robot, links, computeLinkVelocity=1, physicsClientId=self.client)
-        return list(map(LinkState._make, st))
+        new = tuple.__new__  # pybullet's 8 fields are LinkState's, in its order
+        return [new(LinkState, s) for s in st]
 
     def contacts(self, other: int | None = None) -> list[Contact]:
         """The robot's contacts (with ``other`` only, when given)."""
@@ -323,9 +329,8 @@ class Sim:
             raw = p.getContactPoints(bodyA=self.robot, physicsClientId=self.client)
         else:
             raw = p.getContactPoints(bodyA=self.robot, bodyB=other, physicsClientId=self.client)
-        # pybullet: (flag, bodyA, bodyB, linkA, linkB, posOnA, posOnB, normalOnB, distance,
-        # normalForce, ...); bodyA is the robot
-        return [Contact(c[2], c[3], c[4], c[5], c[7], c[9]) for c in raw]
+        new = tuple.__new__
+        return [new(Contact, _CONTACT_FIELDS(c)) for c in raw]
 
     def ray_test(self, starts, ends) -> list[tuple[int, float, np.ndarray]]:
         """Batch ray casts: (hit body id or -1, hit fraction, hit position) per ray."""
