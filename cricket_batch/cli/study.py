@@ -11,11 +11,12 @@ from typing import Annotated
 import typer
 
 from ..model.config import parse_height, parse_heights
-from ..study.layout import FIGURES, RESULTS_MD
+from ..study.layout import FIGURES, RESULTS_MD, TRIALS
 from .common import (
     ConfigOpt,
     EngineOpt,
     JobsOpt,
+    SetOpt,
     SweepBar,
     _check_out_dir,
     _check_urdf,
@@ -53,7 +54,7 @@ def build_table_cmd(
     if chash != cfg.model_hash():
         fail(f"sweeps are of config {chash}, not of this config ({cfg.model_hash()})")
     table = build_table(rows, cfg.h_m)
-    write_table(out, table, chash, cfg.h_m)
+    write_table(out, table, chash, cfg.h_m, cfg)
     with __import__("pandas").option_context("display.width", 160, "display.max_columns", 20):
         typer.echo(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     typer.echo(f"-> {out} and {out.with_suffix('.csv')}")
@@ -97,70 +98,30 @@ def lookup(
     )
 
 
-def _table_or_fail(table: Path, cfg, heights_m):
-    from ..study.table import OutOfRange, TableError, Thresholds, read_table
+def _table_or_fail(table: Path, cfg, heights_m, axes=()) -> list[str]:
+    """The table's notes for ``cfg`` (:func:`study.transitions.table_notes`); a table of
+    another robot, motor, gait or sim is one line, exit 2."""
+    from ..model.config import ConfigError
+    from ..study.table import TableError
+    from ..study.transitions import table_notes
 
     try:
-        tab, _ = read_table(table, cfg.model_hash())
-    except TableError as exc:
+        return table_notes(table, cfg, heights_m, axes)
+    except (TableError, ConfigError) as exc:
         fail(str(exc))
-    th = Thresholds(tab)
-    for h in heights_m:
-        for key in ("T_wb", "T_rb"):
-            try:
-                th.value(key, h)
-            except (OutOfRange, TableError) as exc:
-                fail(str(exc))
 
 
-@app.command("run-transition")
-def run_transition_cmd(
-    table: Annotated[Path, typer.Option(help="threshold table from build-table")],
-    heights: Annotated[str, typer.Option(help="1h,2h,3h or a range")] = "1h,2h,3h",
-    seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1")] = 1,
-    config: ConfigOpt = None,
-    engine: EngineOpt = None,
-    out: Annotated[Path, typer.Option(help="output folder")] = Path("results/transition"),
-    jobs: JobsOpt = None,
-    executor: Annotated[str, typer.Option(help="local or ray")] = "local",
-    baseline: Annotated[bool, typer.Option(help="run the rolling-only baseline too")] = True,
-    fresh: Annotated[bool, typer.Option(help="start over")] = False,
-) -> None:
-    """Autonomous rolling-to-walking trials against the table, beside rolling-only baselines.
+def _check_sweep_out(folder: Path, config_hash: str, fresh: bool) -> None:
+    from ..study.sweep import SweepInputError, check_out
 
-    Example: cricket run-transition --table results/table.parquet --heights 1h,2h,3h
-    """
-    from ..study.sweep import SweepInputError
-    from ..study.transitions import run_transitions
-
-    cfg = _config(config, engine)
     try:
-        hs = parse_heights(heights, cfg.h_m, cfg.world.max_step_height_m)
-    except ValueError as exc:
-        fail(str(exc))
-    from ..study.sweep import MAX_SEEDS
-
-    if not 1 <= seeds <= MAX_SEEDS:
-        fail(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
-    _table_or_fail(table, cfg, hs)
-    _check_out_dir(out)
-    try:
-        with SweepBar("transitions") as bar:
-            res, merged = run_transitions(
-                cfg,
-                table,
-                hs,
-                seeds,
-                out,
-                baseline=baseline,
-                executor=executor,
-                jobs=jobs,
-                fresh=fresh,
-                progress=bar.update,
-            )
+        check_out(folder, config_hash, fresh)
     except SweepInputError as exc:
         fail(str(exc))
-    cols = [
+
+
+def _transition_columns(axes, baseline: bool, oracle: bool) -> list[str]:
+    cols = [k for k, _ in axes] + [
         "step_height_h",
         "seed",
         "perceived_height_m",
@@ -178,9 +139,90 @@ def run_transition_cmd(
             "baseline_duration_s",
             "energy_saving_frac",
         ]
-    _echo_columns(merged, cols, "{:.3g}")
-    typer.echo(f"{_counts(res)} -> {out}/trials.parquet")
-    sys.exit(res.exit_status)
+    if oracle:
+        cols += ["oracle_gait", "oracle_energy_j", "energy_ratio_to_oracle", "decision"]
+    return cols
+
+
+@app.command("run-transition")
+def run_transition_cmd(
+    table: Annotated[Path, typer.Option(help="threshold table from build-table")],
+    heights: Annotated[str, typer.Option(help="1h,2h,3h or a range")] = "1h,2h,3h",
+    seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1")] = 1,
+    config: ConfigOpt = None,
+    engine: EngineOpt = None,
+    out: Annotated[Path, typer.Option(help="output folder")] = Path("results/transition"),
+    jobs: JobsOpt = None,
+    executor: Annotated[str, typer.Option(help="local or ray")] = "local",
+    baseline: Annotated[bool, typer.Option(help="run the rolling-only baseline too")] = True,
+    oracle: Annotated[
+        bool,
+        typer.Option(
+            help="also run whole-body alone and rear-body alone at every condition (in "
+            "OUT/alone) and judge the decision against the cheapest mode that climbed"
+        ),
+    ] = False,
+    reuse: Annotated[
+        list[Path] | None,
+        typer.Option(help="sweep folder of the same config whose trials are reused (repeatable)"),
+    ] = None,
+    fresh: Annotated[bool, typer.Option(help="start over")] = False,
+    set_: SetOpt = None,
+) -> None:
+    """Autonomous rolling-to-walking trials against the table, beside rolling-only baselines
+    (and, with --oracle, each walking gait alone and the decision judged).
+
+    Example: cricket run-transition --table results/table.parquet --heights 1h,2h,3h
+
+    Example: cricket run-transition --table results/table.parquet --heights 1h,2h --seeds 3
+    --set world.ground_friction=0.5,0.9 --oracle
+    """
+    from ..study.decision import decision_lines
+    from ..study.sweep import MAX_SEEDS, SweepInputError, parse_axes
+    from ..study.transitions import ALONE, run_alone, run_transitions
+
+    cfg = _config(config, engine)
+    try:
+        hs = parse_heights(heights, cfg.h_m, cfg.world.max_step_height_m)
+        axes = parse_axes(cfg, set_)
+    except (ValueError, SweepInputError) as exc:
+        fail(str(exc))
+    if not 1 <= seeds <= MAX_SEEDS:
+        fail(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
+    for r in reuse or ():
+        if not r.is_dir():
+            fail(f"--reuse {r} is not a folder")
+    notes = _table_or_fail(table, cfg, hs, axes)
+    _check_out_dir(out)
+    if oracle:
+        _check_sweep_out(out / ALONE, cfg.hash(), fresh)
+    for n in notes:
+        typer.echo(f"note: {n}", err=True)
+    alone = ares = None
+    run = dict(executor=executor, jobs=jobs, fresh=fresh)
+    try:
+        if oracle:
+            with SweepBar("each mode alone") as bar:
+                ares = run_alone(
+                    cfg, hs, seeds, out / ALONE, oracle=True, axes=axes,
+                    reuse=tuple(reuse or ()), progress=bar.update, **run,
+                )  # fmt: skip
+            alone = ares.table
+            typer.echo(f"each mode alone: {_counts(ares)} -> {out / ALONE}")
+        with SweepBar("transitions") as bar:
+            res, merged = run_transitions(
+                cfg, table, hs, seeds, out, baseline=baseline, alone=alone, axes=axes,
+                progress=bar.update, **run,
+            )  # fmt: skip
+    except SweepInputError as exc:
+        fail(str(exc))
+    cols = _transition_columns(axes, baseline, oracle)
+    with __import__("pandas").option_context("display.width", 250, "display.max_columns", 40):
+        _echo_columns(merged, cols, "{:.3g}")
+    for line in decision_lines(merged):
+        typer.echo(line)
+    typer.echo(f"{_counts(res)} -> {out}/{TRIALS}")
+    sys.exit(max(res.exit_status, ares.exit_status if ares is not None else 0))
 
 
 @app.command()
@@ -201,50 +243,88 @@ def reproduce(
         Path | None,
         typer.Option(help="where to write the results report (default: OUT/RESULTS.md)"),
     ] = None,
+    study_heights: Annotated[
+        str,
+        typer.Option(help="heights of the transition study on the config's terrain"),
+    ] = "1h,2h,3h,3.5h,4h,4.5h",
+    terrain_heights: Annotated[
+        str, typer.Option(help="heights of the transition study crossed with --set")
+    ] = "1h,2h,3h",
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            help="terrain axis of the transition study, KEY=V1,V2 (repeatable; default "
+            "world.ground_friction=0.5,0.7,0.9)",
+        ),
+    ] = None,
+    study_seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1 of the transition study")] = 3,
+    oracle: Annotated[
+        bool, typer.Option(help="run every mode alone at every condition of the study")
+    ] = True,
 ) -> None:
     """The paper's study end to end: the sweep of the config's grid (OUT/paper), a dense
-    sweep (OUT/dense), the threshold table (OUT/table.parquet), the transition trials beside
-    rolling-only baselines (OUT/transition), on PyBullet a smaller MuJoCo cross-check of
-    all of it (OUT/mujoco), the report (OUT/RESULTS.md, or --report) and the figures
+    sweep (OUT/dense), the threshold table (OUT/table.parquet), the transition study
+    (OUT/transition: --study-heights on the config's terrain and --terrain-heights x
+    --set, --study-seeds seeds, each beside every mode alone in OUT/transition/alone,
+    reusing the sweeps' trials), on PyBullet a smaller MuJoCo cross-check of all of it
+    (OUT/mujoco), the report (OUT/RESULTS.md, or --report) and the figures
     (OUT/figures).  `make reproduce` writes the report to docs/RESULTS.md.
 
     Example: cricket reproduce --config configs/paper.toml --out results
     """
+    from ..model.config import ConfigError
     from ..report.figures import make_figures
     from ..report.results import write_results
-    from ..study.reproduce import TRANSITION_SUMMARY, check_outputs, reproduce
-    from ..study.sweep import SweepInputError, make_grid
+    from ..study.reproduce import check_outputs, reproduce
+    from ..study.sweep import SweepInputError
+    from ..study.table import TableError
 
     if config is None:
         from ..model.config import default_config_path
 
         config = default_config_path().parent / "paper.toml"
     cfg = _config(config, engine)
-    try:
-        dense_m = parse_heights(dense, cfg.h_m, cfg.world.max_step_height_m) if dense else []
-        make_grid(cfg, None, None, None, check_available=False)  # the config's [sweep]
-    except (ValueError, SweepInputError) as exc:
-        fail(str(exc))
+    dense_m, study = _study_inputs(
+        cfg, dense, study_heights, terrain_heights, set_, study_seeds, oracle
+    )
     _check_urdf(cfg)
     report = out / RESULTS_MD if report is None else report
     if report.is_dir():
         fail(f"--report {report} is a folder, not a file")
     _check_out_dir(out)
     _check_out_dir(report.parent)
+    t0 = time.perf_counter()
     try:
         check_outputs(cfg, out)
-        t0 = time.perf_counter()
-        done = reproduce(cfg, out, dense_m, jobs=jobs, bar=SweepBar, say=typer.echo)
-    except SweepInputError as exc:
+        reproduce(cfg, out, dense_m, study, jobs=jobs, bar=SweepBar, say=typer.echo)
+    except (SweepInputError, TableError, ConfigError) as exc:
         fail(str(exc))
-    if done.transition_rows is not None:
-        _echo_columns(done.transition_rows, TRANSITION_SUMMARY, "{:.1f}")
     write_results(out, report, cfg)
     typer.echo(f"report -> {report}")
     made = make_figures(out, out / FIGURES, config=config)
     n = sum(1 for paths in made.values() for p in paths if p.suffix == ".png")
     typer.echo(f"figures: {n} PNG (+ PDF) -> {out / FIGURES}")
     typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
+
+
+def _study_inputs(cfg, dense, study_heights, terrain_heights, sets, seeds, oracle):
+    """reproduce's dense heights and transition study, checked (bad input: exit 2)."""
+    from ..study.reproduce import Study
+    from ..study.sweep import MAX_SEEDS, SweepInputError, make_grid, parse_axes
+
+    top = cfg.world.max_step_height_m
+    try:
+        dense_m = parse_heights(dense, cfg.h_m, top) if dense else []
+        make_grid(cfg, None, None, None, check_available=False)  # the config's [sweep]
+        study_m = parse_heights(study_heights, cfg.h_m, top)
+        terrain_m = parse_heights(terrain_heights, cfg.h_m, top)
+        axes = parse_axes(cfg, sets if sets is not None else ["world.ground_friction=0.5,0.7,0.9"])
+    except (ValueError, SweepInputError) as exc:
+        fail(str(exc))
+    if not 1 <= seeds <= MAX_SEEDS:
+        fail(f"--study-seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
+    return dense_m, Study(study_m, terrain_m, tuple(axes), seeds, oracle)
 
 
 def _counts(res) -> str:

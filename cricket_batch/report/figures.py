@@ -10,15 +10,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from ..control.registry import REGISTRY  # noqa: E402
-from ..study.layout import (  # noqa: E402
+from ..study.layout import (
     DENSE,
     PAPER,
     ROWS,
@@ -27,36 +22,7 @@ from ..study.layout import (  # noqa: E402
     TRANSITION,
     TRIALS,
 )
-
-COL_W_IN = 3.5
-GAIT_LABEL = {name: g.label for name, g in REGISTRY.items()}
-GAIT_COLOR = {"rolling": "#1f77b4", "whole_body": "#d62728", "rear_body": "#2ca02c"}
-
-plt.rcParams.update(
-    {
-        "font.size": 8,
-        "axes.titlesize": 8,
-        "axes.labelsize": 8,
-        "legend.fontsize": 7,
-        "xtick.labelsize": 7,
-        "ytick.labelsize": 7,
-        "axes.grid": True,
-        "grid.alpha": 0.3,
-        "savefig.dpi": 200,
-        "figure.dpi": 100,
-    }
-)
-
-
-def _save(fig, out: Path, name: str) -> list[Path]:
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for ext in ("png", "pdf"):
-        p = out / f"{name}.{ext}"
-        fig.savefig(p, bbox_inches="tight")
-        paths.append(p)
-    plt.close(fig)
-    return paths
+from .style import COL_W_IN, GAIT_COLOR, GAIT_LABEL, _label, _save, matplotlib, plt  # noqa: F401
 
 
 def _read(f: Path) -> pd.DataFrame | None:
@@ -77,10 +43,6 @@ def _trials(folder: Path) -> pd.DataFrame | None:
 def _series(folder: Path, trial_id: str) -> pd.DataFrame | None:
     s = _read(folder / SERIES / f"{trial_id}.parquet")
     return s if s is not None and {"t_s", "energy_total_j"} <= set(s.columns) else None
-
-
-def _label(row) -> str:
-    return row.get("step_label") or f"{row['step_height_h']:g}h"
 
 
 LINESTYLES = ("-", "--", "-.", (0, (1, 1)))
@@ -306,63 +268,6 @@ def fig_breakdown(sweep: Path, out: Path, name: str = "energy_breakdown") -> lis
     return _save(fig, out, name)
 
 
-def fig_transition(trans: Path, out: Path) -> list[Path]:
-    """Figs. 11-13: E_Rw, E_Rr against the thresholds, the baseline and the switch."""
-    t = _trials(trans)
-    if t is None or t.empty:
-        return []
-    paths = []
-    rows = t[t.seed == 0].sort_values("step_height_m")
-    for _, r in rows.iterrows():
-        s = _series(trans, r.trial_id)
-        if s is None or "E_Rw_j" not in s:
-            continue
-        fig, ax = plt.subplots(figsize=(COL_W_IN, 2.5))
-        ax.plot(s.t_s, s.E_Rw_j, color="#d62728", label="$E_{Rw}$ (whole robot, online)")
-        ax.plot(s.t_s, s.E_Rr_j, color="#2ca02c", label="$E_{Rr}$ (rear legs, online)")
-        twb, trb = r.get("T_wb_j", np.nan), r.get("T_rb_j", np.nan)
-        if np.isfinite(twb):
-            ax.axhline(twb, color="#d62728", ls="--", lw=0.8, label="$T_{wb}$")
-        if np.isfinite(trb):
-            ax.axhline(trb, color="#2ca02c", ls="--", lw=0.8, label="$T_{rb}$")
-        base = t[(t.step_height_m == r.step_height_m)]
-        if "baseline_energy_j" in r and np.isfinite(r.get("baseline_energy_j", np.nan)):
-            ax.axhline(
-                r.baseline_energy_j,
-                color="#1f77b4",
-                ls=":",
-                lw=1.0,
-                label=f"rolling only: {r.baseline_energy_j:.0f} J",
-            )
-        if not r.get("switched", False):
-            ax.text(
-                0.98,
-                0.04,
-                "no switch: rolling finished the step",
-                transform=ax.transAxes,
-                ha="right",
-                fontsize=7,
-            )
-        if r.get("switched", False):
-            ax.axvline(r.switch_time_s, color="k", lw=0.8)
-            ax.annotate(
-                f"switch to {r.switch_gait}",
-                (r.switch_time_s, ax.get_ylim()[1] * 0.9),
-                fontsize=7,
-                ha="left",
-            )
-        del base
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("energy since negotiation start (J)")
-        status = "success" if r.success else f"failed ({r.failure_reason})"
-        ax.set_title(
-            f"Transition at {_label(r)}: {status}, {r.energy_total_j:.0f} J, {r.duration_s:.1f} s"
-        )
-        ax.legend(frameon=False, loc="upper left")
-        paths += _save(fig, out, f"transition_{_label(r)}")
-    return paths
-
-
 REPRODUCE_INPUTS = (PAPER, DENSE, THRESHOLD_TABLE, TRANSITION)
 
 
@@ -433,7 +338,10 @@ def _sweep_figures(sweep: Path, out: Path, prefix: str) -> dict[str, list[Path]]
             fig_table(tab, out, f"{prefix}table_energy_vs_height") if tab is not None else []
         )
     if "transition" in set(t.gait):
-        made[f"{prefix}transition"] = fig_transition(sweep, out)
+        from .switch_figures import transition_figures
+
+        for key, paths in transition_figures(sweep, out).items():
+            made[f"{prefix}{key}"] = paths
     return made
 
 
@@ -473,8 +381,10 @@ def make_figures(
         ),
         "table": fig_table(results / THRESHOLD_TABLE, out),
         "breakdown": fig_breakdown(paper, out),
-        "transition": fig_transition(results / TRANSITION, out),
     }
+    from .switch_figures import transition_figures
+
+    made.update(transition_figures(results / TRANSITION, out, config))
     if filmstrips:
         from .filmstrip import filmstrips_for
 
@@ -482,7 +392,15 @@ def make_figures(
     return made
 
 
-GALLERY = ("fig09_whole_body", "fig10_rear_body", "table", "transition", "filmstrips")
+GALLERY = (
+    "fig09_whole_body",
+    "fig10_rear_body",
+    "table",
+    "transition",
+    "switch",
+    "decision_map",
+    "filmstrips",
+)
 
 
 def write_gallery(made: dict[str, list[Path]], folder: Path, width_px: int = 640) -> list[Path]:

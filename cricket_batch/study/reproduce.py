@@ -1,7 +1,7 @@
 """The paper's study (``cricket reproduce``): the sweep of the config's grid, a dense
-sweep, the threshold table, the transition trials beside rolling-only baselines and, on
-PyBullet, a smaller MuJoCo cross-check of all of it, each into its place in a results
-folder (study/layout.py).  The report and the figures are
+sweep, the threshold table, the transition study (every condition beside each mode
+alone) and, on PyBullet, a smaller MuJoCo cross-check of all of it, each into its place
+in a results folder (study/layout.py).  The report and the figures are
 drawn from that folder afterwards (``report/``, a layer above this one).
 
 The library never prints: ``say(text, err=False)`` receives the progress notes and
@@ -18,21 +18,24 @@ from pathlib import Path
 from ..control.base import GaitUnavailable
 from ..control.registry import WALKING, make_controller
 from ..model.config import Config
+from .decision import decision_lines
 from .layout import DENSE, MUJOCO, PAPER, THRESHOLD_TABLE, TRANSITION
 from .sweep import Grid, SweepInputError, check_out, make_grid, run_sweep
 from .table import build_table, load_sweep_rows, write_table
-from .transitions import run_transitions, with_table
+from .transitions import ALONE, run_alone, run_transitions, table_notes, with_table
 
-TRANSITION_SUMMARY = [
-    "step_label",
-    "switched",
-    "switch_gait",
-    "success",
-    "energy_total_j",
-    "baseline_energy_j",
-    "duration_s",
-    "baseline_duration_s",
-]
+
+@dataclass(frozen=True)
+class Study:
+    """The transition study: ``heights_m`` on the config's terrain, ``terrain_heights_m``
+    crossed with the terrain ``axes`` (``((key, values), ...)``), ``seeds`` seeds, each
+    condition beside every mode alone (``oracle``)."""
+
+    heights_m: tuple | list
+    terrain_heights_m: tuple | list
+    axes: tuple
+    seeds: int
+    oracle: bool = True
 
 
 class _NoBar:
@@ -55,7 +58,7 @@ class Reproduced:
     sweeps: dict  # folder name -> SweepResult
     table_path: Path
     transition: object | None  # the transition runs' SweepResult, None without walking
-    transition_rows: object | None  # their merged rows (pandas)
+    transition_rows: object | None  # their merged rows (pandas), every condition
     cross_engine: dict | None  # the MuJoCo cross-check (a PyBullet study only)
     wall_s: float
 
@@ -101,19 +104,64 @@ def _sweeps(cfg, grid: Grid, dense_m, out: Path, jobs, bar, say) -> dict:
     return done
 
 
-def _transitions(cfg, tpath: Path, heights, out: Path, jobs, bar, say):
+def _transition_study(cfg, tpath: Path, out: Path, study: Study, jobs, sweeps, bar, say):
+    """Every condition of the study beside each mode alone (the sweeps' trials of the
+    same condition, same trial id, are copied, not run again)."""
+    trans = out / TRANSITION
     # the transition trials are derived from the table: if it changed, run them again
     stale = False
     try:
-        check_out(out / TRANSITION, with_table(cfg, tpath).hash())
+        check_out(trans, with_table(cfg, tpath).hash())
     except SweepInputError:
         stale = True
-        say(f"note: the table changed; {out / TRANSITION} is run again", err=True)
-    with bar("transitions") as b:
-        tres, merged = run_transitions(
-            cfg, tpath, heights, 1, out / TRANSITION, jobs=jobs, fresh=stale, progress=b.update
-        )
-    say(f"transitions: {counts(tres)} -> {out / TRANSITION}")
+        say(f"note: the table changed; {trans} is run again", err=True)
+    check_out(trans / ALONE, cfg.hash())
+    heights = sorted({*study.heights_m, *study.terrain_heights_m})
+    for n in table_notes(tpath, cfg, heights, study.axes):
+        say(f"note: {n}", err=True)
+    # 1) each mode alone: the config's terrain, then the terrain axes
+    alone = None
+    for label, hs, ax in (
+        ("alone", study.heights_m, ()),
+        ("alone, terrain", study.terrain_heights_m, study.axes),
+    ):
+        with bar(f"each mode {label}") as b:
+            ares = run_alone(
+                cfg,
+                hs,
+                study.seeds,
+                trans / ALONE,
+                oracle=study.oracle,
+                axes=ax,
+                reuse=tuple(sweeps),
+                jobs=jobs,
+                progress=b.update,
+            )
+        say(f"each mode {label}: {counts(ares)} -> {trans / ALONE}")
+        alone = ares.table
+    # 2) the transitions, then one table of every condition beside each mode alone
+    runs = (
+        ("", study.heights_m, (), stale),
+        (", terrain", study.terrain_heights_m, study.axes, False),
+    )
+    for label, hs, ax, fresh in runs:
+        with bar(f"transitions{label}") as b:
+            tres, merged = run_transitions(
+                cfg,
+                tpath,
+                hs,
+                study.seeds,
+                trans,
+                alone=alone,
+                axes=ax if ax else study.axes,
+                grid_axes=ax,
+                jobs=jobs,
+                fresh=fresh,
+                progress=b.update,
+            )
+        say(f"transitions{label}: {counts(tres)} -> {trans}")
+    for line in decision_lines(merged):
+        say(line)
     return tres, merged
 
 
@@ -121,6 +169,7 @@ def reproduce(
     cfg: Config,
     out: Path,
     dense_m,
+    study: Study,
     *,
     jobs: int | None = None,
     bar: Callable[[str], contextlib.AbstractContextManager] = lambda label: _NoBar(),
@@ -132,14 +181,14 @@ def reproduce(
     gaits = available_gaits(cfg, say)
     grid = make_grid(cfg, None, ",".join(gaits), None)
     sweeps = _sweeps(cfg, grid, dense_m, out, jobs, bar, say)
-    rows, chash = load_sweep_rows([out / name for name in sweeps])
+    folders = [out / name for name in sweeps]
+    rows, chash = load_sweep_rows(folders)
     table = build_table(rows, cfg.h_m)
-    tpath = write_table(out / THRESHOLD_TABLE, table, chash, cfg.h_m)
+    tpath = write_table(out / THRESHOLD_TABLE, table, chash, cfg.h_m, cfg)
     say(f"table: {len(table)} rows -> {tpath}")
     tres = merged = None
     if set(WALKING) <= set(gaits):
-        heights = [float(h) for h in grid.heights_m]
-        tres, merged = _transitions(cfg, tpath, heights, out, jobs, bar, say)
+        tres, merged = _transition_study(cfg, tpath, out, study, jobs, folders, bar, say)
     else:
         say("walking gaits unavailable: no transition trials", err=True)
     cx = None

@@ -197,7 +197,27 @@ SUMMARY_COLUMNS: dict[str, tuple[str, str, str]] = {
     "perceived_height_m": ("m", "transition", "step height the range sensor estimated"),
     "switched": ("-", "transition", "the criterion switched to a walking gait"),
     "switch_gait": ("-", "transition", "the walking gait switched to (None: rolled through)"),
-    "switch_reason": ("-", "transition", "E_Rr>T_rb or E_Rw>T_wb"),
+    "switch_reason": (
+        "-",
+        "transition",
+        "E_Rr>T_rb, E_Rw>T_wb, or `no walking alternative` (no threshold at this height)",
+    ),
+    "negotiation_start_energy_j": (
+        "J",
+        "transition",
+        "energy_total_j when the step negotiation started (the step sensed near)",
+    ),
+    "switch_energy_j": (
+        "J",
+        "transition",
+        "energy from the start of the negotiation to the switch (rolling's share)",
+    ),
+    "preparation_energy_j": (
+        "J",
+        "transition",
+        "energy of the preparation before the gait (backing up from a stalled front)",
+    ),
+    "preparation_time_s": ("s", "transition", "duration of that preparation"),
     "switch_time_s": ("s", "transition", "trial time of the switch"),
     "threshold_j": ("J", "transition", "the threshold that fired"),
     "T_wb_j": ("J", "transition", "whole-body threshold looked up at the perceived height"),
@@ -208,10 +228,29 @@ SUMMARY_COLUMNS: dict[str, tuple[str, str, str]] = {
 
 # the columns a transition run adds to its trials.parquet (study/transitions.py)
 TRANSITION_COLUMNS: dict[str, tuple[str, str]] = {
-    "baseline_success": ("-", "the rolling-only trial at the same height and seed succeeded"),
+    "baseline_success": (
+        "-",
+        "rolling alone at the same condition (height, seed, --set values) succeeded",
+    ),
     "baseline_energy_j": ("J", "its energy_total_j"),
     "baseline_duration_s": ("s", "its duration_s"),
+    "baseline_failure_reason": ("-", "its failure_reason"),
+    "baseline_trial_id": ("-", "its trial_id"),
+    "<gait>_success, <gait>_energy_j, <gait>_duration_s, <gait>_failure_reason, <gait>_trial_id": (
+        "-, J, s, -, -",
+        "the same of each walking gait alone at the condition (`--oracle`)",
+    ),
     "energy_saving_frac": ("-", "(baseline_energy_j - energy_total_j) / baseline_energy_j"),
+    "oracle_gait": ("-", "the cheapest mode that climbed alone (None: none did)"),
+    "oracle_energy_j": ("J", "its energy"),
+    "energy_ratio_to_oracle": ("-", "energy_total_j / oracle_energy_j (NaN: no climb)"),
+    "decision": (
+        "-",
+        "right, switched needlessly, switched too late, should have switched, none works "
+        "(study/decision.py)",
+    ),
+    "competitive_bound_j": ("J", "2 x oracle_energy_j + preparation_energy_j"),
+    "within_bound": ("-", "energy_total_j <= competitive_bound_j (None: not judged)"),
 }
 
 

@@ -1,5 +1,6 @@
-"""Batch runs of the transition: transition trials beside their rolling baselines, run
-like a sweep (parallel, resumable) into one ``trials.parquet``."""
+"""Batch runs of the transition: transition trials beside each mode alone (rolling, and
+with the oracle the whole-body and rear-body gaits) at the same conditions, run like a
+sweep (parallel, resumable) into one ``trials.parquet``, judged by :mod:`.decision`."""
 
 from __future__ import annotations
 
@@ -9,33 +10,59 @@ import pandas as pd
 
 from ..io import write_parquet
 from ..model.config import Config
+from .decision import add_decisions
 from .layout import TRIALS
 from .row import file_meta
-from .sweep import Grid, read_table, run_sweep
+from .sweep import Grid, fill_axis_columns, read_table, run_sweep
 
 BASELINE_COLUMNS = {
     "success": "baseline_success",
     "energy_total_j": "baseline_energy_j",
     "duration_s": "baseline_duration_s",
 }
+ALONE_GAITS = ("rolling", "whole_body", "rear_body")  # each mode alone, from the same start
 
 
-def merge_baseline(rows):
-    """Transition rows beside their rolling-only baselines (same height and seed)."""
+def _mode_columns(gait: str) -> dict[str, str]:
+    if gait == "rolling":
+        return {
+            **BASELINE_COLUMNS,
+            "failure_reason": "baseline_failure_reason",
+            "trial_id": "baseline_trial_id",
+        }
+    return {
+        "success": f"{gait}_success",
+        "energy_total_j": f"{gait}_energy_j",
+        "duration_s": f"{gait}_duration_s",
+        "failure_reason": f"{gait}_failure_reason",
+        "trial_id": f"{gait}_trial_id",
+    }
+
+
+def merge_baseline(rows, keys=()):
+    """Transition rows beside each mode alone at the same condition (height, seed and the
+    swept ``keys``): rolling as ``baseline_*``, the gaits as ``whole_body_*`` and
+    ``rear_body_*`` (when those rows are there), and the saving against rolling alone."""
+    keys = [k for k in keys if k in rows]
     tr = rows[rows["gait"] == "transition"].copy()
-    base = rows[rows["gait"] == "rolling"]
     tr["h_key"] = tr["step_height_m"].round(6)
-    if len(base):
-        b = base[["step_height_m", "seed", *BASELINE_COLUMNS]].rename(columns=BASELINE_COLUMNS)
-        b["h_key"] = b.pop("step_height_m").round(6)
-        tr = tr.merge(b, on=["h_key", "seed"], how="left")
-    else:
-        for c in BASELINE_COLUMNS.values():
-            tr[c] = pd.NA
+    on = ["h_key", "seed", *keys]
+    for gait in ALONE_GAITS:
+        alone = rows[rows["gait"] == gait]
+        cols = _mode_columns(gait)
+        if len(alone):
+            cols = {k: v for k, v in cols.items() if k in alone}
+            b = alone[["step_height_m", "seed", *keys, *cols]].rename(columns=cols)
+            b["h_key"] = b.pop("step_height_m").round(6)
+            b = b.drop_duplicates(subset=on, keep="last")
+            tr = tr.merge(b, on=on, how="left")
+        elif gait == "rolling":
+            for c in cols.values():
+                tr[c] = pd.NA
     saving = (tr["baseline_energy_j"] - tr["energy_total_j"]) / tr["baseline_energy_j"]
     # the same energy summed in another order differs in the last bits: that is no saving
     tr["energy_saving_frac"] = saving.mask(saving.abs() < 1e-12, 0.0)
-    tr = tr.drop(columns=["h_key"]).sort_values(["step_height_m", "seed"], ignore_index=True)
+    tr = tr.drop(columns=["h_key"]).sort_values([*keys, "step_height_m", "seed"], ignore_index=True)
     return tr
 
 
@@ -43,6 +70,43 @@ def with_table(cfg: Config, table_path) -> Config:
     """``cfg`` with its threshold table set (the table's bytes enter :meth:`Config.hash`)."""
     table = str(Path(table_path).resolve())
     return cfg.model_copy(update={"transition": cfg.transition.model_copy(update={"table": table})})
+
+
+ALONE = "alone"  # OUT/alone: the sweep folder of each mode alone (no table in its hash)
+
+
+def run_alone(
+    cfg: Config,
+    heights_m,
+    seeds: int,
+    out,
+    *,
+    oracle=False,
+    axes=(),
+    reuse=(),
+    executor="local",
+    jobs=None,
+    ray_address=None,
+    fresh=False,
+    progress=None,
+):
+    """Each mode alone at every condition into ``out`` (a sweep folder of ``cfg``, no
+    table): rolling (the baseline), and with ``oracle`` the whole-body and rear-body
+    gaits.  A trial already finished in a ``reuse`` folder of the same config (the same
+    trial id) is taken from there, not run again."""
+    gaits = ALONE_GAITS if oracle else ("rolling",)
+    grid = Grid(tuple(heights_m), gaits, seeds, tuple(axes))
+    return run_sweep(
+        cfg,
+        grid,
+        out,
+        executor=executor,
+        jobs=jobs,
+        ray_address=ray_address,
+        fresh=fresh,
+        progress=progress,
+        reuse=tuple(reuse),
+    )
 
 
 def run_transitions(
@@ -53,17 +117,25 @@ def run_transitions(
     out,
     *,
     baseline=True,
+    alone=None,
+    axes=(),
+    grid_axes=None,
     executor="local",
     jobs=None,
     ray_address=None,
     fresh=False,
     progress=None,
 ):
-    """Transition trials (and rolling baselines) at every height and seed, in parallel and
-    resumable like a sweep; writes ``out/trials.parquet`` with the baseline columns."""
+    """Transition trials at every condition (height x seed x ``axes``), in parallel and
+    resumable like a sweep; writes ``out/trials.parquet`` with each mode alone beside
+    (``alone``: the table of :func:`run_alone`; with the gaits in it, the oracle columns of
+    :mod:`decision` too).  Without ``alone`` and with ``baseline`` the rolling baselines
+    run in ``out`` itself (as before the oracle).  ``grid_axes`` (default ``axes``): the
+    axes this call runs; ``axes`` also names the keys rows are matched on, so a grid
+    without axes can be merged with the rows of an earlier one that had them."""
     tcfg = with_table(cfg, table_path)
-    gaits = ("transition", "rolling") if baseline else ("transition",)
-    grid = Grid(tuple(heights_m), gaits, seeds)
+    gaits = ("transition", "rolling") if (baseline and alone is None) else ("transition",)
+    grid = Grid(tuple(heights_m), gaits, seeds, tuple(axes if grid_axes is None else grid_axes))
     res = run_sweep(
         tcfg,
         grid,
@@ -74,7 +146,47 @@ def run_transitions(
         fresh=fresh,
         progress=progress,
     )
-    rows = read_table(Path(out))
-    merged = merge_baseline(rows)
-    write_parquet(Path(out) / TRIALS, merged, file_meta(tcfg.hash()))
+    keys = [k for k, _ in axes]
+    rows = fill_axis_columns(read_table(Path(out)), cfg, keys)
+    rows = rows[rows["gait"].isin(gaits)]
+    if alone is not None:
+        rows = pd.concat([rows, alone[alone["gait"].isin(ALONE_GAITS)]], ignore_index=True)
+    merged = merge_baseline(rows, keys)
+    if alone is not None and {"whole_body", "rear_body"} <= set(alone["gait"]):
+        merged = add_decisions(merged)
+    write_parquet(Path(out) / TRIALS, merged, file_meta(tcfg.hash(), tcfg.sim.engine))
     return res, merged
+
+
+def table_notes(table, cfg: Config, heights_m, axes=()) -> list[str]:
+    """Read the table for ``cfg`` (and every point of the axes): TableError for another
+    robot, motor, gait or sim; notes (one line each) for another terrain, and for heights
+    where the table has only one gait or none (rolling only, "no walking alternative")."""
+    from ..model.config import height_label
+    from ..model.overrides import apply_overrides, points
+    from .table import Thresholds, terrain_note
+    from .table import read_table as read_threshold_table
+
+    tab, meta = read_threshold_table(table)
+    notes = []
+    for p in points(axes):
+        note = terrain_note(meta, apply_overrides(cfg, p))
+        if note and note not in notes:
+            notes.append(note)
+    th = Thresholds(tab)
+    one, none = [], []
+    for h in heights_m:
+        t = th.at(h)
+        have = [k for k in ("T_wb", "T_rb") if t[k] == t[k]]
+        if not have:
+            none.append(height_label(h, cfg.h_m))
+        elif len(have) == 1:
+            one.append(f"{height_label(h, cfg.h_m)} ({have[0]} only)")
+    if one:
+        notes.append("one walking gait in the table at " + ", ".join(one))
+    if none:
+        notes.append(
+            "no walking gait in the table at " + ", ".join(none) + ": rolling only there "
+            '(switch_reason "no walking alternative")'
+        )
+    return notes
