@@ -42,7 +42,7 @@ def trial(
     """
     from ..control.base import GaitUnavailable
     from ..control.registry import make_controller
-    from ..engine import SimError, display_available
+    from ..engine import SimError, display_problem
     from ..io import write_parquet
     from ..study.trial import run_trial
 
@@ -55,8 +55,8 @@ def trial(
         fail(str(exc))
     if not 0 <= seed <= MAX_SEED:
         fail(f"seed must be between 0 and {MAX_SEED}, got {seed}")
-    if gui and not display_available():
-        fail("--gui needs a display, and none is available (DISPLAY is unset)")
+    if gui and (problem := display_problem()) is not None:
+        fail(problem)
     _check_urdf(cfg)
     try:
         make_controller(gait, cfg, h_m)
@@ -128,7 +128,7 @@ def sweep(
     Example: cricket sweep --heights 1h,2h --set world.ground_friction=0.5,0.7,0.9
     """
     from ..study.executors import stop_helpers
-    from ..study.sweep import SweepInputError, run_sweep
+    from ..study.sweep import SweepInputError, SweepStopped, run_sweep
 
     cfg = _config(config, engine)
     grid = _sweep_grid(cfg, heights, gaits, seeds, set_, executor, out, fresh)
@@ -136,13 +136,20 @@ def sweep(
     opts = dict(jobs=jobs, ray_address=ray_address, fresh=fresh, retry_failed=retry_failed)
     try:
         with bar:
-            res = run_sweep(cfg, grid, out, executor=executor, progress=bar.update, **opts)
+            res = run_sweep(
+                cfg, grid, out, executor=executor, progress=jobs_noted(bar.update), **opts
+            )
             stop_helpers()
     except SweepInputError as exc:
         fail(str(exc))
+    except SweepStopped as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(1)
     except KeyboardInterrupt:
         print(
-            f"interrupted: finished trials are kept in {out}; run again to resume", file=sys.stderr
+            f"interrupted: finished trials are kept in {out} (trials.parquet has them); "
+            "run again to resume",
+            file=sys.stderr,
         )
         sys.exit(130)
 
@@ -152,9 +159,10 @@ def sweep(
     typer.echo(
         f"{c['total']} trials ({res.ran} run, {res.resumed} resumed): {c['successes']} "
         f"succeeded, {c['failures']} failed, {c['errors']} errors, {c['crashed']} crashed "
-        f"-> {out}/trials.parquet"
+        f"-> {out}/{TRIALS}"
     )
     earlier_note(res)
+    damaged_note(res)
     if res.exit_status:
         sys.exit(res.exit_status)
 
@@ -214,6 +222,42 @@ def _print_summary(res, grid, out: Path) -> None:
             _j(r.mean_energy_j),
         )
     Console().print(tab)
+
+
+def jobs_noted(update):
+    """A progress callback that first says so when --jobs was capped (at the cores, or
+    at the trials to run), then passes each report on to ``update``."""
+    said = [False]
+
+    def progress(p) -> None:
+        if not said[0] and p.jobs is not None:
+            said[0] = True
+            if p.jobs_requested is not None and p.jobs < p.jobs_requested:
+                from ..study.sweep import default_jobs
+
+                typer.echo(
+                    f"note: --jobs {p.jobs_requested} capped at {p.jobs} worker processes "
+                    f"({default_jobs()} cores here, {p.total - p.done} trials to run)"
+                )
+        update(p)
+
+    return progress
+
+
+def damaged_note(res, limit: int = 5) -> None:
+    """Name the damaged files a sweep set aside (and so ran again)."""
+    dmg = getattr(res, "damaged", [])
+    for d in dmg[:limit]:
+        where = f"set aside as {res.out}/{d.moved_to}" if d.moved_to else "left in place"
+        if not d.trial_id:
+            what = "rebuilt"
+        elif d.rerun:
+            what = f"trial {d.trial_id} run again"
+        else:
+            what = f"trial {d.trial_id} (of an earlier grid) left out; run its grid to redo it"
+        typer.echo(f"note: damaged file {res.out}/{d.path} ({d.problem}): {where}; {what}")
+    if len(dmg) > limit:
+        typer.echo(f"note: ... and {len(dmg) - limit} more damaged files (see manifest.json)")
 
 
 def earlier_note(res) -> None:

@@ -7,6 +7,7 @@ TRIALS = "trials.parquet"  # one row per trial
 SERIES = "series"  # series/<trial_id>.parquet: the sampled time series of a trial
 ROWS = "rows"  # rows/<trial_id>.json: finished rows, written as trials finish (resume)
 MANIFEST = "manifest.json"  # the grid, the counts, the run history
+DAMAGED = "damaged"  # damaged/: row, series or manifest files that did not read back
 
 # a single trial's folder (`cricket trial`)
 SERIES_FILE = "series.parquet"

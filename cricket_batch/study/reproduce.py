@@ -19,7 +19,7 @@ from ..control.base import GaitUnavailable
 from ..control.registry import WALKING, make_controller
 from ..model.config import Config
 from .decision import decision_lines
-from .layout import DENSE, MUJOCO, PAPER, THRESHOLD_TABLE, TRANSITION
+from .layout import CROSS_SWEEP, DENSE, MUJOCO, PAPER, THRESHOLD_TABLE, TRANSITION
 from .sweep import Grid, SweepInputError, check_out, make_grid, run_sweep
 from .table import build_table, load_sweep_rows, write_table
 from .transitions import ALONE, run_alone, run_transitions, table_notes, with_table
@@ -197,5 +197,8 @@ def reproduce(
 
         with bar("MuJoCo cross-check") as b:
             cx = run_cross_engine(cfg, out / MUJOCO, gaits, jobs=jobs, progress=b.update)
-        say(f"MuJoCo grid: {counts(cx['sweep'])} -> {out / MUJOCO}")
+        for name, r in zip(("MuJoCo grid", "MuJoCo rolling limit"), cx["sweeps"], strict=False):
+            say(f"{name}: {counts(r)} -> {out / MUJOCO / CROSS_SWEEP}")
+        if cx["transition"] is not None:
+            say(f"MuJoCo transitions: {counts(cx['transition'])}")
     return Reproduced(sweeps, tpath, tres, merged, cx, time.perf_counter() - t0)
