@@ -155,12 +155,7 @@ def sweep(
 
     if not quiet:
         _print_summary(res, grid, out)
-    c = res.manifest["counts"]
-    typer.echo(
-        f"{c['total']} trials ({res.ran} run, {res.resumed} resumed): {c['successes']} "
-        f"succeeded, {c['failures']} failed, {c['errors']} errors, {c['crashed']} crashed "
-        f"-> {out}/{TRIALS}"
-    )
+    typer.echo(f"{_counts_line(res)} -> {out}/{TRIALS}")
     earlier_note(res)
     damaged_note(res)
     if res.exit_status:
@@ -222,6 +217,14 @@ def _print_summary(res, grid, out: Path) -> None:
             _j(r.mean_energy_j),
         )
     Console().print(tab)
+
+
+def _counts_line(res) -> str:
+    c = res.manifest["counts"]
+    return (
+        f"{c['total']} trials ({res.ran} run, {res.resumed} resumed): {c['successes']} "
+        f"succeeded, {c['failures']} failed, {c['errors']} errors, {c['crashed']} crashed"
+    )
 
 
 def jobs_noted(update):

@@ -591,22 +591,9 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
         _clear(out)
     _drop_temporaries(out)
     damaged: list[DamagedFile] = []
-    previous = _read_manifest(out, damaged_ok=True)
-    if previous is None and (out / MANIFEST).exists():  # does not read back: set aside
-        damaged.append(
-            DamagedFile("", MANIFEST, "unreadable manifest", _set_aside(out, out / MANIFEST))
-        )
-    previous = previous or {}
+    previous = _previous_manifest(out, damaged)
     specs = grid.specs(config_hash, cfg)
-    if reuse:
-        _copy_reused(out, specs, config_hash, reuse)
-    known, bad = scan_done(out, config_hash)
-    in_grid = {s.trial_id for s in specs}
-    damaged += [dataclasses.replace(d, rerun=d.trial_id in in_grid) for d in bad]
-    rows: dict[str, dict] = {s.trial_id: known[s.trial_id] for s in specs if s.trial_id in known}
-    if retry_failed:
-        for tid in [t for t, r in rows.items() if is_broken(r.get("failure_reason"))]:
-            del rows[tid]
+    known, rows = _finished_rows(out, specs, config_hash, reuse, retry_failed, damaged)
     pending = [s for s in specs if s.trial_id not in rows]
     jobs_requested = jobs
     if getattr(ex, "name", None) in ("local", "ray") and hasattr(ex, "jobs"):
@@ -615,89 +602,28 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
     started = _now()
     t0 = time.perf_counter()
     meta = table_meta(config_hash)
-    manifest = {
-        "kind": "cricket sweep",
-        "schema_version": SCHEMA_VERSION,
-        "config_hash": config_hash,
-        "config": cfg.model_dump(mode="json"),
-        "grid": grid.describe(cfg.h_m),
-        "versions": _versions(),
-        "executor": getattr(ex, "name", type(ex).__name__),
-        "jobs": getattr(ex, "jobs", jobs),
-        "jobs_requested": jobs_requested,
-        "created_at": previous.get("created_at", started),
-        "started_at": started,
-        "finished_at": None,
-        "status": "running",
-        "counts": {"total": grid.size, "resumed": len(rows), "to_run": len(pending)},
-        "history": list(previous.get("history", [])),
-    }
-    if damaged:
-        manifest["damaged"] = [vars(d) for d in damaged]
-    if previous.get("status") == "running":  # we hold the lock: that run was killed
-        manifest["history"].append(
-            {"started_at": previous.get("started_at"), "finished_at": None, "status": "killed"}
-        )
+    manifest = _start_manifest(cfg, config_hash, grid, ex, jobs, previous, started, damaged)
+    manifest["counts"] = {"total": grid.size, "resumed": len(rows), "to_run": len(pending)}
     atomic_write_json(out / MANIFEST, manifest)
 
-    counts = Counter()
-    for r in rows.values():
-        counts[_kind(r)] += 1
+    counts = Counter(_kind(r) for r in rows.values())
 
     def tell(outcome=None):
         if progress is not None:
-            progress(
-                Progress(
-                    len(rows),
-                    grid.size,
-                    counts["success"],
-                    counts["failure"],
-                    counts["broken"],
-                    outcome,
-                    getattr(ex, "jobs", jobs),
-                    jobs_requested,
-                )
-            )
+            n = (counts["success"], counts["failure"], counts["broken"])
+            running = (getattr(ex, "jobs", jobs), jobs_requested)
+            progress(Progress(len(rows), grid.size, *n, outcome, *running))
 
     tell()
     outcomes: list[Outcome] = []
     peak_rss = 0.0
     status = "running"
     table = None
-    spec_ids = {s.trial_id for s in specs}
-
-    def finished_table():
-        """The table of every trial done in the folder (the grid's and earlier grids')."""
-        earlier = [r for t, r in sorted(known.items()) if t not in spec_ids]
-        return fill_axis_columns(
-            assemble([rows[s.trial_id] for s in specs if s.trial_id in rows] + earlier),
-            cfg,
-            [k for k, _ in grid.axes],
-        )
-
-    def write_partial_table():
-        """On an interrupt: the table of the trials that finished, if it can be written."""
-        with contextlib.suppress(Exception):
-            write_parquet(out / TABLE, finished_table(), meta)
-
+    folder = (out, cfg, grid, specs, known, meta)
     try:
         for oc in ex.run(cfg, config_hash, pending):
-            tid = oc.spec.trial_id
-            try:
-                if oc.series is not None:
-                    write_parquet(out / SERIES / f"{tid}.parquet", oc.series, oc.meta or meta)
-                write_parquet(
-                    out / ROWS / f"{tid}.parquet", pd.DataFrame([oc.row]), oc.meta or meta
-                )
-            except OSError as exc:
-                if exc.errno in NO_SPACE_ERRNOS:
-                    raise SweepStopped(
-                        f"no space left on the device writing trial {tid} into {out} "
-                        f"({exc.strerror or exc}): the {len(rows)} finished trials are kept; "
-                        "free some space and run the same command again to resume"
-                    ) from None
-                raise
-            rows[tid] = oc.row
+            _write_outcome(out, oc, meta, len(rows))
+            rows[oc.spec.trial_id] = oc.row
             outcomes.append(oc)
             counts[_kind(oc.row)] += 1
             peak_rss = max(peak_rss, float(oc.stats.get("peak_rss_mb") or 0.0))
@@ -706,25 +632,17 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
         missing = [s.trial_id for s in specs if s.trial_id not in rows]
         if missing:
             raise RuntimeError(f"the executor returned no result for {len(missing)} trials")
-        # from the files, so a resumed sweep's table is built exactly like a fresh one's;
-        # trials of earlier grids in the folder (same config) stay in the table
-        ran = {oc.spec.trial_id for oc in outcomes}
-        earlier = [r for t, r in sorted(known.items()) if t not in spec_ids]
-        table = assemble(
-            [_read_row(out, s.trial_id) if s.trial_id in ran else rows[s.trial_id] for s in specs]
-            + earlier
-        )
-        table = fill_axis_columns(table, cfg, [k for k, _ in grid.axes])
+        table = _final_table(out, cfg, grid, specs, known, rows, outcomes)
         write_parquet(out / TABLE, table, meta)
         manifest["table_rows"] = len(table)
         status = "complete"
     except (KeyboardInterrupt, SweepStopped):
         status = "interrupted"
-        write_partial_table()
+        _write_partial_table(*folder, rows)
         raise
     except OSError as exc:
         status = "interrupted"
-        write_partial_table()
+        _write_partial_table(*folder, rows)
         raise SweepStopped(
             f"cannot write into {out} ({exc.strerror or exc}): the {len(rows)} finished "
             "trials are kept; run the same command again to resume"
@@ -734,40 +652,134 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
         raise
     finally:
         finished = _now()
-        reasons = Counter(
-            str(r.get("failure_reason")) for r in rows.values() if not r.get("success")
-        )
         manifest.update(
-            finished_at=finished,
-            status=status,
-            counts={
-                "total": grid.size,
-                "done": len(rows),
-                "resumed": len(rows) - len(outcomes),
-                "ran": len(outcomes),
-                "successes": counts["success"],
-                "failures": counts["failure"],
-                "errors": sum(n for k, n in reasons.items() if is_error(k)),
-                "crashed": reasons.get(CRASHED, 0),
-                "failure_reasons": dict(sorted(reasons.items())),
-            },
+            finished_at=finished, status=status, counts=_counts(grid, rows, outcomes, counts)
         )
-        manifest["history"].append(
-            {
-                "started_at": started,
-                "finished_at": finished,
-                "status": status,
-                "ran": len(outcomes),
-                "executor": manifest["executor"],
-                "jobs": manifest["jobs"],
-                "wall_s": round(time.perf_counter() - t0, 3),
-                "worker_peak_rss_mb": round(peak_rss, 1) if peak_rss else None,
-            }
-        )
+        run = {"started_at": started, "finished_at": finished, "status": status}
+        run.update(ran=len(outcomes), executor=manifest["executor"], jobs=manifest["jobs"])
+        run["wall_s"] = round(time.perf_counter() - t0, 3)
+        run["worker_peak_rss_mb"] = round(peak_rss, 1) if peak_rss else None
+        manifest["history"].append(run)
         _write_manifest_somehow(out / MANIFEST, manifest)
     return SweepResult(
         out, table, manifest, len(outcomes), len(rows) - len(outcomes), outcomes, damaged
     )
+
+
+def _previous_manifest(out: Path, damaged: list) -> dict:
+    """The folder's last manifest ({} if none); one that does not read back is set aside
+    (and added to ``damaged``)."""
+    previous = _read_manifest(out, damaged_ok=True)
+    if previous is None and (out / MANIFEST).exists():  # does not read back: set aside
+        damaged.append(
+            DamagedFile("", MANIFEST, "unreadable manifest", _set_aside(out, out / MANIFEST))
+        )
+    return previous or {}
+
+
+def _finished_rows(out: Path, specs, config_hash: str, reuse, retry_failed: bool, damaged):
+    """(every trial done in the folder, the rows of this grid's: not run again).  Trials
+    of the ``reuse`` folders are copied in first; a damaged file is added to ``damaged``
+    (its trial is run again when it is of this grid); with ``retry_failed`` the errored
+    and crashed trials are not kept."""
+    if reuse:
+        _copy_reused(out, specs, config_hash, reuse)
+    known, bad = scan_done(out, config_hash)
+    in_grid = {s.trial_id for s in specs}
+    damaged += [dataclasses.replace(d, rerun=d.trial_id in in_grid) for d in bad]
+    rows: dict[str, dict] = {s.trial_id: known[s.trial_id] for s in specs if s.trial_id in known}
+    if retry_failed:
+        for tid in [t for t, r in rows.items() if is_broken(r.get("failure_reason"))]:
+            del rows[tid]
+    return known, rows
+
+
+def _start_manifest(cfg, config_hash, grid, ex, jobs, previous: dict, started: str, damaged):
+    """The manifest of a run that starts now (``previous``: the folder's last one)."""
+    manifest = {
+        "kind": "cricket sweep",
+        "schema_version": SCHEMA_VERSION,
+        "config_hash": config_hash,
+        "config": cfg.model_dump(mode="json"),
+        "grid": grid.describe(cfg.h_m),
+        "versions": _versions(),
+        "executor": getattr(ex, "name", type(ex).__name__),
+        "jobs": getattr(ex, "jobs", jobs),
+        "jobs_requested": jobs,
+        "created_at": previous.get("created_at", started),
+        "started_at": started,
+        "finished_at": None,
+        "status": "running",
+        "counts": {},
+        "history": list(previous.get("history", [])),
+    }
+    if damaged:
+        manifest["damaged"] = [vars(d) for d in damaged]
+    if previous.get("status") == "running":  # we hold the lock: that run was killed
+        manifest["history"].append(
+            {"started_at": previous.get("started_at"), "finished_at": None, "status": "killed"}
+        )
+    return manifest
+
+
+def _write_outcome(out: Path, oc, meta: dict, n_done: int) -> None:
+    """A finished trial's series and row files (a full disk stops the sweep)."""
+    tid = oc.spec.trial_id
+    try:
+        if oc.series is not None:
+            write_parquet(out / SERIES / f"{tid}.parquet", oc.series, oc.meta or meta)
+        write_parquet(out / ROWS / f"{tid}.parquet", pd.DataFrame([oc.row]), oc.meta or meta)
+    except OSError as exc:
+        if exc.errno in NO_SPACE_ERRNOS:
+            raise SweepStopped(
+                f"no space left on the device writing trial {tid} into {out} "
+                f"({exc.strerror or exc}): the {n_done} finished trials are kept; "
+                "free some space and run the same command again to resume"
+            ) from None
+        raise
+
+
+def _final_table(out: Path, cfg, grid, specs, known: dict, rows: dict, outcomes):
+    """The folder's table: from the files, so a resumed sweep's table is built exactly
+    like a fresh one's; trials of earlier grids in the folder (same config) stay in it."""
+    spec_ids = {s.trial_id for s in specs}
+    ran = {oc.spec.trial_id for oc in outcomes}
+    earlier = [r for t, r in sorted(known.items()) if t not in spec_ids]
+    table = assemble(
+        [_read_row(out, s.trial_id) if s.trial_id in ran else rows[s.trial_id] for s in specs]
+        + earlier
+    )
+    return fill_axis_columns(table, cfg, [k for k, _ in grid.axes])
+
+
+def _write_partial_table(out: Path, cfg, grid, specs, known: dict, meta: dict, rows: dict):
+    """On an interrupt: the table of every trial done in the folder (the grid's and
+    earlier grids'), if it can be written."""
+    spec_ids = {s.trial_id for s in specs}
+    earlier = [r for t, r in sorted(known.items()) if t not in spec_ids]
+    with contextlib.suppress(Exception):
+        table = fill_axis_columns(
+            assemble([rows[s.trial_id] for s in specs if s.trial_id in rows] + earlier),
+            cfg,
+            [k for k, _ in grid.axes],
+        )
+        write_parquet(out / TABLE, table, meta)
+
+
+def _counts(grid, rows: dict, outcomes, kinds: Counter) -> dict:
+    """The manifest's counts of a run's trials (``kinds``: success, failure, broken)."""
+    reasons = Counter(str(r.get("failure_reason")) for r in rows.values() if not r.get("success"))
+    return {
+        "total": grid.size,
+        "done": len(rows),
+        "resumed": len(rows) - len(outcomes),
+        "ran": len(outcomes),
+        "successes": kinds["success"],
+        "failures": kinds["failure"],
+        "errors": sum(n for k, n in reasons.items() if is_error(k)),
+        "crashed": reasons.get(CRASHED, 0),
+        "failure_reasons": dict(sorted(reasons.items())),
+    }
 
 
 def _write_manifest_somehow(path: Path, manifest: dict) -> None:
