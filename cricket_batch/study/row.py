@@ -116,6 +116,15 @@ class TrialRow:
     final_x_m: float | None = col("m", "body x at the end of the trial", _MEASURED)
     engine: str | None = col("-", "the physics engine (sim.engine): pybullet or mujoco", _MEASURED)
     config_hash: str = col("-", "hash of the physics config and the URDF (Config.hash)")
+    distance_m: float | None = col(
+        "m", "the body's net horizontal travel along x, start to end of the trial", _MEASURED
+    )
+    cot_total: float | None = col(
+        "-", "cost of transport: energy_total_j / (robot_mass_kg g distance_m)", _MEASURED
+    )
+    cot_vertical: float | None = col(
+        "-", "energy_total_j / (robot_mass_kg g step_height_m): per metre climbed", _MEASURED
+    )
     energies: dict[str, float] = col(
         "J",
         "per leg (`<leg>` = fl, fr, rl, rr: its 4 joints + its track) and per actuator "

@@ -20,7 +20,7 @@ from ..engine import make_sim
 from ..engine.world import build_world
 from ..model.config import LEGS, Config
 from ..model.kinematics import leg_base_transform, leg_frames
-from ..robot.energy import EnergyMeter
+from ..robot.energy import EnergyMeter, cost_of_transport
 from ..robot.robot import Robot, actuator_groups, actuator_names, make_tracks
 from .judge import Judge, Rules, Verdict
 from .row import SCHEMA_VERSION, TrialRow, check_summary, file_meta, identity, trial_id
@@ -242,8 +242,20 @@ def _measurements(ctx, ctrl, run: _Run, pert) -> dict:
         "start_offset_m": float(pert.start_offset_m),
         "final_x_m": float(run.xs[-1]) if run.xs else math.nan,
         "engine": ctx.cfg.sim.engine,
+        **_transport(snap["energy_total_j"], float(ctx.robot.mass_kg), run.xs, ctx.world),
         "energies": energies,
         "summary": check_summary(ctrl.summary(ctx)),
+    }
+
+
+def _transport(energy_j: float, mass_kg: float, xs, world) -> dict:
+    """Cost of transport: per unit weight (robot with payload) and per metre covered along
+    x (the body's net horizontal travel, start to end), and per metre of step height."""
+    d_m = abs(xs[-1] - xs[0]) if xs else math.nan
+    return {
+        "distance_m": float(d_m),
+        "cot_total": cost_of_transport(energy_j, mass_kg, d_m),
+        "cot_vertical": cost_of_transport(energy_j, mass_kg, float(world.step_height_m)),
     }
 
 
