@@ -11,6 +11,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..model.config import Config, height_label
+from ..study.layout import CROSS_SWEEP, DENSE, MUJOCO, PAPER, TRANSITION, TRIALS
 
 DISAGREE_FRAC = 0.15  # energies further apart than this are called a disagreement
 
@@ -115,12 +116,10 @@ def _switch(trans, k: float, h_m: float) -> tuple[str, dict | None]:
 def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
     results = Path(results)
     h = cfg.h_m
-    pb = _cat(
-        _read(results / "paper" / "trials.parquet"), _read(results / "dense" / "trials.parquet")
-    )
-    mj = _read(results / "mujoco" / "sweep" / "trials.parquet")
-    pbt = _read(results / "transition" / "trials.parquet")
-    mjt = _read(results / "mujoco" / "transition" / "trials.parquet")
+    pb = _cat(_read(results / PAPER / TRIALS), _read(results / DENSE / TRIALS))
+    mj = _read(results / MUJOCO / CROSS_SWEEP / TRIALS)
+    pbt = _read(results / TRANSITION / TRIALS)
+    mjt = _read(results / MUJOCO / TRANSITION / TRIALS)
     out = ["", "## Cross-engine check: PyBullet beside MuJoCo", ""]
     if mj is None:
         return out + ["(no MuJoCo trials: `cricket reproduce` on PyBullet runs them)"]

@@ -14,6 +14,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ..model.config import Config
+from .layout import CROSS_SWEEP, THRESHOLD_TABLE, TRANSITION
 from .sweep import SweepInputError, check_out, make_grid, run_sweep
 from .table import build_table, load_sweep_rows, write_table
 from .transitions import run_transitions, with_table
@@ -37,7 +38,7 @@ def run_cross_engine(cfg: Config, out: Path, gaits, jobs=None, progress=None) ->
     walk = [g for g in gaits if g != "rolling"]
     grid = make_grid(mcfg, None, ",".join(gaits), SEEDS)
     grid = replace(grid, heights_m=tuple(round(k * h, 9) for k in PAPER_H + WALK_EXTRA_H))
-    sweep = out / "sweep"
+    sweep = out / CROSS_SWEEP
     res = run_sweep(mcfg, grid, sweep, jobs=jobs, progress=progress)
     sweeps = [res]
     if "rolling" in gaits:
@@ -47,11 +48,11 @@ def run_cross_engine(cfg: Config, out: Path, gaits, jobs=None, progress=None) ->
         sweeps.append(run_sweep(mcfg, rgrid, sweep, jobs=jobs, progress=progress))
     rows, chash = load_sweep_rows([sweep])
     table = build_table(rows, h)
-    tpath = write_table(out / "table.parquet", table, chash, h)
+    tpath = write_table(out / THRESHOLD_TABLE, table, chash, h)
     tres = None
     if {"whole_body", "rear_body"} <= set(walk):
         try:  # the transition trials follow the table: if it changed, run them again
-            check_out(out / "transition", with_table(mcfg, tpath).hash())
+            check_out(out / TRANSITION, with_table(mcfg, tpath).hash())
             stale = False
         except SweepInputError:
             stale = True
@@ -60,7 +61,7 @@ def run_cross_engine(cfg: Config, out: Path, gaits, jobs=None, progress=None) ->
             tpath,
             [round(k * h, 9) for k in PAPER_H],
             1,
-            out / "transition",
+            out / TRANSITION,
             jobs=jobs,
             fresh=stale,
             progress=progress,
