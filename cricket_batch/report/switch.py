@@ -114,19 +114,31 @@ def why_over(r) -> str:
 
 
 def switch_section(trans: pd.DataFrame | None, cfg: Config) -> list[str]:
-    h = cfg.h_m
     out = ["", "## Where the energy criterion switches", ""]
     if trans is None or not len(trans) or "decision" not in trans:
         return out + ["(no transition study with the oracle: `cricket reproduce --oracle`)"]
     keys = axis_columns(trans, cfg)
     t = trans.sort_values([*keys, "step_height_m", "seed"], ignore_index=True)
-    out += [
+    out += _conditions(t, keys, cfg.h_m)
+    out += _climb_share(t, keys, cfg.h_m)
+    out += _bound(t, keys, cfg.h_m)
+    out += _default_terrain_lines(t, cfg)
+    return out
+
+
+def _where(r, keys, sep: str = ", ") -> str:
+    return "".join(f"{sep}{k} = {r[k]:g}" for k in keys)
+
+
+def _conditions(t: pd.DataFrame, keys: list[str], h: float) -> list[str]:
+    """The definitions and one table row per condition."""
+    out = [
         "Every condition (step height x terrain x seed) ran four times from the same start: "
         "the autonomous transition, and each mode alone (rolling, the whole-body gait, the "
         "rear-body gait). The **oracle** is the cheapest mode that climbed alone. The "
-        "**decision** labels (definitions in `cricket_batch/decision.py`): `right` (kept "
-        "rolling where rolling is the oracle, or switched and climbed where a gait is), "
-        "`switched needlessly` (switched where rolling is the oracle), `should have "
+        "**decision** labels (definitions in `cricket_batch/study/decision.py`): `right` "
+        "(kept rolling where rolling is the oracle, or switched and climbed where a gait "
+        "is), `switched needlessly` (switched where rolling is the oracle), `should have "
         "switched` (never switched where a gait is the oracle), `switched too late` "
         "(switched where a gait is the oracle and still failed), `none works` (no mode "
         "climbs alone). The ratio is the robot's energy over the oracle's, where the robot "
@@ -149,33 +161,37 @@ def switch_section(trans: pd.DataFrame | None, cfg: Config) -> list[str]:
         out.append("| " + " | ".join(cells) + " |")
     counts = t["decision"].value_counts()
     out += ["", "Decisions: " + ", ".join(f"`{d}` {int(counts.get(d, 0))}" for d in DECISIONS)]
+    return out
+
+
+def _climb_share(t: pd.DataFrame, keys: list[str], h: float) -> list[str]:
+    """Where some mode climbs alone, how often the robot climbs too (and the exceptions)."""
     ok, n = some_mode_climbs_share(t)
-    if n:
-        share = ok / n
-        verdict = "meets" if share >= CLIMB_SHARE_TARGET else "misses"
+    if not n:
+        return []
+    share = ok / n
+    verdict = "meets" if share >= CLIMB_SHARE_TARGET else "misses"
+    out = [
+        f"\nWhere some mode climbs alone ({n} conditions), the robot climbs too in {ok}: "
+        f"**{share:.0%}** ({verdict} the {CLIMB_SHARE_TARGET:.0%} target)."
+    ]
+    for _, r in t[t.oracle_gait.isna() & t.success.map(_ok)].iterrows():
         out.append(
-            f"\nWhere some mode climbs alone ({n} conditions), the robot climbs too in {ok}: "
-            f"**{share:.0%}** ({verdict} the {CLIMB_SHARE_TARGET:.0%} target)."
+            f"- climbed where no mode climbs alone: {height_label(r.step_height_m, h)}"
+            f"{_where(r, keys)}, seed {r.seed}: {_did(r)} ({r.energy_total_j:.0f} J)"
         )
-        rescued = t[t.oracle_gait.isna() & t.success.map(_ok)]
-        for _, r in rescued.iterrows():
-            where = ", ".join(f"{k} = {r[k]:g}" for k in keys)
-            out.append(
-                f"- climbed where no mode climbs alone: {height_label(r.step_height_m, h)}"
-                f"{', ' + where if where else ''}, seed {r.seed}: {_did(r)} "
-                f"({r.energy_total_j:.0f} J)"
-            )
-        missed = t[t.oracle_gait.notna() & ~t.success.map(_ok)]
-        for _, r in missed.iterrows():
-            where = ", ".join(f"{k} = {r[k]:g}" for k in keys)
-            out.append(
-                f"- not climbed: {height_label(r.step_height_m, h)}"
-                f"{', ' + where if where else ''}, seed {r.seed}: {_did(r)}; oracle "
-                f"{GAIT_NAME.get(r.oracle_gait)} ({r.decision})"
-            )
-    # the competitive bound
+    for _, r in t[t.oracle_gait.notna() & ~t.success.map(_ok)].iterrows():
+        out.append(
+            f"- not climbed: {height_label(r.step_height_m, h)}{_where(r, keys)}, seed "
+            f"{r.seed}: {_did(r)}; oracle {GAIT_NAME.get(r.oracle_gait)} ({r.decision})"
+        )
+    return out
+
+
+def _bound(t: pd.DataFrame, keys: list[str], h: float) -> list[str]:
+    """The climbs after a switch against 2 x oracle + preparation and the 2.5 target."""
     sw = t[t.switched.map(_ok) & t.success.map(_ok) & t.oracle_gait.notna()]
-    out += [
+    out = [
         "",
         "### Against the ski-rental bound",
         "",
@@ -188,53 +204,52 @@ def switch_section(trans: pd.DataFrame | None, cfg: Config) -> list[str]:
         "",
     ]
     if not len(sw):
-        out.append("No condition where the robot climbed after a switch.")
-    else:
-        worst = sw.loc[sw.energy_ratio_to_oracle.idxmax()]
+        return out + ["No condition where the robot climbed after a switch."]
+    worst = sw.loc[sw.energy_ratio_to_oracle.idxmax()]
+    out.append(
+        f"Climbs after a switch: {len(sw)}; ratio {sw.energy_ratio_to_oracle.min():.2f}-"
+        f"{sw.energy_ratio_to_oracle.max():.2f}, worst at "
+        f"{height_label(worst.step_height_m, h)}{_where(worst, keys)}, seed {worst.seed} "
+        f"({worst.energy_total_j:.0f} J against {worst.oracle_energy_j:.0f} J; bound "
+        f"{worst.competitive_bound_j:.0f} J)."
+    )
+    inside = int((sw.within_bound == True).sum())  # noqa: E712
+    target = int((sw.energy_ratio_to_oracle <= RATIO_TARGET).sum())
+    out.append(
+        f"Within the bound: {inside} of {len(sw)}; ratio at most {RATIO_TARGET}: "
+        f"{target} of {len(sw)}."
+    )
+    bad = sw[(sw.within_bound == False) | (sw.energy_ratio_to_oracle > RATIO_TARGET)]  # noqa: E712
+    if not len(bad):
+        return out + ["Every climb after a switch is within the bound and the target."]
+    out += ["", "Where the bound or the target fails, and why:"]
+    for _, r in bad.iterrows():
         out.append(
-            f"Climbs after a switch: {len(sw)}; ratio {sw.energy_ratio_to_oracle.min():.2f}-"
-            f"{sw.energy_ratio_to_oracle.max():.2f}, worst at "
-            f"{height_label(worst.step_height_m, h)}"
-            + "".join(f", {k} = {worst[k]:g}" for k in keys)
-            + f", seed {worst.seed} ({worst.energy_total_j:.0f} J against "
-            f"{worst.oracle_energy_j:.0f} J; bound {worst.competitive_bound_j:.0f} J)."
+            f"- {height_label(r.step_height_m, h)}{_where(r, keys)}, seed {r.seed}: ratio "
+            f"{r.energy_ratio_to_oracle:.2f}, {r.energy_total_j:.0f} J vs bound "
+            f"{r.competitive_bound_j:.0f} J: {why_over(r)}."
         )
-        inside = int((sw.within_bound == True).sum())  # noqa: E712
-        target = int((sw.energy_ratio_to_oracle <= RATIO_TARGET).sum())
-        out.append(
-            f"Within the bound: {inside} of {len(sw)}; ratio at most {RATIO_TARGET}: "
-            f"{target} of {len(sw)}."
-        )
-        bad = sw[(sw.within_bound == False) | (sw.energy_ratio_to_oracle > RATIO_TARGET)]  # noqa: E712
-        if len(bad):
-            out.append("")
-            out.append("Where the bound or the target fails, and why:")
-            for _, r in bad.iterrows():
-                where = "".join(f", {k} = {r[k]:g}" for k in keys)
-                out.append(
-                    f"- {height_label(r.step_height_m, h)}{where}, seed {r.seed}: ratio "
-                    f"{r.energy_ratio_to_oracle:.2f}, {r.energy_total_j:.0f} J vs bound "
-                    f"{r.competitive_bound_j:.0f} J: {why_over(r)}."
-                )
-        else:
-            out.append("Every climb after a switch is within the bound and the target.")
-    # the default terrain
+    return out
+
+
+def _default_terrain_lines(t: pd.DataFrame, cfg: Config) -> list[str]:
+    """The paper's grid on the config's own terrain: the decision and the headroom."""
     d = default_terrain(t, cfg)
     low = d[d.step_height_h.round(6) <= 3.0]
-    if len(low):
-        sw_low = low[low.switched.map(_ok)]
-        right = (low.decision == "right").sum()
-        out += [
-            "",
-            "### The default terrain (the paper's grid)",
-            "",
-            f"At 1h-3h on the default terrain ({len(low)} conditions) the robot switched "
-            f"{len(sw_low)} times and decided `right` {right} times. "
-            + _headroom(low)
-            + "Why the paper's robot switched there and this one does not is in 'Where we "
-            "differ, and why' above.",
-        ]
-    return out
+    if not len(low):
+        return []
+    sw_low = low[low.switched.map(_ok)]
+    right = (low.decision == "right").sum()
+    return [
+        "",
+        "### The default terrain (the paper's grid)",
+        "",
+        f"At 1h-3h on the default terrain ({len(low)} conditions) the robot switched "
+        f"{len(sw_low)} times and decided `right` {right} times. "
+        + _headroom(low)
+        + "Why the paper's robot switched there and this one does not is in 'Where we "
+        "differ, and why' above.",
+    ]
 
 
 def _headroom(rows: pd.DataFrame) -> str:

@@ -222,13 +222,63 @@ def pick_switch(t: pd.DataFrame) -> pd.Series | None:
     return key.sort_values(["_s", "_r", "step_height_m"]).iloc[0]
 
 
+def _decision_cell(ax, r, x0: float, y0: float) -> None:
+    """One condition's cell: the oracle's mode (upper-left triangle), the robot's (lower
+    right, hatched when it failed), their letters, the ratio and a decision code."""
+    from matplotlib.patches import Polygon, Rectangle
+
+    robot = r.switch_gait if _ok(r.switched) else "rolling"
+    robot_c = MODE_COLOR.get(robot) if _ok(r.success) else "#ffffff"
+    oracle = r.oracle_gait if isinstance(r.oracle_gait, str) else None
+    upper = [(x0, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)]
+    ax.add_patch(Polygon(upper, color=MODE_COLOR.get(oracle), alpha=0.55, lw=0))
+    ax.add_patch(
+        Polygon(
+            [(x0, y0), (x0 + 1, y0), (x0 + 1, y0 + 1)],
+            facecolor=robot_c,
+            edgecolor=MODE_COLOR.get(robot),
+            alpha=0.9,
+            lw=1.2 if not _ok(r.success) else 0,
+            hatch=None if _ok(r.success) else "////",
+        )
+    )
+    ax.add_patch(Rectangle((x0, y0), 1, 1, fill=False, edgecolor="white", lw=1.5))
+    ax.text(x0 + 0.06, y0 + 0.9, MODE_SHORT.get(oracle, "?"), fontsize=5, va="top")
+    ax.text(x0 + 0.94, y0 + 0.08, MODE_SHORT.get(robot, "?"), fontsize=5, ha="right", va="bottom")
+    ratio = r.get("energy_ratio_to_oracle", math.nan)
+    txt = f"{ratio:.2f}" if ratio == ratio else "-"
+    ax.text(x0 + 0.5, y0 + 0.5, txt, ha="center", va="center", fontsize=6, weight="bold")
+    if r.decision in DECISION_SHORT:
+        code = DECISION_SHORT[r.decision]
+        ax.text(x0 + 0.5, y0 + 0.3, code, ha="center", va="center", fontsize=4.5)
+
+
+def _decision_legend(ax, n_rows: int) -> None:
+    from matplotlib.patches import Patch
+
+    handles = [
+        Patch(color=MODE_COLOR[m], alpha=0.8, label=f"{MODE_SHORT[m]} {m.replace('_', '-')}")
+        for m in GAIT_COLOR
+    ]
+    handles += [
+        Patch(color=MODE_COLOR[None], alpha=0.6, label="no mode climbs alone"),
+        Patch(facecolor="white", edgecolor="k", hatch="////", label="robot failed"),
+    ]
+    ax.legend(
+        handles=handles,
+        frameon=False,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.3 if n_rows > 2 else -0.5),
+        ncol=5,
+        fontsize=6.5,
+    )
+
+
 def fig_decision_map(t: pd.DataFrame, out: Path, axis: str | None) -> list[Path]:
     """Height x terrain value, one cell per condition (seeds side by side): the upper-left
     triangle is the oracle's mode, the lower-right the robot's, the ratio written in."""
     if t is None or not len(t) or "decision" not in t:
         return []
-    from matplotlib.patches import Patch, Polygon, Rectangle
-
     t = t.copy()
     if axis is None or axis not in t:
         axis = None
@@ -241,48 +291,8 @@ def fig_decision_map(t: pd.DataFrame, out: Path, axis: str | None) -> list[Path]
     ns = len(seeds)
     fig, ax = plt.subplots(figsize=(2 * COL_W_IN, 0.75 + 0.62 * len(ys)))
     for _, r in t.iterrows():
-        xi = hs.index(round(r.step_height_h, 4))
-        yi = ys.index(r._y)
-        x0 = xi * (ns + 0.4) + seeds.index(r.seed)
-        y0 = yi
-        robot = r.switch_gait if _ok(r.switched) else "rolling"
-        robot_c = MODE_COLOR.get(robot) if _ok(r.success) else "#ffffff"
-        oracle = r.oracle_gait if isinstance(r.oracle_gait, str) else None
-        ax.add_patch(
-            Polygon(
-                [(x0, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)],
-                color=MODE_COLOR.get(oracle),
-                alpha=0.55,
-                lw=0,
-            )
-        )
-        ax.add_patch(
-            Polygon(
-                [(x0, y0), (x0 + 1, y0), (x0 + 1, y0 + 1)],
-                facecolor=robot_c,
-                edgecolor=MODE_COLOR.get(robot),
-                alpha=0.9,
-                lw=1.2 if not _ok(r.success) else 0,
-                hatch=None if _ok(r.success) else "////",
-            )
-        )
-        ax.add_patch(Rectangle((x0, y0), 1, 1, fill=False, edgecolor="white", lw=1.5))
-        ax.text(x0 + 0.06, y0 + 0.9, MODE_SHORT.get(oracle, "?"), fontsize=5, va="top")
-        ax.text(
-            x0 + 0.94, y0 + 0.08, MODE_SHORT.get(robot, "?"), fontsize=5, ha="right", va="bottom"
-        )
-        ratio = r.get("energy_ratio_to_oracle", math.nan)
-        txt = f"{ratio:.2f}" if ratio == ratio else "-"
-        ax.text(x0 + 0.5, y0 + 0.5, txt, ha="center", va="center", fontsize=6, weight="bold")
-        if r.decision in DECISION_SHORT:
-            ax.text(
-                x0 + 0.5,
-                y0 + 0.3,
-                DECISION_SHORT[r.decision],
-                ha="center",
-                va="center",
-                fontsize=4.5,
-            )
+        x0 = hs.index(round(r.step_height_h, 4)) * (ns + 0.4) + seeds.index(r.seed)
+        _decision_cell(ax, r, x0, ys.index(r._y))
     ax.set_xlim(-0.2, len(hs) * (ns + 0.4))
     ax.set_ylim(0, len(ys))
     ax.set_xticks([i * (ns + 0.4) + ns / 2 for i in range(len(hs))])
@@ -303,23 +313,7 @@ def fig_decision_map(t: pd.DataFrame, out: Path, axis: str | None) -> list[Path]
         "number: the robot's energy / the oracle's",
         fontsize=7,
     )
-    handles = [
-        Patch(color=MODE_COLOR[m], alpha=0.8, label=f"{MODE_SHORT[m]} {m.replace('_', '-')}")
-        for m in GAIT_COLOR
-    ]
-    handles += [
-        Patch(color=MODE_COLOR[None], alpha=0.6, label="no mode climbs alone"),
-        Patch(facecolor="white", edgecolor="k", hatch="////", label="robot failed"),
-    ]
-
-    ax.legend(
-        handles=handles,
-        frameon=False,
-        loc="upper center",
-        bbox_to_anchor=(0.5, -0.3 if len(ys) > 2 else -0.5),
-        ncol=5,
-        fontsize=6.5,
-    )
+    _decision_legend(ax, len(ys))
     return _save(fig, out, "decision_map")
 
 
