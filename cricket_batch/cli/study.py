@@ -243,9 +243,13 @@ def reproduce(
     ] = None,
     engine: EngineOpt = None,
     out: Annotated[Path, typer.Option(help="results folder")] = Path("results"),
-    dense: Annotated[str, typer.Option(help="dense height grid for the table ('' for none)")] = (
-        "0.5h:3.5h:0.25h"
-    ),
+    dense: Annotated[
+        str,
+        typer.Option(
+            help="dense height grid for the table ('' for none); 4h and 4.5h give the "
+            "transition study thresholds above rolling's limit"
+        ),
+    ] = "0.5h:3.5h:0.25h,4h,4.5h",
     jobs: JobsOpt = None,
     report: Annotated[
         Path | None,
