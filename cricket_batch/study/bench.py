@@ -223,6 +223,7 @@ def measure_overhead(cfg, gait: str, height_m: float, seed: int, repeats: int) -
 def measure_sweeps(cfg, heights: str, seeds: int, workdir: Path, repeats: int) -> dict:
     """Whole sweeps with ``--jobs 1`` and ``--jobs 2``, alternated ``repeats`` times; the
     fastest of each is kept (the least disturbed by other work on the machine)."""
+    from .layout import SERIES
     from .sweep import make_grid, run_sweep
 
     grid = make_grid(cfg, heights=heights, gaits="rolling", seeds=seeds)
@@ -235,7 +236,7 @@ def measure_sweeps(cfg, heights: str, seeds: int, workdir: Path, repeats: int) -
             res = run_sweep(cfg, grid, folder, jobs=jobs, fresh=True)
             wall = time.perf_counter() - t0
             rss = [float(o.stats.get("peak_rss_mb") or 0.0) for o in res.outcomes]
-            series_bytes = sum(p.stat().st_size for p in (folder / "series").glob("*.parquet"))
+            series_bytes = sum(p.stat().st_size for p in (folder / SERIES).glob("*.parquet"))
             sampled_s = float(res.table["duration_s"].sum())
             prev = runs.get(jobs)
             runs[jobs] = {
