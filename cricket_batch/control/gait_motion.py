@@ -1,0 +1,310 @@
+"""Execution for the walking gaits: keyframe moves along quintics, holds, rolling
+phases and touch-down waits, as generators advanced once per simulation step.
+
+A move that cannot be made raises :class:`GaitFailure` (reason, detail); the gait's
+runner (:meth:`~cricket_batch.control.gaits.WalkingGait.update`) turns it into the
+controller's ``failure`` and ``failure_detail``.  Standing legs hold their track tips
+still while the body moves over them, and reach down if their pod loses contact
+(:meth:`Motion.reach_down`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model.config import LEGS, Config
+from ..model.kinematics import IKError
+from .gait_plan import IDX, LegModel, heading
+from .gait_sense import PodSense
+from .trajectory import Quintic
+
+
+class GaitFailure(Exception):
+    """A gait cannot go on: ``reason`` (the trial's failure reason) and ``detail`` (what
+    it was doing; None: leave ``failure_detail`` as it is)."""
+
+    def __init__(self, reason: str, detail: str | None = None):
+        super().__init__(reason if detail is None else f"{reason}: {detail}")
+        self.reason = reason
+        self.detail = detail
+
+
+class Motion:
+    """The commanded joint angles and the moves that change them; the keyframe record
+    (count, least planned margin, tip tracking) and the accumulated body sway."""
+
+    def __init__(self, cfg: Config, sense: PodSense, model: LegModel):
+        self.cfg = cfg
+        self.g = cfg.gait
+        self.sense = sense
+        self.model = model
+        self.q_cmd = None
+        self.moving = False
+        self.keyframes = 0
+        self.planned_margin_min_m = math.inf
+        self.sway_offset = np.zeros(3)
+        self.tracking: list[tuple[str, str, bool, float, float]] = []
+        self._pending: dict = {}
+        self._reach: dict = {}  # standing leg -> [lost since (s) or None, lowered (m)]
+        self._reach_t = 0.0
+        self._reach_base = None
+
+    # ------------------------------------------------------------------ planning from now
+    def plan_q(self, ctx, targets=None, shift=(0.0, 0.0, 0.0), base=None, tilt_rad=0.0):
+        """:meth:`LegModel.plan` from ``base`` (joint angles, body position, rotation;
+        default: the commanded angles and the body now)."""
+        if base is None:
+            pos, R = self.sense.pose(ctx)
+            base = (self.q_cmd, pos, R)
+        return self.model.plan(*base, targets, shift, tilt_rad)
+
+    def plan(self, ctx, targets: dict | None = None, shift=(0.0, 0.0, 0.0), support=None):
+        """Joint angles of a keyframe and its predicted stability margin over the pods of
+        ``support`` (default: the legs not in ``targets``), where they are now."""
+        targets = targets or {}
+        q1, com = self.plan_q(ctx, targets, shift)
+        # what the moving legs' tips should reach: for the tracking record of execute()
+        self._pending = {
+            leg: (
+                self.model.leg_body(leg, q1[4 * IDX[leg] : 4 * IDX[leg] + 4])[0],
+                np.asarray(tg[0], dtype=float),
+            )
+            for leg, tg in targets.items()
+        }
+        if support is None:
+            support = [leg for leg in LEGS if leg not in targets]
+        return q1, self.sense.margin(ctx, com, support)
+
+    # ------------------------------------------------------------------ standing pods
+    def reach_start(self, ctx, legs) -> None:
+        """Start a reach-down session for ``legs`` from the commanded angles."""
+        self._reach = {leg: [None, 0.0] for leg in legs}
+        self._reach_t = ctx.t_s
+        self._reach_base = self.q_cmd.copy()
+
+    def reach_down(self, ctx, q) -> np.ndarray:
+        """``q`` with the standing legs' pods lowered by how far each has reached down.
+
+        Stiff legs on four pods (the ground and a step, or pods resting on edges) leave
+        the body rocking across a diagonal as the centre of mass moves: the pod on the
+        side the load shifts to can hang a few millimetres off while the robot tips
+        towards it.  A standing pod that has been out of contact for ``gait.reach_delay_s``
+        is lowered (world vertical, its pitch kept) at ``gait.reach_speed_m_s`` until it
+        touches again, by at most 2 ``press_m`` per move, so that all standing pods keep
+        carrying load."""
+        if not self._reach:
+            return q
+        dt = ctx.t_s - self._reach_t
+        self._reach_t = ctx.t_s
+        cps = self.sense.pod_contacts(ctx)
+        _, R = self.sense.pose(ctx)
+        dz_max = 2.0 * self.g.press_m
+        q = np.array(q, dtype=float)
+        for leg, st in self._reach.items():
+            if cps[leg]:
+                st[0] = None
+            elif st[0] is None:
+                st[0] = ctx.t_s
+            elif ctx.t_s - st[0] >= self.g.reach_delay_s - 1e-9:
+                st[1] = min(dz_max, st[1] + self.g.reach_speed_m_s * dt)
+            if st[1] <= 0:
+                continue
+            k = IDX[leg]
+            qn = self.model.lowered(leg, q[4 * k : 4 * k + 4], R, st[1])
+            if qn is not None:
+                q[4 * k : 4 * k + 4] = qn
+        return q
+
+    def hold_reaching(self, ctx) -> None:
+        """Hold the session's base angles with the standing pods reaching down."""
+        if not self._reach:
+            return
+        q = self.reach_down(ctx, self._reach_base)
+        if np.any(q != self.q_cmd):
+            self.q_cmd = q
+            ctx.robot.hold(self.q_cmd)
+
+    # ------------------------------------------------------------------ holds and rolling
+    def wait(self, ctx, seconds: float, belts=0.0, keep=None):
+        """Hold the legs for ``seconds`` (belts at ``belts``); the standing pods of
+        ``keep`` (default: all pods touching now) reach down (:meth:`reach_down`)."""
+        t0 = ctx.t_s
+        self.moving = True
+        if keep is None:
+            self.reach_start(ctx, self.sense.touching(ctx))
+        elif keep is not False:
+            self.reach_start(ctx, keep)
+        while ctx.t_s - t0 < seconds - 1e-9:
+            self.hold_reaching(ctx)
+            ctx.set_belts(belts)
+            yield
+        self.moving = False
+
+    def roll_until(self, ctx, belts, cond, max_s: float, fail: str = "stuck", keep=()):
+        """Drive the belts until ``cond(ctx)``; fail with ``fail`` after ``max_s``.  A
+        rolling phase: the runner's stuck judge applies, no walking margin is recorded.
+        The pods of ``keep`` stand (they reach down if they lose contact)."""
+        t0 = ctx.t_s
+        self.moving = False
+        if keep:
+            self.reach_start(ctx, keep)
+        while not cond(ctx):
+            if ctx.t_s - t0 > max_s:
+                raise GaitFailure(fail)
+            if keep:
+                self.hold_reaching(ctx)
+            ctx.set_belts(belts)
+            yield
+        return True
+
+    # ------------------------------------------------------------------ keyframe moves
+    def execute(
+        self,
+        ctx,
+        q1,
+        margin: float,
+        belts=0.0,
+        duration_s: float | None = None,
+        settle_s: float | None = None,
+        free=(),
+        keep=None,
+    ):
+        """Move to keyframe ``q1`` along a quintic (zero velocity and acceleration at both
+        ends), after checking its planned stability margin.  The belts of the legs in
+        ``free`` follow their pods (belt speed = the pod's measured speed along the
+        heading, so the belt rolls on the ground without slip and without traction):
+        a standing pod can then be moved along its length by its leg.  The pods of
+        ``keep`` (default: those touching, less the legs the keyframe moves to targets)
+        stand: they reach down if they lose contact (:meth:`reach_down`)."""
+        self.keyframes += 1
+        self.planned_margin_min_m = min(self.planned_margin_min_m, margin)
+        if math.isfinite(margin):
+            ctx.extra["planned_margin_m"] = margin
+        if margin < self.g.stability_margin_m:
+            raise GaitFailure("unstable", f"{ctx.phase}: planned margin {margin:.4f} m")
+        q0 = self.q_cmd.copy()
+        T = self.g.move_time_s if duration_s is None else duration_s
+        # stretch the move so that no joint exceeds half its speed limit (peak 15/8 dq/T)
+        vmax = 0.5 * self.cfg.motors.leg.speed_limit_rad_s
+        T = max(T, 15 / 8 * float(np.max(np.abs(q1 - q0))) / vmax)
+        tr = Quintic(q0, q1, T)
+        t0 = ctx.t_s
+        self.moving = True
+        if keep is None:
+            keep = [x for x in self.sense.touching(ctx) if x not in self._pending]
+        self.reach_start(ctx, keep)
+        while True:
+            t = ctx.t_s - t0
+            q, qd, _ = tr.eval(t)
+            ctx.robot.hold(self.reach_down(ctx, q), qd)
+            ctx.set_belts(self._free_belts(ctx, belts, free) if free else belts)
+            if t >= T:
+                break
+            yield
+        self._reach_base = np.asarray(q1, dtype=float).copy()
+        self.q_cmd = self.reach_down(ctx, self._reach_base)
+        ctx.robot.hold(self.q_cmd)
+        settle = self.g.settle_time_s if settle_s is None else settle_s
+        yield from self.wait(ctx, settle, belts, keep=False)
+        self.moving = True
+        self._record_tracking(ctx)
+        return True
+
+    def _record_tracking(self, ctx) -> None:
+        """After a keyframe: how far each moved tip is from its target, in the body frame
+        (IK and servo tracking) and in the world (also the body's own sag)."""
+        pending, self._pending = self._pending, {}
+        if not pending:
+            return
+        pos, R = self.sense.pose(ctx)
+        tips = ctx.robot.tip_positions()
+        cps = self.sense.pod_contacts(ctx)
+        for leg, (p_b, p_w) in pending.items():
+            tip_w = tips[IDX[leg]]
+            err_b = float(np.linalg.norm(R.T @ (tip_w - pos) - p_b))
+            err_w = float(np.linalg.norm(tip_w - p_w))
+            self.tracking.append((ctx.phase, leg, bool(cps[leg]), err_b, err_w))
+
+    def _free_belts(self, ctx, belts, free) -> list[float]:
+        """Belt speeds with the ``free`` legs' belts matching their pods' motion at the
+        contact (the pod's velocity at its mean contact point, along the heading)."""
+        out = [float(belts)] * 4 if isinstance(belts, int | float) else list(belts)
+        _, R = self.sense.pose(ctx)
+        hv = heading(R)
+        cps = self.sense.pod_contacts(ctx)
+        kin = ctx.sim.link_kinematics([ctx.robot.pod_links[IDX[leg]] for leg in free])
+        for leg, st in zip(free, kin, strict=True):
+            v, w = np.asarray(st.linear_velocity_m_s), np.asarray(st.angular_velocity_rad_s)
+            if cps[leg]:
+                rel = np.mean(cps[leg], axis=0) - np.asarray(st.com_position_m)
+                v = v + np.cross(w, rel)
+            out[IDX[leg]] = float(v @ hv)
+        return out
+
+    def keyframe(
+        self, ctx, targets=None, shift=(0.0, 0.0, 0.0), support=None, belts=0.0, duration_s=None
+    ):
+        """Plan and execute one keyframe (GaitFailure ``unreachable`` if it cannot be
+        planned, ``unstable`` if its margin is too small)."""
+        try:
+            q1, margin = self.plan(ctx, targets, shift, support)
+        except IKError as exc:
+            raise GaitFailure("unreachable", f"{ctx.phase}: {exc}") from None
+        ok = yield from self.execute(ctx, q1, margin, belts, duration_s)
+        return ok
+
+    def sway(self, ctx, shift):
+        """A keyframe shifting the body by ``shift`` over the pods touching now, added to
+        the sway offset that :meth:`unsway` takes back."""
+        yield from self.keyframe(ctx, shift=shift, support=self.sense.stance(ctx))
+        self.sway_offset = self.sway_offset + shift
+
+    def unsway(self, ctx, belts=0.0):
+        """Shift the body back by the sway accumulated since the last unsway (or by as
+        large a part of it as the legs reach)."""
+        if not np.any(self.sway_offset):
+            return True
+        stance = self.sense.stance(ctx)
+        for frac in (1.0, 0.75, 0.5, 0.25):
+            shift = -frac * self.sway_offset
+            try:
+                q1, margin = self.plan(ctx, shift=shift, support=stance)
+            except IKError:
+                continue
+            ok = yield from self.execute(ctx, q1, margin, belts)
+            if ok:
+                self.sway_offset = self.sway_offset + shift
+            return ok
+        return True
+
+    def touch_down(self, ctx, max_m: float = 0.05, step_m: float = 0.01):
+        """Bring every pod into contact: wait (up to ``settle_max_s``), then lower a pod
+        that still hangs (stiff legs on a step and the ground can leave one pod just off
+        its surface) by ``step_m`` at a time, at most ``max_m``."""
+        t0 = ctx.t_s
+        self.moving = True
+        self.reach_start(ctx, LEGS)
+        sense = self.sense
+        while not all(sense.pod_contacts(ctx).values()) and ctx.t_s - t0 < self.g.settle_max_s:
+            self.hold_reaching(ctx)
+            ctx.set_belts(0.0)
+            yield
+        for _ in range(int(round(max_m / step_m))):
+            cps = sense.pod_contacts(ctx)
+            missing = [leg for leg in LEGS if not cps[leg]]
+            if not missing:
+                return True
+            _, tip = sense.ends(ctx)
+            down = np.array([0.0, 0.0, step_m])
+            targets = {
+                leg: (tip[IDX[leg]] - down, sense.elevation_world(ctx, leg)) for leg in missing
+            }
+            try:
+                q1, _ = self.plan(ctx, targets)
+            except IKError:
+                return False
+            # lowering a pod only adds support: no margin to check
+            yield from self.execute(ctx, q1, math.inf, duration_s=0.25)
+        return all(sense.pod_contacts(ctx).values())

@@ -1,0 +1,269 @@
+"""Planning for the walking gaits: keyframes and sways as pure functions.
+
+Nothing here reads an engine or a trial context: every function takes the robot's
+config, joint angles and the sensed poses and points as arguments, so the planning can be
+tested without a simulation (tests/test_gait_plan.py).  The gaits (:mod:`.gaits`) sense
+(:mod:`.gait_sense`), plan here, and execute (:mod:`.gait_motion`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model.config import LEGS, Config
+from ..model.kinematics import IKError, ik_tip_body, joint_limits, leg_base_transform, leg_frames
+from ..model.stability import com_body_model, support_margin
+
+FRONT = ("fl", "fr")
+REAR = ("rl", "rr")
+LIFT_OVERHANG_FRACS = (1.0, 0.75, 0.5)  # a lift's overhang, shortened if out of reach
+IDX = {leg: k for k, leg in enumerate(LEGS)}
+FWD = {"fl": 1.0, "fr": 1.0, "rl": -1.0, "rr": -1.0}  # which way a pod's tip points
+
+
+def tilted(R, tilt_rad: float) -> np.ndarray:
+    """Body rotation ``R`` pitched a further ``tilt_rad`` nose-up about the body's
+    horizontal lateral axis (Rodrigues)."""
+    h = np.array([R[0, 0], R[1, 0], 0.0])
+    h /= np.linalg.norm(h)
+    axis = np.array([h[1], -h[0], 0.0])  # right-hand: x -> +z is a rotation about -y
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    c, s = math.cos(tilt_rad), math.sin(tilt_rad)
+    return (np.eye(3) + s * K + (1 - c) * K @ K) @ R
+
+
+def wrap_near(q, ref):
+    """``q`` wrapped by multiples of 2 pi to within pi of ``ref``."""
+    return ref + (np.asarray(q) - ref + math.pi) % (2 * math.pi) - math.pi
+
+
+def heading(R) -> np.ndarray:
+    """The body's heading: its x axis projected on the ground, unit length."""
+    h = np.array([R[0, 0], R[1, 0], 0.0])
+    h /= np.linalg.norm(h)
+    return h
+
+
+def nose_up(R) -> float:
+    """Pitch of the body's x axis above the horizontal (rad)."""
+    return math.atan2(R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+
+
+def pivot_shift(R, pivot_b, tilt_rad: float) -> np.ndarray:
+    """The body translation that keeps the body point ``pivot_b`` in place when the body
+    tilts by ``tilt_rad`` (:func:`tilted`)."""
+    return R @ pivot_b - tilted(R, tilt_rad) @ pivot_b
+
+
+def tip_from_ankle(a4: float, leg: str, h, ankle_w, elev: float, side_m: float | None = None):
+    """World track-tip position of a pod of length ``a4`` with its ankle cap centre at
+    ``ankle_w`` and world pitch ``elev`` (tip end raised positive), in the heading plane
+    ``h``; ``side_m``: plus the tip's sideways offset from the ankle (to the body's left)."""
+    d = a4 * (FWD[leg] * math.cos(elev) * h + np.array([0.0, 0.0, math.sin(elev)]))
+    if side_m is not None:
+        side = np.array([-h[1], h[0], 0.0])  # body's left, horizontal
+        d = d + side_m * side
+    return np.asarray(ankle_w, dtype=float) + d
+
+
+def lift_heights(g, H: float, r: float, a4: float, overhang_m: float, trail_min: float):
+    """A lift's heights over a step of height ``H``: (z_clear, z_land, land pitch).
+
+    ``z_clear``: the leading cap centre's height to pass over the edge (``H`` + radius +
+    ``lift_clearance_m``); ``z_land``: its height where it lands ``overhang_m`` past the
+    face, the pod pitched up by the land pitch (``land_pitch_deg``, less if the trailing
+    end, ``a4`` behind, would come below ``trail_min``)."""
+    z_clear = H + r + g.lift_clearance_m
+    lam = math.radians(g.land_pitch_deg)
+    for _ in range(3):
+        z_land = H + r / math.cos(lam) + max(0.0, overhang_m * math.tan(lam))
+        lam = min(
+            math.radians(g.land_pitch_deg),
+            math.asin(max(-1.0, min(1.0, (z_land - trail_min) / a4))),
+        )
+    return z_clear, z_land, lam
+
+
+def raise_pitch(g, lam0, lam, z_clear, trail_min, a4, steep_front: bool) -> float:
+    """Pitch of the raise keyframe: at least the landing pitch ``lam`` (or the pod's pitch
+    now ``lam0``), at most what keeps the trailing end at ``trail_min`` as the leading end
+    reaches ``z_clear``; ``steep_front``: that steepest pitch, up to
+    ``raise_pitch_max_deg``."""
+    lam_low = math.asin(max(-1.0, min(1.0, (z_clear - trail_min) / a4)))
+    if steep_front:
+        return min(lam_low, math.radians(g.raise_pitch_max_deg))
+    return min(max(lam0, lam), lam_low)
+
+
+def step_on_keyframes(
+    g, H, r, a4, leg, lead, trail, hv, y_lead, face_x, overhang_m, steep=False
+) -> list[dict]:
+    """World keyframes that put a pod's leading end (the tip of a front pod, the ankle of
+    a rear pod, now at ``lead``, the other end at ``trail``) onto the step top, its
+    leading end at ``y_lead`` sideways:
+
+    1. raise the leading end ``lift_clearance_m`` over the top edge, the trailing end
+       just off the ground (half the clearance);
+    2. carry the leading end ``overhang_m`` past the face, the pod's leading end up
+       by ``land_pitch_deg`` (less if the trailing end would touch the ground), its
+       cap ``lift_clearance_m`` higher than where it will land;
+    3. lower it until the pod's axis passes one pod radius (less ``press_m``) over
+       the step's edge: the pod rests on the edge and presses its leading end down.
+    """
+    front = leg in FRONT
+    lam0 = math.atan2(lead[2] - trail[2], abs(float((lead - trail) @ hv)))
+    ground_z = float(trail[2]) - r  # the pod stands on its trailing end now
+    trail_min = ground_z + r + 0.5 * g.lift_clearance_m
+    z_clear, z_land, lam = lift_heights(g, H, r, a4, overhang_m, trail_min)
+    lam1 = raise_pitch(g, lam0, lam, z_clear, trail_min, a4, front and steep)
+    p1 = np.array([lead[0], y_lead, z_clear])
+    p2 = np.array([face_x + overhang_m, y_lead, z_land + g.lift_clearance_m])
+    p3 = p2 - np.array([0.0, 0.0, g.lift_clearance_m + g.press_m])
+    keys = []
+    for p, la in ((p1, lam1), (p2, lam), (p3, lam)):
+        if front:
+            keys.append({leg: (p, la)})
+        else:
+            keys.append({leg: (tip_from_ankle(a4, leg, hv, p, -la), -la)})
+    return keys
+
+
+def sway_grid(radius: float, n: int, lateral: bool, raise_m: float) -> list[tuple]:
+    """Candidate body shifts (dx, dy, dz) of a sway: a grid within ``radius``
+    horizontally (``n`` points a side; ``lateral`` False: along x only, 2n-1 points),
+    up by 0, half or all of ``raise_m``."""
+    dys = np.linspace(-radius, radius, n) if lateral else np.zeros(1)
+    dzs = (0.0, 0.5 * raise_m, raise_m) if raise_m > 0 else (0.0,)
+    return [
+        (dx, dy, dz)
+        for dz in dzs
+        for dx in np.linspace(-radius, radius, 2 * n - 1 if not lateral else n)
+        for dy in dys
+        if math.hypot(dx, dy) <= radius + 1e-12
+    ]
+
+
+def sway_score(m_min: float, target: float, dx, dy, dz, prefer) -> float:
+    """A sway's score: its least margin up to ``target``, plus a little for going along
+    ``prefer`` and less for going across it or up."""
+    along = dx * prefer[0] + dy * prefer[1]
+    across = abs(dx * prefer[1] - dy * prefer[0])
+    return min(m_min, target) + 0.2 * along - 0.2 * across - 0.1 * dz
+
+
+class LegModel:
+    """The legs' kinematics and the mass model of one robot config: forward and inverse
+    kinematics within the joint limits, and the keyframe planner (:meth:`plan`).  Pure:
+    no engine; ``payload_kg`` is the load the mass model carries besides the links."""
+
+    def __init__(self, cfg: Config, payload_kg: float = 0.0):
+        self.rb = cfg.robot
+        self.max_yaw_step_rad = cfg.gait.max_yaw_step_rad
+        self.limits = {leg: joint_limits(self.rb, leg) for leg in LEGS}
+        self.payload_kg = payload_kg
+        self.ik_error_max_m = 0.0
+
+    def leg_body(self, leg: str, q4) -> tuple[np.ndarray, float]:
+        """Body-frame tip position and pod pitch (tip end raised) of a leg at ``q4``."""
+        T = leg_base_transform(self.rb, leg)
+        fr = leg_frames(self.rb, q4)
+        ank = (T @ fr[3])[:3, 3]
+        tip = (T @ fr[4])[:3, 3]
+        d = tip - ank
+        return tip, math.atan2(d[2], FWD[leg] * d[0])
+
+    def ik(self, leg: str, p_body, pitch_body: float, q_ref) -> np.ndarray:
+        """Joint angles of ``leg`` for a body-frame tip and pod pitch, near ``q_ref``;
+        IKError if out of reach, out of the joint limits, or if the shoulder's yaw would
+        jump by more than ``max_yaw_step_rad``."""
+        q = ik_tip_body(self.rb, leg, p_body, pitch_body)
+        q = wrap_near(q, q_ref)
+        lo, hi = self.limits[leg]
+        if np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9):
+            raise IKError(f"{leg}: joint angles {np.round(q, 3)} outside the joint limits")
+        dj1 = abs(float(q[0] - q_ref[0]))
+        if dj1 > self.max_yaw_step_rad:
+            # the tip passes near the shoulder's yaw axis, where theta1 flips: the pod would
+            # swing round (sliding its standing end sideways), treat as out of reach
+            raise IKError(f"{leg}: theta1 would jump by {dj1:.2f} rad")
+        tip, _ = self.leg_body(leg, q)
+        self.ik_error_max_m = max(self.ik_error_max_m, float(np.linalg.norm(tip - p_body)))
+        return q
+
+    def lowered(self, leg: str, qk, R, dz_m: float):
+        """Joint angles of ``leg`` (now ``qk``) with its pod lowered ``dz_m`` (world
+        vertical, pitch kept), or None if that is out of reach or range."""
+        tip_b, pitch_b = self.leg_body(leg, qk)
+        try:
+            down = R.T @ np.array([0.0, 0.0, dz_m])
+            qn = ik_tip_body(self.rb, leg, tip_b - down, pitch_b)
+        except IKError:
+            return None
+        qn = wrap_near(qn, qk)
+        lo, hi = self.limits[leg]
+        if np.any(qn < lo) or np.any(qn > hi) or abs(float(qn[0] - qk[0])) > 0.1:
+            return None
+        return qn
+
+    def plan(
+        self, q_base, pos, R, targets: dict | None = None, shift=(0.0, 0.0, 0.0), tilt_rad=0.0
+    ):
+        """Joint angles and predicted world CoM of a keyframe from joint angles ``q_base``
+        and body pose (``pos``, ``R``).
+
+        ``targets``: leg -> (tip world position, pod world elevation rad) for moving legs;
+        ``shift``: a world translation of the body, the other legs' pods staying put;
+        ``tilt_rad``: a nose-up rotation of the body about its lateral axis (through its
+        origin, after the shift), the other legs' pods staying put."""
+        targets = targets or {}
+        shift = np.asarray(shift, dtype=float)
+        pos_new = pos + shift
+        R_new = tilted(R, tilt_rad) if tilt_rad else R
+        theta = nose_up(R_new)
+        q1 = np.array(q_base, dtype=float)
+        for leg in LEGS:
+            k = IDX[leg]
+            if leg in targets:
+                p_w, elev = targets[leg]
+                p_b = R_new.T @ (np.asarray(p_w, float) - pos_new)
+                pitch_b = elev - FWD[leg] * theta
+            elif tilt_rad:
+                tip_b, pitch_b = self.leg_body(leg, q1[4 * k : 4 * k + 4])
+                p_b = R_new.T @ (pos + R @ tip_b - pos_new)
+                pitch_b = pitch_b - FWD[leg] * tilt_rad
+            elif np.any(shift != 0):
+                tip_b, pitch_b = self.leg_body(leg, q1[4 * k : 4 * k + 4])
+                p_b = tip_b - R.T @ shift
+            else:
+                continue
+            q1[4 * k : 4 * k + 4] = self.ik(leg, p_b, pitch_b, q1[4 * k : 4 * k + 4])
+        com = pos_new + R_new @ com_body_model(self.rb, q1, self.payload_kg)
+        return q1, com
+
+    def com(self, q, pos, R) -> np.ndarray:
+        """Predicted world CoM at joint angles ``q`` and body pose (``pos``, ``R``)."""
+        return pos + R @ com_body_model(self.rb, q, self.payload_kg)
+
+    def best_sway(self, q0, pos, R, keys, pts_stay, pts_all, prefer, grid, target):
+        """The shift of ``grid`` (:func:`sway_grid`) before the keyframes ``keys`` that
+        keeps every keyframe reachable and scores best (:func:`sway_score`): its margin
+        over ``pts_all`` after the shift and over ``pts_stay`` at every keyframe.
+        Returns (shift, least margin), or None if no shift reaches."""
+        pv = np.asarray(prefer, dtype=float)
+        best, best_score = None, -np.inf
+        for dx, dy, dz in grid:
+            shift = np.array([dx, dy, dz])
+            try:
+                q, com = self.plan(q0, pos, R, {}, shift)
+                m_min = support_margin(com[:2], pts_all)
+                for tg in keys:
+                    q, com = self.plan(q, pos + shift, R, tg)
+                    m_min = min(m_min, support_margin(com[:2], pts_stay))
+            except IKError:
+                continue
+            score = sway_score(m_min, target, dx, dy, dz, pv)
+            if score > best_score:
+                best, best_score = (shift, m_min), score
+        return best

@@ -1,0 +1,377 @@
+"""The walking gaits' step procedures: lifting a pod onto the step, levelling and
+raising the body, creeping and retracting, the common last phase.  Each is a short
+script (a generator) over a gait's parts: ``gait.sense`` (:mod:`.gait_sense`),
+``gait.model`` (:mod:`.gait_plan`, pure) and ``gait.motion`` (:mod:`.gait_motion`).  A
+step that cannot be made raises :class:`~.gait_motion.GaitFailure`."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model.config import LEGS
+from ..model.kinematics import IKError
+from ..model.stability import support_margin
+from .gait_motion import GaitFailure
+from .gait_plan import (
+    FRONT,
+    IDX,
+    LIFT_OVERHANG_FRACS,
+    heading,
+    nose_up,
+    pivot_shift,
+    step_on_keyframes,
+    sway_grid,
+    tip_from_ankle,
+)
+
+
+# ------------------------------------------------------------------ lift planning
+def lift_keyframes(gait, ctx, leg: str, overhang_m: float, steep: bool = False) -> list[dict]:
+    """The keyframes of :func:`~.gait_plan.step_on_keyframes` for ``leg`` now; sideways,
+    the swinging pod goes back to its home place (body frame): sways and drift may have
+    moved it in or out."""
+    sense, k = gait.sense, IDX[leg]
+    ank, tip = sense.ends(ctx)
+    lead, trail = (tip[k], ank[k]) if leg in FRONT else (ank[k], tip[k])
+    pos, R = sense.pose(ctx)
+    home_tip, _ = gait.model.leg_body(leg, ctx.robot.home_q[4 * k : 4 * k + 4])
+    y_home = float((pos + R @ np.array([0.0, home_tip[1], 0.0]))[1])
+    y_lead = y_home + (float(lead[1]) - float(tip[k, 1]))  # lead vs tip offset
+    return step_on_keyframes(
+        gait.g, gait.H, gait.r, gait.a4, leg, lead, trail, heading(R), y_lead,
+        sense.face_x, overhang_m, steep,
+    )  # fmt: skip
+
+
+def lift_options(gait, ctx, leg: str, overhang_m: float) -> list[list[dict]]:
+    """The keyframe sets a lift tries in turn: the full overhang, then shorter ones
+    (:data:`~.gait_plan.LIFT_OVERHANG_FRACS`); for a front pod the same again with the
+    steep raise."""
+    styles = (False, True) if leg in FRONT else (False,)
+    return [
+        lift_keyframes(gait, ctx, leg, f * overhang_m, steep=st)
+        for st in styles
+        for f in LIFT_OVERHANG_FRACS
+    ]
+
+
+def best_lift_shift(gait, ctx, leg, keys, prefer, n=9, lateral=True, q_base=None, moved=None):
+    """The body shift (horizontally within ``sway_m``, up by 0, half or all of
+    ``body_raise_m``) before a leg's keyframes ``keys`` that keeps every keyframe
+    reachable and brings their least predicted margin over the other three pods to
+    ``sway_target_margin_m`` (or as close as it gets); among shifts that reach the
+    target, the one furthest along ``prefer``.  Returns (shift, least margin), or None
+    when no shift makes the keyframes reachable.  ``q_base`` and ``moved`` plan from
+    other joint angles than the commanded ones, with the pods of ``moved`` (leg -> xy
+    offset) displaced: a lift after a planned move."""
+    g, sense = gait.g, gait.sense
+    moved = moved or {}
+    pts_stay = sense.support_moved(ctx, [x for x in LEGS if x != leg], moved)
+    pts_all = sense.support_moved(ctx, sense.stance(ctx), moved)
+    pos, R = sense.pose(ctx)
+    q0 = gait.motion.q_cmd if q_base is None else q_base
+    grid = sway_grid(g.sway_m, n, lateral, g.body_raise_m)
+    return gait.model.best_sway(
+        q0, pos, R, keys, pts_stay, pts_all, prefer, grid, g.sway_target_margin_m
+    )
+
+
+def _first_reachable(gait, ctx, leg, options, prefer, lateral):
+    """(index of the first keyframe set some sway reaches, (shift, margin))."""
+    for j0 in range(len(options)):
+        found = best_lift_shift(gait, ctx, leg, options[j0], prefer, lateral=lateral)
+        if found is not None:
+            return j0, found
+    raise GaitFailure("unreachable", f"{ctx.phase}: no body shift within sway_m reaches")
+
+
+def _plan_lift_key(gait, ctx, leg, options, j, i, prefer, lateral):
+    """Plan keyframe ``i`` of the lift, from option ``j`` on (the first that reaches);
+    if it is out of reach or below the margin (the body did not end where the sway
+    planned: compliant legs), sway again for the rest of the keyframes.  Returns
+    (option used, (q1, margin))."""
+    motion, stop = gait.motion, gait.g.stability_margin_m
+    support = list(LEGS) if i == len(options[0]) - 1 else None
+    planned, err = None, None
+    for jj in range(j, len(options)):
+        try:
+            planned = motion.plan(ctx, options[jj][i], support=support)
+            j = jj
+            break
+        except IKError as exc:
+            err = exc
+    if planned is None or planned[1] < stop:
+        planned = None
+        again = best_lift_shift(gait, ctx, leg, options[j][i:], prefer, lateral=lateral)
+        if again is not None and again[1] >= stop:
+            yield from motion.sway(ctx, again[0])
+            try:
+                planned = motion.plan(ctx, options[j][i], support=support)
+            except IKError as exc:
+                err = exc
+    if planned is None:
+        reason = "unreachable" if err is not None else "unstable"
+        raise GaitFailure(reason, f"{ctx.phase}: {err or 'no sway keeps the margin'}")
+    return j, planned
+
+
+# ------------------------------------------------------------------ lifts
+def lift_leg(gait, ctx, leg: str, overhang_m: float, prefer, sway_back=True, lateral=True):
+    """Set ``leg``'s pod onto the step (:func:`lift_keyframes`): sway the body (the best
+    shift for the keyframes), move the leg through them, then (``sway_back``) shift the
+    body back as far as the legs reach.  First every pod is brought into contact
+    (touch-down).  If no sway makes the keyframes reachable with ``overhang_m``, or a
+    keyframe turns out of reach once the body has moved, shorter overhangs (3/4, 1/2)
+    are tried."""
+    motion = gait.motion
+    yield from motion.touch_down(ctx)
+    options = lift_options(gait, ctx, leg, overhang_m)
+    j, (shift, m_min) = _first_reachable(gait, ctx, leg, options, prefer, lateral)
+    if m_min < gait.g.stability_margin_m:
+        motion.planned_margin_min_m = min(motion.planned_margin_min_m, m_min)
+        raise GaitFailure("unstable", f"{ctx.phase}: best sway leaves margin {m_min:.4f} m")
+    if np.any(shift):
+        yield from motion.sway(ctx, shift)
+    ok = True
+    for i in range(len(options[0])):
+        j, planned = yield from _plan_lift_key(gait, ctx, leg, options, j, i, prefer, lateral)
+        ok = yield from motion.execute(ctx, *planned)
+    if sway_back:
+        ok = yield from motion.unsway(ctx)
+    return ok
+
+
+def lift_front_leg(gait, ctx, leg: str):
+    """Put a front pod's tip ``stride_m`` onto the step top, swaying the body back over
+    the other pods, and forward again after."""
+    if gait.g.front_shoulder_over_step_m > 0:
+        yield from raise_front(gait, ctx)
+    ok = yield from lift_leg(gait, ctx, leg, gait.g.stride_m, prefer=(-1.0, 0.0))
+    return ok
+
+
+def _rear_lift_margin(gait, c, leg, q_base=None, moved=None) -> float:
+    """The margin of a rear lift as :func:`lift_leg` will make it: the first overhang
+    (of the same fractions) whose keyframes some sway reaches."""
+    for keys in lift_options(gait, c, leg, gait.g.rear_on_step_m):
+        found = best_lift_shift(
+            gait, c, leg, keys, (1.0, 0.0), lateral=False, q_base=q_base, moved=moved
+        )
+        if found is not None:
+            return float(found[1])
+    return -math.inf
+
+
+def _best_retract(gait, ctx, leg, need):
+    """The front retract (in quarters of ``front_retract_m``) whose planned rear lift
+    keeps the largest margin; the shortest of those that reach ``need``.  None if no
+    retract improves on none."""
+    m_best, best = _rear_lift_margin(gait, ctx, leg), None
+    if m_best < need:
+        for frac in (0.25, 0.5, 0.75, 1.0):
+            plan = plan_retract(gait, ctx, frac * gait.g.front_retract_m)
+            if plan is None:
+                continue
+            m = _rear_lift_margin(gait, ctx, leg, q_base=plan[0], moved=plan[2])
+            if m > m_best + 1e-3:
+                m_best, best = m, plan
+            if m_best >= need:
+                break
+    return best
+
+
+def lift_rear_leg(gait, ctx, leg: str):
+    """Put a rear pod's front end ``rear_on_step_m`` onto the step top, swaying the body
+    forward over the other pods.  If the best sway would leave less than the stability
+    margin + ``retract_below_extra_m``: the body is levelled; for the second rear pod
+    (the other one on the step), all tracks drive forward by up to ``rear_creep_m``
+    (:func:`creep_forward`); if it still would, the front pods roll back by up to
+    ``front_retract_m``."""
+    g, sense, motion = gait.g, gait.sense, gait.motion
+    need = g.stability_margin_m + g.retract_below_extra_m
+
+    def short(c) -> bool:
+        return _rear_lift_margin(gait, c, leg) < need
+
+    other = "rr" if leg == "rl" else "rl"
+    yield from motion.touch_down(ctx)  # a pod just set down may hang a little
+    if short(ctx):
+        # a body pitched steeply nose-up (tall steps) carries its CoM back and its rear
+        # shoulders low: level it first
+        yield from level_body(gait, ctx)
+    if g.rear_creep_m > 0 and sense.on_step(ctx, other) and short(ctx):
+        yield from creep_forward(gait, ctx, leg, g.rear_creep_m)
+    if g.front_retract_m > 0:
+        yield from motion.touch_down(ctx)
+        best = _best_retract(gait, ctx, leg, need)
+        if best is not None:
+            yield from retract_front(gait, ctx, best)
+    ok = yield from lift_leg(
+        gait, ctx, leg, g.rear_on_step_m, prefer=(1.0, 0.0), sway_back=False, lateral=False
+    )
+    return ok
+
+
+# ------------------------------------------------------------------ body and pods
+def tilt_to(gait, ctx, pitch_rad: float, down: bool, pivot_x_m: float | None = None):
+    """Tilt the body down (``down``) or up to ``pitch_rad`` if it is pitched beyond it,
+    about a lateral axis through body x ``pivot_x_m`` (default: the rear shoulders),
+    every pod kept where it stands; as large a part of the tilt as the legs reach
+    (quarters)."""
+    sense, motion, rb = gait.sense, gait.motion, gait.cfg.robot
+    pos, R = sense.pose(ctx)
+    if (nose_up(R) - pitch_rad) * (1 if down else -1) <= 0:
+        return True
+    yield from motion.touch_down(ctx)
+    pos, R = sense.pose(ctx)
+    excess = nose_up(R) - pitch_rad
+    if excess * (1 if down else -1) <= 0:
+        return True
+    if pivot_x_m is None:
+        pivot_x_m = -rb.shoulder_x_m
+    s_rear = np.array([pivot_x_m, 0.0, rb.shoulder_z_m])
+    stance = sense.stance(ctx)
+    for frac in (1.0, 0.75, 0.5, 0.25):
+        tilt = -frac * excess
+        shift = pivot_shift(R, s_rear, tilt)
+        try:
+            q1, com = motion.plan_q(ctx, {}, shift, tilt_rad=tilt)
+        except IKError:
+            continue
+        ok = yield from motion.execute(ctx, q1, sense.margin(ctx, com, stance))
+        return ok
+    return True
+
+
+def level_body(gait, ctx):
+    """Tilt a body pitched nose-up more than ``level_pitch_deg`` down to it, about its
+    rear shoulders (:func:`tilt_to`)."""
+    ok = yield from tilt_to(gait, ctx, math.radians(gait.g.level_pitch_deg), down=True)
+    return ok
+
+
+def raise_front(gait, ctx):
+    """Before a front lift: tilt the body nose-up about its rear shoulders until the
+    front shoulders are ``front_shoulder_over_step_m`` above the step top (if they are
+    lower): the lifting leg then reaches over the edge the same way at every height."""
+    rb = gait.cfg.robot
+    pos, R = gait.sense.pose(ctx)
+    s_front = pos + R @ np.array([rb.shoulder_x_m, 0.0, rb.shoulder_z_m])
+    s_rear = pos + R @ np.array([-rb.shoulder_x_m, 0.0, rb.shoulder_z_m])
+    z_goal = gait.H + gait.g.front_shoulder_over_step_m
+    span = float(np.linalg.norm(s_front - s_rear))
+    dz = z_goal - float(s_rear[2])
+    if s_front[2] >= z_goal or abs(dz) >= span:
+        return True
+    ok = yield from tilt_to(gait, ctx, math.asin(dz / span), down=False)
+    return ok
+
+
+def pods_home(gait, ctx, legs):
+    """Bring ``legs`` back to their home joint angles while their pods stand on the
+    ground, rolling along with free belts (body kept); sideways the pods slide."""
+    sense, motion = gait.sense, gait.motion
+    yield from motion.touch_down(ctx)
+    q1 = motion.q_cmd.copy()
+    for leg in legs:
+        k = IDX[leg]
+        q1[4 * k : 4 * k + 4] = ctx.robot.home_q[4 * k : 4 * k + 4]
+    pos, R = sense.pose(ctx)
+    margin = sense.margin(ctx, gait.model.com(q1, pos, R), sense.stance(ctx))
+    ok = yield from motion.execute(ctx, q1, margin, free=tuple(legs))
+    return ok
+
+
+def plan_retract(gait, ctx, dx_m: float):
+    """Joint angles, predicted CoM and support offsets (leg -> xy) of rolling both front
+    pods ``dx_m`` back along the top (free belts, body kept): their ankle ends - where
+    they stand - come back under the centre of mass, pitched down to at most
+    ``front_retract_pitch_deg`` so the tips stay clear of the shoulders' yaw axes.
+    None if the legs cannot reach."""
+    sense = gait.sense
+    _, R = sense.pose(ctx)
+    hv = heading(R)
+    ank, _ = sense.ends(ctx)
+    e_max = math.radians(gait.g.front_retract_pitch_deg)
+    targets = {}
+    for leg in FRONT:
+        e = min(sense.elevation_world(ctx, leg), e_max)
+        side = sense.side_offset(ctx, leg)
+        tip = tip_from_ankle(gait.a4, leg, hv, ank[IDX[leg]] - dx_m * hv, e, side)
+        targets[leg] = (tip, e)
+    try:
+        q1, com = gait.motion.plan_q(ctx, targets)
+    except IKError:
+        return None
+    return q1, com, {leg: -dx_m * hv[:2] for leg in FRONT}
+
+
+def retract_front(gait, ctx, plan):
+    """Execute a :func:`plan_retract` plan (its margin over the moved support)."""
+    q1, com, moved = plan
+    margin = support_margin(com[:2], gait.sense.support_moved(ctx, LEGS, moved))
+    ok = yield from gait.motion.execute(ctx, q1, margin, free=FRONT)
+    return ok
+
+
+# ------------------------------------------------------------------ rolling pieces
+def creep_forward(gait, ctx, leg: str, dx_m: float):
+    """Drive all tracks forward (legs held) until the body has moved ``dx_m`` along its
+    heading, or ``leg``'s pod (still on the ground) touches the face (its front end stops
+    5 mm short of the face if the front cap clears the top).  The other rear pod, resting
+    on the step edge, slides over it: its support stays at the edge while the body, the
+    centre of mass and the front pods come forward, which turns the diagonal of the
+    support triangle ``leg``'s lift stands on (that pod's edge contact to the opposite
+    front pod) away from the centre of mass."""
+    g, sense, r, H = gait.g, gait.sense, gait.r, gait.H
+    pos0, R = sense.pose(ctx)
+    hv = heading(R)
+    k = IDX[leg]
+
+    def there(c) -> bool:
+        pos, _ = sense.pose(c)
+        face_x = sense.face_x
+        if face_x is not None:
+            ank, _ = sense.ends(c)
+            front = ank[k, 0] + r
+            if ank[k, 2] - r > H + g.near_m:
+                # its front cap clears the top: stop short of hanging over the face
+                if front >= face_x - g.near_m:
+                    return True
+            else:
+                # its front cap comes within near_m of the step (face or top edge), or
+                # the pod touches it: stop before the edge pushes the pod up
+                dxe = max(0.0, face_x - float(ank[k, 0]))
+                dze = max(0.0, float(ank[k, 2]) - H)
+                if math.hypot(dxe, dze) <= r + g.near_m or any(
+                    float(p[0]) >= face_x - 0.003 for p in sense.pod_contacts(c)[leg]
+                ):
+                    return True
+        return float((pos - pos0) @ hv) >= dx_m
+
+    yield from gait.motion.roll_until(ctx, g.backup_speed_m_s, there, g.phase_timeout_s, keep=LEGS)
+    yield from gait.motion.wait(ctx, g.settle_time_s, keep=False)
+    return True
+
+
+def back_up_and_lift_rears(gait, ctx):
+    """The gaits' common last phase: back up until the rear pods' front ends are
+    ``backup_clearance_m`` behind the step face, lift the rear legs onto the step (left
+    first), then roll on until the judge ends the trial."""
+    g, sense, motion = gait.g, gait.sense, gait.motion
+
+    def clear(c):
+        return sense.rear_front_x(c) <= sense.face_x - g.backup_clearance_m
+
+    yield from motion.roll_until(ctx, -g.backup_speed_m_s, clear, g.phase_timeout_s)
+    yield from motion.wait(ctx, g.settle_time_s)
+    for leg in ("rl", "rr"):
+        ctx.phase = f"lift_{leg}"
+        yield from lift_rear_leg(gait, ctx, leg)
+    ctx.phase = "finish"
+    motion.moving = False
+    while True:
+        ctx.set_belts(g.track_speed_m_s)
+        yield
