@@ -81,17 +81,61 @@ def _check_out_dir(out: Path) -> None:
     folder in the nearest existing parent, removed at once)."""
     import tempfile
 
-    if out.exists() and not out.is_dir():
-        fail(f"output path {out} is a file, not a folder")
-    probe = out
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir():
-        fail(f"output path {out}: {probe} is a file, not a folder")
+    try:
+        if out.exists() and not out.is_dir():
+            fail(f"output path {out} is a file, not a folder")
+        probe = out
+        while not probe.exists():
+            probe = probe.parent
+        if not probe.is_dir():
+            fail(f"output path {out}: {probe} is a file, not a folder")
+    except OSError as exc:  # a loop of links, a folder we may not look into, ...
+        fail(f"output path {out}: {exc.strerror or exc}")
     try:
         Path(tempfile.mkdtemp(prefix=".cricket-probe-", dir=probe)).rmdir()
     except OSError as exc:
         fail(f"output folder {out} cannot be written ({exc.strerror or exc})")
+
+
+# options whose value is a path, in every command (checked before any command runs)
+PATH_OPTIONS = ("--out", "--config", "--sweep", "--table", "--results", "--gallery", "--report")
+NAME_MAX = 255  # bytes of one name in a path (Linux, macOS)
+PATH_MAX = 4095  # bytes of a whole path
+
+
+def path_problem(value: str) -> str | None:
+    """What makes ``value`` unusable as a path whatever the command (None when nothing
+    does): empty, not text, a NUL byte, a name or the whole longer than the system
+    takes.  (Whether it must exist, be a file or a folder is each command's check.)"""
+    if not value.strip():
+        return "is empty"
+    if "\0" in value:
+        return "contains a NUL byte"
+    try:
+        raw = value.encode("utf-8")
+    except UnicodeEncodeError:
+        return f"is not valid UTF-8 text ({ascii(value)[:60]})"
+    if len(raw) > PATH_MAX:
+        return f"is {len(raw)} bytes long (the limit is {PATH_MAX})"
+    for name in value.split("/"):
+        if len(name.encode("utf-8")) > NAME_MAX:
+            return f"has a name of {len(name.encode())} bytes ({name[:24]}...; limit {NAME_MAX})"
+    return None
+
+
+def check_path_args(argv: list[str]) -> None:
+    """Refuse (:func:`fail`) a path option whose value no command could use."""
+    for i, arg in enumerate(argv):
+        name, eq, value = arg.partition("=")
+        if name not in PATH_OPTIONS:
+            continue
+        if not eq:
+            if i + 1 >= len(argv):
+                continue  # click says the value is missing
+            value = argv[i + 1]
+        problem = path_problem(value)
+        if problem is not None:
+            fail(f"{name} {problem}")
 
 
 MAX_SEED = 2**31 - 1

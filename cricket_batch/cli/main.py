@@ -6,6 +6,7 @@ traceback, nothing written), calls one library function and prints where results
 
 from __future__ import annotations
 
+import errno
 import sys
 
 import typer
@@ -16,7 +17,10 @@ except ImportError:  # pragma: no cover
     import click
 
 from . import study, trials  # noqa: F401 - register their commands on the app
-from .common import BadInput, app
+from .common import BadInput, app, check_path_args
+
+# errors of a path's form or place: bad input (2), when they reach main at all
+PATH_ERRNOS = {errno.ENAMETOOLONG, errno.ENOTDIR, errno.EISDIR, errno.ELOOP, errno.EACCES}
 
 
 def _sigterm_as_interrupt() -> None:
@@ -37,11 +41,17 @@ def main(argv: list[str] | None = None) -> None:
     """Entry point: one-line errors with exit status 2 for bad input; 130 and one line
     when interrupted."""
     _sigterm_as_interrupt()
+    args = sys.argv[1:] if argv is None else list(argv)
     try:
-        rv = app(args=argv, standalone_mode=False)
+        check_path_args(args)
+        rv = app(args=args, standalone_mode=False)
     except BadInput as exc:
         print(f"error: {exc}", file=sys.stderr)
         sys.exit(2)
+    except OSError as exc:  # the last guard: the system refused a file operation
+        where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+        print(f"error: {exc.strerror or exc}{where}", file=sys.stderr)
+        sys.exit(2 if exc.errno in PATH_ERRNOS else 1)
     except click.exceptions.UsageError as exc:
         if type(exc).__name__.startswith("NoArgsIsHelp"):
             print(exc.ctx.get_help() if exc.ctx else exc.format_message())

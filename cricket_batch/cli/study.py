@@ -347,6 +347,8 @@ def reproduce(
     report = out / "RESULTS.md" if report is None else report
     if report.is_dir():
         fail(f"--report {report} is a folder, not a file")
+    if report.is_file() and not _is_results_report(report):
+        fail(f"--report {report} exists and is not a results report: remove it or choose another")
     _check_out_dir(out)
     _check_out_dir(report.parent)
     for sub in ("paper", "dense"):
@@ -410,6 +412,17 @@ def reproduce(
     n = sum(1 for paths in made.values() for p in paths if p.suffix == ".png")
     typer.echo(f"figures: {n} PNG (+ PDF) -> {out / 'figures'}")
     typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
+
+
+def _is_results_report(path: Path) -> bool:
+    """Was ``path`` written by `cricket reproduce` (its first line), so it may be replaced?"""
+    from ..report.results import REPORT_TITLE
+
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            return fh.readline().strip() == REPORT_TITLE
+    except OSError:
+        return False
 
 
 def _path_exists(path: Path) -> bool:

@@ -274,7 +274,13 @@ def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | No
 
 def read_table(path: Path, config_hash: str | None = None) -> tuple[pd.DataFrame, dict]:
     path = Path(path)
-    if not path.is_file():
+    try:
+        is_file, is_dir = path.is_file(), path.is_dir()
+    except OSError as exc:
+        raise TableError(f"table file {path}: {exc.strerror or exc}") from None
+    if is_dir:
+        raise TableError(f"table {path} is a folder, not a table file")
+    if not is_file:
         raise TableError(f"table file not found: {path}")
     try:
         meta = read_parquet_meta(path)
