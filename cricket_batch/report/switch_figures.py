@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .figures import COL_W_IN, GAIT_COLOR, _label, _save, plt
+from .style import COL_W_IN, GAIT_COLOR, _label, _save, plt
 
 MODE_COLOR = {**GAIT_COLOR, None: "#bbbbbb", "none": "#bbbbbb"}
 MODE_SHORT = {"rolling": "R", "whole_body": "W", "rear_body": "B", None: "-"}

@@ -20,6 +20,7 @@ from scipy.interpolate import PchipInterpolator
 
 from .. import __version__
 from ..io import atomic_write_text, read_parquet_meta, write_parquet
+from .layout import TRIALS
 
 TABLE_SCHEMA_VERSION = 1
 TABLE_COLUMNS = [
@@ -54,7 +55,7 @@ def load_sweep_rows(dirs: list[Path]) -> tuple[pd.DataFrame, str]:
     """Concatenate the ``trials.parquet`` of sweep folders; they must share a config hash."""
     frames, hashes = [], set()
     for d in dirs:
-        f = Path(d) / "trials.parquet"
+        f = Path(d) / TRIALS
         if not f.is_file():
             raise TableError(f"no trials.parquet in sweep folder {d}")
         try:
@@ -335,8 +336,9 @@ def table_notes(table: pd.DataFrame) -> list[str]:
 
 @dataclass
 class Thresholds:
-    """Monotone (PCHIP) interpolation of T_wb and T_rb over the usable rows.  ``h_m`` (the
-    track height, when known) lets messages give heights in h too."""
+    """Shape-preserving (PCHIP) interpolation of T_wb and T_rb, each over its own gait's
+    usable rows.  ``h_m`` (the track height, when known) lets messages give heights in h
+    too."""
 
     table: pd.DataFrame
     h_m: float | None = None
@@ -413,6 +415,17 @@ class Thresholds:
             return None
         parts = ", ".join(f"{format_height(h, self.h_m)}: {k} of {n} seeds" for h, k, n in thin)
         return f"note: {name} rests on rows where not every seed succeeded ({parts})"
+
+    def each(self, height_m: float) -> dict[str, float | str]:
+        """Each threshold at a height, apart: its value, or (where the table cannot give
+        it) the one-line reason as a string."""
+        out: dict[str, float | str] = {}
+        for name in THRESHOLD_GAIT:
+            try:
+                out[name] = self.value(name, height_m)
+            except OutOfRange as exc:
+                out[name] = str(exc)
+        return out
 
     def at(self, height_m: float) -> dict[str, float]:
         """Both thresholds at a height; a threshold the table cannot give is NaN."""

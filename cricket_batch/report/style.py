@@ -1,0 +1,47 @@
+"""The look of every figure: matplotlib headless (Agg), a paper column's size and type,
+the gaits' colours and labels, and saving as PNG + PDF."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from ..control.registry import REGISTRY  # noqa: E402
+
+COL_W_IN = 3.5
+GAIT_LABEL = {name: g.label for name, g in REGISTRY.items()}
+GAIT_COLOR = {"rolling": "#1f77b4", "whole_body": "#d62728", "rear_body": "#2ca02c"}
+
+plt.rcParams.update(
+    {
+        "font.size": 8,
+        "axes.titlesize": 8,
+        "axes.labelsize": 8,
+        "legend.fontsize": 7,
+        "xtick.labelsize": 7,
+        "ytick.labelsize": 7,
+        "axes.grid": True,
+        "grid.alpha": 0.3,
+        "savefig.dpi": 200,
+        "figure.dpi": 100,
+    }
+)
+
+
+def _save(fig, out: Path, name: str) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for ext in ("png", "pdf"):
+        p = out / f"{name}.{ext}"
+        fig.savefig(p, bbox_inches="tight")
+        paths.append(p)
+    plt.close(fig)
+    return paths
+
+
+def _label(row) -> str:
+    return row.get("step_label") or f"{row['step_height_h']:g}h"
