@@ -171,7 +171,7 @@ def test_every_path_option_of_every_command_is_checked():
     import inspect
     import typing
 
-    from cricket_batch.cli import main as _  # noqa: F401 - registers every command
+    import cricket_batch.cli.entry  # noqa: F401 - registers every command
     from cricket_batch.cli.common import app
 
     seen = set()

@@ -12,17 +12,13 @@ import sys
 
 
 def main(argv: list[str] | None = None):
+    """The ``cricket`` command: :func:`cricket_batch.cli.entry.main`, imported here."""
     try:
-        commands = importlib.import_module(".main", __name__)
+        entry = importlib.import_module(".entry", __name__)
     except KeyboardInterrupt:
         print("interrupted before the command started: nothing was written", file=sys.stderr)
         sys.exit(130)
-    finally:
-        globals()["main"] = _entry  # importing the submodule cli/main.py rebinds the name
-    return commands.main(argv)
-
-
-_entry = main
+    return entry.main(argv)
 
 
 def __getattr__(name: str):

@@ -98,7 +98,16 @@ def _check_out_dir(out: Path) -> None:
 
 
 # options whose value is a path, in every command (checked before any command runs)
-PATH_OPTIONS = ("--out", "--config", "--sweep", "--table", "--results", "--gallery", "--report")
+PATH_OPTIONS = (
+    "--out",
+    "--config",
+    "--sweep",
+    "--table",
+    "--results",
+    "--gallery",
+    "--report",
+    "--reuse",
+)
 NAME_MAX = 255  # bytes of one name in a path (Linux, macOS)
 PATH_MAX = 4095  # bytes of a whole path
 
