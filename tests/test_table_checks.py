@@ -283,3 +283,96 @@ def test_lookup_and_run_transition_refuse_a_bad_table_in_one_line(
         lines = r.stderr.splitlines()
         assert len(lines) == 1 and col in lines[0], r.stderr
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(
+    ("gaits", "said"),
+    [(("rolling",), {"T_wb", "T_rb"}), (("rolling", "rear_body"), {"T_wb"}), (GAITS, set())],
+)
+def test_build_table_says_when_a_walking_gait_is_missing(tmp_path, cricket_exe, gaits, said):
+    import subprocess
+
+    from cricket_batch.model.config import load_config
+
+    rows = pd.DataFrame(
+        [
+            dict(
+                trial_id=f"{g}{k}",
+                gait=g,
+                step_height_m=k * H,
+                step_height_h=float(k),
+                seed=0,
+                success=True,
+                failure_reason=None,
+                energy_total_j=100.0 + k,
+                energy_gait_j=50.0,
+                duration_s=10.0,
+            )
+            for g in gaits
+            for k in (1, 2)
+        ]
+    )
+    write_parquet(
+        tmp_path / "s" / "trials.parquet", rows, {"config_hash": load_config().model_hash()}
+    )
+    r = subprocess.run(
+        [
+            str(cricket_exe),
+            "build-table",
+            "--sweep",
+            str(tmp_path / "s"),
+            "--out",
+            str(tmp_path / "t.parquet"),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    notes = [ln for ln in r.stdout.splitlines() if ln.startswith("note:")]
+    assert {n for n in ("T_wb", "T_rb") if any(n in ln for ln in notes)} == said
+
+
+def test_lookup_says_a_threshold_rests_on_fewer_than_all_seeds(tmp_path, cricket_exe):
+    import subprocess
+
+    from cricket_batch.model.config import load_config
+
+    recs = [
+        dict(
+            trial_id=f"{g}{k}{s}",
+            gait=g,
+            step_height_m=k * H,
+            step_height_h=float(k),
+            seed=s,
+            success=not (g == "whole_body" and k == 2 and s > 0),
+            failure_reason=None,
+            energy_total_j=200.0 + k,
+            energy_gait_j=90.0 + k,
+            duration_s=10.0,
+        )
+        for g in ("whole_body", "rear_body")
+        for k in (1, 2, 3)
+        for s in range(3)
+    ]
+    write_parquet(
+        tmp_path / "s" / "trials.parquet",
+        pd.DataFrame(recs),
+        {"config_hash": load_config().model_hash()},
+    )
+    t = tmp_path / "t.parquet"
+    subprocess.run(
+        [str(cricket_exe), "build-table", "--sweep", str(tmp_path / "s"), "--out", str(t)],
+        check=True,
+        capture_output=True,
+    )
+    for height, thin in (("2h", True), ("1.5h", True), ("2.5h", True), ("1h", False)):
+        r = subprocess.run(
+            [str(cricket_exe), "lookup", "--table", str(t), "--height", height],
+            capture_output=True,
+            text=True,
+        )
+        assert r.returncode == 0, r.stderr
+        assert ("T_wb rests on rows where not every seed succeeded" in r.stdout) is thin, r.stdout
+        assert "T_rb rests" not in r.stdout
+        if thin:
+            assert "0.1200 m (2h): 1 of 3 seeds" in r.stdout

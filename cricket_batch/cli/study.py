@@ -55,9 +55,13 @@ def build_table_cmd(
         fail(f"sweeps are of config {chash}, not of this config ({cfg.model_hash()})")
     table = build_table(rows, cfg.h_m)
     write_table(out, table, chash, cfg.h_m, cfg)
+    from ..study.table import table_notes as built_table_notes
+
     with __import__("pandas").option_context("display.width", 160, "display.max_columns", 20):
         typer.echo(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     typer.echo(f"-> {out} and {out.with_suffix('.csv')}")
+    for note in built_table_notes(table):  # e.g. a sweep without the walking gaits
+        typer.echo(f"note: {note}")
 
 
 def _check_table_out(out: Path) -> None:
@@ -95,15 +99,20 @@ def lookup(
         tab, _ = read_table(table, cfg.model_hash())
     except (ValueError, TableError) as exc:
         fail(str(exc))
-    vals = Thresholds(tab, cfg.h_m).each(h_m)
+    th = Thresholds(tab, cfg.h_m)
+    vals = th.each(h_m)
     found = {k: v for k, v in vals.items() if isinstance(v, float)}
     if not found:
         fail("; ".join(str(v) for v in vals.values()))
     parts = [f"{k} = {v:.2f} J" for k, v in found.items()]
-    typer.echo(f"{height.strip()} ({h_m:.4f} m): " + ", ".join(parts))
+    typer.echo(f"{height.strip()} ({h_m:.4f} m, {h_m / cfg.h_m:.4g}h): " + ", ".join(parts))
     for k, v in vals.items():
         if k not in found:
             typer.echo(f"{k}: none - no {THRESHOLD_GAIT[k][0]} threshold here ({v})")
+    for k in found:  # a threshold measured by fewer than all seeds: say so
+        note = th.thin_note(k, h_m)
+        if note:
+            typer.echo(note)
 
 
 def _table_or_fail(table: Path, cfg, heights_m, axes=()) -> list[str]:
