@@ -182,3 +182,15 @@ def test_the_cli_refuses_a_bad_config_number_in_one_line(tmp_path, cricket_exe, 
     lines = r.stderr.splitlines()
     assert len(lines) == 1 and "world.ground_friction" in lines[0], r.stderr
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("text", "h_text"), [("20h", "(20h)"), ("1.5", "(25h)"), ("0.9:1.2:0.1", "h)")]
+)
+def test_absurd_heights_are_named_in_metres_and_h(text, h_text):
+    from cricket_batch.model.config import parse_heights
+
+    with pytest.raises(ValueError) as exc:
+        parse_heights(text, 0.06, 1.0)
+    msg = str(exc.value)
+    assert " m (" in msg and h_text in msg and "limit 1.0 m, 16.67h" in msg

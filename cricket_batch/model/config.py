@@ -586,7 +586,10 @@ def parse_height(text: str, h_m: float, max_m: float | None = None) -> float:
             f"step height '{text}' = {metres:.3g} m is below {MIN_STEP_HEIGHT_M * 1000:g} mm"
         )
     if max_m is not None and metres > max_m:
-        raise ValueError(f"step height '{text}' = {metres:.3f} m is absurd (limit {max_m} m)")
+        raise ValueError(
+            f"step height '{text}' = {metres:.3f} m ({metres / h_m:.4g}h) is absurd "
+            f"(limit {max_m} m, {max_m / h_m:.4g}h: world.max_step_height_m)"
+        )
     return metres
 
 
@@ -620,7 +623,10 @@ def parse_heights(text: str, h_m: float, max_m: float | None = None) -> list[flo
             vals = [start + i * step for i in range(n)]
             for v in vals:
                 if max_m is not None and v > max_m:
-                    raise ValueError(f"step height {v:.3f} m in '{part}' is absurd")
+                    raise ValueError(
+                        f"step height {v:.3f} m ({v / h_m:.4g}h) in '{part}' is absurd "
+                        f"(limit {max_m} m, {max_m / h_m:.4g}h)"
+                    )
             out.extend(vals)
         else:
             out.append(parse_height(part, h_m, max_m))
