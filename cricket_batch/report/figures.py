@@ -10,42 +10,19 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-COL_W_IN = 3.5
-GAIT_LABEL = {"rolling": "rolling", "whole_body": "whole-body gait", "rear_body": "rear-body gait"}
-GAIT_COLOR = {"rolling": "#1f77b4", "whole_body": "#d62728", "rear_body": "#2ca02c"}
-
-plt.rcParams.update(
-    {
-        "font.size": 8,
-        "axes.titlesize": 8,
-        "axes.labelsize": 8,
-        "legend.fontsize": 7,
-        "xtick.labelsize": 7,
-        "ytick.labelsize": 7,
-        "axes.grid": True,
-        "grid.alpha": 0.3,
-        "savefig.dpi": 200,
-        "figure.dpi": 100,
-    }
+from ..study.layout import (
+    DENSE,
+    PAPER,
+    ROWS,
+    SERIES,
+    THRESHOLD_TABLE,
+    TRANSITION,
+    TRIALS,
 )
-
-
-def _save(fig, out: Path, name: str) -> list[Path]:
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for ext in ("png", "pdf"):
-        p = out / f"{name}.{ext}"
-        fig.savefig(p, bbox_inches="tight")
-        paths.append(p)
-    plt.close(fig)
-    return paths
+from .style import COL_W_IN, GAIT_COLOR, GAIT_LABEL, _label, _save, matplotlib, plt  # noqa: F401
 
 
 def _read(f: Path) -> pd.DataFrame | None:
@@ -60,9 +37,9 @@ def _read(f: Path) -> pd.DataFrame | None:
 def _trials(folder: Path) -> pd.DataFrame | None:
     """A folder's trials: its trials.parquet, else (a sweep stopped before writing it)
     the row files that read."""
-    t = _read(folder / "trials.parquet")
-    if t is None and (folder / "rows").is_dir():
-        rows = [_read(p) for p in sorted((folder / "rows").glob("*.parquet"))]
+    t = _read(folder / TRIALS)
+    if t is None and (folder / ROWS).is_dir():
+        rows = [_read(p) for p in sorted((folder / ROWS).glob("*.parquet"))]
         rows = [r for r in rows if r is not None and len(r) == 1]
         t = pd.concat(rows, ignore_index=True) if rows else None
     need = {"trial_id", "gait", "step_height_m", "seed", "success"}
@@ -70,12 +47,8 @@ def _trials(folder: Path) -> pd.DataFrame | None:
 
 
 def _series(folder: Path, trial_id: str) -> pd.DataFrame | None:
-    s = _read(folder / "series" / f"{trial_id}.parquet")
+    s = _read(folder / SERIES / f"{trial_id}.parquet")
     return s if s is not None and {"t_s", "energy_total_j"} <= set(s.columns) else None
-
-
-def _label(row) -> str:
-    return row.get("step_label") or f"{row['step_height_h']:g}h"
 
 
 LINESTYLES = ("-", "--", "-.", (0, (1, 1)))
@@ -301,13 +274,13 @@ def fig_breakdown(sweep: Path, out: Path, name: str = "energy_breakdown") -> lis
     return _save(fig, out, name)
 
 
-REPRODUCE_INPUTS = ("paper", "dense", "table.parquet", "transition")
+REPRODUCE_INPUTS = (PAPER, DENSE, THRESHOLD_TABLE, TRANSITION)
 
 
 def is_sweep_folder(folder: Path) -> bool:
     """Does ``folder`` hold a sweep's or a trial's results (trials.parquet, rows/)?"""
     folder = Path(folder)
-    return (folder / "trials.parquet").is_file() or (folder / "rows").is_dir()
+    return (folder / TRIALS).is_file() or (folder / ROWS).is_dir()
 
 
 def sweep_folders(results: Path) -> list[Path]:
@@ -324,7 +297,7 @@ def sweep_folders(results: Path) -> list[Path]:
 def has_results(results: Path) -> bool:
     """Anything to draw: what `cricket reproduce` writes, or any sweep folder."""
     results = Path(results)
-    return (results / "table.parquet").is_file() or bool(sweep_folders(results))
+    return (results / THRESHOLD_TABLE).is_file() or bool(sweep_folders(results))
 
 
 def _table_of(sweep: Path) -> pd.DataFrame | None:
@@ -339,7 +312,7 @@ def _table_of(sweep: Path) -> pd.DataFrame | None:
     if t.empty or t.step_height_m.nunique() < 2:
         return None
     try:
-        h_m = float(read_parquet_meta(sweep / "trials.parquet").get("track_height_m", "nan"))
+        h_m = float(read_parquet_meta(sweep / TRIALS).get("track_height_m", "nan"))
     except Exception:  # noqa: BLE001
         h_m = float("nan")
     if not np.isfinite(h_m) and "step_height_h" in t:
@@ -393,7 +366,7 @@ def make_figures(
             prefix = "" if len(sweeps) == 1 else f"{sw.name}_"
             made.update(_sweep_figures(sw, out, prefix))
         return made
-    paper = results / "paper"
+    paper = results / PAPER
     made = {
         "fig09_whole_body": fig_gait_energy(
             paper,
@@ -412,12 +385,12 @@ def make_figures(
         "rolling": fig_gait_energy(
             paper, "rolling", out, "rolling_energy", "Rolling only: cumulative energy"
         ),
-        "table": fig_table(results / "table.parquet", out),
+        "table": fig_table(results / THRESHOLD_TABLE, out),
         "breakdown": fig_breakdown(paper, out),
     }
     from .switch_figures import transition_figures
 
-    made.update(transition_figures(results / "transition", out, config))
+    made.update(transition_figures(results / TRANSITION, out, config))
     if filmstrips:
         from .filmstrip import filmstrips_for
 

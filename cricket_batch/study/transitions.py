@@ -11,7 +11,9 @@ import pandas as pd
 from ..io import write_parquet
 from ..model.config import Config
 from .decision import add_decisions
-from .sweep import Grid, fill_axis_columns, read_table, run_sweep, table_meta
+from .layout import TRIALS
+from .row import file_meta
+from .sweep import Grid, fill_axis_columns, read_table, run_sweep
 
 BASELINE_COLUMNS = {
     "success": "baseline_success",
@@ -152,5 +154,39 @@ def run_transitions(
     merged = merge_baseline(rows, keys)
     if alone is not None and {"whole_body", "rear_body"} <= set(alone["gait"]):
         merged = add_decisions(merged)
-    write_parquet(Path(out) / "trials.parquet", merged, table_meta(tcfg.hash()))
+    write_parquet(Path(out) / TRIALS, merged, file_meta(tcfg.hash(), tcfg.sim.engine))
     return res, merged
+
+
+def table_notes(table, cfg: Config, heights_m, axes=()) -> list[str]:
+    """Read the table for ``cfg`` (and every point of the axes): TableError for another
+    robot, motor, gait or sim; notes (one line each) for another terrain, and for heights
+    where the table has only one gait or none (rolling only, "no walking alternative")."""
+    from ..model.config import height_label
+    from ..model.overrides import apply_overrides, points
+    from .table import Thresholds, terrain_note
+    from .table import read_table as read_threshold_table
+
+    tab, meta = read_threshold_table(table)
+    notes = []
+    for p in points(axes):
+        note = terrain_note(meta, apply_overrides(cfg, p))
+        if note and note not in notes:
+            notes.append(note)
+    th = Thresholds(tab)
+    one, none = [], []
+    for h in heights_m:
+        t = th.at(h)
+        have = [k for k in ("T_wb", "T_rb") if t[k] == t[k]]
+        if not have:
+            none.append(height_label(h, cfg.h_m))
+        elif len(have) == 1:
+            one.append(f"{height_label(h, cfg.h_m)} ({have[0]} only)")
+    if one:
+        notes.append("one walking gait in the table at " + ", ".join(one))
+    if none:
+        notes.append(
+            "no walking gait in the table at " + ", ".join(none) + ": rolling only there "
+            '(switch_reason "no walking alternative")'
+        )
+    return notes
