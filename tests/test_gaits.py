@@ -195,3 +195,20 @@ def test_whole_body_climbs_3_5h(cfg):
 def test_whole_body_climbs_4h(cfg):
     res = run_trial(cfg, "whole_body", 4 * cfg.h_m, 0)
     _check_success(res, cfg, 4 * cfg.h_m)
+
+
+def test_tilted_pitches_the_body_about_its_lateral_axis():
+    """Pure planning geometry (no simulation): a tilt adds nose-up pitch about the body's
+    horizontal lateral axis, keeps the heading and the rotation orthonormal, and two
+    tilts compose."""
+    from cricket_batch.control.gaits import WalkingGait, tilted
+
+    c, s = math.cos(0.7), math.sin(0.7)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])  # yawed 0.7 rad
+    Rt = tilted(R, 0.3)
+    assert np.allclose(Rt @ Rt.T, np.eye(3))
+    assert WalkingGait.nose_up(Rt) == pytest.approx(0.3)
+    assert math.atan2(Rt[1, 0], Rt[0, 0]) == pytest.approx(0.7)  # heading kept
+    assert Rt[:, 1] == pytest.approx(R[:, 1])  # the lateral axis is the rotation axis
+    assert tilted(tilted(R, 0.1), 0.2) == pytest.approx(tilted(R, 0.3))
+    assert tilted(R, 0.0) == pytest.approx(R)
