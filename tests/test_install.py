@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import sys
 import time
 import tomllib
 from pathlib import Path
@@ -87,3 +88,18 @@ def test_make_installs_what_each_target_needs(scratch, stamps, target, base, dev
     assert (DEV_PIP in out) is dev, out
     if target == "test":
         assert "CRICKET_REQUIRE_RAY=1" in out  # the Ray executor's test may not skip
+
+
+def test_the_base_install_is_enough_for_reproduce_and_figures():
+    """`make reproduce` runs on the base install: nothing it imports needs Ray or the
+    developer tools (they are made unimportable here)."""
+    code = (
+        "import sys\n"
+        "for m in ('ray', 'pytest', 'hypothesis', 'ruff'): sys.modules[m] = None\n"
+        "import cricket_batch.cli.entry, cricket_batch.study.reproduce\n"
+        "import cricket_batch.report.figures, cricket_batch.report.filmstrip\n"
+        "from cricket_batch.study.executors import ray_available\n"
+        "assert not ray_available()\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
