@@ -55,9 +55,13 @@ def build_table_cmd(
         fail(f"sweeps are of config {chash}, not of this config ({cfg.model_hash()})")
     table = build_table(rows, cfg.h_m)
     write_table(out, table, chash, cfg.h_m, cfg)
+    from ..study.table import table_notes as built_table_notes
+
     with __import__("pandas").option_context("display.width", 160, "display.max_columns", 20):
         typer.echo(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     typer.echo(f"-> {out} and {out.with_suffix('.csv')}")
+    for note in built_table_notes(table):  # e.g. a sweep without the walking gaits
+        typer.echo(f"note: {note}")
 
 
 def _check_table_out(out: Path) -> None:
@@ -95,15 +99,20 @@ def lookup(
         tab, _ = read_table(table, cfg.model_hash())
     except (ValueError, TableError) as exc:
         fail(str(exc))
-    vals = Thresholds(tab, cfg.h_m).each(h_m)
+    th = Thresholds(tab, cfg.h_m)
+    vals = th.each(h_m)
     found = {k: v for k, v in vals.items() if isinstance(v, float)}
     if not found:
         fail("; ".join(str(v) for v in vals.values()))
     parts = [f"{k} = {v:.2f} J" for k, v in found.items()]
-    typer.echo(f"{height.strip()} ({h_m:.4f} m): " + ", ".join(parts))
+    typer.echo(f"{height.strip()} ({h_m:.4f} m, {h_m / cfg.h_m:.4g}h): " + ", ".join(parts))
     for k, v in vals.items():
         if k not in found:
             typer.echo(f"{k}: none - no {THRESHOLD_GAIT[k][0]} threshold here ({v})")
+    for k in found:  # a threshold measured by fewer than all seeds: say so
+        note = th.thin_note(k, h_m)
+        if note:
+            typer.echo(note)
 
 
 def _table_or_fail(table: Path, cfg, heights_m, axes=()) -> list[str]:
@@ -300,6 +309,8 @@ def reproduce(
     report = out / RESULTS_MD if report is None else report
     if report.is_dir():
         fail(f"--report {report} is a folder, not a file")
+    if report.is_file() and not _is_results_report(report):
+        fail(f"--report {report} exists and is not a results report: remove it or choose another")
     _check_out_dir(out)
     _check_out_dir(report.parent)
     t0 = time.perf_counter()
@@ -314,6 +325,17 @@ def reproduce(
     n = sum(1 for paths in made.values() for p in paths if p.suffix == ".png")
     typer.echo(f"figures: {n} PNG (+ PDF) -> {out / FIGURES}")
     typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
+
+
+def _is_results_report(path: Path) -> bool:
+    """Was ``path`` written by `cricket reproduce` (its first line), so it may be replaced?"""
+    from ..report.results import REPORT_TITLE
+
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            return fh.readline().strip() == REPORT_TITLE
+    except OSError:
+        return False
 
 
 def _path_exists(path: Path) -> bool:
