@@ -50,9 +50,21 @@ from .base import Controller, GaitUnavailable
 from .trajectory import Quintic
 
 FRONT = ("fl", "fr")
+LIFT_OVERHANG_FRACS = (1.0, 0.75, 0.5)  # a lift's overhang, shortened if out of reach
 REAR = ("rl", "rr")
 _IDX = {leg: k for k, leg in enumerate(LEGS)}
 _FWD = {"fl": 1.0, "fr": 1.0, "rl": -1.0, "rr": -1.0}  # which way a pod's tip points
+
+
+def tilted(R, tilt_rad: float) -> np.ndarray:
+    """Body rotation ``R`` pitched a further ``tilt_rad`` nose-up about the body's
+    horizontal lateral axis (Rodrigues)."""
+    h = np.array([R[0, 0], R[1, 0], 0.0])
+    h /= np.linalg.norm(h)
+    axis = np.array([h[1], -h[0], 0.0])  # right-hand: x -> +z is a rotation about -y
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    c, s = math.cos(tilt_rad), math.sin(tilt_rad)
+    return (np.eye(3) + s * K + (1 - c) * K @ K) @ R
 
 
 def _wrap_near(q, ref):
@@ -293,11 +305,15 @@ class WalkingGait(Controller):
         self.ik_error_max_m = max(self.ik_error_max_m, float(np.linalg.norm(tip - p_body)))
         return q
 
-    def plan_q(self, ctx, targets: dict | None = None, shift=(0.0, 0.0, 0.0), base=None):
+    def plan_q(
+        self, ctx, targets: dict | None = None, shift=(0.0, 0.0, 0.0), base=None, tilt_rad=0.0
+    ):
         """Joint angles and predicted world CoM of a keyframe.
 
         ``targets``: leg -> (tip world position, pod world elevation rad) for moving legs;
         ``shift``: a world translation of the body, the other legs' pods staying put;
+        ``tilt_rad``: a nose-up rotation of the body about its lateral axis (through its
+        origin, after the shift), the other legs' pods staying put;
         ``base``: (joint angles, body position, body rotation) to plan from, for
         keyframes further ahead (default: the commanded angles and the body now)."""
         targets = targets or {}
@@ -306,23 +322,28 @@ class WalkingGait(Controller):
             pos, R = self.pose(ctx)
         else:
             q_base, pos, R = base
-        theta = self.nose_up(R)
         shift = np.asarray(shift, dtype=float)
         pos_new = pos + shift
+        R_new = tilted(R, tilt_rad) if tilt_rad else R
+        theta = self.nose_up(R_new)
         q1 = np.array(q_base, dtype=float)
         for leg in LEGS:
             k = _IDX[leg]
             if leg in targets:
                 p_w, elev = targets[leg]
-                p_b = R.T @ (np.asarray(p_w, float) - pos_new)
+                p_b = R_new.T @ (np.asarray(p_w, float) - pos_new)
                 pitch_b = elev - _FWD[leg] * theta
+            elif tilt_rad:
+                tip_b, pitch_b = self._leg_body(leg, q1[4 * k : 4 * k + 4])
+                p_b = R_new.T @ (pos + R @ tip_b - pos_new)
+                pitch_b = pitch_b - _FWD[leg] * tilt_rad
             elif np.any(shift != 0):
                 tip_b, pitch_b = self._leg_body(leg, q1[4 * k : 4 * k + 4])
                 p_b = tip_b - R.T @ shift
             else:
                 continue
             q1[4 * k : 4 * k + 4] = self._ik(leg, p_b, pitch_b, q1[4 * k : 4 * k + 4])
-        com = pos_new + R @ com_body_model(self.cfg.robot, q1, self.payload_kg)
+        com = pos_new + R_new @ com_body_model(self.cfg.robot, q1, self.payload_kg)
         return q1, com
 
     def plan(self, ctx, targets: dict | None = None, shift=(0.0, 0.0, 0.0), support=None):
@@ -616,7 +637,9 @@ class WalkingGait(Controller):
             d = d + float((tip[k] - ank[k]) @ side) * side
         return np.asarray(ankle_w, dtype=float) + d
 
-    def step_on_keyframes(self, ctx, leg: str, overhang_m: float) -> list[dict]:
+    def step_on_keyframes(
+        self, ctx, leg: str, overhang_m: float, steep: bool = False
+    ) -> list[dict]:
         """World keyframes that put a pod's leading end (the tip of a front pod, the
         ankle of a rear pod) onto the step top.
 
@@ -648,8 +671,15 @@ class WalkingGait(Controller):
                 math.radians(g.land_pitch_deg),
                 math.asin(max(-1.0, min(1.0, (z_land - trail_min) / self.a4))),
             )
-        lam1 = max(lam0, lam)
-        lam1 = min(lam1, math.asin(max(-1.0, min(1.0, (z_clear - trail_min) / self.a4))))
+        # raise: the leading end rises over the edge, the pod at least at its landing
+        # pitch and its trailing end off the ground.  ``steep`` (front pods, tall steps,
+        # where that raise folds the leg into its shoulder): the pod turns as steep as
+        # keeping its ankle just off the ground needs, up to raise_pitch_max_deg
+        lam_low = math.asin(max(-1.0, min(1.0, (z_clear - trail_min) / self.a4)))
+        if front and steep:
+            lam1 = min(lam_low, math.radians(g.raise_pitch_max_deg))
+        else:
+            lam1 = min(max(lam0, lam), lam_low)
         # sideways, the swinging pod goes back to its home place (body frame): sways and
         # drift may have moved it in or out
         pos, R = self.pose(ctx)
@@ -733,6 +763,24 @@ class WalkingGait(Controller):
                 best, best_score = (shift, m_min), score
         return best
 
+    def lift_options(self, ctx, leg: str, overhang_m: float) -> list[list[dict]]:
+        """The keyframe sets a lift tries in turn: the full overhang, then shorter ones
+        (:data:`LIFT_OVERHANG_FRACS`); for a front pod the same again with the steep
+        raise."""
+        styles = (False, True) if leg in FRONT else (False,)
+        return [
+            self.step_on_keyframes(ctx, leg, f * overhang_m, steep=st)
+            for st in styles
+            for f in LIFT_OVERHANG_FRACS
+        ]
+
+    def lift_reachable(self, ctx, leg: str, overhang_m: float, prefer, lateral=True) -> bool:
+        """Whether some sway makes one of the lift's keyframe sets reachable."""
+        return any(
+            self.best_lift_shift(ctx, leg, keys, prefer, lateral=lateral) is not None
+            for keys in self.lift_options(ctx, leg, overhang_m)
+        )
+
     def lift_leg(
         self, ctx, leg: str, overhang_m: float, prefer, sway_back: bool = True, lateral: bool = True
     ):
@@ -743,8 +791,7 @@ class WalkingGait(Controller):
         reachable with ``overhang_m``, or a keyframe turns out of reach once the body has
         moved, shorter overhangs (3/4, 1/2) are tried."""
         yield from self.touch_down(ctx)
-        fracs = (1.0, 0.75, 0.5)
-        options = [self.step_on_keyframes(ctx, leg, f * overhang_m) for f in fracs]
+        options = self.lift_options(ctx, leg, overhang_m)
         found, j0 = None, 0
         for j0 in range(len(options)):  # noqa: B007 - j0 is the option used below
             found = self.best_lift_shift(ctx, leg, options[j0], prefer, lateral=lateral)
@@ -943,18 +990,28 @@ class WalkingGait(Controller):
         need = g.stability_margin_m + g.retract_below_extra_m
 
         def lift_margin(c, q_base=None, moved=None) -> float:
-            keys = self.step_on_keyframes(c, leg, g.rear_on_step_m)
-            found = self.best_lift_shift(
-                c, leg, keys, (1.0, 0.0), lateral=False, q_base=q_base, moved=moved
-            )
-            return -math.inf if found is None else float(found[1])
+            # the margin of the lift as lift_leg will make it: the first overhang (of the
+            # same fractions) whose keyframes some sway reaches
+            for keys in self.lift_options(c, leg, g.rear_on_step_m):
+                found = self.best_lift_shift(
+                    c, leg, keys, (1.0, 0.0), lateral=False, q_base=q_base, moved=moved
+                )
+                if found is not None:
+                    return float(found[1])
+            return -math.inf
 
         def short(c) -> bool:
             return lift_margin(c) < need
 
         other = "rr" if leg == "rl" else "rl"
+        yield from self.touch_down(ctx)  # a pod just set down may hang a little
+        if short(ctx):
+            # a body pitched steeply nose-up (tall steps) carries its CoM back and its rear
+            # shoulders low: level it first
+            ok = yield from self.level_body(ctx)
+            if not ok:
+                return False
         if g.rear_creep_m > 0 and self.on_step(ctx, other):
-            yield from self.touch_down(ctx)
             if short(ctx):
                 ok = yield from self.creep_forward(ctx, leg, g.rear_creep_m)
                 if not ok:
@@ -983,11 +1040,68 @@ class WalkingGait(Controller):
         )
         return ok
 
+    def level_body(self, ctx):
+        """Tilt a body pitched nose-up more than ``level_pitch_deg`` down to it, about its
+        rear shoulders (their midpoint stays put), every pod kept where it stands; as
+        large a part of the tilt as the legs reach (quarters)."""
+        ok = yield from self.tilt_to(ctx, math.radians(self.g.level_pitch_deg), down=True)
+        return ok
+
+    def tilt_to(self, ctx, pitch_rad: float, down: bool, pivot_x_m: float | None = None):
+        """Tilt the body down (``down``) or up to ``pitch_rad`` if it is pitched beyond
+        it, about a lateral axis through body x ``pivot_x_m`` (default: the rear
+        shoulders); see :meth:`level_body`."""
+        pos, R = self.pose(ctx)
+        if (self.nose_up(R) - pitch_rad) * (1 if down else -1) <= 0:
+            return True
+        yield from self.touch_down(ctx)
+        pos, R = self.pose(ctx)
+        excess = self.nose_up(R) - pitch_rad
+        if excess * (1 if down else -1) <= 0:
+            return True
+        if pivot_x_m is None:
+            pivot_x_m = -self.cfg.robot.shoulder_x_m
+        s_rear = np.array([pivot_x_m, 0.0, self.cfg.robot.shoulder_z_m])
+        stance = [x for x in LEGS if self.pod_contacts(ctx)[x]]
+        for frac in (1.0, 0.75, 0.5, 0.25):
+            tilt = -frac * excess
+            shift = R @ s_rear - tilted(R, tilt) @ s_rear
+            try:
+                q1, com = self.plan_q(ctx, {}, shift, tilt_rad=tilt)
+            except IKError:
+                continue
+            margin = support_margin(com[:2], self.support_points(ctx, stance))
+            ok = yield from self.execute(ctx, q1, margin)
+            return ok
+        return True
+
+    def raise_front(self, ctx):
+        """Before a front lift: tilt the body nose-up about its rear shoulders until the
+        front shoulders are ``front_shoulder_over_step_m`` above the step top (if they
+        are lower): the lifting leg then reaches over the edge the same way at every
+        height."""
+        rb = self.cfg.robot
+        pos, R = self.pose(ctx)
+        s_front = pos + R @ np.array([rb.shoulder_x_m, 0.0, rb.shoulder_z_m])
+        s_rear = pos + R @ np.array([-rb.shoulder_x_m, 0.0, rb.shoulder_z_m])
+        z_goal = self.H + self.g.front_shoulder_over_step_m
+        span = float(np.linalg.norm(s_front - s_rear))
+        dz = z_goal - float(s_rear[2])
+        if s_front[2] >= z_goal or abs(dz) >= span:
+            return True
+        ok = yield from self.tilt_to(ctx, math.asin(dz / span), down=False)
+        return ok
+
     def lift_front_leg(self, ctx, leg: str):
         """Put a front pod's tip ``stride_m`` onto the step top (see
         :meth:`step_on_keyframes`), swaying the body back over the other pods, and
         forward again after."""
-        ok = yield from self.lift_leg(ctx, leg, self.g.stride_m, prefer=(-1.0, 0.0), sway_back=True)
+        g = self.g
+        if g.front_shoulder_over_step_m > 0:
+            ok = yield from self.raise_front(ctx)
+            if not ok:
+                return False
+        ok = yield from self.lift_leg(ctx, leg, g.stride_m, prefer=(-1.0, 0.0), sway_back=True)
         return ok
 
     def back_up_and_lift_rears(self, ctx):
