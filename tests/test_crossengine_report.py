@@ -28,3 +28,13 @@ def test_rolling_limit_every_height_climbed_and_none():
     top_all, top_any, first = rolling_limit(_rows({1: [0, 0]}), 0.06)
     assert math.isnan(top_all) and math.isnan(top_any) and first == 1.0
     assert all(math.isnan(v) for v in rolling_limit(None, 0.06))
+
+
+def test_nominal_rows_keep_the_configs_axis_values(cfg):
+    from cricket_batch.report.crossengine import _nominal
+
+    f0 = cfg.world.ground_friction
+    rows = pd.DataFrame({"seed": [0, 0, 0], "world.ground_friction": [0.5, f0, 0.7]})
+    assert _nominal(rows, cfg)["world.ground_friction"].tolist() == [f0]
+    plain = pd.DataFrame({"seed": [0, 1]})
+    assert len(_nominal(plain, cfg)) == 2 and _nominal(None, cfg) is None

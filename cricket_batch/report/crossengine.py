@@ -112,6 +112,20 @@ def _switch(trans, k: float, h_m: float) -> tuple[str, dict | None]:
     return txt, r.to_dict()
 
 
+def _nominal(rows: pd.DataFrame | None, cfg: Config) -> pd.DataFrame | None:
+    """The rows at the config's own values of any swept axis (columns named like
+    ``world.ground_friction``: a ``--set`` axis of the sweep)."""
+    if rows is None:
+        return None
+    keep = pd.Series(True, index=rows.index)
+    for col in (c for c in rows.columns if "." in c):
+        section, _, key = col.partition(".")
+        value = getattr(getattr(cfg, section, None), key, None)
+        if isinstance(value, int | float):
+            keep &= (rows[col] - value).abs() < 1e-9
+    return rows[keep]
+
+
 def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
     results = Path(results)
     h = cfg.h_m
@@ -119,8 +133,8 @@ def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
         _read(results / "paper" / "trials.parquet"), _read(results / "dense" / "trials.parquet")
     )
     mj = _read(results / "mujoco" / "sweep" / "trials.parquet")
-    pbt = _read(results / "transition" / "trials.parquet")
-    mjt = _read(results / "mujoco" / "transition" / "trials.parquet")
+    pbt = _nominal(_read(results / "transition" / "trials.parquet"), cfg)
+    mjt = _nominal(_read(results / "mujoco" / "transition" / "trials.parquet"), cfg)
     out = ["", "## Cross-engine check: PyBullet beside MuJoCo", ""]
     if mj is None:
         return out + ["(no MuJoCo trials: `cricket reproduce` on PyBullet runs them)"]
