@@ -11,9 +11,11 @@ from typing import Annotated
 import typer
 
 from ..model.config import parse_height, parse_heights
+from ..study.layout import FIGURES, RESULTS_MD, TRIALS
 from .common import (
     ConfigOpt,
     EngineOpt,
+    JobsOpt,
     SetOpt,
     SweepBar,
     _check_out_dir,
@@ -53,9 +55,13 @@ def build_table_cmd(
         fail(f"sweeps are of config {chash}, not of this config ({cfg.model_hash()})")
     table = build_table(rows, cfg.h_m)
     write_table(out, table, chash, cfg.h_m, cfg)
+    from ..study.table import table_notes as built_table_notes
+
     with __import__("pandas").option_context("display.width", 160, "display.max_columns", 20):
         typer.echo(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     typer.echo(f"-> {out} and {out.with_suffix('.csv')}")
+    for note in built_table_notes(table):  # e.g. a sweep without the walking gaits
+        typer.echo(f"note: {note}")
 
 
 def _check_table_out(out: Path) -> None:
@@ -93,64 +99,66 @@ def lookup(
         tab, _ = read_table(table, cfg.model_hash())
     except (ValueError, TableError) as exc:
         fail(str(exc))
-    vals = Thresholds(tab, cfg.h_m).each(h_m)
+    th = Thresholds(tab, cfg.h_m)
+    vals = th.each(h_m)
     found = {k: v for k, v in vals.items() if isinstance(v, float)}
     if not found:
         fail("; ".join(str(v) for v in vals.values()))
     parts = [f"{k} = {v:.2f} J" for k, v in found.items()]
-    typer.echo(f"{height.strip()} ({h_m:.4f} m): " + ", ".join(parts))
+    typer.echo(f"{height.strip()} ({h_m:.4f} m, {h_m / cfg.h_m:.4g}h): " + ", ".join(parts))
     for k, v in vals.items():
         if k not in found:
             typer.echo(f"{k}: none - no {THRESHOLD_GAIT[k][0]} threshold here ({v})")
+    for k in found:  # a threshold measured by fewer than all seeds: say so
+        note = th.thin_note(k, h_m)
+        if note:
+            typer.echo(note)
 
 
 def _table_or_fail(table: Path, cfg, heights_m, axes=()) -> list[str]:
-    """Read the table for ``cfg`` (and every point of the axes): refused for another
-    robot, motor, gait or sim; notes (one line each) for another terrain, and for heights
-    where the table has only one gait or none (rolling only, "no walking alternative")."""
-    from ..model.config import ConfigError, height_label
-    from ..model.overrides import apply_overrides, points
-    from ..study.table import TableError, Thresholds, read_table, terrain_note
+    """The table's notes for ``cfg`` (:func:`study.transitions.table_notes`); a table of
+    another robot, motor, gait or sim is one line, exit 2."""
+    from ..model.config import ConfigError
+    from ..study.table import TableError
+    from ..study.transitions import table_notes
 
     try:
-        tab, meta = read_table(table)
-        notes = []
-        for p in points(axes):
-            note = terrain_note(meta, apply_overrides(cfg, p))
-            if note and note not in notes:
-                notes.append(note)
+        return table_notes(table, cfg, heights_m, axes)
     except (TableError, ConfigError) as exc:
         fail(str(exc))
-    th = Thresholds(tab)
-    one, none = [], []
-    for h in heights_m:
-        t = th.at(h)
-        have = [k for k in ("T_wb", "T_rb") if t[k] == t[k]]
-        if not have:
-            none.append(height_label(h, cfg.h_m))
-        elif len(have) == 1:
-            one.append(f"{height_label(h, cfg.h_m)} ({have[0]} only)")
-    if one:
-        notes.append("one walking gait in the table at " + ", ".join(one))
-    if none:
-        notes.append(
-            "no walking gait in the table at " + ", ".join(none) + ": rolling only there "
-            '(switch_reason "no walking alternative")'
-        )
-    return notes
 
 
-def _decision_summary(merged) -> list[str]:
-    """One line per decision label, and the climb share, for the CLI."""
-    from ..study.decision import some_mode_climbs_share
+def _check_sweep_out(folder: Path, config_hash: str, fresh: bool) -> None:
+    from ..study.sweep import SweepInputError, check_out
 
-    if "decision" not in merged:
-        return []
-    counts = merged["decision"].value_counts()
-    ok, n = some_mode_climbs_share(merged)
-    line = ", ".join(f"{k}: {v}" for k, v in counts.items())
-    share = f"{ok}/{n} ({100 * ok / n:.0f} %)" if n else "no condition"
-    return [f"decisions: {line}", f"some mode climbs and the robot climbs too: {share}"]
+    try:
+        check_out(folder, config_hash, fresh)
+    except SweepInputError as exc:
+        fail(str(exc))
+
+
+def _transition_columns(axes, baseline: bool, oracle: bool) -> list[str]:
+    cols = [k for k, _ in axes] + [
+        "step_height_h",
+        "seed",
+        "perceived_height_m",
+        "switched",
+        "switch_gait",
+        "switch_time_s",
+        "success",
+        "energy_total_j",
+        "duration_s",
+    ]
+    if baseline:
+        cols += [
+            "baseline_success",
+            "baseline_energy_j",
+            "baseline_duration_s",
+            "energy_saving_frac",
+        ]
+    if oracle:
+        cols += ["oracle_gait", "oracle_energy_j", "energy_ratio_to_oracle", "decision"]
+    return cols
 
 
 @app.command("run-transition")
@@ -161,7 +169,7 @@ def run_transition_cmd(
     config: ConfigOpt = None,
     engine: EngineOpt = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/transition"),
-    jobs: Annotated[int | None, typer.Option(help="worker processes")] = None,
+    jobs: JobsOpt = None,
     executor: Annotated[str, typer.Option(help="local or ray")] = "local",
     baseline: Annotated[bool, typer.Option(help="run the rolling-only baseline too")] = True,
     oracle: Annotated[
@@ -186,7 +194,8 @@ def run_transition_cmd(
     Example: cricket run-transition --table results/table.parquet --heights 1h,2h --seeds 3
     --set world.ground_friction=0.5,0.9 --oracle
     """
-    from ..study.sweep import MAX_SEEDS, SweepInputError, check_out, parse_axes
+    from ..study.decision import decision_lines
+    from ..study.sweep import MAX_SEEDS, SweepInputError, parse_axes
     from ..study.transitions import ALONE, run_alone, run_transitions
 
     cfg = _config(config, engine)
@@ -197,85 +206,40 @@ def run_transition_cmd(
         fail(str(exc))
     if not 1 <= seeds <= MAX_SEEDS:
         fail(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
-    if jobs is not None and jobs < 1:
-        fail(f"--jobs must be >= 1, got {jobs}")
     for r in reuse or ():
         if not r.is_dir():
             fail(f"--reuse {r} is not a folder")
     notes = _table_or_fail(table, cfg, hs, axes)
     _check_out_dir(out)
     if oracle:
-        try:
-            check_out(out / ALONE, cfg.hash(), fresh)
-        except SweepInputError as exc:
-            fail(str(exc))
+        _check_sweep_out(out / ALONE, cfg.hash(), fresh)
     for n in notes:
         typer.echo(f"note: {n}", err=True)
-    alone = None
+    alone = ares = None
+    run = dict(executor=executor, jobs=jobs, fresh=fresh)
     try:
         if oracle:
             with SweepBar("each mode alone") as bar:
                 ares = run_alone(
-                    cfg,
-                    hs,
-                    seeds,
-                    out / ALONE,
-                    oracle=True,
-                    axes=axes,
-                    reuse=tuple(reuse or ()),
-                    executor=executor,
-                    jobs=jobs,
-                    fresh=fresh,
-                    progress=bar.update,
-                )
+                    cfg, hs, seeds, out / ALONE, oracle=True, axes=axes,
+                    reuse=tuple(reuse or ()), progress=bar.update, **run,
+                )  # fmt: skip
             alone = ares.table
             typer.echo(f"each mode alone: {_counts(ares)} -> {out / ALONE}")
         with SweepBar("transitions") as bar:
             res, merged = run_transitions(
-                cfg,
-                table,
-                hs,
-                seeds,
-                out,
-                baseline=baseline,
-                alone=alone,
-                axes=axes,
-                executor=executor,
-                jobs=jobs,
-                fresh=fresh,
-                progress=bar.update,
-            )
+                cfg, table, hs, seeds, out, baseline=baseline, alone=alone, axes=axes,
+                progress=bar.update, **run,
+            )  # fmt: skip
     except SweepInputError as exc:
         fail(str(exc))
-    cols = [k for k, _ in axes] + [
-        "step_height_h",
-        "seed",
-        "perceived_height_m",
-        "switched",
-        "switch_gait",
-        "switch_time_s",
-        "success",
-        "energy_total_j",
-        "duration_s",
-    ]
-    if baseline:
-        cols += [
-            "baseline_success",
-            "baseline_energy_j",
-            "baseline_duration_s",
-            "energy_saving_frac",
-        ]
-    if oracle:
-        cols += ["oracle_gait", "oracle_energy_j", "energy_ratio_to_oracle", "decision"]
+    cols = _transition_columns(axes, baseline, oracle)
     with __import__("pandas").option_context("display.width", 250, "display.max_columns", 40):
         _echo_columns(merged, cols, "{:.3g}")
-    for line in _decision_summary(merged):
+    for line in decision_lines(merged):
         typer.echo(line)
-    typer.echo(f"{_counts(res)} -> {out}/trials.parquet")
-    status = res.exit_status
-    if oracle:
-        status = max(status, ares.exit_status)
-    sys.exit(status)
+    typer.echo(f"{_counts(res)} -> {out}/{TRIALS}")
+    sys.exit(max(res.exit_status, ares.exit_status if ares is not None else 0))
 
 
 @app.command()
@@ -291,7 +255,7 @@ def reproduce(
     dense: Annotated[str, typer.Option(help="dense height grid for the table ('' for none)")] = (
         "0.5h:3.5h:0.25h"
     ),
-    jobs: Annotated[int | None, typer.Option(help="worker processes")] = None,
+    jobs: JobsOpt = None,
     report: Annotated[
         Path | None,
         typer.Option(help="where to write the results report (default: OUT/RESULTS.md)"),
@@ -326,98 +290,52 @@ def reproduce(
 
     Example: cricket reproduce --config configs/paper.toml --out results
     """
-    from ..control.base import GaitUnavailable
-    from ..control.registry import make_controller
+    from ..model.config import ConfigError
+    from ..report.figures import make_figures
     from ..report.results import write_results
-    from ..study.sweep import SweepInputError, check_out, make_grid, run_sweep
-    from ..study.table import build_table, write_table
+    from ..study.reproduce import check_outputs, reproduce
+    from ..study.sweep import SweepInputError
+    from ..study.table import TableError
 
     if config is None:
         from ..model.config import default_config_path
 
         config = default_config_path().parent / "paper.toml"
     cfg = _config(config, engine)
-    from ..study.sweep import MAX_SEEDS, parse_axes
-
-    try:
-        dense_m = parse_heights(dense, cfg.h_m, cfg.world.max_step_height_m) if dense else []
-        make_grid(cfg, None, None, None, check_available=False)  # the config's [sweep]
-        study_m = parse_heights(study_heights, cfg.h_m, cfg.world.max_step_height_m)
-        terrain_m = parse_heights(terrain_heights, cfg.h_m, cfg.world.max_step_height_m)
-        axes = parse_axes(cfg, set_ if set_ is not None else ["world.ground_friction=0.5,0.7,0.9"])
-    except (ValueError, SweepInputError) as exc:
-        fail(str(exc))
-    if not 1 <= study_seeds <= MAX_SEEDS:
-        fail(f"--study-seeds must be between 1 and {MAX_SEEDS}, got {study_seeds}")
-    if jobs is not None and jobs < 1:
-        fail(f"--jobs must be >= 1, got {jobs}")
+    dense_m, study = _study_inputs(
+        cfg, dense, study_heights, terrain_heights, set_, study_seeds, oracle
+    )
     _check_urdf(cfg)
-    report = out / "RESULTS.md" if report is None else report
+    report = out / RESULTS_MD if report is None else report
     if report.is_dir():
         fail(f"--report {report} is a folder, not a file")
+    if report.is_file() and not _is_results_report(report):
+        fail(f"--report {report} exists and is not a results report: remove it or choose another")
     _check_out_dir(out)
     _check_out_dir(report.parent)
-    for sub in ("paper", "dense"):
-        try:
-            check_out(out / sub, cfg.hash())
-        except SweepInputError as exc:
-            fail(str(exc))
     t0 = time.perf_counter()
-    gaits = []
-    for g in cfg.sweep.gaits:
-        try:
-            make_controller(g, cfg, cfg.h_m)
-            gaits.append(g)
-        except GaitUnavailable:
-            typer.echo(f"note: gait {g} is not available; skipped", err=True)
     try:
-        grid = make_grid(cfg, None, ",".join(gaits), None)
-    except SweepInputError as exc:
+        check_outputs(cfg, out)
+        reproduce(cfg, out, dense_m, study, jobs=jobs, bar=SweepBar, say=typer.echo)
+    except (SweepInputError, TableError, ConfigError) as exc:
         fail(str(exc))
-    with SweepBar("paper grid") as bar:
-        res = run_sweep(cfg, grid, out / "paper", jobs=jobs, progress=bar.update)
-    typer.echo(f"paper grid: {_counts(res)} -> {out / 'paper'}")
-    sweeps = [out / "paper"]
-    # the dense grid skips the paper grid's heights (same trials, already in OUT/paper)
-    have = {round(h, 6) for h in grid.heights_m}
-    dense_m = [h for h in dense_m if round(h, 6) not in have]
-    if dense_m:
-        from dataclasses import replace
-
-        dgrid = replace(grid, heights_m=tuple(dense_m))
-        with SweepBar("dense grid") as bar:
-            dres = run_sweep(cfg, dgrid, out / "dense", jobs=jobs, progress=bar.update)
-        typer.echo(f"dense grid: {_counts(dres)} -> {out / 'dense'}")
-        sweeps.append(out / "dense")
-    from ..study.table import load_sweep_rows
-
-    rows, chash = load_sweep_rows(sweeps)
-    table = build_table(rows, cfg.h_m)
-    tpath = write_table(out / "table.parquet", table, chash, cfg.h_m, cfg)
-    typer.echo(f"table: {len(table)} rows -> {tpath}")
-    if {"whole_body", "rear_body"} <= set(gaits):
-        _transition_study(
-            cfg, tpath, out, study_m, terrain_m, axes, study_seeds, oracle, jobs, sweeps
-        )
-    else:
-        typer.echo("walking gaits unavailable: no transition trials", err=True)
-    if cfg.sim.engine == "pybullet":
-        from ..study.crossengine import run_cross_engine
-
-        with SweepBar("MuJoCo cross-check") as bar:
-            cx = run_cross_engine(cfg, out / "mujoco", gaits, jobs=jobs, progress=bar.update)
-        for name, r in zip(("MuJoCo grid", "MuJoCo rolling limit"), cx["sweeps"], strict=False):
-            typer.echo(f"{name}: {_counts(r)} -> {out / 'mujoco' / 'sweep'}")
-        if cx["transition"] is not None:
-            typer.echo(f"MuJoCo transitions: {_counts(cx['transition'])}")
     write_results(out, report, cfg)
     typer.echo(f"report -> {report}")
-    from ..report.figures import make_figures
-
-    made = make_figures(out, out / "figures", config=config)
+    made = make_figures(out, out / FIGURES, config=config)
     n = sum(1 for paths in made.values() for p in paths if p.suffix == ".png")
-    typer.echo(f"figures: {n} PNG (+ PDF) -> {out / 'figures'}")
+    typer.echo(f"figures: {n} PNG (+ PDF) -> {out / FIGURES}")
     typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
+
+
+def _is_results_report(path: Path) -> bool:
+    """Was ``path`` written by `cricket reproduce` (its first line), so it may be replaced?"""
+    from ..report.results import REPORT_TITLE
+
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            return fh.readline().strip() == REPORT_TITLE
+    except OSError:
+        return False
 
 
 def _path_exists(path: Path) -> bool:
@@ -427,70 +345,29 @@ def _path_exists(path: Path) -> bool:
         return False
 
 
-def _transition_study(cfg, tpath, out, study_m, terrain_m, axes, seeds, oracle, jobs, sweeps):
-    """The transition study of `reproduce`: every condition beside each mode alone."""
-    from ..study.sweep import SweepInputError, check_out
-    from ..study.transitions import ALONE, run_alone, run_transitions, with_table
+def _study_inputs(cfg, dense, study_heights, terrain_heights, sets, seeds, oracle):
+    """reproduce's dense heights and transition study, checked (bad input: exit 2)."""
+    from ..study.reproduce import Study
+    from ..study.sweep import MAX_SEEDS, SweepInputError, make_grid, parse_axes
 
-    trans = out / "transition"
-    # the transition trials are derived from the table: if it changed, run them again
-    stale = False
+    top = cfg.world.max_step_height_m
     try:
-        check_out(trans, with_table(cfg, tpath).hash())
-    except SweepInputError:
-        stale = True
-        typer.echo(f"note: the table changed; {trans} is run again", err=True)
-    try:
-        check_out(trans / ALONE, cfg.hash())
-    except SweepInputError as exc:
+        dense_m = parse_heights(dense, cfg.h_m, top) if dense else []
+        make_grid(cfg, None, None, None, check_available=False)  # the config's [sweep]
+        study_m = parse_heights(study_heights, cfg.h_m, top)
+        terrain_m = parse_heights(terrain_heights, cfg.h_m, top)
+        axes = parse_axes(cfg, sets if sets is not None else ["world.ground_friction=0.5,0.7,0.9"])
+    except (ValueError, SweepInputError) as exc:
         fail(str(exc))
-    for n in _table_or_fail(tpath, cfg, sorted({*study_m, *terrain_m}), axes):
-        typer.echo(f"note: {n}", err=True)
-    # 1) each mode alone: the config's terrain, then the terrain axes (the sweeps' trials
-    # of the same condition - same trial id - are copied, not run again)
-    alone = None
-    for label, hs, ax in (("alone", study_m, ()), ("alone, terrain", terrain_m, axes)):
-        with SweepBar(f"each mode {label}") as bar:
-            ares = run_alone(
-                cfg,
-                hs,
-                seeds,
-                trans / ALONE,
-                oracle=oracle,
-                axes=ax,
-                reuse=tuple(sweeps),
-                jobs=jobs,
-                progress=bar.update,
-            )
-        typer.echo(f"each mode {label}: {_counts(ares)} -> {trans / ALONE}")
-        alone = ares.table
-    # 2) the transitions, then one table of every condition beside each mode alone
-    for label, hs, ax, fresh in (("", study_m, (), stale), (", terrain", terrain_m, axes, False)):
-        with SweepBar(f"transitions{label}") as bar:
-            tres, merged = run_transitions(
-                cfg,
-                tpath,
-                hs,
-                seeds,
-                trans,
-                alone=alone,
-                axes=ax if ax else axes,
-                grid_axes=ax,
-                jobs=jobs,
-                fresh=fresh,
-                progress=bar.update,
-            )
-        typer.echo(f"transitions{label}: {_counts(tres)} -> {trans}")
-    for line in _decision_summary(merged):
-        typer.echo(line)
+    if not 1 <= seeds <= MAX_SEEDS:
+        fail(f"--study-seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
+    return dense_m, Study(study_m, terrain_m, tuple(axes), seeds, oracle)
 
 
 def _counts(res) -> str:
-    c = res.manifest["counts"]
-    return (
-        f"{c['total']} trials ({res.ran} run, {res.resumed} resumed), {c['successes']} "
-        f"succeeded, {c['failures']} failed, {c['errors']} errors, {c['crashed']} crashed"
-    )
+    from ..study.reproduce import counts
+
+    return counts(res)
 
 
 @app.command()

@@ -11,6 +11,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..model.config import Config, height_label
+from ..study.layout import CROSS_SWEEP, DENSE, MUJOCO, PAPER, TRANSITION, TRIALS
 
 DISAGREE_FRAC = 0.15  # energies further apart than this are called a disagreement
 
@@ -129,12 +130,10 @@ def _nominal(rows: pd.DataFrame | None, cfg: Config) -> pd.DataFrame | None:
 def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
     results = Path(results)
     h = cfg.h_m
-    pb = _cat(
-        _read(results / "paper" / "trials.parquet"), _read(results / "dense" / "trials.parquet")
-    )
-    mj = _read(results / "mujoco" / "sweep" / "trials.parquet")
-    pbt = _nominal(_read(results / "transition" / "trials.parquet"), cfg)
-    mjt = _nominal(_read(results / "mujoco" / "transition" / "trials.parquet"), cfg)
+    pb = _cat(_read(results / PAPER / TRIALS), _read(results / DENSE / TRIALS))
+    mj = _read(results / MUJOCO / CROSS_SWEEP / TRIALS)
+    pbt = _nominal(_read(results / TRANSITION / TRIALS), cfg)
+    mjt = _nominal(_read(results / MUJOCO / TRANSITION / TRIALS), cfg)
     out = ["", "## Cross-engine check: PyBullet beside MuJoCo", ""]
     if mj is None:
         return out + ["(no MuJoCo trials: `cricket reproduce` on PyBullet runs them)"]

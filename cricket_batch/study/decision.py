@@ -40,8 +40,9 @@ import math
 
 import pandas as pd
 
-MODES = ("rolling", "whole_body", "rear_body")
-WALKING = ("whole_body", "rear_body")
+from ..control.registry import GAITS, WALKING  # noqa: F401 - WALKING: re-exported
+
+MODES = GAITS  # the registered gaits (control/registry.py)
 DECISIONS = (
     "right",
     "switched needlessly",
@@ -174,3 +175,14 @@ def some_mode_climbs_share(judged: pd.DataFrame) -> tuple[int, int]:
     has = judged["oracle_gait"].notna()
     ok = judged.loc[has, "success"].map(_ok)
     return int(ok.sum()), int(has.sum())
+
+
+def decision_lines(merged) -> list[str]:
+    """One line per decision label, and the climb share (for the CLI to print)."""
+    if "decision" not in merged:
+        return []
+    counts = merged["decision"].value_counts()
+    ok, n = some_mode_climbs_share(merged)
+    line = ", ".join(f"{k}: {v}" for k, v in counts.items())
+    share = f"{ok}/{n} ({100 * ok / n:.0f} %)" if n else "no condition"
+    return [f"decisions: {line}", f"some mode climbs and the robot climbs too: {share}"]

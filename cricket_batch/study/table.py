@@ -20,6 +20,7 @@ from scipy.interpolate import PchipInterpolator
 
 from .. import __version__
 from ..io import atomic_write_text, read_parquet_meta, write_parquet
+from .layout import TRIALS
 
 TABLE_SCHEMA_VERSION = 1
 TABLE_COLUMNS = [
@@ -54,7 +55,7 @@ def load_sweep_rows(dirs: list[Path]) -> tuple[pd.DataFrame, str]:
     """Concatenate the ``trials.parquet`` of sweep folders; they must share a config hash."""
     frames, hashes = [], set()
     for d in dirs:
-        f = Path(d) / "trials.parquet"
+        f = Path(d) / TRIALS
         if not f.is_file():
             raise TableError(f"no trials.parquet in sweep folder {d}")
         try:
@@ -274,7 +275,13 @@ def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | No
 
 def read_table(path: Path, config_hash: str | None = None) -> tuple[pd.DataFrame, dict]:
     path = Path(path)
-    if not path.is_file():
+    try:
+        is_file, is_dir = path.is_file(), path.is_dir()
+    except OSError as exc:
+        raise TableError(f"table file {path}: {exc.strerror or exc}") from None
+    if is_dir:
+        raise TableError(f"table {path} is a folder, not a table file")
+    if not is_file:
         raise TableError(f"table file not found: {path}")
     try:
         meta = read_parquet_meta(path)
