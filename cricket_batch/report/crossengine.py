@@ -113,13 +113,27 @@ def _switch(trans, k: float, h_m: float) -> tuple[str, dict | None]:
     return txt, r.to_dict()
 
 
+def _nominal(rows: pd.DataFrame | None, cfg: Config) -> pd.DataFrame | None:
+    """The rows at the config's own values of any swept axis (columns named like
+    ``world.ground_friction``: a ``--set`` axis of the sweep)."""
+    if rows is None:
+        return None
+    keep = pd.Series(True, index=rows.index)
+    for col in (c for c in rows.columns if "." in c):
+        section, _, key = col.partition(".")
+        value = getattr(getattr(cfg, section, None), key, None)
+        if isinstance(value, int | float):
+            keep &= (rows[col] - value).abs() < 1e-9
+    return rows[keep]
+
+
 def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
     results = Path(results)
     h = cfg.h_m
     pb = _cat(_read(results / PAPER / TRIALS), _read(results / DENSE / TRIALS))
     mj = _read(results / MUJOCO / CROSS_SWEEP / TRIALS)
-    pbt = _read(results / TRANSITION / TRIALS)
-    mjt = _read(results / MUJOCO / TRANSITION / TRIALS)
+    pbt = _nominal(_read(results / TRANSITION / TRIALS), cfg)
+    mjt = _nominal(_read(results / MUJOCO / TRANSITION / TRIALS), cfg)
     out = ["", "## Cross-engine check: PyBullet beside MuJoCo", ""]
     if mj is None:
         return out + ["(no MuJoCo trials: `cricket reproduce` on PyBullet runs them)"]
