@@ -197,7 +197,7 @@ def test_shear_traction_rolls_a_short_trial():
 
 
 def test_shear_factor_is_a_share_rising_with_slip_and_patch():
-    from hypothesis import given
+    from hypothesis import example, given
     from hypothesis import strategies as st
 
     sim, tr = _shear_tracks(0.002, 0.01)
@@ -218,6 +218,7 @@ def test_shear_factor_is_a_share_rising_with_slip_and_patch():
         st.floats(0.0, 0.2),
         st.floats(0.0, 0.2),
     )
+    @example(7.3138e-08, 0.25, 0.0, 7.3138e-08)  # once failed: X ~ 2e-6 cancelled to noise
     def check(s1, s2, l1, l2):
         (s1, s2), (l1, l2) = sorted((s1, s2)), sorted((l1, l2))
         f = factor(s1, l1)

@@ -278,8 +278,8 @@ class TractionTracks:
             v = abs(speed[key[0]])
             lo, hi = patches[key]
             big_x = abs(u + speed[key[0]]) * (hi - lo + lmin) / (k_mod * v) if v > 1e-9 else 1e9
-            if big_x < 1e-6:
-                out.append(0.5 * big_x)  # 1 - (1 - e^-X) / X ~ X / 2
+            if big_x < 1e-3:  # the series: the closed form cancels to noise here
+                out.append(big_x * (0.5 - big_x * (1.0 / 6.0 - big_x / 24.0)))
             elif big_x < 50.0:
                 out.append(1.0 - (1.0 - math.exp(-big_x)) / big_x)
             else:
