@@ -23,9 +23,12 @@ $(DEV): $(BASE)
 	$(BIN)/pip install -q -e '.[dev]'
 	touch $@
 
-# CRICKET_REQUIRE_RAY: the Ray executor's test fails, not skips, when Ray is missing
+# CRICKET_REQUIRE_RAY: the Ray executor's test fails, not skips, when Ray is missing.
+# Two pytest workers, one test file each at a time (module fixtures stay in one process):
+# about 1.7 min instead of 3 on 2 cores.
+TEST_JOBS ?= 2
 test: install-dev
-	CRICKET_REQUIRE_RAY=1 $(BIN)/pytest -m "not slow"
+	CRICKET_REQUIRE_RAY=1 $(BIN)/pytest -m "not slow" -n $(TEST_JOBS) --dist loadfile
 
 test-all: install-dev
 	CRICKET_REQUIRE_RAY=1 $(BIN)/pytest
