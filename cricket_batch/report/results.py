@@ -184,7 +184,7 @@ def _differences(trans, tab) -> list[str]:
                     "table has no threshold there: lifting the second rear leg onto a 3h step "
                     "needs the centre of mass 2-4 cm further forward than the legs can sway it "
                     "while keeping the 2 cm stability margin (see the gait notes in "
-                    "`cricket_batch/gaits.py`)."
+                    "`cricket_batch/control/gait_steps.py`)."
                 )
     if trans is None or not len(trans):
         return notes + ["- No transition trials ran, so the transition findings are untested."]
