@@ -310,13 +310,7 @@ def reproduce(
         cfg, dense, study_heights, terrain_heights, set_, study_seeds, oracle
     )
     _check_urdf(cfg)
-    report = out / RESULTS_MD if report is None else report
-    if report.is_dir():
-        fail(f"--report {report} is a folder, not a file")
-    if report.is_file() and not _is_results_report(report):
-        fail(f"--report {report} exists and is not a results report: remove it or choose another")
-    _check_out_dir(out)
-    _check_out_dir(report.parent)
+    report = _check_report(out, report)
     t0 = time.perf_counter()
     try:
         check_outputs(cfg, out)
@@ -329,6 +323,19 @@ def reproduce(
     n = sum(1 for paths in made.values() for p in paths if p.suffix == ".png")
     typer.echo(f"figures: {n} PNG (+ PDF) -> {out / FIGURES}")
     typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
+
+
+def _check_report(out: Path, report: Path | None) -> Path:
+    """The report path (default OUT/RESULTS.md), refused in one line unless it can be
+    written: not a folder, and not a file that some other tool wrote."""
+    report = out / RESULTS_MD if report is None else report
+    if report.is_dir():
+        fail(f"--report {report} is a folder, not a file")
+    if report.is_file() and not _is_results_report(report):
+        fail(f"--report {report} exists and is not a results report: remove it or choose another")
+    _check_out_dir(out)
+    _check_out_dir(report.parent)
+    return report
 
 
 def _is_results_report(path: Path) -> bool:

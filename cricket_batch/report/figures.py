@@ -116,6 +116,58 @@ TABLE_STYLE = {
 }
 
 
+def _table_gait(ax, ax2, gait: str, g: pd.DataFrame):
+    """One gait of the table figure: its energy line, markers and seed band (top panel)
+    and its success rate (bottom panel).  Returns its legend handle and the band's top (J)."""
+    g = g.sort_values("step_height_h")
+    ok = g[g.usable.astype(bool)]
+    c = GAIT_COLOR.get(gait, None)
+    st = TABLE_STYLE.get(gait, dict(marker="o", ls="-", lw=1.0, ms=3, alpha=1, zorder=3))
+    phase = gait == "rear_body" and "energy_gait_mean_j" in g
+    col = "energy_gait_mean_j" if phase else "energy_mean_j"
+    sd = "energy_gait_std_j" if phase else "energy_std_j"
+    lab = GAIT_LABEL.get(gait, gait) + (" (gait phase)" if phase else "")
+    y = g[col].where(g.usable.astype(bool))  # NaN breaks the line where it never succeeded
+    e = g[sd].where(g.usable.astype(bool))
+    ax.plot(
+        g.step_height_h,
+        y,
+        color=c,
+        label=lab,
+        ls=st["ls"],
+        lw=min(st["lw"], 1.4),
+        zorder=st["zorder"],
+    )
+    full = ok[ok.success_rate >= 1]
+    part = ok[ok.success_rate < 1]
+    ax.plot(full.step_height_h, full[col], st["marker"], ms=3, color=c, zorder=st["zorder"])
+    ax.plot(
+        part.step_height_h,
+        part[col],
+        st["marker"],
+        ms=3,
+        mfc="white",
+        color=c,
+        zorder=st["zorder"],
+    )
+    ax.fill_between(g.step_height_h, y - e, y + e, color=c, alpha=0.2, lw=0)
+    ax2.plot(
+        g.step_height_h,
+        100 * g.success_rate,
+        marker=st["marker"],
+        ls=st["ls"],
+        lw=st["lw"],
+        ms=st["ms"],
+        alpha=st["alpha"],
+        zorder=st["zorder"],
+        color=c,
+    )
+    handle = matplotlib.lines.Line2D(
+        [], [], color=c, ls=st["ls"], lw=1.2, marker=st["marker"], ms=3, label=lab
+    )
+    return handle, float(np.nanmax((y + e).to_numpy(float), initial=0.0))
+
+
 def fig_table(table_path: Path | pd.DataFrame, out: Path, name: str = "table_energy_vs_height"):
     """Energy against step height for every gait (seed spread as a band) above the success
     rate, so a reader sees where each gait stops succeeding.  One legend for both panels."""
@@ -135,55 +187,9 @@ def fig_table(table_path: Path | pd.DataFrame, out: Path, name: str = "table_ene
     order = {g: k for k, g in enumerate(GAIT_LABEL)}
     handles = []
     for gait, g in sorted(tab.groupby("gait"), key=lambda kv: order.get(kv[0], 99)):
-        g = g.sort_values("step_height_h")
-        ok = g[g.usable.astype(bool)]
-        c = GAIT_COLOR.get(gait, None)
-        st = TABLE_STYLE.get(gait, dict(marker="o", ls="-", lw=1.0, ms=3, alpha=1, zorder=3))
-        phase = gait == "rear_body" and "energy_gait_mean_j" in g
-        col = "energy_gait_mean_j" if phase else "energy_mean_j"
-        sd = "energy_gait_std_j" if phase else "energy_std_j"
-        lab = GAIT_LABEL.get(gait, gait) + (" (gait phase)" if phase else "")
-        y = g[col].where(g.usable.astype(bool))  # NaN breaks the line where it never succeeded
-        e = g[sd].where(g.usable.astype(bool))
-        ax.plot(
-            g.step_height_h,
-            y,
-            color=c,
-            label=lab,
-            ls=st["ls"],
-            lw=min(st["lw"], 1.4),
-            zorder=st["zorder"],
-        )
-        handles.append(
-            matplotlib.lines.Line2D(
-                [], [], color=c, ls=st["ls"], lw=1.2, marker=st["marker"], ms=3, label=lab
-            )
-        )
-        full = ok[ok.success_rate >= 1]
-        part = ok[ok.success_rate < 1]
-        ax.plot(full.step_height_h, full[col], st["marker"], ms=3, color=c, zorder=st["zorder"])
-        ax.plot(
-            part.step_height_h,
-            part[col],
-            st["marker"],
-            ms=3,
-            mfc="white",
-            color=c,
-            zorder=st["zorder"],
-        )
-        ax.fill_between(g.step_height_h, y - e, y + e, color=c, alpha=0.2, lw=0)
-        top = max(top, float(np.nanmax((y + e).to_numpy(float), initial=0.0)))
-        ax2.plot(
-            g.step_height_h,
-            100 * g.success_rate,
-            marker=st["marker"],
-            ls=st["ls"],
-            lw=st["lw"],
-            ms=st["ms"],
-            alpha=st["alpha"],
-            zorder=st["zorder"],
-            color=c,
-        )
+        handle, g_top = _table_gait(ax, ax2, gait, g)
+        handles.append(handle)
+        top = max(top, g_top)
     ax.set_ylabel("energy (J)")
     ax.set_ylim(0, top * 1.08 if top > 0 else 1.0)
     ax2.set_ylabel("success (%)")
