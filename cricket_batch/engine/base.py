@@ -61,6 +61,26 @@ class LinkState(NamedTuple):
     angular_velocity_rad_s: tuple[float, float, float]
 
 
+class NamedParts:
+    """Joint and link look-up by name over ``self.joints`` and ``self.links``: the part
+    both engines share (each fills the two maps when it loads the robot)."""
+
+    joints: dict[str, JointInfo]
+    links: dict[str, int]
+
+    def joint_index(self, name: str) -> int:
+        try:
+            return self.joints[name].index
+        except KeyError:
+            raise SimError(f"the URDF has no joint named '{name}'") from None
+
+    def link_index(self, name: str) -> int:
+        try:
+            return self.links[name]
+        except KeyError:
+            raise SimError(f"the URDF has no link named '{name}'") from None
+
+
 class TrackDrive(Protocol):
     """The four belt drives.  ``apply`` is called every step before the engine steps: it
     drives the belts at the commanded speeds (m/s, fl fr rl rr) and returns the drives'

@@ -13,7 +13,15 @@ from operator import itemgetter
 
 import numpy as np
 
-from .base import Contact, JointInfo, LinkState, SimError, display_available, display_problem
+from .base import (
+    Contact,
+    JointInfo,
+    LinkState,
+    NamedParts,
+    SimError,
+    display_available,
+    display_problem,
+)
 
 
 def _quiet_import():
@@ -46,7 +54,7 @@ __all__ = ["Sim", "SimError", "display_available"]
 _CONTACT_FIELDS = itemgetter(2, 3, 4, 5, 7, 9)
 
 
-class Sim:
+class Sim(NamedParts):
     """A PyBullet client with the world and the robot loaded into it."""
 
     REVOLUTE = p.JOINT_REVOLUTE
@@ -159,18 +167,6 @@ class Sim:
     def track_drive(self, robot, surface_friction: dict[int, float]):
         """PyBullet has no belts: None, so the robot layer drives the tracks from Python."""
         return None
-
-    def joint_index(self, name: str) -> int:
-        try:
-            return self.joints[name].index
-        except KeyError:
-            raise SimError(f"the URDF has no joint named '{name}'") from None
-
-    def link_index(self, name: str) -> int:
-        try:
-            return self.links[name]
-        except KeyError:
-            raise SimError(f"the URDF has no link named '{name}'") from None
 
     # ----------------------------------------------------------------- dynamics
     def set_link_dynamics(self, link: int, **kwargs) -> None:

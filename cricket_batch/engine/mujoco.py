@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from . import mujoco_query as _q
-from .base import Contact, JointInfo, SimError
+from .base import Contact, JointInfo, NamedParts, SimError
 from .mujoco_drives import N_LEG_JOINTS, MujocoBelts, MujocoServos
 from .mujoco_model import (
     WORLD_CONAFFINITY,
@@ -34,7 +34,7 @@ from .mujoco_model import (
 from .mujoco_query import xyzw as _xyzw
 
 
-class MujocoEngine:
+class MujocoEngine(NamedParts):
     """One MuJoCo model (robot + world) and its data."""
 
     REVOLUTE = 0  # PyBullet's constants, so JointInfo.kind reads the same on both
@@ -191,18 +191,6 @@ class MujocoEngine:
         self.spec.geom(self.m.geom(gid).name).friction = self._friction3(friction)
 
     # ------------------------------------------------------------------ robot
-    def joint_index(self, name: str) -> int:
-        try:
-            return self.joints[name].index
-        except KeyError:
-            raise SimError(f"the URDF has no joint named '{name}'") from None
-
-    def link_index(self, name: str) -> int:
-        try:
-            return self.links[name]
-        except KeyError:
-            raise SimError(f"the URDF has no link named '{name}'") from None
-
     def _link_geoms(self, link: int) -> np.ndarray:
         return np.flatnonzero(self.m.geom_bodyid == self._link_body[link])
 
