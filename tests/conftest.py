@@ -67,3 +67,46 @@ def cricket_exe() -> Path:
     if not exe.exists():
         pytest.skip(f"{exe} is missing: run `make install`")
     return exe
+
+
+def _write_fake_sweep(folder: Path, chash: str | None = None, failed: tuple = ()) -> None:
+    """A sweep folder's trials.parquet without simulation: three gaits at 1h-3h, seed 0
+    (``chash``: the config hash in its metadata, default the default config's); the
+    (gait, k) in ``failed`` fail at kh."""
+    import pandas as pd
+
+    from cricket_batch.io import write_parquet
+
+    chash = load_config().model_hash() if chash is None else chash
+    recs = []
+    for gait, base in (("whole_body", 300.0), ("rear_body", 120.0), ("rolling", 60.0)):
+        for k in (1, 2, 3):
+            recs.append(
+                dict(
+                    trial_id=f"{gait}{k}",
+                    gait=gait,
+                    step_height_m=0.06 * k,
+                    step_height_h=float(k),
+                    step_label=f"{k}h",
+                    seed=0,
+                    success=(gait, k) not in failed,
+                    failure_reason="unstable" if (gait, k) in failed else None,
+                    duration_s=10.0 + k,
+                    energy_total_j=base + 5 * k,
+                    energy_gait_j=base / 2 + 5 * k,
+                    energy_mech_j=base / 2,
+                    energy_heat_j=base / 2 + 5 * k,
+                    **{
+                        f"energy_{leg}_{j}_j": base / 20
+                        for leg in ("fl", "fr", "rl", "rr")
+                        for j in ("j1", "j2", "j3", "j4", "track")
+                    },
+                )
+            )
+    write_parquet(folder / "trials.parquet", pd.DataFrame(recs), {"config_hash": chash})
+
+
+@pytest.fixture(scope="session")
+def fake_sweep():
+    """``fake_sweep(folder, chash=None, failed=())`` writes a simulated-free sweep folder."""
+    return _write_fake_sweep

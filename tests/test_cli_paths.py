@@ -11,43 +11,17 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cricket_batch.cli.common import PATH_OPTIONS, path_problem
-from cricket_batch.io import write_parquet
-from cricket_batch.model.config import load_config
 
 EXE = Path(sys.executable).parent / "cricket"
-CHASH = load_config().model_hash()
-
-
-def fake_sweep(folder: Path) -> None:
-    recs = []
-    for gait, base in (("whole_body", 300.0), ("rear_body", 120.0), ("rolling", 60.0)):
-        for k in (1, 2, 3):
-            recs.append(
-                dict(
-                    trial_id=f"{gait}{k}",
-                    gait=gait,
-                    step_height_m=0.06 * k,
-                    step_height_h=float(k),
-                    step_label=f"{k}h",
-                    seed=0,
-                    success=True,
-                    failure_reason=None,
-                    duration_s=10.0 + k,
-                    energy_total_j=base + 5 * k,
-                    energy_gait_j=base / 2 + 5 * k,
-                )
-            )
-    write_parquet(folder / "trials.parquet", pd.DataFrame(recs), {"config_hash": CHASH})
 
 
 @pytest.fixture(scope="module")
-def inputs(tmp_path_factory):
+def inputs(tmp_path_factory, fake_sweep):
     d = tmp_path_factory.mktemp("inputs")
     fake_sweep(d / "sweep")
     r = subprocess.run(

@@ -4,10 +4,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pandas as pd
 import pytest
 
-from cricket_batch.io import write_parquet
 from cricket_batch.model.config import load_config
 from cricket_batch.report.figures import make_figures
 from cricket_batch.report.results import results_markdown
@@ -20,40 +18,10 @@ def run(*args):
     return subprocess.run([*CRICKET, *args], cwd=ROOT, capture_output=True, text=True)
 
 
-def _fake_sweep(folder: Path, chash: str, failed: tuple = ()) -> None:
-    """Three gaits at 1h-3h; the (gait, k) in ``failed`` fail at kh."""
-    recs = []
-    for gait, base in (("whole_body", 300.0), ("rear_body", 120.0), ("rolling", 60.0)):
-        for k in (1, 2, 3):
-            recs.append(
-                dict(
-                    trial_id=f"{gait}{k}",
-                    gait=gait,
-                    step_height_m=0.06 * k,
-                    step_height_h=float(k),
-                    step_label=f"{k}h",
-                    seed=0,
-                    success=(gait, k) not in failed,
-                    failure_reason="unstable" if (gait, k) in failed else None,
-                    duration_s=10.0 + k,
-                    energy_total_j=base + 5 * k,
-                    energy_gait_j=base / 2 + 5 * k,
-                    energy_mech_j=base / 2,
-                    energy_heat_j=base / 2 + 5 * k,
-                    **{
-                        f"energy_{leg}_{j}_j": base / 20
-                        for leg in ("fl", "fr", "rl", "rr")
-                        for j in ("j1", "j2", "j3", "j4", "track")
-                    },
-                )
-            )
-    write_parquet(folder / "trials.parquet", pd.DataFrame(recs), {"config_hash": chash})
-
-
 @pytest.fixture(scope="module")
-def table(tmp_path_factory):
+def table(tmp_path_factory, fake_sweep):
     d = tmp_path_factory.mktemp("study")
-    _fake_sweep(d / "sweep", load_config().model_hash())
+    fake_sweep(d / "sweep")
     r = run("build-table", "--sweep", str(d / "sweep"), "--out", str(d / "table.parquet"))
     assert r.returncode == 0, r.stderr
     assert (d / "table.csv").is_file()
@@ -69,10 +37,10 @@ def test_lookup_inside_and_outside(table):
     assert r.stderr.count("\n") == 1 and "outside the table" in r.stderr
 
 
-def test_lookup_keeps_the_gaits_apart(tmp_path):
+def test_lookup_keeps_the_gaits_apart(tmp_path, fake_sweep):
     """rear_body fails at 3h: T_wb is still given there (and between 2h and 3h), and the
     line names the missing gait; only a height with neither threshold is refused."""
-    _fake_sweep(tmp_path / "s", load_config().model_hash(), failed=(("rear_body", 3),))
+    fake_sweep(tmp_path / "s", failed=(("rear_body", 3),))
     t = tmp_path / "t.parquet"
     assert run("build-table", "--sweep", str(tmp_path / "s"), "--out", str(t)).returncode == 0
     for h in ("3h", "2.5h"):
@@ -85,8 +53,8 @@ def test_lookup_keeps_the_gaits_apart(tmp_path):
     assert "none" not in r.stdout
 
 
-def test_build_table_refuses_other_config(tmp_path):
-    _fake_sweep(tmp_path / "s", "0123456789abcdef")
+def test_build_table_refuses_other_config(tmp_path, fake_sweep):
+    fake_sweep(tmp_path / "s", "0123456789abcdef")
     r = run("build-table", "--sweep", str(tmp_path / "s"), "--out", str(tmp_path / "t.parquet"))
     assert r.returncode == 2 and "config" in r.stderr
     assert not (tmp_path / "t.parquet").exists()
@@ -113,10 +81,10 @@ def test_run_transition_bad_input(table, tmp_path, case):
     assert not out.exists()
 
 
-def test_figures_and_report_from_result_files(table, tmp_path):
+def test_figures_and_report_from_result_files(table, tmp_path, fake_sweep):
     res = table.parent
     (res / "paper").mkdir(exist_ok=True)
-    _fake_sweep(res / "paper", "x")
+    fake_sweep(res / "paper", "x")
     made = make_figures(res, tmp_path / "figs", filmstrips=False)
     assert made["table"] and made["breakdown"]
     for paths in made.values():
