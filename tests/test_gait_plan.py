@@ -19,11 +19,13 @@ from cricket_batch.control.gait_plan import (
     nose_up,
     pivot_shift,
     raise_pitch,
+    step_clearance,
     step_on_keyframes,
     sway_grid,
     sway_score,
     tilted,
     tip_from_ankle,
+    via_targets,
 )
 from cricket_batch.control.gaits import make_gait
 from cricket_batch.model.config import LEGS
@@ -103,6 +105,65 @@ def test_rear_lift_keyframes_are_tips_behind_the_ankle_targets():
         p_tip, lam = kr["rl"]
         assert lam == 0.0
         assert p_tip == pytest.approx(p_ank - np.array([0.2, 0.0, 0.0]))  # a4 behind
+
+
+def test_rear_lift_keyframes_keep_the_pods_side_offset():
+    g = _g()
+    lead = np.array([-0.30, -0.10, 0.02])
+    trail = np.array([-0.50, -0.10, 0.02])
+    plain = step_on_keyframes(g, 0.1, 0.02, 0.2, "rl", lead, trail, X, -0.1, 0.4, 0.05)
+    side = step_on_keyframes(g, 0.1, 0.02, 0.2, "rl", lead, trail, X, -0.1, 0.4, 0.05, False, 0.03)
+    for kp, ks in zip(plain, side, strict=True):
+        assert ks["rl"][0] == pytest.approx(kp["rl"][0] + np.array([0.0, 0.03, 0.0]))
+        assert ks["rl"][1] == kp["rl"][1]
+
+
+# ----------------------------------------------------------------- swing paths
+def test_step_clearance_by_hand():
+    # step block x >= 1, z <= 0.5; pod radius 0.1
+    flat = step_clearance([0.2, 0, 0.1], [0.6, 0, 0.1], 1.0, 0.5, 0.1)
+    assert flat == pytest.approx(0.3)  # the tip cap centre 0.4 short of the face
+    above = step_clearance([1.2, 0, 0.9], [1.6, 0, 0.9], 1.0, 0.5, 0.1)
+    assert above == pytest.approx(0.3)  # over the top, 0.4 above it
+    corner = step_clearance([0.0, 0, 1.3], [0.7, 0, 0.9], 1.0, 0.5, 0.1, n=2)
+    assert corner == pytest.approx(0.5 - 0.1)  # the tip end (0.7, 0.9): 0.3-0.4-0.5 triangle
+    inside = step_clearance([0.5, 0, 0.1], [1.05, 0, 0.1], 1.0, 0.5, 0.1, n=12)
+    assert inside == pytest.approx(-0.05 - 0.1)  # the tip 0.05 into the face
+
+
+def test_via_targets_front_moves_the_tip_in_equal_steps():
+    p0, p1 = np.array([0.4, 0.1, 0.03]), np.array([0.4, 0.1, 0.33])
+    vias = via_targets(0.2, "fr", X, (p0, 0.0), (p1, 0.3), 3)
+    assert len(vias) == 3
+    assert [v["fr"][1] for v in vias] == pytest.approx([0.1, 0.2, 0.3])
+    assert vias[0]["fr"][0] == pytest.approx([0.4, 0.1, 0.13])
+    assert vias[-1]["fr"][0] == pytest.approx(p1)
+
+
+def test_via_targets_rear_moves_the_ankle_along_a_line():
+    a0, a1 = np.array([-0.3, 0.1, 0.03]), np.array([-0.1, 0.1, 0.23])
+    t0, t1 = tip_from_ankle(0.2, "rl", X, a0, 0.0), tip_from_ankle(0.2, "rl", X, a1, -0.4)
+    vias = via_targets(0.2, "rl", X, (t0, 0.0), (t1, -0.4), 2)
+    tip, e = vias[0]["rl"]
+    assert e == pytest.approx(-0.2)
+    assert tip == pytest.approx(tip_from_ankle(0.2, "rl", X, 0.5 * (a0 + a1), -0.2))
+    assert vias[1]["rl"][0] == pytest.approx(t1)
+
+
+def test_path_clearance_of_a_still_leg_is_its_pods(cfg):
+    model = LegModel(cfg)
+    q, pos, R = _home(cfg), np.array([0.0, 0.0, 0.27]), np.eye(3)
+    ank, tip = model.pod_ends_world("fr", q[4:8], pos, R)
+    step = (float(tip[0]) + 0.1, 0.1, cfg.robot.track_tip_radius_m)
+    expect = step_clearance(ank, tip, *step)
+    assert model.path_clearance("fr", q, q, pos, R, step) == pytest.approx(expect)
+    # the fr tip swung forward 0.15 in the body frame: its path comes closer to the face
+    tip_b, pitch = model.leg_body("fr", q[4:8])
+    q1 = q.copy()
+    q1[4:8] = model.ik("fr", tip_b + np.array([0.15, 0.0, 0.0]), pitch, q[4:8])
+    moved = model.path_clearance("fr", q, q1, pos, R, step)
+    assert moved < expect - 0.05
+    assert moved <= model.path_clearance("fr", q1, q1, pos, R, step) + 1e-12
 
 
 def test_tip_from_ankle():

@@ -98,7 +98,7 @@ def raise_pitch(g, lam0, lam, z_clear, trail_min, a4, steep_front: bool) -> floa
 
 
 def step_on_keyframes(
-    g, H, r, a4, leg, lead, trail, hv, y_lead, face_x, overhang_m, steep=False
+    g, H, r, a4, leg, lead, trail, hv, y_lead, face_x, overhang_m, steep=False, side_m=None
 ) -> list[dict]:
     """World keyframes that put a pod's leading end (the tip of a front pod, the ankle of
     a rear pod, now at ``lead``, the other end at ``trail``) onto the step top, its
@@ -111,6 +111,9 @@ def step_on_keyframes(
        cap ``lift_clearance_m`` higher than where it will land;
     3. lower it until the pod's axis passes one pod radius (less ``press_m``) over
        the step's edge: the pod rests on the edge and presses its leading end down.
+
+    ``side_m``: a rear pod's tip this far to the body's left of its ankle (the ankle cap
+    and the tip sit ``b4`` apart along the ankle axis), kept in its targets.
     """
     front = leg in FRONT
     lam0 = math.atan2(lead[2] - trail[2], abs(float((lead - trail) @ hv)))
@@ -126,8 +129,42 @@ def step_on_keyframes(
         if front:
             keys.append({leg: (p, la)})
         else:
-            keys.append({leg: (tip_from_ankle(a4, leg, hv, p, -la), -la)})
+            keys.append({leg: (tip_from_ankle(a4, leg, hv, p, -la, side_m), -la)})
     return keys
+
+
+def step_clearance(ankle, tip, face_x: float, H: float, r: float, n: int = 5) -> float:
+    """Least distance, in the x-z plane, from the surface of a pod (a capsule of radius
+    ``r`` from ``ankle`` to ``tip``) to the step block (x >= ``face_x``, z <= ``H``);
+    negative: the pod is inside the block by that much."""
+    a, t = np.asarray(ankle, dtype=float), np.asarray(tip, dtype=float)
+    best = math.inf
+    for s in np.linspace(0.0, 1.0, n):
+        p = a + s * (t - a)
+        dx, dz = face_x - float(p[0]), float(p[2]) - H
+        d = max(dx, dz) if dx <= 0 and dz <= 0 else math.hypot(max(dx, 0.0), max(dz, 0.0))
+        best = min(best, d - r)
+    return best
+
+
+def via_targets(a4: float, leg: str, hv, target0, target1, n: int) -> list[dict]:
+    """``n`` keyframe targets of ``leg`` (world tip, world pod elevation) from
+    ``target0`` to ``target1`` (the last), its leading end (a front pod's tip, a rear
+    pod's ankle) and its elevation moving in equal steps along straight lines."""
+    (p0, e0), (p1, e1) = target0, target1
+
+    def lead(p, e):
+        p = np.asarray(p, dtype=float)
+        return p if leg in FRONT else p - (tip_from_ankle(a4, leg, hv, np.zeros(3), e))
+
+    l0, l1 = lead(p0, e0), lead(p1, e1)
+    out = []
+    for i in range(1, n + 1):
+        s = i / n
+        e = e0 + s * (e1 - e0)
+        q = l0 + s * (l1 - l0)
+        out.append({leg: (q if leg in FRONT else tip_from_ankle(a4, leg, hv, q, e), e)})
+    return out
 
 
 def sway_grid(radius: float, n: int, lateral: bool, raise_m: float) -> list[tuple]:
@@ -173,6 +210,24 @@ class LegModel:
         tip = (T @ fr[4])[:3, 3]
         d = tip - ank
         return tip, math.atan2(d[2], FWD[leg] * d[0])
+
+    def pod_ends_world(self, leg: str, q4, pos, R) -> tuple[np.ndarray, np.ndarray]:
+        """World centres of a leg's ankle (frame 4) and tip (frame 5) caps at ``q4``, the
+        body at (``pos``, ``R``)."""
+        T = leg_base_transform(self.rb, leg)
+        fr = leg_frames(self.rb, q4)
+        return pos + R @ (T @ fr[3])[:3, 3], pos + R @ (T @ fr[4])[:3, 3]
+
+    def path_clearance(self, leg, q0, q1, pos, R, step, n: int = 9) -> float:
+        """Least :func:`step_clearance` of ``leg``'s pod along the straight joint-space
+        path from ``q0`` to ``q1`` (full joint vectors; a keyframe move's path), the body
+        held at (``pos``, ``R``); ``step``: (face x, height, pod radius)."""
+        k = IDX[leg]
+        a0, a1 = np.asarray(q0[4 * k : 4 * k + 4]), np.asarray(q1[4 * k : 4 * k + 4])
+        return min(
+            step_clearance(*self.pod_ends_world(leg, a0 + s * (a1 - a0), pos, R), *step)
+            for s in np.linspace(0.0, 1.0, n)
+        )
 
     def ik(self, leg: str, p_body, pitch_body: float, q_ref) -> np.ndarray:
         """Joint angles of ``leg`` for a body-frame tip and pod pitch, near ``q_ref``;

@@ -21,10 +21,14 @@ from .gait_plan import (
     heading,
     nose_up,
     pivot_shift,
+    step_clearance,
     step_on_keyframes,
     sway_grid,
     tip_from_ankle,
+    via_targets,
 )
+
+VIA_COUNTS = (2, 3, 4, 6)  # a swing move that would graze the step: split into this many
 
 
 # ------------------------------------------------------------------ lift planning
@@ -39,9 +43,10 @@ def lift_keyframes(gait, ctx, leg: str, overhang_m: float, steep: bool = False) 
     home_tip, _ = gait.model.leg_body(leg, ctx.robot.home_q[4 * k : 4 * k + 4])
     y_home = float((pos + R @ np.array([0.0, home_tip[1], 0.0]))[1])
     y_lead = y_home + (float(lead[1]) - float(tip[k, 1]))  # lead vs tip offset
+    side = None if leg in FRONT else sense.side_offset(ctx, leg)
     return step_on_keyframes(
         gait.g, gait.H, gait.r, gait.a4, leg, lead, trail, heading(R), y_lead,
-        sense.face_x, overhang_m, steep,
+        sense.face_x, overhang_m, steep, side,
     )  # fmt: skip
 
 
@@ -117,6 +122,43 @@ def _plan_lift_key(gait, ctx, leg, options, j, i, prefer, lateral):
     return j, planned
 
 
+def swing_vias(gait, ctx, leg: str, target: dict, q1) -> list[dict]:
+    """The targets a lift keyframe (``target``, planned as ``q1``) passes through first
+    so that the swinging pod keeps clear of the step block: a keyframe moves along a
+    straight joint-space line, along which the pod can swing into the face (a flat
+    front pod raised at a tall step bulges forward).  If the direct move's least
+    :meth:`~.gait_plan.LegModel.path_clearance` falls below ``near_m`` (or the clearance
+    at its ends, if less), it is split (:data:`VIA_COUNTS`) along straight lines of the
+    pod's leading end (:func:`~.gait_plan.via_targets`); the fewest pieces that are
+    reachable and clear win.  [] if the direct move is clear or no split clears it."""
+    sense, model = gait.sense, gait.model
+    pos, R = sense.pose(ctx)
+    q0, k = gait.motion.q_cmd, IDX[leg]
+    step = (sense.face_x, gait.H, gait.r)
+    ank, tip = sense.ends(ctx)
+    tol = min(
+        gait.g.near_m,
+        step_clearance(ank[k], tip[k], *step),
+        model.path_clearance(leg, q1, q1, pos, R, step, n=1),
+    )
+    if model.path_clearance(leg, q0, q1, pos, R, step) >= tol - 1e-9:
+        return []
+    start = (tip[k], sense.elevation_world(ctx, leg))
+    for n in VIA_COUNTS:
+        subs = via_targets(gait.a4, leg, heading(R), start, target[leg], n)
+        q = q0
+        try:
+            for tg in subs:
+                qn, _ = model.plan(q, pos, R, tg)
+                if model.path_clearance(leg, q, qn, pos, R, step) < tol - 1e-9:
+                    raise IKError("grazes the step")
+                q = qn
+        except IKError:
+            continue
+        return subs[:-1]
+    return []
+
+
 # ------------------------------------------------------------------ lifts
 def lift_leg(gait, ctx, leg: str, overhang_m: float, prefer, sway_back=True, lateral=True):
     """Set ``leg``'s pod onto the step (:func:`lift_keyframes`): sway the body (the best
@@ -134,9 +176,14 @@ def lift_leg(gait, ctx, leg: str, overhang_m: float, prefer, sway_back=True, lat
         raise GaitFailure("unstable", f"{ctx.phase}: best sway leaves margin {m_min:.4f} m")
     if np.any(shift):
         yield from motion.sway(ctx, shift)
-    ok = True
-    for i in range(len(options[0])):
+    ok, last = True, len(options[0]) - 1
+    for i in range(last + 1):
         j, planned = yield from _plan_lift_key(gait, ctx, leg, options, j, i, prefer, lateral)
+        vias = swing_vias(gait, ctx, leg, options[j][i], planned[0]) if i < last else []
+        for tg in vias:
+            yield from motion.keyframe(ctx, tg)
+        if vias:  # plan the keyframe again from where the pieces left the body
+            j, planned = yield from _plan_lift_key(gait, ctx, leg, options, j, i, prefer, lateral)
         ok = yield from motion.execute(ctx, *planned)
     if sway_back:
         ok = yield from motion.unsway(ctx)
