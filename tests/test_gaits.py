@@ -180,19 +180,16 @@ def test_rear_body_climbs_4h(cfg):
 
 @pytest.mark.slow
 def test_whole_body_climbs_3_5h(cfg):
-    """The tallest step whole_body climbs today: the body tilts nose-up before the front
-    lifts (front shoulders 0.12 m over the top)."""
+    """The body tilts nose-up before the front lifts (front shoulders 0.12 m over the
+    top)."""
     res = run_trial(cfg, "whole_body", 3.5 * cfg.h_m, 0)
     _check_success(res, cfg, 3.5 * cfg.h_m)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 11 open: at 4h the body sags nose-down towards the lifting front corner "
-    "and the next front-lift keyframe is outside the fr leg's joint range (unreachable)",
-)
 def test_whole_body_climbs_4h(cfg):
+    """The raise of the first front pod at 4h would swing it into the face along the
+    straight joint-space path: the move is split into straight pieces of its tip."""
     res = run_trial(cfg, "whole_body", 4 * cfg.h_m, 0)
     _check_success(res, cfg, 4 * cfg.h_m)
 
