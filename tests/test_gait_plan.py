@@ -107,6 +107,19 @@ def test_rear_lift_keyframes_are_tips_behind_the_ankle_targets():
         assert p_tip == pytest.approx(p_ank - np.array([0.2, 0.0, 0.0]))  # a4 behind
 
 
+def test_a_yawed_body_carries_its_pod_along_its_heading():
+    g = _g()
+    a = math.radians(10.0)
+    hv = np.array([math.cos(a), math.sin(a), 0.0])
+    lead = np.array([0.30, 0.10, 0.02])
+    trail = lead - 0.2 * hv
+    keys = step_on_keyframes(g, 0.1, 0.02, 0.2, "fl", lead, trail, hv, 0.11, 0.4, 0.05)
+    (p1, _), (p2, _), (p3, _) = (k["fl"] for k in keys)
+    assert p1[:2] == pytest.approx([0.30, 0.11])
+    assert p2[:2] == pytest.approx([0.45, 0.11 + 0.15 * math.tan(a)])
+    assert p3[:2] == pytest.approx(p2[:2])
+
+
 def test_rear_lift_keyframes_keep_the_pods_side_offset():
     g = _g()
     lead = np.array([-0.30, -0.10, 0.02])

@@ -102,7 +102,8 @@ def step_on_keyframes(
 ) -> list[dict]:
     """World keyframes that put a pod's leading end (the tip of a front pod, the ankle of
     a rear pod, now at ``lead``, the other end at ``trail``) onto the step top, its
-    leading end at ``y_lead`` sideways:
+    leading end on the line parallel to the heading ``hv`` through (``lead`` x,
+    ``y_lead``): a yawed body carries its pod along its own sides, not along x:
 
     1. raise the leading end ``lift_clearance_m`` over the top edge, the trailing end
        just off the ground (half the clearance);
@@ -121,8 +122,10 @@ def step_on_keyframes(
     trail_min = ground_z + r + 0.5 * g.lift_clearance_m
     z_clear, z_land, lam = lift_heights(g, H, r, a4, overhang_m, trail_min)
     lam1 = raise_pitch(g, lam0, lam, z_clear, trail_min, a4, front and steep)
+    slope = float(hv[1]) / float(hv[0])  # y per x along the heading
     p1 = np.array([lead[0], y_lead, z_clear])
-    p2 = np.array([face_x + overhang_m, y_lead, z_land + g.lift_clearance_m])
+    x2 = face_x + overhang_m
+    p2 = np.array([x2, y_lead + slope * (x2 - lead[0]), z_land + g.lift_clearance_m])
     p3 = p2 - np.array([0.0, 0.0, g.lift_clearance_m + g.press_m])
     keys = []
     for p, la in ((p1, lam1), (p2, lam), (p3, lam)):

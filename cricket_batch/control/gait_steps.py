@@ -41,11 +41,13 @@ def lift_keyframes(gait, ctx, leg: str, overhang_m: float, steep: bool = False) 
     lead, trail = (tip[k], ank[k]) if leg in FRONT else (ank[k], tip[k])
     pos, R = sense.pose(ctx)
     home_tip, _ = gait.model.leg_body(leg, ctx.robot.home_q[4 * k : 4 * k + 4])
-    y_home = float((pos + R @ np.array([0.0, home_tip[1], 0.0]))[1])
+    hv = heading(R)
+    a = pos + R @ np.array([0.0, home_tip[1], 0.0])  # on the home side line of the tip
+    y_home = float(a[1]) + (float(lead[0]) - float(a[0])) * float(hv[1]) / float(hv[0])
     y_lead = y_home + (float(lead[1]) - float(tip[k, 1]))  # lead vs tip offset
     side = None if leg in FRONT else sense.side_offset(ctx, leg)
     return step_on_keyframes(
-        gait.g, gait.H, gait.r, gait.a4, leg, lead, trail, heading(R), y_lead,
+        gait.g, gait.H, gait.r, gait.a4, leg, lead, trail, hv, y_lead,
         sense.face_x, overhang_m, steep, side,
     )  # fmt: skip
 

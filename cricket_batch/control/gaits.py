@@ -261,7 +261,7 @@ class WholeBody(WalkingGait):
                 or sense.rear_touching_step(c)
             )
 
-        yield from motion.roll_until(ctx, g.track_speed_m_s, ready, g.phase_timeout_s)
+        yield from motion.roll_until(ctx, g.track_speed_m_s, ready, g.phase_timeout_s, keep=LEGS)
         yield from motion.wait(ctx, g.settle_time_s)
         # all legs back to their home places (pods rolling along): the sways of phase 1
         # moved them; then back up until the rear pods are clear of the face again
