@@ -205,3 +205,29 @@ def test_cost_of_transport_by_hand():
     assert cost_of_transport(32.1, 16.8, 0.18) == pytest.approx(32.1 / (16.8 * 9.81 * 0.18))
     for bad in ((1.0, 10.0, 0.0), (1.0, 0.0, 1.0), (math.nan, 10.0, 1.0), (1.0, 10.0, -1.0)):
         assert math.isnan(cost_of_transport(*bad))
+
+
+@given(
+    hnp.arrays(np.float64, (6, 5, 3), elements=st.floats(-50, 50)),
+    hnp.arrays(np.float64, (6, 5, 3), elements=st.floats(-20, 20)),
+    st.integers(0, 5),
+)
+def test_samples_of_a_block_equal_step_by_step_records(tau, omega, cut):
+    """``integrate_samples`` gives, bit for bit, the energies that ``record`` at every step
+    and a read at every sample give; ``set_totals`` keeps one sample's."""
+    names = ["a", "b", "c"]
+    kt, ra = [0.5, 0.7, 0.9], [1.0, 2.0, 0.0]
+    one = EnergyMeter(names, kt, ra, dt_s=0.002)
+    blk = EnergyMeter(names, kt, ra, dt_s=0.002)
+    for m in (one, blk):  # history: a sample before the block (read, as the trial does)
+        m.record([1.0, -2.0, 3.0], [0.5, 0.5, -1.0])
+        m.joint_j  # noqa: B018
+    want = []
+    for s in range(6):
+        for i in range(5):
+            one.record(tau[s, i].tolist(), omega[s, i].tolist())
+        want.append(one.joint_j.copy())
+    mech, heat = blk.integrate_samples(tau.reshape(30, 3), omega.reshape(30, 3), 5)
+    assert np.array_equal(mech + heat, np.array(want))
+    blk.set_totals(mech[cut], heat[cut])
+    assert np.array_equal(blk.joint_j, want[cut])

@@ -157,3 +157,63 @@ def test_rules_from_the_config():
     assert r.diverge_rate_rad_s == 10 * tr.diverge_speed_m_s
     assert r.max_steps == round(tr.max_duration_s / cfg.sim.dt_s)
     assert r.stuck_samples == round(tr.stuck_window_s * cfg.sim.sample_rate_hz)
+
+
+# ---- the judge on a block of samples at once (Judge.block) equals it sample by sample
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@st.composite
+def traces(draw):
+    """A synthetic trace: per sample the body's x, tilt, speeds and the tips' heights."""
+    n = draw(st.integers(1, 30))
+    xs = draw(st.lists(st.floats(0.0, 1.5), min_size=n, max_size=n))
+    tilt = draw(st.lists(st.sampled_from([0.0, 10.0, 30.0, 70.0]), min_size=n, max_size=n))
+    speed = draw(st.lists(st.sampled_from([0.0, 0.2, 6.0, math.nan]), min_size=n, max_size=n))
+    up = draw(st.lists(st.booleans(), min_size=n, max_size=n))
+    flags = draw(
+        st.fixed_dictionaries(
+            {
+                "failure": st.sampled_from([None, "unreachable"]),
+                "done": st.booleans(),
+                "finished": st.booleans(),
+                "progress": st.booleans(),
+            }
+        )
+    )
+    first = draw(st.integers(0, 5))
+    return xs, tilt, speed, up, flags, first
+
+
+@settings(max_examples=200, deadline=None)
+@given(traces())
+def test_block_judge_equals_the_judge_sample_by_sample(trace):
+    import numpy as np
+
+    xs, tilt, speed, up, flags, first = trace
+    n = len(xs)
+    steps = [1000 - 10 * (n - i) + 10 * first for i in range(n)]  # some reach the timeout
+    orn = [quat_about_x(a) for a in tilt]
+    v = [(s, 0.0, 0.0) for s in speed]
+    tips = [ON_TOP if u else BELOW for u in up]
+    pos = [(x, 0.0, 0.1) for x in xs]
+    history = [0.3, 0.31][: first % 3]  # samples judged before the block
+
+    one = Judge(RULES)
+    one.xs.extend(history)
+    want = None
+    for i in range(n):
+        out = one(steps[i], pos[i], orn[i], v[i], STILL, lambda i=i: tips[i], Ctrl(**flags))
+        if out is not None:
+            want = (i, out)
+            break
+    blk = Judge(RULES)
+    blk.xs.extend(history)
+    got = blk.block(
+        np.array(steps), np.array(pos), np.array(orn), np.array(v), np.zeros((n, 3)),
+        np.array(tips), Ctrl(**flags),
+    )  # fmt: skip
+    assert got == want
+    assert blk.xs == one.xs

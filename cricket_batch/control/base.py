@@ -36,6 +36,17 @@ class Controller:
     def update(self, ctx: TrialContext) -> None:  # noqa: B027 - optional hook
         pass
 
+    def commands_constant(self) -> bool:
+        """Does this controller command nothing between samples, and read nothing when
+        judged?  True when ``update``, ``finished`` and ``expects_progress`` are this base
+        class's (rolling): the trial may then step the engine in blocks."""
+        cls = type(self)
+        return (
+            cls.update is Controller.update
+            and cls.finished is Controller.finished
+            and cls.expects_progress is Controller.expects_progress
+        )
+
     def finished(self, ctx: TrialContext) -> bool:
         """May the judge end the trial as a success now (all tips already on top)?"""
         return True

@@ -81,6 +81,30 @@ class NamedParts:
             raise SimError(f"the URDF has no link named '{name}'") from None
 
 
+@dataclass(frozen=True)
+class StepBlock:
+    """``n`` engine steps taken in one call (``Engine.run_block``), row ``i`` for step ``i``.
+
+    ``torque_nm`` and ``speed_rad_s`` (n, 20) are what the servos and the belt drives
+    (``ServoDrive.step`` then ``TrackDrive.apply``) would have returned before each step, in
+    the meter's order.  The body's pose and velocities are its state after each step;
+    ``tip_pos_m`` (n, 4, 3) and ``touching`` (world body id -> (n,) bool: the robot touches
+    it) are what ``link_positions`` and ``contacts`` would have said after each step."""
+
+    torque_nm: np.ndarray
+    speed_rad_s: np.ndarray
+    body_pos_m: np.ndarray  # (n, 3)
+    body_quat_xyzw: np.ndarray  # (n, 4)
+    body_vel_m_s: np.ndarray  # (n, 3), world frame
+    body_rate_rad_s: np.ndarray  # (n, 3), world frame
+    tip_pos_m: np.ndarray
+    touching: dict[int, np.ndarray]
+
+    @property
+    def steps(self) -> int:
+        return int(self.torque_nm.shape[0])
+
+
 class TrackDrive(Protocol):
     """The four belt drives.  ``apply`` is called every step before the engine steps: it
     drives the belts at the commanded speeds (m/s, fl fr rl rr) and returns the drives'
@@ -108,6 +132,7 @@ class Engine(Protocol):
 
     dt_s: float
     steps: int
+    supports_blocks: bool  # run_block may step a block (else it always returns None)
     robot: int | None
     joints: dict[str, JointInfo]
     links: dict[str, int]
@@ -142,6 +167,14 @@ class Engine(Protocol):
     def reset_base(self, position_m, orientation_quat=(0, 0, 0, 1)) -> None: ...
 
     # commands (each lasts one step)
+    def run_block(self, n_steps: int) -> StepBlock | None:
+        """Take ``n_steps`` steps at once, with the servo targets and belt commands as they
+        are, when the engine can do so exactly (else None and nothing happened: step one
+        at a time).  ``end_block(i)`` then leaves the state after the block's step ``i``."""
+        ...
+
+    def end_block(self, row: int) -> None: ...
+
     def torque_control(self, indices, torques_nm) -> None: ...
     def velocity_control(self, indices, velocities_rad_s, forces_nm) -> None: ...
     def apply_force(self, link: int, force_n, position_m) -> None: ...

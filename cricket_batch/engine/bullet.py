@@ -99,6 +99,15 @@ class Sim(NamedParts):
     def __exit__(self, *exc) -> None:
         self.close()
 
+    supports_blocks = False
+
+    def run_block(self, n_steps: int) -> None:
+        """No blocks: PyBullet's servos and track traction are Python at every step."""
+        return None
+
+    def end_block(self, row: int) -> None:
+        raise SimError("PyBullet runs no blocks")
+
     def step(self) -> None:
         p.stepSimulation(physicsClientId=self.client)
         self.steps += 1

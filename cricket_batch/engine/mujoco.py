@@ -15,6 +15,7 @@ shifted by one 2 ms step).
 
 from __future__ import annotations
 
+import functools
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -23,6 +24,7 @@ import numpy as np
 
 from . import mujoco_query as _q
 from .base import Contact, JointInfo, NamedParts, SimError
+from .mujoco_block import BlockRunner, add_robot_sensors, add_touch_sensor, sensors_off
 from .mujoco_drives import N_LEG_JOINTS, MujocoBelts, MujocoServos
 from .mujoco_model import (
     WORLD_CONAFFINITY,
@@ -52,11 +54,13 @@ class MujocoEngine(NamedParts):
         self.joints: dict[str, JointInfo] = {}
         self.links: dict[str, int] = {}
         self.spec = None
-        self.m = None
-        self.d = None
+        self._m = None
+        self._d = None
+        self._stale = False  # world geoms added since the last compile
         self.cfg = None
         self._world: dict[int, int] = {}  # our body id -> MuJoCo geom id (ground, step)
         self._geom_body: dict[int, int] = {}  # MuJoCo world geom id -> our body id
+        self._world_names: dict[int, str] = {}  # our body id -> world geom name
         self._next_body = 1
         self._servos: MujocoServos | None = None
         self._belts: MujocoBelts | None = None
@@ -66,8 +70,22 @@ class MujocoEngine(NamedParts):
         self._world_group[WORLD_GROUP] = 1
 
     # ------------------------------------------------------------------ lifecycle
+    @property
+    def m(self) -> mujoco.MjModel:
+        """The compiled model (compiled here when world geoms were added since)."""
+        if self._stale:
+            self._recompile()
+        return self._m
+
+    @property
+    def d(self) -> mujoco.MjData:
+        if self._stale:
+            self._recompile()
+        return self._d
+
     def close(self) -> None:
-        self.m = self.d = None
+        self._m = self._d = None
+        self._stale = False
 
     def __enter__(self):
         return self
@@ -80,11 +98,12 @@ class MujocoEngine(NamedParts):
         if cfg.sim.dt_s != self.dt_s:
             raise SimError("the engine's step differs from the config's")
         urdf = Path(cfg.urdf_path)
-        spec = robot_spec(cfg, str(urdf))
+        spec = _robot_spec(cfg, urdf)
         spec.body("body").pos = [float(v) for v in position_m]
         self.spec = spec
-        self.m = spec.compile()
-        self.d = mujoco.MjData(self.m)
+        self._m = spec.compile()
+        sensors_off(self._m)
+        self._d = mujoco.MjData(self._m)
         set_robot_friction(self.m, cfg, spec=spec)
         self._index(urdf)
         mujoco.mj_forward(self.m, self.d)
@@ -94,25 +113,13 @@ class MujocoEngine(NamedParts):
 
     def _index(self, urdf: Path) -> None:
         """PyBullet's joint and link numbering, read from the URDF's joint order."""
-        root = ET.parse(urdf).getroot()
+        joints, root_link = _urdf_joints(*_file_key(urdf))
         m = self.m
         self.joints, self.links = {}, {}
         self._link_body = {-1: m.body("body").id}
         self._link_qadr: dict[int, int] = {}
         self._link_dof: dict[int, int] = {}
-        for j, el in enumerate(root.iter("joint")):
-            name = el.get("name")
-            child = el.find("child").get("link")
-            kind = el.get("type")
-            lim = el.find("limit")
-            lo, hi = (
-                (float(lim.get("lower", 0)), float(lim.get("upper", -1)))
-                if lim is not None
-                else (0.0, -1.0)
-            )
-            eff = float(lim.get("effort", 0)) if lim is not None else 0.0
-            vel = float(lim.get("velocity", 0)) if lim is not None else 0.0
-            is_fixed = kind == "fixed"
+        for j, (name, child, is_fixed, lo, hi, eff, vel) in enumerate(joints):
             self.joints[name] = JointInfo(
                 j, name, self.FIXED if is_fixed else self.REVOLUTE, lo, hi, eff, vel, child
             )
@@ -122,7 +129,7 @@ class MujocoEngine(NamedParts):
                 jid = m.joint(name).id
                 self._link_qadr[j] = int(m.jnt_qposadr[jid])
                 self._link_dof[j] = int(m.jnt_dofadr[jid])
-        self.links[root.find("link").get("name")] = -1
+        self.links[root_link] = -1
         self._body_link = {b: k for k, b in self._link_body.items()}
         self._geom_link = np.array(
             [self._body_link.get(int(b), -2) for b in m.geom_bodyid], dtype=int
@@ -130,10 +137,16 @@ class MujocoEngine(NamedParts):
 
     def _recompile(self) -> None:
         # world geoms change no joint: the state carries over as it is
-        qpos, qvel, t = self.d.qpos.copy(), self.d.qvel.copy(), self.d.time
-        self.m = self.spec.compile()
-        self.d = mujoco.MjData(self.m)
-        self.d.qpos[:], self.d.qvel[:], self.d.time = qpos, qvel, t
+        self._stale = False
+        d0 = self._d
+        qpos, qvel, t = d0.qpos.copy(), d0.qvel.copy(), d0.time
+        self._m = self.spec.compile()
+        sensors_off(self._m)
+        self._blocks = None
+        self._d = mujoco.MjData(self._m)
+        self._d.qpos[:], self._d.qvel[:], self._d.time = qpos, qvel, t
+        self._world = {b: self._m.geom(nm).id for b, nm in self._world_names.items()}
+        self._geom_body = {g: b for b, g in self._world.items()}
         # friction and masses set since load are in the spec too (mirrored when set)
         self._servos = MujocoServos(self.m, self.d, self.cfg)
         if self._servo_targets is not None:
@@ -156,12 +169,12 @@ class MujocoEngine(NamedParts):
             solref=[mj.contact_timeconst_s, mj.contact_dampratio],
             **kw,
         )
-        self._recompile()
+        add_touch_sensor(self.spec, name)
+        # compiled when next needed (the ground and the step: one compile, not two)
+        self._stale = True
         body = self._next_body
         self._next_body += 1
-        gid = self.m.geom(name).id
-        self._world[body] = gid
-        self._geom_body[gid] = body
+        self._world_names[body] = name
         return body
 
     def _friction3(self, friction: float) -> list[float]:
@@ -186,8 +199,9 @@ class MujocoEngine(NamedParts):
         )
 
     def set_body_friction(self, body: int, friction: float) -> None:
+        m = self.m  # compiles a new world geom first
         gid = self._world[body]
-        self.m.geom_friction[gid, 0] = friction * friction
+        m.geom_friction[gid, 0] = friction * friction
         self.spec.geom(self.m.geom(gid).name).friction = self._friction3(friction)
 
     # ------------------------------------------------------------------ robot
@@ -268,6 +282,24 @@ class MujocoEngine(NamedParts):
             self.d.xfrc_applied[:] = 0.0
             self._pending_force = False
         self.steps += 1
+
+    _blocks: BlockRunner | None = None
+    supports_blocks = True
+
+    def run_block(self, n_steps: int):
+        """``n_steps`` steps in one call (``mujoco_block``) when the belts run and the servos
+        are the native ones, and no per-step rule would act in them; else None."""
+        if self._belts is None or self._python_servo or self._pending_force:
+            return None
+        if self._blocks is None:
+            self.m  # noqa: B018 - compiles a new world geom first
+            bodies = dict(self._world)
+            self._blocks = BlockRunner(self, self.cfg.mujoco.belt_contact_slots, bodies)
+        return self._blocks.run(n_steps)
+
+    def end_block(self, row: int) -> None:
+        """Leave the state as it was after the last block's step ``row``."""
+        self._blocks.restore(row)
 
     def torque_control(self, indices, torques_nm) -> None:
         """Torque command (lasts one step): the Python servo path; turns the native
@@ -355,6 +387,50 @@ class MujocoEngine(NamedParts):
     @staticmethod
     def engine_version() -> str:
         return f"mujoco {mujoco.__version__}"
+
+
+def _file_key(path: Path) -> tuple[str, int, int]:
+    st = path.stat()
+    return str(path.resolve()), st.st_mtime_ns, st.st_size
+
+
+@functools.lru_cache(maxsize=8)
+def _urdf_joints(path: str, _mtime_ns: int, _size: int) -> tuple[tuple, str]:
+    """The URDF's joints in order, (name, child link, fixed?, lower, upper, effort,
+    velocity), and its root link; read once per file version and process."""
+    root = ET.parse(path).getroot()
+    out = []
+    for el in root.iter("joint"):
+        lim = el.find("limit")
+        lo, hi = (
+            (float(lim.get("lower", 0)), float(lim.get("upper", -1)))
+            if lim is not None
+            else (0.0, -1.0)
+        )
+        eff = float(lim.get("effort", 0)) if lim is not None else 0.0
+        vel = float(lim.get("velocity", 0)) if lim is not None else 0.0
+        out.append(
+            (el.get("name"), el.find("child").get("link"), el.get("type") == "fixed",
+             lo, hi, eff, vel)
+        )  # fmt: skip
+    return tuple(out), root.find("link").get("name")
+
+
+_SPECS: dict[tuple, mujoco.MjSpec] = {}
+
+
+def _robot_spec(cfg, urdf: Path) -> mujoco.MjSpec:
+    """A fresh copy of the robot's spec with the block's sensors (``robot_spec``, built
+    once per config and URDF version in a process: a sweep's trials share it)."""
+    key = (*_file_key(urdf), cfg.hash())
+    spec = _SPECS.get(key)
+    if spec is None:
+        spec = robot_spec(cfg, str(urdf))
+        add_robot_sensors(spec, cfg.mujoco.belt_contact_slots)
+        if len(_SPECS) >= 4:
+            _SPECS.pop(next(iter(_SPECS)))
+        _SPECS[key] = spec
+    return spec.copy()
 
 
 class _ServoDrive:

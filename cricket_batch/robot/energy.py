@@ -108,6 +108,30 @@ class EnergyMeter:
         self._mech += power.sum(axis=0) * self.dt_s
         self._heat += (tau * tau).sum(axis=0) * (self._heat_coeff * self.dt_s)
 
+    def integrate_samples(
+        self, torque_nm: np.ndarray, omega_rad_s: np.ndarray, per_sample: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The cumulative (mechanical, heat) energies per joint after each sample of a block
+        of steps (rows: steps, ``per_sample`` of them a sample), as ``record`` step by step
+        and a read at every sample would give them, term by term in the same order, for a
+        block that starts at a sample (the meter read since its last record).  The meter is
+        left as it was: :meth:`set_totals` keeps the sample where a trial ends."""
+        self._flush()
+        n = self._n
+        tau = torque_nm.reshape(-1, per_sample, n)
+        power = tau * omega_rad_s.reshape(-1, per_sample, n)
+        np.maximum(power, 0.0, out=power)
+        mech = np.cumsum(np.concatenate([self._mech[None], power.sum(axis=1) * self.dt_s]), 0)
+        heat = (tau * tau).sum(axis=1) * (self._heat_coeff * self.dt_s)
+        heat = np.cumsum(np.concatenate([self._heat[None], heat]), axis=0)
+        return mech[1:], heat[1:]
+
+    def set_totals(self, mech_j: np.ndarray, heat_j: np.ndarray) -> None:
+        """Set the energies so far (J per joint), e.g. a row of :meth:`integrate_samples`."""
+        self._flush()
+        self._mech = np.array(mech_j, dtype=float)
+        self._heat = np.array(heat_j, dtype=float)
+
     @property
     def mech_j(self) -> np.ndarray:
         """Mechanical energy per joint so far (J)."""

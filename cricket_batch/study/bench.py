@@ -53,44 +53,60 @@ def _steps(cfg, row) -> int:
     return int(round(cfg.sim.settle_s / dt)) + int(round(row["duration_s"] / dt))
 
 
-def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple[float, float, float, dict]:
+def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple:
     """Run one trial, timing the whole of it and, separately, every bare engine step inside
-    it (two clock reads a step, charged to the overhead): PyBullet's ``Sim.step`` (one
-    ``stepSimulation``), MuJoCo's ``mj_step`` (the engine's own Python around it, servo
-    speed rule and belt metering, counts as overhead)."""
+    it (two clock reads a call, charged to the overhead): PyBullet's ``Sim.step`` (one
+    ``stepSimulation``); MuJoCo's ``mj_step`` (one step; the engine's own Python around
+    it, servo speed rule and belt metering, counts as overhead) and a block's
+    ``BlockRunner.engine_steps`` (its steps in one rollout call, the block's sensors
+    included).
+
+    Returns (wall, engine, cpu, row, loop span, engine steps taken).  A trial that ends
+    inside a block has taken steps past its end: ``engine`` is then scaled to the steps
+    the trial kept (the waste counts as overhead)."""
     from .trial import run_trial
 
+    timed_calls = []  # (owner, name, steps per call: None = the call's n argument)
     if cfg.sim.engine == "mujoco":
-        from ..engine.mujoco import MujocoEngine as owner
+        from ..engine.mujoco import MujocoEngine
+        from ..engine.mujoco_block import BlockRunner
 
-        name = "mj_step"
+        timed_calls = [(MujocoEngine, "mj_step", 1), (BlockRunner, "engine_steps", None)]
     else:
-        from ..engine.bullet import Sim as owner
+        from ..engine.bullet import Sim
 
-        name = "step"
-    orig = owner.__dict__[name]
-    inner = orig.__func__ if isinstance(orig, staticmethod) else orig
-    engine = [0.0]
+        timed_calls = [(Sim, "step", 1)]
+    engine = [0.0, 0]  # seconds, steps
     span = [None, 0.0]  # first engine step's start, last one's end
     clock = time.perf_counter
+    saved = []
+    for owner, name, per_call in timed_calls:
+        orig = owner.__dict__[name]
+        static = isinstance(orig, staticmethod)
+        inner = orig.__func__ if static else orig
 
-    def timed(*args) -> None:
-        t = clock()
-        inner(*args)
-        t2 = clock()
-        engine[0] += t2 - t
-        if span[0] is None:
-            span[0] = t
-        span[1] = t2
+        def timed(*args, _inner=inner, _per=per_call) -> None:
+            t = clock()
+            _inner(*args)
+            t2 = clock()
+            engine[0] += t2 - t
+            engine[1] += _per if _per is not None else args[-1]
+            if span[0] is None:
+                span[0] = t
+            span[1] = t2
 
-    setattr(owner, name, staticmethod(timed) if isinstance(orig, staticmethod) else timed)
+        saved.append((owner, name, orig))
+        setattr(owner, name, staticmethod(timed) if static else timed)
     try:
         c0, t0 = time.process_time(), clock()
         res = run_trial(cfg, gait, height_m, seed)
         wall, cpu = clock() - t0, time.process_time() - c0
     finally:
-        setattr(owner, name, orig)
-    return wall, engine[0], cpu, res.row, span[1] - span[0]
+        for owner, name, orig in saved:
+            setattr(owner, name, orig)
+    kept = _steps(cfg, res.row)
+    engine_s = engine[0] * min(1.0, kept / engine[1]) if engine[1] else engine[0]
+    return wall, engine_s, cpu, res.row, span[1] - span[0], engine[1]
 
 
 class _TimedPyBullet:
@@ -160,14 +176,15 @@ def measure_overhead(cfg, gait: str, height_m: float, seed: int, repeats: int) -
     onto the ground and its steps are dearer than the trial's, so this ratio flatters."""
     from .trial import setup
 
-    walls, engines, cpus, loops = [], [], [], []
+    walls, engines, cpus, loops, taken = [], [], [], [], []
     row = None
     for _ in range(repeats):
-        wall, engine, cpu, row, loop = _timed_trial(cfg, gait, height_m, seed)
+        wall, engine, cpu, row, loop, steps = _timed_trial(cfg, gait, height_m, seed)
         walls.append(wall)
         engines.append(engine)
         cpus.append(cpu)
         loops.append(loop)
+        taken.append(steps)
     n = _steps(cfg, row)
     setup_s, bare_s = [], []
     for _ in range(repeats):
@@ -194,6 +211,7 @@ def measure_overhead(cfg, gait: str, height_m: float, seed: int, repeats: int) -
             "duration_s": row["duration_s"],
         },
         "steps": n,
+        "engine_steps_taken": max(taken),  # more than steps: a block ran past the end
         "simulated_s": sim_s,
         "trial_wall_s": trial,
         "engine_steps_in_trial_s": engine,

@@ -9,6 +9,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
+import numpy as np
+
 # the judge's failure reasons (a controller may end a trial with its own: ``ctrl.failure``)
 DIVERGED = "diverged"  # non-finite state, or the body faster than the diverge speeds
 TIPPED = "tipped"  # body tilt past trial.tip_angle_deg
@@ -106,3 +108,54 @@ class Judge:
         if n_steps >= r.max_steps:
             return Verdict(False, TIMEOUT)
         return None
+
+    def block(self, n_steps, pos, orn, v, w, tips, ctrl, ctx=None) -> tuple[int, Verdict] | None:
+        """The judge on a block of samples at once, for a controller whose flags and hooks
+        do not change inside the block (``Controller.commands_constant``): arrays with one
+        row per sample (``tips`` (S, 4, 3)).  Returns (sample index, verdict) of the first
+        sample with a verdict, else None; ``xs`` gains the samples judged.  The same checks
+        in the same order as :meth:`__call__` sample by sample (tested)."""
+        r = self.rules
+        S = len(n_steps)
+        pos, orn, v, w = (np.asarray(a, dtype=float) for a in (pos, orn, v, w))
+        xs0 = len(self.xs)
+        self.xs.extend(pos[:, 0].tolist())
+        checks: list[tuple[np.ndarray, Verdict]] = []
+        finite = np.isfinite(pos).all(1) & np.isfinite(v).all(1) & np.isfinite(w).all(1)
+        with np.errstate(invalid="ignore"):
+            fast = (np.sqrt((v * v).sum(1)) > r.diverge_speed_m_s) | (
+                np.sqrt((w * w).sum(1)) > r.diverge_rate_rad_s
+            )
+            czz = 1 - 2 * (orn[:, 0] * orn[:, 0] + orn[:, 1] * orn[:, 1])
+            tilt = np.degrees(np.arccos(np.clip(czz, -1.0, 1.0)))
+        checks.append((~finite | fast, Verdict(False, DIVERGED)))
+        checks.append((tilt > r.tip_angle_deg, Verdict(False, TIPPED)))
+        if ctrl.failure:
+            checks.append((np.ones(S, bool), Verdict(False, ctrl.failure)))
+        tips = np.asarray(tips, dtype=float)
+        on_top = (tilt < r.upright_tilt_deg) & (
+            (tips[:, :, 0] > r.on_top_x_m) & (tips[:, :, 2] > r.on_top_z_m)
+        ).all(1)
+        if ctrl.finished(ctx):
+            checks.append((on_top, Verdict(True, None)))
+        if ctrl.done:
+            checks.append((~on_top, Verdict(False, STUCK)))
+        k = r.stuck_samples
+        if ctrl.expects_progress(ctx):
+            xs = np.asarray(self.xs)
+            idx = xs0 + np.arange(S)  # this sample's index in xs
+            back = idx - k
+            ok = back >= 0
+            stuck = np.zeros(S, bool)
+            stuck[ok] = np.abs(xs[idx[ok]] - xs[back[ok]]) < r.stuck_progress_m
+            checks.append((stuck, Verdict(False, STUCK)))
+        checks.append((np.asarray(n_steps) >= r.max_steps, Verdict(False, TIMEOUT)))
+        any_hit = np.zeros(S, bool)
+        for hit, _ in checks:
+            any_hit |= hit
+        first = np.flatnonzero(any_hit)
+        if not first.size:
+            return None
+        j = int(first[0])
+        del self.xs[xs0 + j + 1 :]
+        return j, next(verdict for hit, verdict in checks if hit[j])

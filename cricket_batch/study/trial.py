@@ -170,59 +170,179 @@ def _run(cfg, gait, step_height_m, sim, robot, world, controller, observer=None)
     tracks = make_tracks(robot, world.surface_friction)
     ctx = TrialContext(cfg, sim, robot, world, meter)
     ctrl = controller if controller is not None else _controller(cfg, gait, step_height_m)
-
-    dt = cfg.sim.dt_s
-    servo, drive, step = robot.servo_step, tracks.apply, sim.step
+    loop = _Loop(cfg, ctx, ctrl, tracks, observer)
+    # blocks of engine steps where nothing is commanded between samples (see _Loop)
+    samples = cfg.mujoco.block_samples if getattr(sim, "supports_blocks", False) else 0
     # settle at rest, belts braked, legs holding home; not metered
-    for _ in range(int(round(cfg.sim.settle_s / dt))):
-        servo()
-        drive(ctx.belt_speed_m_s)
-        step()
-
-    sample_every = max(1, int(round(1.0 / (cfg.sim.sample_rate_hz * dt))))
-    judge = Judge(Rules.of(cfg, world.step_x_m, world.step_height_m))
-    tip_links = robot.tip_links
-
-    def tips():
-        return sim.link_positions(tip_links)
-
-    run = _Run(None, 0, [], [], [], judge.xs, math.inf)
-    record = meter.record
-    update = ctrl.update
-    touched_step = False
+    loop.settle(int(round(cfg.sim.settle_s / cfg.sim.dt_s)), samples)
     ctrl.start(ctx)
-    n = 0
-    while True:
-        # ---- the per-step hot path: control, servo, traction, engine step, meter
-        ctx.t_s = n * dt
-        ctx.sample_due = (n + 1) % sample_every == 0
-        update(ctx)
-        tau, qd = servo()
-        tau_d, om_d = drive(ctx.belt_speed_m_s)
-        step()
-        record(tau + tau_d, qd + om_d)
-        n += 1
-        if n % sample_every:
-            continue
-        # ---- sample and judge at the sample rate (plain Python on the engine's tuples)
-        pos, orn = sim.body_pose_raw()
-        if not touched_step and sim.contacts(world.step):
-            touched_step = True
-            if ctx.phase == "approach":
-                ctx.phase = ctrl.phase_after_contact
-        run.samples.append((n * dt, ctx.phase, *pos, *sim.euler(orn)))
-        run.energy_rows.append(meter.joint_j.copy())
-        run.extras.append(dict(ctx.extra))
-        if observer is not None:
-            observer(ctx)
+    if samples and observer is None and ctrl.commands_constant():
+        loop.blocks(samples)
+    else:
+        loop.steps()
+    return ctx, ctrl, loop.run
+
+
+class _Loop:
+    """The stepping loop of a trial: control, servo, traction, engine step and meter at
+    every step; sample and judge at the sample rate.
+
+    :meth:`steps` runs it step by step.  :meth:`blocks` (engines with ``run_block``, for a
+    controller that commands nothing between samples) takes ``samples`` samples of steps
+    in one engine call and then meters, samples and judges them in arrays: the same
+    records, samples and verdict as step by step (tested), where the engine can step a
+    block exactly; where it cannot, that block runs step by step."""
+
+    def __init__(self, cfg, ctx, ctrl, tracks, observer):
+        self.ctx, self.ctrl, self.observer = ctx, ctrl, observer
+        self.sim, self.world, self.meter = ctx.sim, ctx.world, ctx.meter
+        self.servo, self.drive = ctx.robot.servo_step, tracks.apply
+        self.dt = cfg.sim.dt_s
+        self.sample_every = max(1, int(round(1.0 / (cfg.sim.sample_rate_hz * self.dt))))
+        self.judge = Judge(Rules.of(cfg, self.world.step_x_m, self.world.step_height_m))
+        self.tip_links = ctx.robot.tip_links
+        self.run = _Run(None, 0, [], [], [], self.judge.xs, math.inf)
+        self.touched_step = False
+        self.n = 0
+
+    def settle(self, n_steps: int, samples: int) -> None:
+        servo, drive, step, ctx = self.servo, self.drive, self.sim.step, self.ctx
+        k = max(1, samples * self.sample_every)
+        done = 0
+        while done < n_steps:
+            m = min(k, n_steps - done)
+            if samples:
+                drive(ctx.belt_speed_m_s)  # the command (what it reports is not metered)
+                if self.sim.run_block(m) is not None:
+                    done += m
+                    continue
+            for _ in range(m):
+                servo()
+                drive(ctx.belt_speed_m_s)
+                step()
+            done += m
+
+    def steps(self, limit: int | None = None) -> Verdict | None:
+        """Step by step until the verdict, or until ``limit`` steps (a sample boundary)."""
+        ctx, ctrl, sim, run, judge = self.ctx, self.ctrl, self.sim, self.run, self.judge
+        servo, drive, step = self.servo, self.drive, sim.step
+        dt, sample_every, world, observer = self.dt, self.sample_every, self.world, self.observer
+        meter = self.meter
+        record, update = meter.record, ctrl.update
+        tip_links = self.tip_links
+
+        def tips():
+            return sim.link_positions(tip_links)
+
+        n = self.n
+        while True:
+            # ---- the per-step hot path: control, servo, traction, engine step, meter
+            ctx.t_s = n * dt
+            ctx.sample_due = (n + 1) % sample_every == 0
+            update(ctx)
+            tau, qd = servo()
+            tau_d, om_d = drive(ctx.belt_speed_m_s)
+            step()
+            record(tau + tau_d, qd + om_d)
+            n += 1
+            if n % sample_every:
+                continue
+            # ---- sample and judge at the sample rate (plain Python on the engine's tuples)
+            pos, orn = sim.body_pose_raw()
+            if not self.touched_step and sim.contacts(world.step):
+                self._touched()
+            run.samples.append((n * dt, ctx.phase, *pos, *sim.euler(orn)))
+            run.energy_rows.append(meter.joint_j.copy())
+            run.extras.append(dict(ctx.extra))
+            if observer is not None:
+                observer(ctx)
+            margin = ctx.extra.get("stability_margin_m", math.inf)
+            if margin < run.min_margin_m:
+                run.min_margin_m = margin
+            v, w = sim.body_velocity_raw()
+            verdict = judge(n, pos, orn, v, w, tips, ctrl, ctx)
+            if verdict is not None:
+                run.verdict, run.steps = verdict, n
+                self.n = n
+                return verdict
+            if limit is not None and n >= limit:
+                self.n = n
+                return None
+
+    def _touched(self) -> None:
+        self.touched_step = True
+        if self.ctx.phase == "approach":
+            self.ctx.phase = self.ctrl.phase_after_contact
+
+    def blocks(self, samples: int) -> None:
+        ctx, sim = self.ctx, self.sim
+        size = samples
+        while True:
+            k = size * self.sample_every
+            self.drive(ctx.belt_speed_m_s)  # the command (reported per step by the block)
+            blk = sim.run_block(k)
+            if blk is None:
+                if self.steps(limit=self.n + k) is not None:
+                    return
+            elif self._take(blk, size):
+                return
+            else:
+                size = self._next_size(blk, samples)
+
+    def _next_size(self, blk, samples: int) -> int:
+        """Samples in the next block: all of them, unless the success line is nearer.  A
+        trial that ends inside a block has stepped the rest of it for nothing, so near the
+        line (every tip past ``on_top_x``) the blocks shrink to the samples the body needs
+        at its speed to get there, down to an eighth.  Speed only: any size gives the
+        same trial."""
+        rules = self.judge.rules
+        gap_m = rules.on_top_x_m - float(blk.tip_pos_m[-1, :, 0].min())
+        v = float(blk.body_vel_m_s[-1, 0])
+        if v <= 0.0:
+            return samples
+        need = gap_m / (v * self.sample_every * self.dt)
+        return int(min(samples, max(samples // 8, 1, math.ceil(need))))
+
+    def _take(self, blk, samples: int) -> bool:
+        """Meter, sample and judge a block; True when the trial ended inside it."""
+        se, n0, dt, ctx, run = self.sample_every, self.n, self.dt, self.ctx, self.run
+        rows = np.arange(se - 1, samples * se, se)
+        ns = n0 + rows + 1
+        mech, heat = self.meter.integrate_samples(blk.torque_nm, blk.speed_rad_s, se)
+        phases = [ctx.phase] * samples
+        if not self.touched_step:
+            hit = np.flatnonzero(blk.touching[self.world.step][rows])
+            if hit.size:
+                before = ctx.phase
+                self._touched()
+                phases[int(hit[0]) :] = [ctx.phase] * (samples - int(hit[0]))
+                ctx.phase = before  # set again below if the trial gets that far
+        quat = blk.body_quat_xyzw[rows]
+        pos = blk.body_pos_m[rows]
+        found = self.judge.block(
+            ns, pos, quat, blk.body_vel_m_s[rows], blk.body_rate_rad_s[rows],
+            blk.tip_pos_m[rows], self.ctrl, ctx,
+        )  # fmt: skip
+        last = samples - 1 if found is None else found[0]
+        eul = [self.sim.euler(q) for q in quat[: last + 1].tolist()]
+        t = ns[: last + 1] * dt
+        run.samples.extend(
+            (float(t[j]), phases[j], *pos[j].tolist(), *eul[j].tolist()) for j in range(last + 1)
+        )
+        joint = mech[: last + 1] + heat[: last + 1]
+        run.energy_rows.extend(joint)
+        run.extras.extend(dict(ctx.extra) for _ in range(last + 1))
         margin = ctx.extra.get("stability_margin_m", math.inf)
-        if margin < run.min_margin_m:
-            run.min_margin_m = margin
-        v, w = sim.body_velocity_raw()
-        verdict = judge(n, pos, orn, v, w, tips, ctrl, ctx)
-        if verdict is not None:
-            run.verdict, run.steps = verdict, n
-            return ctx, ctrl, run
+        run.min_margin_m = min(run.min_margin_m, margin)
+        ctx.phase = phases[last]
+        self.meter.set_totals(mech[last], heat[last])
+        if found is None:
+            self.n = int(ns[-1])
+            return False
+        self.sim.end_block(int(rows[last]))
+        self.n = int(ns[last])
+        run.verdict, run.steps = found[1], self.n
+        return True
 
 
 def _measurements(ctx, ctrl, run: _Run, pert) -> dict:

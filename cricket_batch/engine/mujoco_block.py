@@ -1,0 +1,327 @@
+"""MuJoCo in blocks: many engine steps in one call, with every step's meter feed.
+
+A trial whose controller commands nothing between samples (rolling, the settle) needs no
+Python between engine steps, except for three per-step rules of :mod:`mujoco_drives`: the
+servos' speed rule, the belts' drive limits, and the belt metering from the contacts.  A
+block runs ``n`` steps in C (``mujoco.rollout``) with sensors that record, at each step,
+what those rules read (actuator forces and speeds, each pod's contacts and lateral axis,
+the track tips, contact with each world geom), and checks afterwards that no rule would
+have acted inside the block:
+
+* no joint faster than the speed limit at the start of a step (the speed rule is idle);
+* every belt's drive force within its limits at the command (the belts stay at their
+  command), and no pod with more contacts than the sensor's slots.
+
+Then the block is exactly the per-step loop (same ``mj_step`` calls on the same states
+and controls, same warm starts), and its records are the per-step loop's.  If a rule
+would have acted, the state is put back as it was before the block and the caller steps
+that span one step at a time.  The sensors are switched off outside blocks, so the
+per-step path pays nothing for them.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from mujoco import rollout as _rollout
+
+from ..model.config import LEGS
+from .base import StepBlock
+from .mujoco_drives import N_LEG_JOINTS
+
+# a pod contact sensor's slot: found (1), force (3, contact frame), normal (3), tangent (3)
+_CON_DATA = (
+    (1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND))
+    | (1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE))
+    | (1 << int(mujoco.mjtConDataField.mjCONDATA_NORMAL))
+    | (1 << int(mujoco.mjtConDataField.mjCONDATA_TANGENT))
+)
+_SLOT = 10
+_FOUND_ONLY = 1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)
+_DSBL_SENSOR = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+_S = mujoco.mjtSensor
+_O = mujoco.mjtObj
+
+
+def add_robot_sensors(spec: mujoco.MjSpec, slots: int) -> None:
+    """The block's sensors on the robot, in this order: 16 actuator forces, 16 actuator
+    speeds, each pod's z axis (4 x 3), each track tip's position (4 x 3), and each pod's
+    contacts (4 x ``slots`` x 10)."""
+    for kind in (_S.mjSENS_ACTUATORFRC, _S.mjSENS_ACTUATORVEL):
+        for leg in LEGS:
+            for i in range(1, 5):
+                spec.add_sensor(type=kind, objtype=_O.mjOBJ_ACTUATOR, objname=f"{leg}_a{i}")
+    for leg in LEGS:
+        spec.add_sensor(type=_S.mjSENS_FRAMEZAXIS, objtype=_O.mjOBJ_XBODY, objname=f"{leg}_l4")
+    for leg in LEGS:
+        spec.add_sensor(type=_S.mjSENS_FRAMEPOS, objtype=_O.mjOBJ_XBODY, objname=f"{leg}_track_tip")
+    for leg in LEGS:
+        spec.add_sensor(
+            name=f"{leg}_pod_contacts",
+            type=_S.mjSENS_CONTACT,
+            objtype=_O.mjOBJ_BODY,
+            objname=f"{leg}_l4",
+            intprm=[_CON_DATA, 0, slots],
+        )
+
+
+def add_touch_sensor(spec: mujoco.MjSpec, geom_name: str) -> None:
+    """Whether the robot touches a world geom (the number of its contacts), per step."""
+    spec.add_sensor(
+        name=f"touch_{geom_name}",
+        type=_S.mjSENS_CONTACT,
+        objtype=_O.mjOBJ_GEOM,
+        objname=geom_name,
+        intprm=[_FOUND_ONLY, 0, 1],
+    )
+
+
+def sensors_off(model: mujoco.MjModel) -> None:
+    model.opt.disableflags |= _DSBL_SENSOR
+
+
+class BlockRunner:
+    """Runs blocks on one engine's model and data (see the module's docstring)."""
+
+    FULL = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
+
+    def __init__(self, eng, slots: int, touch_geoms: dict[int, int]):
+        self.eng = eng
+        m = eng.m
+        self.slots = slots
+        self.nstate = mujoco.mj_stateSize(m, self.FULL)
+        self._roll = _rollout.Rollout(nthread=0)
+        adr = m.sensor_adr
+        self.a_frc = int(adr[0])
+        self.a_vel = int(adr[N_LEG_JOINTS])
+        self.a_lat = int(adr[2 * N_LEG_JOINTS])
+        self.a_tip = int(adr[2 * N_LEG_JOINTS + 4])
+        self.a_con = int(adr[m.sensor(f"{LEGS[0]}_pod_contacts").id])
+        self.touch = {
+            body: int(adr[m.sensor(f"touch_{m.geom(g).name}").id])
+            for body, g in touch_geoms.items()
+        }
+        self._state0 = np.empty((1, self.nstate))
+        self._warm0 = np.empty((1, m.nv))
+        self._n = 0
+        self._group_ids: dict[tuple[int, int], np.ndarray] = {}
+        self._alloc(1)
+
+    def _alloc(self, n: int) -> None:
+        m = self.eng.m
+        self._n = n
+        self._ctrl = np.empty((1, n, m.nu))
+        self._state = np.empty((1, n, self.nstate))
+        self._sens = np.empty((1, n, m.nsensordata))
+
+    def run(self, n: int) -> StepBlock | None:
+        eng = self.eng
+        m, d = eng.m, eng.d
+        servos, belts = eng._servos, eng._belts
+        if not self._servos_idle(d.qvel[servos.vs], servos):
+            return None  # the speed rule acts on the first step: step by step
+        speeds = belt_speeds(belts, n)
+        if speeds is None:
+            return None  # a drive limit acts on the first step
+        held_tau, held_om = self._held()
+        if n != self._n:
+            self._alloc(n)
+        mujoco.mj_getState(m, d, self._state0[0], self.FULL)
+        self._warm0[0] = d.qacc_warmstart
+        # what the servo reports before the next step (the last step's): kept for restore
+        self._held_act = (d.actuator_force.copy(), d.actuator_velocity.copy())
+        self._ctrl[0] = d.ctrl
+        ramp = not belts._steady
+        m.opt.disableflags &= ~_DSBL_SENSOR
+        try:
+            if ramp:
+                self.ramp_steps(n, speeds, belts)
+            else:
+                self.engine_steps(n)
+        finally:
+            sensors_off(m)
+        sens = self._sens[0]
+        force, ok = self._belt_forces(sens, belts, speeds, ramp)
+        vel = sens[:, self.a_vel : self.a_vel + N_LEG_JOINTS]
+        ok = ok and self._servos_idle(vel[1:], servos)
+        if not ok:
+            self.restore()
+            if ramp:
+                belts._apply_speed()  # the belts as they were
+            return None
+        om_prev = np.concatenate([belts._applied[None], speeds[:-1]]) / belts.radius
+        belts.speed = speeds[-1].copy()
+        belts._steady = bool(np.array_equal(belts.speed, belts.command))
+        belts._applied = belts.speed.copy()
+        belts.force = force[-1].copy()
+        eng.steps += n
+        return self._block(sens, force, held_tau, held_om, om_prev, belts)
+
+    def engine_steps(self, n: int) -> None:
+        """The block's ``n`` engine steps: MuJoCo's rollout, in C (the bench times this)."""
+        self._roll.rollout_.rollout(  # the C++ call itself: no checks, no allocation
+            [self.eng.m], [self.eng.d], n, self.CTRL, self._state0, self._warm0,
+            self._ctrl, self._state, self._sens, None,
+        )  # fmt: skip
+
+    def ramp_steps(self, n: int, speeds: np.ndarray, belts) -> None:
+        """The block's steps while the belts ramp onto their command: the belt surface
+        speeds change each step (a model parameter: no rollout), so each step is one
+        ``mj_step`` with its sensors and state copied out."""
+        eng = self.eng
+        m, d = eng.m, eng.d
+        sv = belts.unit[None] * speeds[:, belts.pod_of_geom, None]  # (n, geoms, 6)
+        gids, step, get, full = belts.gids, eng.mj_step, mujoco.mj_getState, self.FULL
+        sens, state = self._sens[0], self._state[0]
+        surf = m.geom_surfacevel
+        for i in range(n):
+            surf[gids] = sv[i]
+            step(m, d)
+            sens[i] = d.sensordata
+            get(m, d, state[i], full)
+
+    @staticmethod
+    def _servos_idle(qd: np.ndarray, servos) -> bool:
+        """The speed rule leaves the controls alone at these joint speeds (any shape)."""
+        return not servos._cut and not (np.abs(qd) > servos.vmax).any()
+
+    def _held(self) -> tuple[np.ndarray, np.ndarray]:
+        """What the servo and the belt drive report before the block's first step (the last
+        step's torques and speeds), as one row of the meter's order."""
+        d, belts = self.eng.d, self.eng._belts
+        tau_d, om_d = belts.drive_torque_speed()
+        return (
+            np.concatenate([d.actuator_force[:N_LEG_JOINTS], tau_d]),
+            np.concatenate([d.actuator_velocity[:N_LEG_JOINTS], om_d]),
+        )
+
+    def _belt_forces(self, sens: np.ndarray, belts, speeds, ramp) -> tuple[np.ndarray, bool]:
+        """Each step's drive forces (n, 4) from the pod contact sensors, as
+        ``MujocoBelts.after_step`` computes them (the same products, summed in the same
+        order); and whether the block is valid for the belts (slots enough, forces within
+        the limits at the command before each step)."""
+        n, k = sens.shape[0], self.slots
+        con = sens[:, self.a_con : self.a_con + 4 * k * _SLOT].reshape(n, 4, k, _SLOT)
+        used = int(con[:, :, 0, 0].max())  # the most contacts any pod had
+        if used > k:
+            return None, False
+        if used == 0:
+            f = np.zeros((n, 4))
+            return f, _within(f, speeds, belts, ramp)
+        c = con[:, :, :used]
+        lat = sens[:, self.a_lat : self.a_lat + 12].reshape(n, 4, 1, 3) * belts._sign3[:, None]
+        lx, ly, lz = lat[..., 0], lat[..., 1], lat[..., 2]
+        nx, ny, nz = c[..., 4], c[..., 5], c[..., 6]
+        tx, ty, tz = c[..., 7], c[..., 8], c[..., 9]
+        lt1 = tx * lx + ty * ly + tz * lz
+        # t2 = n x t1, as MuJoCo's contact frame has it
+        lt2 = (ny * tz - nz * ty) * lx + (nz * tx - nx * tz) * ly + (nx * ty - ny * tx) * lz
+        per = c[..., 2] * lt2 - c[..., 3] * lt1  # (n, 4, used); empty slots are zeros
+        # summed slot after slot (contact order), as after_step's bincount sums them
+        f = np.bincount(self._groups(n, used), weights=per.ravel(), minlength=4 * n)
+        f = f.reshape(n, 4)
+        return f, _within(f, speeds, belts, ramp)
+
+    def _block(self, sens, force, held_tau, held_om, om_prev, belts) -> StepBlock:
+        n = sens.shape[0]
+        st = self._state[0]
+        tau = np.empty((n, N_LEG_JOINTS + 4))
+        om = np.empty_like(tau)
+        tau[0], om[0] = held_tau, held_om
+        tau[1:, :N_LEG_JOINTS] = sens[:-1, self.a_frc : self.a_frc + N_LEG_JOINTS]
+        om[1:, :N_LEG_JOINTS] = sens[:-1, self.a_vel : self.a_vel + N_LEG_JOINTS]
+        tau[1:, N_LEG_JOINTS:] = force[:-1] * belts.radius
+        om[1:, N_LEG_JOINTS:] = om_prev[1:]
+        # FULLPHYSICS: time, then qpos (the free joint first), then qvel; copies, as the
+        # buffers are the next block's
+        q = st[:, 1:8].copy()
+        nq = self.eng.m.nq
+        v = st[:, 1 + nq : 1 + nq + 6].copy()
+        quat = q[:, [4, 5, 6, 3]]
+        return StepBlock(
+            torque_nm=tau,
+            speed_rad_s=om,
+            body_pos_m=q[:, 0:3],
+            body_quat_xyzw=quat,
+            body_vel_m_s=v[:, 0:3],
+            body_rate_rad_s=_rotate(quat, v[:, 3:6]),
+            tip_pos_m=sens[:, self.a_tip : self.a_tip + 12].reshape(n, 4, 3).copy(),
+            touching={b: sens[:, a] > 0 for b, a in self.touch.items()},
+        )
+
+    def _groups(self, n: int, used: int) -> np.ndarray:
+        key = (n, used)
+        g = self._group_ids.get(key)
+        if g is None:
+            g = self._group_ids[key] = np.repeat(np.arange(4 * n), used)
+        return g
+
+    def restore(self, row: int | None = None) -> None:
+        """Back to the state before the last block (``row`` None), or to the state after its
+        step ``row`` (its kinematics recomputed): where a trial that ends inside a block
+        stopped."""
+        eng = self.eng
+        m, d = eng.m, eng.d
+        if row is None:
+            mujoco.mj_setState(m, d, self._state0[0], self.FULL)
+            d.qacc_warmstart[:] = self._warm0[0]
+            d.actuator_force[:], d.actuator_velocity[:] = self._held_act
+            return
+        mujoco.mj_setState(m, d, self._state[0, row], self.FULL)
+        mujoco.mj_forward(m, d)
+        eng.steps -= self._n - 1 - row
+
+
+def belt_speeds(belts, n: int) -> np.ndarray | None:
+    """The belt speeds (n, 4) that ``MujocoBelts.before_step`` applies in the next ``n``
+    steps if no drive limit acts in them: the command when the belts are at it, else the
+    ramp onto it (the same arithmetic, in floats, step by step; then the command).  None
+    when a limit acts on the first step (the last forces outside the drive's limits)."""
+    v, f = belts.speed, belts.force
+    if belts._steady:
+        if (f <= belts._hi_cmd).all() and (f >= belts._lo_cmd).all():
+            return np.broadcast_to(v, (n, 4))
+        return None
+    hi, lo = belts.limits(v)
+    if (f > hi).any() or (f < lo).any():
+        return None
+    cmd, alpha = belts.command.tolist(), belts.alpha
+    out = np.empty((n, 4))
+    x = v.tolist()
+    for i in range(n):
+        if x == cmd:
+            out[i:] = cmd
+            break
+        x = [a + alpha * (c - a) for a, c in zip(x, cmd, strict=True)]
+        if all(abs(a - c) < 1e-9 for a, c in zip(x, cmd, strict=True)):
+            x = list(cmd)
+        out[i] = x
+    return out
+
+
+def _within(f: np.ndarray, speeds: np.ndarray, belts, ramp: bool) -> bool:
+    """Were the drive forces of steps 0..n-2 within the limits at the speeds of those steps
+    (so that before_step of steps 1..n-1 changed nothing but the ramp)?"""
+    g = f[:-1]
+    if not ramp:
+        return bool((g <= belts._hi_cmd).all() and (g >= belts._lo_cmd).all())
+    hi, lo = belts.limits(speeds[:-1])
+    return bool((g <= hi).all() and (g >= lo).all())
+
+
+def _rotate(quat_xyzw: np.ndarray, vec: np.ndarray) -> np.ndarray:
+    """Rotate body-frame vectors into the world frame by the body's quaternions, row by
+    row (the free joint's angular velocity is in the body frame): v + 2w (u x v) +
+    2 u x (u x v)."""
+    ux, uy, uz, w = quat_xyzw.T
+    vx, vy, vz = vec.T
+    tx, ty, tz = 2.0 * (uy * vz - uz * vy), 2.0 * (uz * vx - ux * vz), 2.0 * (ux * vy - uy * vx)
+    return np.stack(
+        [
+            vx + w * tx + (uy * tz - uz * ty),
+            vy + w * ty + (uz * tx - ux * tz),
+            vz + w * tz + (ux * ty - uy * tx),
+        ],
+        axis=1,
+    )

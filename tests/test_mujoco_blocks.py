@@ -1,0 +1,106 @@
+"""MuJoCo blocks (``engine/mujoco_block.py``, ``study/trial._Loop.blocks``): many engine steps
+in one call must give exactly the trial that step-by-step stepping gives, rows and series,
+including where a per-step rule acts and the block falls back to single steps."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("mujoco")
+
+from cricket_batch.control.base import Controller, Rolling  # noqa: E402
+from cricket_batch.control.registry import make_controller  # noqa: E402
+from cricket_batch.engine.mujoco_block import BlockRunner  # noqa: E402
+from cricket_batch.study.trial import run_trial  # noqa: E402
+
+IDS = ("config_hash", "trial_id")  # block_samples is in the config, so in its hash
+
+
+def _mj(cfg, **mujoco):
+    return cfg.model_copy(
+        update={
+            "sim": cfg.sim.model_copy(update={"engine": "mujoco"}),
+            "mujoco": cfg.mujoco.model_copy(update=mujoco),
+        }
+    )
+
+
+def _same_trial(a, b) -> None:
+    ra, rb = a.row, b.row
+    diff = [k for k in ra if k not in IDS and ra[k] != rb[k] and ra[k] == ra[k]]
+    assert not diff, {k: (ra[k], rb[k]) for k in diff}
+    sa, sb = a.series.drop(columns="trial_id"), b.series.drop(columns="trial_id")
+    assert list(sa.columns) == list(sb.columns) and sa.shape == sb.shape
+    bad = [c for c in sa.columns if not sa[c].equals(sb[c])]
+    assert not bad, bad
+
+
+def _count_blocks(monkeypatch) -> dict:
+    seen = {"taken": 0, "refused": 0}
+    run = BlockRunner.run
+
+    def counted(self, n):
+        blk = run(self, n)
+        seen["taken" if blk is not None else "refused"] += 1
+        return blk
+
+    monkeypatch.setattr(BlockRunner, "run", counted)
+    return seen
+
+
+@pytest.mark.parametrize(("height_h", "seed"), [(1.0, 0), (3.5, 1)])
+def test_blocks_give_the_step_by_step_trial(cfg, monkeypatch, height_h, seed):
+    """Rolling 1h (a success, ending inside a block) and 3.5h (stuck at the face): the
+    same row and the same series, bit for bit, with blocks as without."""
+    per_step = run_trial(_mj(cfg, block_samples=0), "rolling", height_h * cfg.h_m, seed)
+    seen = _count_blocks(monkeypatch)
+    blocks = run_trial(_mj(cfg, block_samples=50), "rolling", height_h * cfg.h_m, seed)
+    assert seen["taken"] >= 5
+    _same_trial(per_step, blocks)
+    assert per_step.row["success"] == (height_h == 1.0)
+
+
+def test_blocks_fall_back_to_steps_where_a_rule_acts(cfg, monkeypatch):
+    """Too few contact slots for a pod's contacts: those blocks are refused and stepped one
+    step at a time, and the trial is still the step-by-step one."""
+    c = _mj(cfg, belt_contact_slots=1)
+    short = c.model_copy(update={"trial": c.trial.model_copy(update={"max_duration_s": 1.5})})
+    per_step = run_trial(
+        short.model_copy(update={"mujoco": short.mujoco.model_copy(update={"block_samples": 0})}),
+        "rolling",
+        cfg.h_m,
+        0,
+    )
+    seen = _count_blocks(monkeypatch)
+    blocks = run_trial(short, "rolling", cfg.h_m, 0)
+    assert seen["refused"] >= 1
+    _same_trial(per_step, blocks)
+
+
+def test_dc_motor_belts_ramp_and_limit_in_blocks_as_step_by_step(cfg):
+    """A weak DC drive: the belts' speeds ramp and sag onto the motor's line at the face;
+    blocks step the ramp (surface speeds change each step) and refuse the overloads."""
+    tr = cfg.motors.track.model_copy(
+        update={"drive": "dc_motor", "supply_voltage_v": 20.0, "ra_ohm": 40.0}
+    )
+    weak = cfg.model_copy(update={"motors": cfg.motors.model_copy(update={"track": tr})})
+    a = run_trial(_mj(weak, block_samples=0), "rolling", 2 * cfg.h_m, 0)
+    b = run_trial(_mj(weak, block_samples=20), "rolling", 2 * cfg.h_m, 0)
+    _same_trial(a, b)
+
+
+def test_only_controllers_that_command_nothing_between_samples_run_in_blocks(cfg):
+    assert Rolling(cfg).commands_constant()
+    assert Controller(cfg).commands_constant()
+    assert not make_controller("whole_body", cfg, cfg.h_m).commands_constant()
+    assert not make_controller("rear_body", cfg, cfg.h_m).commands_constant()
+
+
+def test_pybullet_runs_no_blocks(cfg):
+    from cricket_batch.study.trial import setup
+
+    sim, *_ = setup(cfg, cfg.h_m, 0)
+    try:
+        assert sim.supports_blocks is False and sim.run_block(10) is None
+    finally:
+        sim.close()
