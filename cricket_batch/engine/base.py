@@ -89,7 +89,8 @@ class StepBlock:
     (``ServoDrive.step`` then ``TrackDrive.apply``) would have returned before each step, in
     the meter's order.  The body's pose and velocities are its state after each step;
     ``tip_pos_m`` (n, 4, 3) and ``touching`` (world body id -> (n,) bool: the robot touches
-    it) are what ``link_positions`` and ``contacts`` would have said after each step."""
+    it) are what ``link_positions`` and ``contacts`` would have said after each step.
+    The arrays may be views of the engine's buffers: valid until its next block."""
 
     torque_nm: np.ndarray
     speed_rad_s: np.ndarray

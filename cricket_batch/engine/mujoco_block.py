@@ -104,6 +104,8 @@ class BlockRunner:
         }
         self._state0 = np.empty((1, self.nstate))
         self._warm0 = np.empty((1, m.nv))
+        self._mid_state = np.empty((1, self.nstate))
+        self._mid_warm = np.empty((1, m.nv))
         self._n = 0
         self._group_ids: dict[tuple[int, int], np.ndarray] = {}
         self._alloc(1)
@@ -136,7 +138,11 @@ class BlockRunner:
         m.opt.disableflags &= ~_DSBL_SENSOR
         try:
             if ramp:
-                self.ramp_steps(n, speeds, belts)
+                # step by step while the belts ramp; in one call from where they are on
+                done = _ramp_length(speeds, belts.command)
+                self.ramp_steps(done, speeds, belts)
+                if done < n:
+                    self.engine_steps(n - done, done)
             else:
                 self.engine_steps(n)
         finally:
@@ -158,11 +164,19 @@ class BlockRunner:
         eng.steps += n
         return self._block(sens, force, held_tau, held_om, om_prev, belts)
 
-    def engine_steps(self, n: int) -> None:
-        """The block's ``n`` engine steps: MuJoCo's rollout, in C (the bench times this)."""
+    def engine_steps(self, n: int, start: int = 0) -> None:
+        """The block's steps ``start`` to ``start + n`` from the data's state, in one call:
+        MuJoCo's rollout, in C (the bench times this)."""
+        eng = self.eng
+        m, d = eng.m, eng.d
+        s0, w0 = self._state0, self._warm0
+        if start:
+            s0, w0 = self._mid_state, self._mid_warm
+            mujoco.mj_getState(m, d, s0[0], self.FULL)
+            w0[0] = d.qacc_warmstart
         self._roll.rollout_.rollout(  # the C++ call itself: no checks, no allocation
-            [self.eng.m], [self.eng.d], n, self.CTRL, self._state0, self._warm0,
-            self._ctrl, self._state, self._sens, None,
+            [m], [d], n, self.CTRL, s0, w0, self._ctrl[:, start:],
+            self._state[:, start:], self._sens[:, start:], None,
         )  # fmt: skip
 
     def ramp_steps(self, n: int, speeds: np.ndarray, belts) -> None:
@@ -233,11 +247,11 @@ class BlockRunner:
         om[1:, :N_LEG_JOINTS] = sens[:-1, self.a_vel : self.a_vel + N_LEG_JOINTS]
         tau[1:, N_LEG_JOINTS:] = force[:-1] * belts.radius
         om[1:, N_LEG_JOINTS:] = om_prev[1:]
-        # FULLPHYSICS: time, then qpos (the free joint first), then qvel; copies, as the
-        # buffers are the next block's
-        q = st[:, 1:8].copy()
+        # FULLPHYSICS: time, then qpos (the free joint first), then qvel (views: the block
+        # is valid until the next one)
+        q = st[:, 1:8]
         nq = self.eng.m.nq
-        v = st[:, 1 + nq : 1 + nq + 6].copy()
+        v = st[:, 1 + nq : 1 + nq + 6]
         quat = q[:, [4, 5, 6, 3]]
         return StepBlock(
             torque_nm=tau,
@@ -246,7 +260,7 @@ class BlockRunner:
             body_quat_xyzw=quat,
             body_vel_m_s=v[:, 0:3],
             body_rate_rad_s=_rotate(quat, v[:, 3:6]),
-            tip_pos_m=sens[:, self.a_tip : self.a_tip + 12].reshape(n, 4, 3).copy(),
+            tip_pos_m=sens[:, self.a_tip : self.a_tip + 12].reshape(n, 4, 3),
             touching={b: sens[:, a] > 0 for b, a in self.touch.items()},
         )
 
@@ -298,6 +312,12 @@ def belt_speeds(belts, n: int) -> np.ndarray | None:
             x = list(cmd)
         out[i] = x
     return out
+
+
+def _ramp_length(speeds: np.ndarray, command: np.ndarray) -> int:
+    """Steps until the belts are at their command (from there on ``speeds`` is constant)."""
+    at = np.flatnonzero((speeds == command).all(axis=1))
+    return int(at[0]) + 1 if at.size else len(speeds)
 
 
 def _within(f: np.ndarray, speeds: np.ndarray, belts, ramp: bool) -> bool:

@@ -192,7 +192,7 @@ class MujocoConfig(_Frozen):
         "drive's limit (torque limit or DC-motor line) and back to the command",
     )
     block_samples: int = Field(
-        10,
+        50,
         ge=0,
         description="samples per block: a controller that commands nothing between samples "
         "(rolling, the settle) runs this many samples of engine steps in one call, exactly "

@@ -90,7 +90,7 @@ def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple:
             _inner(*args)
             t2 = clock()
             engine[0] += t2 - t
-            engine[1] += _per if _per is not None else args[-1]
+            engine[1] += _per if _per is not None else args[1]  # (self, n, ...)
             if span[0] is None:
                 span[0] = t
             span[1] = t2
