@@ -13,7 +13,6 @@ from cricket_batch.control.registry import make_controller  # noqa: E402
 from cricket_batch.engine.mujoco_block import BlockRunner  # noqa: E402
 from cricket_batch.study.trial import run_trial  # noqa: E402
 
-IDS = ("config_hash", "trial_id")  # block_samples is in the config, so in its hash
 
 
 def _mj(cfg, **mujoco):
@@ -27,9 +26,10 @@ def _mj(cfg, **mujoco):
 
 def _same_trial(a, b) -> None:
     ra, rb = a.row, b.row
-    diff = [k for k in ra if k not in IDS and ra[k] != rb[k] and ra[k] == ra[k]]
+    # the whole row, its trial id too: block settings are speed only, not in the hash
+    diff = [k for k in ra if ra[k] != rb[k] and ra[k] == ra[k]]
     assert not diff, {k: (ra[k], rb[k]) for k in diff}
-    sa, sb = a.series.drop(columns="trial_id"), b.series.drop(columns="trial_id")
+    sa, sb = a.series, b.series
     assert list(sa.columns) == list(sb.columns) and sa.shape == sb.shape
     bad = [c for c in sa.columns if not sa[c].equals(sb[c])]
     assert not bad, bad

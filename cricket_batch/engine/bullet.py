@@ -310,6 +310,10 @@ class Sim(NamedParts):
         return np.array(p.getEulerFromQuaternion(orientation_quat))
 
     @staticmethod
+    def euler_rows(quats_xyzw) -> list[tuple[float, float, float]]:
+        return [p.getEulerFromQuaternion(q) for q in np.asarray(quats_xyzw).tolist()]
+
+    @staticmethod
     def rotation(orientation_quat) -> np.ndarray:
         return np.array(p.getMatrixFromQuaternion(orientation_quat)).reshape(3, 3)
 

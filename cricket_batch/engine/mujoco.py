@@ -381,6 +381,7 @@ class MujocoEngine(NamedParts):
         return _q.render_rgb(self, eye, target, up, width, height, fov_deg)
 
     euler = staticmethod(_q.euler)
+    euler_rows = staticmethod(_q.euler_rows)
     rotation = staticmethod(_q.rotation)
     quaternion = staticmethod(_q.quaternion)
 

@@ -135,13 +135,22 @@ def render_rgb(eng, eye, target, up=(0, 0, 1), width=480, height=320, fov_deg=40
     return img
 
 
+def _euler(x: float, y: float, z: float, w: float) -> tuple[float, float, float]:
+    return (
+        math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
+        math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x)))),
+        math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)),
+    )
+
+
 def euler(orientation_quat) -> np.ndarray:
     """Roll, pitch, yaw of a quaternion (x, y, z, w): PyBullet's convention."""
-    x, y, z, w = orientation_quat
-    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return np.array([roll, pitch, yaw])
+    return np.array(_euler(*orientation_quat))
+
+
+def euler_rows(quats_xyzw: np.ndarray) -> list[tuple[float, float, float]]:
+    """:func:`euler` of each row (a block's samples), as plain floats."""
+    return [_euler(*q) for q in quats_xyzw.tolist()]
 
 
 def rotation(orientation_quat) -> np.ndarray:

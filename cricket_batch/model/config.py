@@ -421,7 +421,7 @@ class Config(_Frozen):
         its path, not of the sweep grid, not of a threshold table).  The engine is part of
         it: a MuJoCo config hashes ``sim.engine`` and ``[mujoco]``; a PyBullet one hashes
         neither, so its hash is the one it had before MuJoCo existed."""
-        exclude: dict = {"sweep": True, "robot": {"urdf"}, "transition": {"table"}}
+        exclude: dict = {"sweep": True, "robot": {"urdf"}, "transition": {"table"}, **SPEED_ONLY}
         if self.sim.engine == "pybullet":
             # the PyBullet hash predates the engine choice: it stays what it was
             exclude.update({"sim": {"engine"}, "mujoco": True})
@@ -442,7 +442,13 @@ class Config(_Frozen):
         a property of (the robot, its motors, its gaits, the sim), wherever measured."""
         payload = self.model_dump(
             mode="json",
-            exclude={"sweep": True, "robot": {"urdf"}, "transition": {"table"}, "world": True},
+            exclude={
+                "sweep": True,
+                "robot": {"urdf"},
+                "transition": {"table"},
+                "world": True,
+                **SPEED_ONLY,
+            },
         )
         digest = hashlib.sha256(json.dumps(payload, sort_keys=True).encode())
         try:
@@ -465,6 +471,11 @@ class Config(_Frozen):
         except OSError:
             pass
         return digest.hexdigest()[:16]
+
+
+# settings that change how fast a trial runs, never what it gives (blocks are exact:
+# tests/test_mujoco_blocks.py): not in the hashes, so trial ids and tables do not move
+SPEED_ONLY: dict = {"mujoco": {"block_samples", "belt_contact_slots"}}
 
 
 def _format_loc(loc: tuple) -> str:

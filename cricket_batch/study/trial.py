@@ -324,10 +324,11 @@ class _Loop:
             blk.tip_pos_m[rows], self.ctrl, ctx,
         )  # fmt: skip
         last = samples - 1 if found is None else found[0]
-        eul = [self.sim.euler(q) for q in quat[: last + 1].tolist()]
-        t = ns[: last + 1] * dt
+        eul = self.sim.euler_rows(quat[: last + 1])
+        t = (ns[: last + 1] * dt).tolist()
         run.samples.extend(
-            (float(t[j]), phases[j], *pos[j].tolist(), *eul[j].tolist()) for j in range(last + 1)
+            (ti, ph, *p, *e)
+            for ti, ph, p, e in zip(t, phases, pos[: last + 1].tolist(), eul, strict=False)
         )
         joint = mech[: last + 1] + heat[: last + 1]
         run.energy_rows.extend(joint)
