@@ -14,7 +14,6 @@ from cricket_batch.engine.mujoco_block import BlockRunner  # noqa: E402
 from cricket_batch.study.trial import run_trial  # noqa: E402
 
 
-
 def _mj(cfg, **mujoco):
     return cfg.model_copy(
         update={
