@@ -20,7 +20,9 @@ Measures, on the default config unless ``--config`` says otherwise:
   ``--jobs 1`` (whole sweeps: pool start-up and file writes included).
 - ``engines.pybullet`` and ``engines.mujoco``: the same trial (rolling 1h, seed 0) on each
   engine in the same run, each with ``real_time_factor``, ``overhead_ratio`` (over its
-  bare engine steps: ``stepSimulation``, ``mj_step``) and ``python_per_step_frac``;
+  bare engine steps: ``stepSimulation``; ``mj_step`` and a block's rollout call, its
+  sensors included) and ``python_per_step_frac``; steps a block took past the trial's
+  end count as overhead;
   ``mujoco_speedup`` = PyBullet's trial wall time over MuJoCo's (targets in
   ``engine_targets``).
 - ``peak_rss_mb``: the largest peak resident set of a worker process (MB).
