@@ -32,10 +32,11 @@ VIA_COUNTS = (2, 3, 4, 6)  # a swing move that would graze the step: split into 
 
 
 # ------------------------------------------------------------------ lift planning
-def lift_keyframes(gait, ctx, leg: str, overhang_m: float, steep: bool = False) -> list[dict]:
+def lift_keyframes(gait, ctx, leg: str, overhang_m: float, steep=False, on_line=True) -> list[dict]:
     """The keyframes of :func:`~.gait_plan.step_on_keyframes` for ``leg`` now; sideways,
     the swinging pod goes back to its home place (body frame): sways and drift may have
-    moved it in or out."""
+    moved it in or out.  A rear pod's tip goes onto its home line (``on_line``: its side
+    offset from the ankle, b4 along the ankle axis, kept) or in line with its ankle."""
     sense, k = gait.sense, IDX[leg]
     ank, tip = sense.ends(ctx)
     lead, trail = (tip[k], ank[k]) if leg in FRONT else (ank[k], tip[k])
@@ -45,7 +46,7 @@ def lift_keyframes(gait, ctx, leg: str, overhang_m: float, steep: bool = False) 
     a = pos + R @ np.array([0.0, home_tip[1], 0.0])  # on the home side line of the tip
     y_home = float(a[1]) + (float(lead[0]) - float(a[0])) * float(hv[1]) / float(hv[0])
     y_lead = y_home + (float(lead[1]) - float(tip[k, 1]))  # lead vs tip offset
-    side = None if leg in FRONT else sense.side_offset(ctx, leg)
+    side = None if leg in FRONT or not on_line else sense.side_offset(ctx, leg)
     return step_on_keyframes(
         gait.g, gait.H, gait.r, gait.a4, leg, lead, trail, hv, y_lead,
         sense.face_x, overhang_m, steep, side,
@@ -53,13 +54,14 @@ def lift_keyframes(gait, ctx, leg: str, overhang_m: float, steep: bool = False) 
 
 
 def lift_options(gait, ctx, leg: str, overhang_m: float) -> list[list[dict]]:
-    """The keyframe sets a lift tries in turn: the full overhang, then shorter ones
-    (:data:`~.gait_plan.LIFT_OVERHANG_FRACS`); for a front pod the same again with the
-    steep raise."""
-    styles = (False, True) if leg in FRONT else (False,)
+    """The keyframe sets a lift chooses from (:func:`pick_option`), in order: the full
+    overhang, then shorter ones (:data:`~.gait_plan.LIFT_OVERHANG_FRACS`); then the same
+    again with a front pod's steep raise, or with a rear pod's tip in line with its
+    ankle."""
+    styles = ((False, True), (True, True)) if leg in FRONT else ((False, True), (False, False))
     return [
-        lift_keyframes(gait, ctx, leg, f * overhang_m, steep=st)
-        for st in styles
+        lift_keyframes(gait, ctx, leg, f * overhang_m, steep=st, on_line=ol)
+        for st, ol in styles
         for f in LIFT_OVERHANG_FRACS
     ]
 
@@ -85,19 +87,38 @@ def best_lift_shift(gait, ctx, leg, keys, prefer, n=9, lateral=True, q_base=None
     )
 
 
-def _first_reachable(gait, ctx, leg, options, prefer, lateral):
-    """(index of the first keyframe set some sway reaches, (shift, margin))."""
-    for j0 in range(len(options)):
-        found = best_lift_shift(gait, ctx, leg, options[j0], prefer, lateral=lateral)
-        if found is not None:
+def pick_option(gait, ctx, leg, options, prefer, lateral, q_base=None, moved=None):
+    """(index, (shift, least margin)) of the keyframe set of ``options`` a lift uses: the
+    first that some sway (:func:`best_lift_shift`) reaches with at least the stability
+    margin, else the reachable one with the largest margin; None if no sway reaches
+    any."""
+    best = None
+    for j0, keys in enumerate(options):
+        found = best_lift_shift(
+            gait, ctx, leg, keys, prefer, lateral=lateral, q_base=q_base, moved=moved
+        )
+        if found is None:
+            continue
+        if found[1] >= gait.g.stability_margin_m:
             return j0, found
-    raise GaitFailure("unreachable", f"{ctx.phase}: no body shift within sway_m reaches")
+        if best is None or found[1] > best[1][1]:
+            best = (j0, found)
+    return best
+
+
+def _first_reachable(gait, ctx, leg, options, prefer, lateral):
+    """:func:`pick_option`, or GaitFailure ``unreachable`` if no sway reaches any."""
+    picked = pick_option(gait, ctx, leg, options, prefer, lateral)
+    if picked is None:
+        raise GaitFailure("unreachable", f"{ctx.phase}: no body shift within sway_m reaches")
+    return picked
 
 
 def _plan_lift_key(gait, ctx, leg, options, j, i, prefer, lateral):
     """Plan keyframe ``i`` of the lift, from option ``j`` on (the first that reaches);
     if it is out of reach or below the margin (the body did not end where the sway
-    planned: compliant legs), sway again for the rest of the keyframes.  Returns
+    planned: compliant legs, braked pods creeping under load), sway again for the rest of
+    the keyframes, of option ``j`` or a later one (:func:`pick_option`).  Returns
     (option used, (q1, margin))."""
     motion, stop = gait.motion, gait.g.stability_margin_m
     support = list(LEGS) if i == len(options[0]) - 1 else None
@@ -111,9 +132,11 @@ def _plan_lift_key(gait, ctx, leg, options, j, i, prefer, lateral):
             err = exc
     if planned is None or planned[1] < stop:
         planned = None
-        again = best_lift_shift(gait, ctx, leg, options[j][i:], prefer, lateral=lateral)
-        if again is not None and again[1] >= stop:
-            yield from motion.sway(ctx, again[0])
+        rest = [keys[i:] for keys in options[j:]]
+        again = pick_option(gait, ctx, leg, rest, prefer, lateral)
+        if again is not None and again[1][1] >= stop:
+            j += again[0]
+            yield from motion.sway(ctx, again[1][0])
             try:
                 planned = motion.plan(ctx, options[j][i], support=support)
             except IKError as exc:
@@ -202,15 +225,11 @@ def lift_front_leg(gait, ctx, leg: str):
 
 
 def _rear_lift_margin(gait, c, leg, q_base=None, moved=None) -> float:
-    """The margin of a rear lift as :func:`lift_leg` will make it: the first overhang
-    (of the same fractions) whose keyframes some sway reaches."""
-    for keys in lift_options(gait, c, leg, gait.g.rear_on_step_m):
-        found = best_lift_shift(
-            gait, c, leg, keys, (1.0, 0.0), lateral=False, q_base=q_base, moved=moved
-        )
-        if found is not None:
-            return float(found[1])
-    return -math.inf
+    """The margin of a rear lift as :func:`lift_leg` will make it (:func:`pick_option`
+    over its keyframe sets)."""
+    options = lift_options(gait, c, leg, gait.g.rear_on_step_m)
+    picked = pick_option(gait, c, leg, options, (1.0, 0.0), False, q_base, moved)
+    return -math.inf if picked is None else float(picked[1][1])
 
 
 def _best_retract(gait, ctx, leg, need):
@@ -337,8 +356,9 @@ def plan_retract(gait, ctx, dx_m: float):
     """Joint angles, predicted CoM and support offsets (leg -> xy) of rolling both front
     pods ``dx_m`` back along the top (free belts, body kept): their ankle ends - where
     they stand - come back under the centre of mass, pitched down to at most
-    ``front_retract_pitch_deg`` so the tips stay clear of the shoulders' yaw axes.
-    None if the legs cannot reach."""
+    ``front_retract_pitch_deg`` so the tips stay clear of the shoulders' yaw axes, and
+    pressed ``press_m`` into the top (a pod rolling back unpressed lifted off for 0.2 s
+    at 3.8h: the robot stood on three pods).  None if the legs cannot reach."""
     sense = gait.sense
     _, R = sense.pose(ctx)
     hv = heading(R)
@@ -348,7 +368,8 @@ def plan_retract(gait, ctx, dx_m: float):
     for leg in FRONT:
         e = min(sense.elevation_world(ctx, leg), e_max)
         side = sense.side_offset(ctx, leg)
-        tip = tip_from_ankle(gait.a4, leg, hv, ank[IDX[leg]] - dx_m * hv, e, side)
+        down = np.array([0.0, 0.0, gait.g.press_m])  # pressed: the pod keeps its load
+        tip = tip_from_ankle(gait.a4, leg, hv, ank[IDX[leg]] - dx_m * hv - down, e, side)
         targets[leg] = (tip, e)
     try:
         q1, com = gait.motion.plan_q(ctx, targets)
