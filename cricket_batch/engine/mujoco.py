@@ -417,20 +417,24 @@ def _urdf_joints(path: str, _mtime_ns: int, _size: int) -> tuple[tuple, str]:
     return tuple(out), root.find("link").get("name")
 
 
-_SPECS: dict[tuple, mujoco.MjSpec] = {}
+_SPECS: dict = {}  # (URDF file key, config hash) -> spec; "last" -> (cfg, file key, spec)
 
 
 def _robot_spec(cfg, urdf: Path) -> mujoco.MjSpec:
     """A fresh copy of the robot's spec with the block's sensors (``robot_spec``, built
     once per config and URDF version in a process: a sweep's trials share it)."""
+    last = _SPECS.get("last")  # the same config object as the last trial's: its spec
+    if last is not None and last[0] is cfg and last[1] == _file_key(urdf):
+        return last[2].copy()
     key = (*_file_key(urdf), cfg.hash())
     spec = _SPECS.get(key)
     if spec is None:
         spec = robot_spec(cfg, str(urdf))
         add_robot_sensors(spec, cfg.mujoco.belt_contact_slots)
         if len(_SPECS) >= 4:
-            _SPECS.pop(next(iter(_SPECS)))
+            _SPECS.pop(next(k for k in _SPECS if k != "last"))
         _SPECS[key] = spec
+    _SPECS["last"] = (cfg, _file_key(urdf), spec)  # holds cfg: its id is not reused
     return spec.copy()
 
 

@@ -185,14 +185,15 @@ class BlockRunner:
         ``mj_step`` with its sensors and state copied out."""
         eng = self.eng
         m, d = eng.m, eng.d
-        sv = belts.unit[None] * speeds[:, belts.pod_of_geom, None]  # (n, geoms, 6)
-        gids, step, get, full = belts.gids, eng.mj_step, mujoco.mj_getState, self.FULL
-        sens, state = self._sens[0], self._state[0]
-        surf = m.geom_surfacevel
+        surf = m.geom_surfacevel  # views of MuJoCo's arrays, held for the loop
+        sv = np.broadcast_to(surf, (n, *surf.shape)).copy()  # every geom's, step by step
+        sv[:, belts.gids] = belts.unit[None] * speeds[:n, belts.pod_of_geom, None]
+        step, get, full = eng.mj_step, mujoco.mj_getState, self.FULL
+        sens, state, sd = self._sens[0], self._state[0], d.sensordata
         for i in range(n):
-            surf[gids] = sv[i]
+            surf[:] = sv[i]
             step(m, d)
-            sens[i] = d.sensordata
+            sens[i] = sd
             get(m, d, state[i], full)
 
     @staticmethod

@@ -118,8 +118,11 @@ class Judge:
         r = self.rules
         S = len(n_steps)
         pos, orn, v, w = (np.asarray(a, dtype=float) for a in (pos, orn, v, w))
+        tips = np.asarray(tips, dtype=float)
         xs0 = len(self.xs)
         self.xs.extend(pos[:, 0].tolist())
+        if self._quiet(n_steps, pos, orn, v, w, tips, ctrl, ctx, xs0):
+            return None
         checks: list[tuple[np.ndarray, Verdict]] = []
         finite = np.isfinite(pos).all(1) & np.isfinite(v).all(1) & np.isfinite(w).all(1)
         with np.errstate(invalid="ignore"):
@@ -132,7 +135,6 @@ class Judge:
         checks.append((tilt > r.tip_angle_deg, Verdict(False, TIPPED)))
         if ctrl.failure:
             checks.append((np.ones(S, bool), Verdict(False, ctrl.failure)))
-        tips = np.asarray(tips, dtype=float)
         on_top = (tilt < r.upright_tilt_deg) & (
             (tips[:, :, 0] > r.on_top_x_m) & (tips[:, :, 2] > r.on_top_z_m)
         ).all(1)
@@ -142,13 +144,7 @@ class Judge:
             checks.append((~on_top, Verdict(False, STUCK)))
         k = r.stuck_samples
         if ctrl.expects_progress(ctx):
-            xs = np.asarray(self.xs)
-            idx = xs0 + np.arange(S)  # this sample's index in xs
-            back = idx - k
-            ok = back >= 0
-            stuck = np.zeros(S, bool)
-            stuck[ok] = np.abs(xs[idx[ok]] - xs[back[ok]]) < r.stuck_progress_m
-            checks.append((stuck, Verdict(False, STUCK)))
+            checks.append((self._stuck(xs0, S), Verdict(False, STUCK)))
         checks.append((np.asarray(n_steps) >= r.max_steps, Verdict(False, TIMEOUT)))
         any_hit = np.zeros(S, bool)
         for hit, _ in checks:
@@ -159,3 +155,37 @@ class Judge:
         j = int(first[0])
         del self.xs[xs0 + j + 1 :]
         return j, next(verdict for hit, verdict in checks if hit[j])
+
+    def _stuck(self, xs0: int, S: int) -> np.ndarray:
+        """The stuck rule at each of the block's samples (``xs`` already has them)."""
+        k, progress = self.rules.stuck_samples, self.rules.stuck_progress_m
+        lo = max(0, xs0 - k)
+        xs = np.asarray(self.xs[lo:])
+        idx = xs0 - lo + np.arange(S)  # each sample's index in that tail
+        back = idx - k
+        ok = back >= 0
+        stuck = np.zeros(S, bool)
+        stuck[ok] = np.abs(xs[idx[ok]] - xs[back[ok]]) < progress
+        return stuck
+
+    def _quiet(self, n_steps, pos, orn, v, w, tips, ctrl, ctx, xs0: int) -> bool:
+        """A few whole-block tests that, when they pass, show that no sample of the block
+        has a verdict (each bound is a little inside its rule, so that rounding cannot
+        hide one); False sends the block through every check."""
+        r = self.rules
+        slack = 1.0 - 1e-9
+        if ctrl.failure or ctrl.done or n_steps[-1] >= r.max_steps:
+            return False
+        if not (np.isfinite(pos).all() and np.isfinite(orn).all()):
+            return False
+        # NaN speeds fail these comparisons: not quiet
+        if not ((v * v).sum(1).max() < (slack * r.diverge_speed_m_s) ** 2):
+            return False
+        if not ((w * w).sum(1).max() < (slack * r.diverge_rate_rad_s) ** 2):
+            return False
+        czz = 1 - 2 * (orn[:, 0] * orn[:, 0] + orn[:, 1] * orn[:, 1])
+        if not (czz.min() > math.cos(math.radians(r.tip_angle_deg)) + 1e-9):
+            return False
+        if tips[:, :, 0].min(axis=1).max() > r.on_top_x_m - 1e-9:
+            return False  # some sample may have every tip past the line
+        return not (ctrl.expects_progress(ctx) and self._stuck(xs0, len(n_steps)).any())
