@@ -142,7 +142,6 @@ class Judge:
             checks.append((on_top, Verdict(True, None)))
         if ctrl.done:
             checks.append((~on_top, Verdict(False, STUCK)))
-        k = r.stuck_samples
         if ctrl.expects_progress(ctx):
             checks.append((self._stuck(xs0, S), Verdict(False, STUCK)))
         checks.append((np.asarray(n_steps) >= r.max_steps, Verdict(False, TIMEOUT)))
