@@ -148,6 +148,11 @@ class BlockRunner:
         finally:
             sensors_off(m)
         sens = self._sens[0]
+        if d.warning.number.any():  # MuJoCo warned (a rollout stops stepping there)
+            self.restore()
+            if ramp:
+                belts._apply_speed()
+            return None
         force, ok = self._belt_forces(sens, belts, speeds, ramp)
         vel = sens[:, self.a_vel : self.a_vel + N_LEG_JOINTS]
         ok = ok and self._servos_idle(vel[1:], servos)
