@@ -103,3 +103,21 @@ def test_pybullet_runs_no_blocks(cfg):
         assert sim.supports_blocks is False and sim.run_block(10) is None
     finally:
         sim.close()
+
+
+def test_a_block_in_which_mujoco_warned_is_refused(cfg, monkeypatch):
+    """A rollout stops stepping at a MuJoCo warning: such a block must not be taken."""
+    c = _mj(cfg)
+    short = c.model_copy(update={"trial": c.trial.model_copy(update={"max_duration_s": 1.0})})
+    want = run_trial(short, "rolling", cfg.h_m, 0)
+    steps = BlockRunner.engine_steps
+
+    def warned(self, n, start=0):
+        steps(self, n, start)
+        self.eng.d.warning[0].number = 1  # as if MuJoCo had warned in the rollout
+
+    monkeypatch.setattr(BlockRunner, "engine_steps", warned)
+    seen = _count_blocks(monkeypatch)
+    got = run_trial(short, "rolling", cfg.h_m, 0)
+    assert seen["refused"] >= 1 and seen["taken"] == 0
+    _same_trial(want, got)
