@@ -356,8 +356,8 @@ class MujocoEngine(NamedParts):
         return (v[0], v[1], v[2]), (w[0], w[1], w[2])
 
     def link_positions(self, links) -> list[tuple]:
-        xp = self.d.xpos
-        return [tuple(xp[self._link_body[k]]) for k in links]
+        lb = self._link_body
+        return [tuple(p) for p in self.d.xpos[[lb[k] for k in links]].tolist()]
 
     def link_frames(self, links):
         d = self.d

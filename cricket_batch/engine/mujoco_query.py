@@ -16,43 +16,51 @@ def xyzw(q_wxyz) -> tuple:
 
 
 def link_kinematics(eng, links):
+    """The links' kinematics: MuJoCo's arrays read once for all the links, as floats."""
     m, d = eng.m, eng.d
-    out = []
+    bodies = [eng._link_body[k] for k in links]
     vel = np.zeros(6)
     q = np.zeros(4)
-    for k in links:
-        b = eng._link_body[k]
+    ximat = d.ximat
+    vels, quats = [], []
+    for b in bodies:
         mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, b, vel, 0)
-        mujoco.mju_mat2Quat(q, d.ximat[b])
-        out.append(
-            LinkState(
-                tuple(d.xipos[b]),
-                xyzw(q),
-                tuple(m.body_ipos[b]),
-                xyzw(m.body_iquat[b]),
-                tuple(d.xpos[b]),
-                xyzw(d.xquat[b]),
-                tuple(vel[3:6]),
-                tuple(vel[0:3]),
-            )
+        vels.append(vel.tolist())
+        mujoco.mju_mat2Quat(q, ximat[b])
+        quats.append(q.tolist())
+    xipos, xpos, xquat = d.xipos[bodies].tolist(), d.xpos[bodies].tolist(), d.xquat[bodies]
+    ipos, iquat = m.body_ipos[bodies].tolist(), m.body_iquat[bodies]
+    iq = iquat[:, [1, 2, 3, 0]].tolist()
+    fq = xquat[:, [1, 2, 3, 0]].tolist()
+    return [
+        LinkState(
+            tuple(xipos[i]),
+            (qq[1], qq[2], qq[3], qq[0]),
+            tuple(ipos[i]),
+            tuple(iq[i]),
+            tuple(xpos[i]),
+            tuple(fq[i]),
+            tuple(v[3:6]),
+            tuple(v[0:3]),
         )
-    return out
+        for i, (v, qq) in enumerate(zip(vels, quats, strict=True))
+    ]
 
 
 def contacts(eng, other: int | None = None) -> list[Contact]:
-    """The robot's contacts with the world (MuJoCo filters robot-robot pairs out)."""
+    """The robot's contacts with the world (MuJoCo filters robot-robot pairs out): the
+    contact arrays read once, then plain Python on their lists."""
     d = eng.d
     n = d.ncon
     if n == 0:
         return []
     con = d.contact
-    geom = con.geom
+    geom = con.geom.tolist()
     gl = eng._geom_link
     gb = eng._geom_body
-    efc = d.efc_force
     out = []
-    for i in range(n):
-        g1, g2 = int(geom[i, 0]), int(geom[i, 1])
+    pos = frame = force = None
+    for i, (g1, g2) in enumerate(geom):
         if g1 in gb:  # world geom first: the normal points from it to the robot
             body, link, sign = gb[g1], gl[g2], 1.0
         elif g2 in gb:
@@ -61,16 +69,13 @@ def contacts(eng, other: int | None = None) -> list[Contact]:
             continue
         if other is not None and body != other:
             continue
-        nrm = con.frame[i, :3] * sign
+        if pos is None:  # the arrays, once, only when some contact is the robot's
+            pos = con.pos.tolist()
+            frame = con.frame[:, :3].tolist()
+            force = d.efc_force[con.efc_address].tolist()
+        nx, ny, nz = frame[i]
         out.append(
-            Contact(
-                body,
-                int(link),
-                -1,
-                tuple(con.pos[i]),
-                (float(nrm[0]), float(nrm[1]), float(nrm[2])),
-                float(efc[con.efc_address[i]]),
-            )
+            Contact(body, int(link), -1, tuple(pos[i]), (nx * sign, ny * sign, nz * sign), force[i])
         )
     return out
 
