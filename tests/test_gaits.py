@@ -209,3 +209,35 @@ def test_tilted_pitches_the_body_about_its_lateral_axis():
     assert Rt[:, 1] == pytest.approx(R[:, 1])  # the lateral axis is the rotation axis
     assert tilted(tilted(R, 0.1), 0.2) == pytest.approx(tilted(R, 0.3))
     assert tilted(R, 0.0) == pytest.approx(R)
+
+
+# Pins of whole walking trials (PyBullet, default config, seed 0).  When a change to the gait
+# code moves them, the walking gaits behave differently: raise WALKING_REVISION in
+# cricket_batch/control/registry.py (so that old results folders rerun their walking
+# trials instead of keeping rows of the old gaits), then update the pins.
+WALKING_PINS = {("whole_body", 1.0): 202.66391481094462, ("rear_body", 3.0): 145.09002923766508}
+PINNED_REVISION = 5
+
+
+@pytest.mark.parametrize(("gait", "height_h"), list(WALKING_PINS))
+def test_walking_trials_are_the_pinned_revision(cfg, gait, height_h):
+    from cricket_batch.control.registry import WALKING_REVISION
+
+    res = run_trial(cfg, gait, height_h * cfg.h_m, 0)
+    assert res.row["success"], res.row["failure_reason"]
+    assert WALKING_REVISION == PINNED_REVISION, "update the pins for the new revision"
+    assert res.row["energy_total_j"] == WALKING_PINS[(gait, height_h)], (
+        "the walking gaits changed: raise WALKING_REVISION in control/registry.py and "
+        "update WALKING_PINS and PINNED_REVISION here"
+    )
+
+
+def test_walking_trial_ids_carry_the_revision_and_rolling_ids_do_not(monkeypatch):
+    from cricket_batch.control import registry
+    from cricket_batch.study.row import trial_id
+
+    ids = {g: trial_id("abc", g, 0.12, 0) for g in ("rolling", "whole_body", "transition")}
+    monkeypatch.setattr(registry, "WALKING_REVISION", registry.WALKING_REVISION + 1)
+    assert trial_id("abc", "rolling", 0.12, 0) == ids["rolling"]
+    assert trial_id("abc", "whole_body", 0.12, 0) != ids["whole_body"]
+    assert trial_id("abc", "transition", 0.12, 0) != ids["transition"]

@@ -72,6 +72,18 @@ WALKING: tuple[str, ...] = tuple(g.name for g in REGISTRY.values() if g.walking)
 # table, so it is not a registered gait; energy_gait_j = energy_total_j
 TRANSITION = "transition"
 
+# The walking gaits' behaviour revision, part of their trials' ids (study.row.trial_id):
+# raise it whenever a change to the gait code changes walking trials, so that a resumed
+# sweep or `make reproduce` into an old results folder reruns them instead of keeping
+# rows of the old gaits.  tests/test_gaits.py pins a short walking trial to catch a change.
+# Rolling has none: its trials keep their ids.
+WALKING_REVISION = 5
+
+
+def revision(gait: str) -> int | None:
+    """The behaviour revision in a trial id of ``gait`` (None: rolling's, none)."""
+    return WALKING_REVISION if gait in WALKING or gait == TRANSITION else None
+
 
 def choices(sep: str = ", ") -> str:
     """The gait names for messages and help texts."""

@@ -56,10 +56,15 @@ def trial_id(
     config_hash: str, gait: str, step_height_m: float, seed: int, overrides: tuple = ()
 ) -> str:
     """A trial's id; ``overrides`` are the config values its axes change (those equal to
-    the config's own left out: see :func:`overrides.effective`)."""
+    the config's own left out: see :func:`overrides.effective`).  A walking or transition
+    trial's id also holds the walking gaits' revision (``control.registry.revision``)."""
+    from ..control.registry import revision
     from ..model.overrides import id_suffix
 
     key = f"{config_hash}|{gait}|{step_height_m:.6f}|{seed}" + id_suffix(tuple(overrides))
+    rev = revision(gait)
+    if rev is not None:
+        key += f"|rev{rev}"
     return hashlib.sha1(key.encode()).hexdigest()[:16]
 
 
@@ -72,7 +77,9 @@ class TrialRow:
     (NaN in the assembled table): the row of a trial that errored or crashed."""
 
     trial_id: str = col(
-        "-", "the trial's id: sha1 of config hash, gait, height, seed (and --set values)"
+        "-",
+        "the trial's id: sha1 of config hash, gait, height, seed (and --set values; "
+        "walking and transition trials: the gaits' revision)",
     )
     gait: str = col("-", "rolling, whole_body, rear_body (control/registry.py) or transition")
     step_height_m: float = col("m", "height of the step")
