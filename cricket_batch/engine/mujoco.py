@@ -98,7 +98,7 @@ class MujocoEngine(NamedParts):
         if cfg.sim.dt_s != self.dt_s:
             raise SimError("the engine's step differs from the config's")
         urdf = Path(cfg.urdf_path)
-        spec = _robot_spec(cfg, urdf)
+        spec = _SPECS.copy(cfg, urdf)
         spec.body("body").pos = [float(v) for v in position_m]
         self.spec = spec
         self._m = spec.compile()
@@ -417,25 +417,33 @@ def _urdf_joints(path: str, _mtime_ns: int, _size: int) -> tuple[tuple, str]:
     return tuple(out), root.find("link").get("name")
 
 
-_SPECS: dict = {}  # (URDF file key, config hash) -> spec; "last" -> (cfg, file key, spec)
+class _SpecCache:
+    """The robot's spec with the block's sensors (``robot_spec``), built once per config
+    and URDF version in a process (a sweep's trials share it); each trial compiles a copy.
+    The last config object is kept with its spec, so its hash is not computed again."""
+
+    def __init__(self, size: int = 4):
+        self.size = size
+        self.specs: dict[tuple, mujoco.MjSpec] = {}  # (URDF file key, config hash) -> spec
+        self.last: tuple | None = None  # (cfg, URDF file key, spec); holds cfg: no id reuse
+
+    def copy(self, cfg, urdf: Path) -> mujoco.MjSpec:
+        fkey = _file_key(urdf)
+        if self.last is not None and self.last[0] is cfg and self.last[1] == fkey:
+            return self.last[2].copy()
+        key = (*fkey, cfg.hash())
+        spec = self.specs.get(key)
+        if spec is None:
+            spec = robot_spec(cfg, str(urdf))
+            add_robot_sensors(spec, cfg.mujoco.belt_contact_slots)
+            if len(self.specs) >= self.size:
+                self.specs.pop(next(iter(self.specs)))
+            self.specs[key] = spec
+        self.last = (cfg, fkey, spec)
+        return spec.copy()
 
 
-def _robot_spec(cfg, urdf: Path) -> mujoco.MjSpec:
-    """A fresh copy of the robot's spec with the block's sensors (``robot_spec``, built
-    once per config and URDF version in a process: a sweep's trials share it)."""
-    last = _SPECS.get("last")  # the same config object as the last trial's: its spec
-    if last is not None and last[0] is cfg and last[1] == _file_key(urdf):
-        return last[2].copy()
-    key = (*_file_key(urdf), cfg.hash())
-    spec = _SPECS.get(key)
-    if spec is None:
-        spec = robot_spec(cfg, str(urdf))
-        add_robot_sensors(spec, cfg.mujoco.belt_contact_slots)
-        if len(_SPECS) >= 4:
-            _SPECS.pop(next(k for k in _SPECS if k != "last"))
-        _SPECS[key] = spec
-    _SPECS["last"] = (cfg, _file_key(urdf), spec)  # holds cfg: its id is not reused
-    return spec.copy()
+_SPECS = _SpecCache()
 
 
 class _ServoDrive:

@@ -123,9 +123,10 @@ class BlockRunner:
         servos, belts = eng._servos, eng._belts
         if not self._servos_idle(d.qvel[servos.vs], servos):
             return None  # the speed rule acts on the first step: step by step
-        speeds = belt_speeds(belts, n)
-        if speeds is None:
+        planned = belt_speeds(belts, n)
+        if planned is None:
             return None  # a drive limit acts on the first step
+        speeds, ramp_steps = planned
         held_tau, held_om = self._held()
         if n != self._n:
             self._alloc(n)
@@ -134,32 +135,23 @@ class BlockRunner:
         # what the servo reports before the next step (the last step's): kept for restore
         self._held_act = (d.actuator_force.copy(), d.actuator_velocity.copy())
         self._ctrl[0] = d.ctrl
-        ramp = not belts._steady
+        ramp = ramp_steps > 0
         m.opt.disableflags &= ~_DSBL_SENSOR
         try:
-            if ramp:
-                # step by step while the belts ramp; in one call from where they are on
-                done = _ramp_length(speeds, belts.command)
-                self.ramp_steps(done, speeds, belts)
-                if done < n:
-                    self.engine_steps(n - done, done)
-            else:
-                self.engine_steps(n)
+            # step by step while the belts ramp; in one call from where they are on
+            self.ramp_steps(ramp_steps, speeds, belts)
+            if ramp_steps < n:
+                self.engine_steps(n - ramp_steps, ramp_steps)
         finally:
             sensors_off(m)
         sens = self._sens[0]
-        if d.warning.number.any():  # MuJoCo warned (a rollout stops stepping there)
-            self.restore()
-            if ramp:
-                belts._apply_speed()
-            return None
-        force, ok = self._belt_forces(sens, belts, speeds, ramp)
-        vel = sens[:, self.a_vel : self.a_vel + N_LEG_JOINTS]
-        ok = ok and self._servos_idle(vel[1:], servos)
+        ok = not d.warning.number.any()  # MuJoCo warned: a rollout stops stepping there
+        if ok:
+            force, ok = self._belt_forces(sens, belts, speeds, ramp)
+            vel = sens[:, self.a_vel : self.a_vel + N_LEG_JOINTS]
+            ok = ok and self._servos_idle(vel[1:], servos)
         if not ok:
             self.restore()
-            if ramp:
-                belts._apply_speed()  # the belts as they were
             return None
         om_prev = np.concatenate([belts._applied[None], speeds[:-1]]) / belts.radius
         belts.speed = speeds[-1].copy()
@@ -188,6 +180,8 @@ class BlockRunner:
         """The block's steps while the belts ramp onto their command: the belt surface
         speeds change each step (a model parameter: no rollout), so each step is one
         ``mj_step`` with its sensors and state copied out."""
+        if n == 0:
+            return
         eng = self.eng
         m, d = eng.m, eng.d
         surf = m.geom_surfacevel  # views of MuJoCo's arrays, held for the loop
@@ -287,21 +281,23 @@ class BlockRunner:
             mujoco.mj_setState(m, d, self._state0[0], self.FULL)
             d.qacc_warmstart[:] = self._warm0[0]
             d.actuator_force[:], d.actuator_velocity[:] = self._held_act
+            eng._belts._apply_speed()  # the belts' surfaces as they were (a ramp moved them)
             return
         mujoco.mj_setState(m, d, self._state[0, row], self.FULL)
         mujoco.mj_forward(m, d)
         eng.steps -= self._n - 1 - row
 
 
-def belt_speeds(belts, n: int) -> np.ndarray | None:
+def belt_speeds(belts, n: int) -> tuple[np.ndarray, int] | None:
     """The belt speeds (n, 4) that ``MujocoBelts.before_step`` applies in the next ``n``
-    steps if no drive limit acts in them: the command when the belts are at it, else the
-    ramp onto it (the same arithmetic, in floats, step by step; then the command).  None
-    when a limit acts on the first step (the last forces outside the drive's limits)."""
+    steps if no drive limit acts in them, and how many of those steps change them: the
+    command when the belts are at it (none), else the ramp onto it (the same arithmetic,
+    in floats, step by step; then the command).  None when a limit acts on the first step
+    (the last forces outside the drive's limits)."""
     v, f = belts.speed, belts.force
     if belts._steady:
         if (f <= belts._hi_cmd).all() and (f >= belts._lo_cmd).all():
-            return np.broadcast_to(v, (n, 4))
+            return np.broadcast_to(v, (n, 4)), 0
         return None
     hi, lo = belts.limits(v)
     if (f > hi).any() or (f < lo).any():
@@ -310,20 +306,14 @@ def belt_speeds(belts, n: int) -> np.ndarray | None:
     out = np.empty((n, 4))
     x = v.tolist()
     for i in range(n):
-        if x == cmd:
+        if x == cmd:  # at the command from step i on: steps 0..i-1 ramped
             out[i:] = cmd
-            break
+            return out, i
         x = [a + alpha * (c - a) for a, c in zip(x, cmd, strict=True)]
         if all(abs(a - c) < 1e-9 for a, c in zip(x, cmd, strict=True)):
             x = list(cmd)
         out[i] = x
-    return out
-
-
-def _ramp_length(speeds: np.ndarray, command: np.ndarray) -> int:
-    """Steps until the belts are at their command (from there on ``speeds`` is constant)."""
-    at = np.flatnonzero((speeds == command).all(axis=1))
-    return int(at[0]) + 1 if at.size else len(speeds)
+    return out, n
 
 
 def _within(f: np.ndarray, speeds: np.ndarray, belts, ramp: bool) -> bool:

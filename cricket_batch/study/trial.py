@@ -172,7 +172,7 @@ def _run(cfg, gait, step_height_m, sim, robot, world, controller, observer=None)
     ctrl = controller if controller is not None else _controller(cfg, gait, step_height_m)
     loop = _Loop(cfg, ctx, ctrl, tracks, observer)
     # blocks of engine steps where nothing is commanded between samples (see _Loop)
-    samples = cfg.mujoco.block_samples if getattr(sim, "supports_blocks", False) else 0
+    samples = cfg.mujoco.block_samples if sim.supports_blocks else 0
     # settle at rest, belts braked, legs holding home; not metered
     loop.settle(int(round(cfg.sim.settle_s / cfg.sim.dt_s)), samples)
     ctrl.start(ctx)
@@ -206,21 +206,24 @@ class _Loop:
         self.n = 0
 
     def settle(self, n_steps: int, samples: int) -> None:
-        servo, drive, step, ctx = self.servo, self.drive, self.sim.step, self.ctx
-        k = max(1, samples * self.sample_every)
+        if not samples:
+            self._settle_steps(n_steps)
+            return
+        k = samples * self.sample_every
         done = 0
         while done < n_steps:
             m = min(k, n_steps - done)
-            if samples:
-                drive(ctx.belt_speed_m_s)  # the command (what it reports is not metered)
-                if self.sim.run_block(m) is not None:
-                    done += m
-                    continue
-            for _ in range(m):
-                servo()
-                drive(ctx.belt_speed_m_s)
-                step()
+            self.drive(self.ctx.belt_speed_m_s)  # the command (its report is not metered)
+            if self.sim.run_block(m) is None:
+                self._settle_steps(m)
             done += m
+
+    def _settle_steps(self, n_steps: int) -> None:
+        servo, drive, step, ctx = self.servo, self.drive, self.sim.step, self.ctx
+        for _ in range(n_steps):
+            servo()
+            drive(ctx.belt_speed_m_s)
+            step()
 
     def steps(self, limit: int | None = None) -> Verdict | None:
         """Step by step until the verdict, or until ``limit`` steps (a sample boundary)."""
