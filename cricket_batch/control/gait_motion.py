@@ -185,10 +185,7 @@ class Motion:
         if margin < self.g.stability_margin_m:
             raise GaitFailure("unstable", f"{ctx.phase}: planned margin {margin:.4f} m")
         q0 = self.q_cmd.copy()
-        T = self.g.move_time_s if duration_s is None else duration_s
-        # stretch the move so that no joint exceeds half its speed limit (peak 15/8 dq/T)
-        vmax = 0.5 * self.cfg.motors.leg.speed_limit_rad_s
-        T = max(T, 15 / 8 * float(np.max(np.abs(q1 - q0))) / vmax)
+        T = self.move_duration(q1 - q0) if duration_s is None else duration_s
         tr = Quintic(q0, q1, T)
         t0 = ctx.t_s
         self.moving = True
@@ -211,6 +208,17 @@ class Motion:
         self.moving = True
         self._record_tracking(ctx)
         return True
+
+    def move_duration(self, dq) -> float:
+        """Duration of a keyframe move by ``dq`` (joint angles)."""
+        g = self.g
+        d = float(np.max(np.abs(dq)))
+        vmax = g.joint_speed_frac * self.cfg.motors.leg.speed_limit_rad_s
+        T_v = 15 / 8 * d / vmax  # quintic peak speed 15/8 dq/T
+        if g.joint_accel_rad_s2 > 0:
+            T_a = math.sqrt(10 / math.sqrt(3) * d / g.joint_accel_rad_s2)  # peak accel
+            return max(g.move_time_s, T_a, T_v)
+        return max(g.move_time_s, T_v)
 
     def _record_tracking(self, ctx) -> None:
         """After a keyframe: how far each moved tip is from its target, in the body frame

@@ -282,6 +282,12 @@ class GaitConfig(_Frozen):
         ge=0, default=0.06, description="a sway seeks this margin for the coming leg lift"
     )
     move_time_s: float = Field(gt=0, default=0.6, description="duration of a keyframe move")
+    joint_accel_rad_s2: float = Field(
+        ge=0, default=0.0, description="a keyframe move's peak joint acceleration (0: off)"
+    )
+    joint_speed_frac: float = Field(
+        gt=0, le=1, default=0.5, description="a keyframe move's peak joint speed / speed limit"
+    )
     settle_time_s: float = Field(ge=0, default=0.1, description="hold after a keyframe")
     settle_max_s: float = Field(
         ge=0, default=1.0, description="wait at most this for all pods to touch before a lift"
