@@ -252,7 +252,14 @@ class Motion:
         return out
 
     def keyframe(
-        self, ctx, targets=None, shift=(0.0, 0.0, 0.0), support=None, belts=0.0, duration_s=None
+        self,
+        ctx,
+        targets=None,
+        shift=(0.0, 0.0, 0.0),
+        support=None,
+        belts=0.0,
+        duration_s=None,
+        settle_s=None,
     ):
         """Plan and execute one keyframe (GaitFailure ``unreachable`` if it cannot be
         planned, ``unstable`` if its margin is too small)."""
@@ -260,7 +267,7 @@ class Motion:
             q1, margin = self.plan(ctx, targets, shift, support)
         except IKError as exc:
             raise GaitFailure("unreachable", f"{ctx.phase}: {exc}") from None
-        ok = yield from self.execute(ctx, q1, margin, belts, duration_s)
+        ok = yield from self.execute(ctx, q1, margin, belts, duration_s, settle_s)
         return ok
 
     def sway(self, ctx, shift):

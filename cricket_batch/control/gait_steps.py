@@ -147,7 +147,7 @@ def _plan_lift_key(gait, ctx, leg, options, j, i, prefer, lateral):
     return j, planned
 
 
-def swing_vias(gait, ctx, leg: str, target: dict, q1) -> list[dict]:
+def swing_vias(gait, ctx, leg: str, target: dict, q1, split=False) -> list[dict]:
     """The targets a lift keyframe (``target``, planned as ``q1``) passes through first
     so that the swinging pod keeps clear of the step block: a keyframe moves along a
     straight joint-space line, along which the pod can swing into the face (a flat
@@ -155,7 +155,8 @@ def swing_vias(gait, ctx, leg: str, target: dict, q1) -> list[dict]:
     :meth:`~.gait_plan.LegModel.path_clearance` falls below ``near_m`` (or the clearance
     at its ends, if less), it is split (:data:`VIA_COUNTS`) along straight lines of the
     pod's leading end (:func:`~.gait_plan.via_targets`); the fewest pieces that are
-    reachable and clear win.  [] if the direct move is clear or no split clears it."""
+    reachable and clear win.  [] if the direct move is clear or no split clears it.
+    ``split``: split even if the direct move is clear (at least in two)."""
     sense, model = gait.sense, gait.model
     pos, R = sense.pose(ctx)
     q0, k = gait.motion.q_cmd, IDX[leg]
@@ -166,7 +167,7 @@ def swing_vias(gait, ctx, leg: str, target: dict, q1) -> list[dict]:
         step_clearance(ank[k], tip[k], *step),
         model.path_clearance(leg, q1, q1, pos, R, step, n=1),
     )
-    if model.path_clearance(leg, q0, q1, pos, R, step) >= tol - 1e-9:
+    if not split and model.path_clearance(leg, q0, q1, pos, R, step) >= tol - 1e-9:
         return []
     start = (tip[k], sense.elevation_world(ctx, leg))
     for n in VIA_COUNTS:
@@ -204,9 +205,12 @@ def lift_leg(gait, ctx, leg: str, overhang_m: float, prefer, sway_back=True, lat
     ok, last = True, len(options[0]) - 1
     for i in range(last + 1):
         j, planned = yield from _plan_lift_key(gait, ctx, leg, options, j, i, prefer, lateral)
-        vias = swing_vias(gait, ctx, leg, options[j][i], planned[0]) if i < last else []
-        for tg in vias:
-            yield from motion.keyframe(ctx, tg)
+        # a front pod's raise (the move that grazes the face of a tall step) is split at
+        # every height: the same pieces whatever the step
+        split = i == 0 and leg in FRONT
+        vias = swing_vias(gait, ctx, leg, options[j][i], planned[0], split) if i < last else []
+        for tg in vias:  # the pod is in the air: no settle between the pieces
+            yield from motion.keyframe(ctx, tg, settle_s=0.0)
         if vias:  # plan the keyframe again from where the pieces left the body
             j, planned = yield from _plan_lift_key(gait, ctx, leg, options, j, i, prefer, lateral)
         ok = yield from motion.execute(ctx, *planned)
@@ -232,12 +236,13 @@ def _rear_lift_margin(gait, c, leg, q_base=None, moved=None) -> float:
     return -math.inf if picked is None else float(picked[1][1])
 
 
-def _best_retract(gait, ctx, leg, need):
+def _best_retract(gait, ctx, leg, need, always=False):
     """The front retract (in quarters of ``front_retract_m``) whose planned rear lift
     keeps the largest margin; the shortest of those that reach ``need``.  None if no
-    retract improves on none."""
+    retract improves on none.  ``always``: a retract is made even if the lift keeps
+    ``need`` without one (the shortest that improves on none)."""
     m_best, best = _rear_lift_margin(gait, ctx, leg), None
-    if m_best < need:
+    if m_best < need or always:
         for frac in (0.25, 0.5, 0.75, 1.0):
             plan = plan_retract(gait, ctx, frac * gait.g.front_retract_m)
             if plan is None:
@@ -245,7 +250,7 @@ def _best_retract(gait, ctx, leg, need):
             m = _rear_lift_margin(gait, ctx, leg, q_base=plan[0], moved=plan[2])
             if m > m_best + 1e-3:
                 m_best, best = m, plan
-            if m_best >= need:
+            if m_best >= need and best is not None:
                 break
     return best
 
@@ -273,7 +278,8 @@ def lift_rear_leg(gait, ctx, leg: str):
         yield from creep_forward(gait, ctx, leg, g.rear_creep_m)
     if g.front_retract_m > 0:
         yield from motion.touch_down(ctx)
-        best = _best_retract(gait, ctx, leg, need)
+        # the second rear lift (the other rear pod on the step) retracts at every height
+        best = _best_retract(gait, ctx, leg, need, always=sense.on_step(ctx, other))
         if best is not None:
             yield from retract_front(gait, ctx, best)
     ok = yield from lift_leg(
