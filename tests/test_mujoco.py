@@ -260,3 +260,53 @@ def test_rays_see_ground_and_step_not_the_robot(cfg):
     assert fan[1][0] == w.step and fan[1][2][0] == pytest.approx(w.step_x_m, abs=1e-9)
     assert one[0][0] == w.step and np.allclose(one[0][2], fan[1][2])
     assert sim.ray_test([o], [[0.0, 0.0, 0.5]])[0][0] == -1  # up: nothing
+
+
+def test_reused_data_gives_the_fresh_data_trial(cfg, monkeypatch):
+    """A trial whose MjData comes back from an earlier trial (another seed and height, so
+    a different state in every buffer) gives the rows and series of one on fresh data."""
+    from cricket_batch.engine import mujoco as mj_engine
+    from cricket_batch.study.trial import run_trial
+
+    c = _short(cfg, 1.0)
+    made = []
+    real = mj_engine.mujoco.MjData
+    monkeypatch.setattr(mj_engine.mujoco, "MjData", lambda m: made.append(1) or real(m))
+    monkeypatch.setattr(mj_engine, "_DATA", mj_engine._DataPool())
+    fresh = run_trial(c, "rolling", 0.06, 0)
+    assert len(made) == 2  # the robot's model, then robot and world
+    run_trial(c, "rolling", 0.09, 3)  # takes both back from the pool and dirties them
+    assert len(made) == 2
+    again = run_trial(c, "rolling", 0.06, 0)
+    assert len(made) == 2
+    assert again.row == fresh.row
+    assert again.series.equals(fresh.series)
+
+
+def test_pooled_data_comes_back_as_fresh_data(cfg):
+    """The pool's MjData, stepped and pushed around, comes back equal to a new one in
+    every array and number it has."""
+    from cricket_batch.engine.mujoco import _DataPool
+
+    sim = _sim(cfg)
+    m = sim.sim.m
+    pool = _DataPool()
+    d = pool.take(m)
+    d.xfrc_applied[:], d.qfrc_applied[:], d.ctrl[:], d.qacc_warmstart[:] = 3.0, 7.0, 0.5, 1e3
+    for _ in range(20):
+        mujoco.mj_step(m, d)
+    pool.give(m, d)
+    again, fresh = pool.take(m), mujoco.MjData(m)
+    assert again is d
+    checked = 0
+    for name in dir(fresh):
+        if name.startswith("_"):
+            continue
+        a, b = getattr(again, name), getattr(fresh, name)
+        if isinstance(b, np.ndarray):
+            assert np.array_equal(a, b), name
+            checked += 1
+        elif isinstance(b, int | float):
+            assert a == b, name
+    assert checked > 50
+    sim.sim.close()

@@ -84,6 +84,8 @@ class MujocoEngine(NamedParts):
         return self._d
 
     def close(self) -> None:
+        if self._d is not None and not self._stale:
+            _DATA.give(self._m, self._d)
         self._m = self._d = None
         self._stale = False
 
@@ -103,7 +105,8 @@ class MujocoEngine(NamedParts):
         self.spec = spec
         self._m = spec.compile()
         sensors_off(self._m)
-        self._d = mujoco.MjData(self._m)
+        self._belt_ids = None
+        self._d = _DATA.take(self._m)
         set_robot_friction(self.m, cfg, spec=spec)
         self._index(urdf)
         mujoco.mj_forward(self.m, self.d)
@@ -138,12 +141,14 @@ class MujocoEngine(NamedParts):
     def _recompile(self) -> None:
         # world geoms change no joint: the state carries over as it is
         self._stale = False
-        d0 = self._d
+        m0, d0 = self._m, self._d
         qpos, qvel, t = d0.qpos.copy(), d0.qvel.copy(), d0.time
+        _DATA.give(m0, d0)
         self._m = self.spec.compile()
         sensors_off(self._m)
         self._blocks = None
-        self._d = mujoco.MjData(self._m)
+        self._belt_ids = None
+        self._d = _DATA.take(self._m)
         self._d.qpos[:], self._d.qvel[:], self._d.time = qpos, qvel, t
         self._world = {b: self._m.geom(nm).id for b, nm in self._world_names.items()}
         self._geom_body = {g: b for b, g in self._world.items()}
@@ -157,6 +162,7 @@ class MujocoEngine(NamedParts):
         mujoco.mj_forward(self.m, self.d)
 
     _servo_targets = None
+    _belt_ids: set[int] | None = None
 
     # ------------------------------------------------------------------ world
     def _add_world_geom(self, name, **kw) -> int:
@@ -210,16 +216,18 @@ class MujocoEngine(NamedParts):
 
     def set_link_friction(self, link: int, friction: float) -> None:
         """Friction of a link's geoms; the belts keep ``track.friction`` (MuJoCo's own)."""
-        belt = {
-            self.m.geom(f"{leg}_belt_{n}").id
-            for leg in ("fl", "fr", "rl", "rr")
-            for n in ("bottom", "top", "end0", "end1")
-        }
+        m = self.m
+        if self._belt_ids is None:  # geom ids change when a world geom is compiled in
+            self._belt_ids = {
+                m.geom(f"{leg}_belt_{n}").id
+                for leg in ("fl", "fr", "rl", "rr")
+                for n in ("bottom", "top", "end0", "end1")
+            }
         for g in self._link_geoms(link):
-            if int(g) in belt:
+            if int(g) in self._belt_ids:
                 continue
-            self.m.geom_friction[g, 0] = friction * friction
-            sg = self.spec.geom(self.m.geom(g).name)
+            m.geom_friction[g, 0] = friction * friction
+            sg = self.spec.geom(m.geom(g).name)
             sg.friction = [friction * friction, *sg.friction[1:]]
 
     def set_link_dynamics(self, link: int, **kwargs) -> None:
@@ -444,6 +452,41 @@ class _SpecCache:
 
 
 _SPECS = _SpecCache()
+
+
+class _DataPool:
+    """Spare ``MjData`` for models of the same sizes: a trial's data goes back here when
+    its engine closes (or recompiles), and the next model of those sizes takes it, reset.
+    MuJoCo's Python wrapper takes about 0.45 ms to make an ``MjData`` and ``mj_resetData``
+    5 us; a reset one is a fresh one (``mj_makeData`` is allocation and ``mj_resetData``;
+    the C API takes model and data apart, so any model of the same sizes may use it).
+    Same rows and series, bit for bit (``tests/test_mujoco_engine.py``)."""
+
+    def __init__(self, keep: int = 2):
+        self.keep = keep
+        self.free: dict[tuple, list[mujoco.MjData]] = {}
+        self._sizes: tuple[str, ...] | None = None  # the int attributes n...: nq, nbuffer, ...
+
+    def key(self, m: mujoco.MjModel) -> tuple:
+        if self._sizes is None:
+            self._sizes = tuple(a for a in dir(m) if a[:1] == "n" and type(getattr(m, a)) is int)
+        return tuple(getattr(m, a) for a in self._sizes)
+
+    def take(self, m: mujoco.MjModel) -> mujoco.MjData:
+        spare = self.free.get(self.key(m))
+        if not spare:
+            return mujoco.MjData(m)
+        d = spare.pop()
+        mujoco.mj_resetData(m, d)
+        return d
+
+    def give(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        spare = self.free.setdefault(self.key(m), [])
+        if len(spare) < self.keep and all(x is not d for x in spare):
+            spare.append(d)
+
+
+_DATA = _DataPool()
 
 
 class _ServoDrive:

@@ -107,7 +107,7 @@ class BlockRunner:
         self._mid_state = np.empty((1, self.nstate))
         self._mid_warm = np.empty((1, m.nv))
         self._n = 0
-        self._group_ids: dict[tuple[int, int], np.ndarray] = {}
+        self._columns: dict[int, np.ndarray] = {}  # used slots -> sensor columns
         self._alloc(1)
 
     def _alloc(self, n: int) -> None:
@@ -223,18 +223,19 @@ class BlockRunner:
         if used == 0:
             f = np.zeros((n, 4))
             return f, _within(f, speeds, belts, ramp)
-        c = con[:, :, :used]
+        # the used slots' force (x, y), normal and tangent, gathered into one array
+        X = sens[:, self._slot_columns(used)].reshape(n, 8, 4, used)
+        fx, fy, nx, ny, nz, tx, ty, tz = (X[:, i] for i in range(8))
         lat = sens[:, self.a_lat : self.a_lat + 12].reshape(n, 4, 1, 3) * belts._sign3[:, None]
         lx, ly, lz = lat[..., 0], lat[..., 1], lat[..., 2]
-        nx, ny, nz = c[..., 4], c[..., 5], c[..., 6]
-        tx, ty, tz = c[..., 7], c[..., 8], c[..., 9]
         lt1 = tx * lx + ty * ly + tz * lz
         # t2 = n x t1, as MuJoCo's contact frame has it
         lt2 = (ny * tz - nz * ty) * lx + (nz * tx - nx * tz) * ly + (nx * ty - ny * tx) * lz
-        per = c[..., 2] * lt2 - c[..., 3] * lt1  # (n, 4, used); empty slots are zeros
-        # summed slot after slot (contact order), as after_step's bincount sums them
-        f = np.bincount(self._groups(n, used), weights=per.ravel(), minlength=4 * n)
-        f = f.reshape(n, 4)
+        per = fx * lt2 - fy * lt1  # (n, 4, used); empty slots are zeros
+        # summed slot after slot from zero (contact order), as after_step's bincount sums
+        f = np.zeros((n, 4))
+        for j in range(used):
+            f += per[..., j]
         return f, _within(f, speeds, belts, ramp)
 
     def _block(self, sens, force, held_tau, held_om, om_prev, belts) -> StepBlock:
@@ -264,12 +265,17 @@ class BlockRunner:
             touching={b: sens[:, a] > 0 for b, a in self.touch.items()},
         )
 
-    def _groups(self, n: int, used: int) -> np.ndarray:
-        key = (n, used)
-        g = self._group_ids.get(key)
-        if g is None:
-            g = self._group_ids[key] = np.repeat(np.arange(4 * n), used)
-        return g
+    def _slot_columns(self, used: int) -> np.ndarray:
+        """The sensor columns of the first ``used`` contact slots of each pod: force x, y,
+        normal, tangent (fields 2-9), in (field, pod, slot) order."""
+        cols = self._columns.get(used)
+        if cols is None:
+            k, a = self.slots, self.a_con
+            cols = self._columns[used] = np.array(
+                [a + (p * k + s) * _SLOT + f for f in range(2, 10) for p in range(4)
+                 for s in range(used)]
+            )  # fmt: skip
+        return cols
 
     def restore(self, row: int | None = None) -> None:
         """Back to the state before the last block (``row`` None), or to the state after its

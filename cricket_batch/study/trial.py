@@ -395,19 +395,29 @@ _ENERGY_FIELDS = (
 
 
 def _series_frame(samples, energy_rows, extras, names, tid, seed) -> pd.DataFrame:
-    cols = ["t_s", "phase", "x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"]
-    df = pd.DataFrame(samples, columns=cols)
-    E = np.array(energy_rows) if energy_rows else np.zeros((0, len(names)))
-    groups = actuator_groups()
+    """The trial's series: one row per sample (columns in ``docs/COLUMNS.md``).  Built
+    from whole columns in one frame (no per-column inserts)."""
+    n = len(samples)
+    E = np.array(energy_rows, dtype=float) if energy_rows else np.zeros((0, len(names)))
+    pose = ["x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"]
+    if n:
+        t, phase, *rest = zip(*samples, strict=True)
+        P = np.array(rest, dtype=float)
+    else:
+        t, phase, P = (), (), np.zeros((6, 0))
+    data = {
+        "trial_id": pd.array([tid] * n, dtype="str"),
+        "seed": np.full(n, seed, dtype=np.int64),
+        "t_s": np.array(t, dtype=float),
+        "phase": pd.array(list(phase), dtype="str"),
+        **dict(zip(pose, P, strict=True)),
+    }
+    data.update({f"energy_{nm}_j": E[:, i] for i, nm in enumerate(names)})
     idx = {nm: i for i, nm in enumerate(names)}
-    data = {f"energy_{nm}_j": E[:, i] for i, nm in enumerate(names)}
-    for g, members in groups.items():
+    for g, members in actuator_groups().items():
         data[f"energy_{g}_j"] = E[:, [idx[m] for m in members]].sum(axis=1)
     data["energy_total_j"] = E.sum(axis=1)
-    df = pd.concat([df, pd.DataFrame(data)], axis=1)
+    df = pd.DataFrame(data, copy=False)
     if extras and any(extras):
-        ex = pd.DataFrame(extras)
-        df = pd.concat([df, ex.reset_index(drop=True)], axis=1)
-    df.insert(0, "trial_id", tid)
-    df.insert(1, "seed", seed)
+        df = pd.concat([df, pd.DataFrame(extras)], axis=1)
     return df
