@@ -121,3 +121,13 @@ def test_a_block_in_which_mujoco_warned_is_refused(cfg, monkeypatch):
     got = run_trial(short, "rolling", cfg.h_m, 0)
     assert seen["refused"] >= 1 and seen["taken"] == 0
     _same_trial(want, got)
+
+
+def test_contact_slots_change_no_result_in_one_process(cfg):
+    """The sensor slots are speed only (left out of the hash): trials with other slot
+    counts, one after another in one process, give the same trial (each gets a model
+    with its own slots, not a cached one with another layout)."""
+    trials = [run_trial(_mj(cfg, belt_contact_slots=k), "rolling", 0.06, 0) for k in (16, 4, 16)]
+    assert trials[0].row["energy_tracks_j"] > 0
+    _same_trial(trials[0], trials[1])
+    _same_trial(trials[0], trials[2])

@@ -432,14 +432,15 @@ class _SpecCache:
 
     def __init__(self, size: int = 4):
         self.size = size
-        self.specs: dict[tuple, mujoco.MjSpec] = {}  # (URDF file key, config hash) -> spec
+        self.specs: dict[tuple, mujoco.MjSpec] = {}  # (URDF file, config hash, slots) -> spec
         self.last: tuple | None = None  # (cfg, URDF file key, spec); holds cfg: no id reuse
 
     def copy(self, cfg, urdf: Path) -> mujoco.MjSpec:
         fkey = _file_key(urdf)
         if self.last is not None and self.last[0] is cfg and self.last[1] == fkey:
             return self.last[2].copy()
-        key = (*fkey, cfg.hash())
+        # the sensor slots are left out of the config's hash (speed only), not of the spec
+        key = (*fkey, cfg.hash(), cfg.mujoco.belt_contact_slots)
         spec = self.specs.get(key)
         if spec is None:
             spec = robot_spec(cfg, str(urdf))
