@@ -192,14 +192,14 @@ class MujocoConfig(_Frozen):
         "drive's limit (torque limit or DC-motor line) and back to the command",
     )
     block_samples: int = Field(
-        50,
+        100,
         ge=0,
         description="samples per block: a controller that commands nothing between samples "
         "(rolling, the settle) runs this many samples of engine steps in one call, exactly "
         "as step by step (0: always step by step)",
     )
     belt_contact_slots: int = Field(
-        16, ge=1, le=256, description="contacts per pod a block records (more: step by step)"
+        8, ge=1, le=256, description="contacts per pod a block records (more: step by step)"
     )
     torsional_friction: float = Field(0.005, ge=0, description="MuJoCo's default, m")
     rolling_friction: float = Field(0.0001, ge=0, description="MuJoCo's default, m")

@@ -131,7 +131,7 @@ def run_trial(
         **measured,
         axes=dict(overrides),
     )
-    series = _series_frame(run.samples, run.energy_rows, run.extras, actuator_names(), tid, seed)
+    series = _series_frame(run.samples, actuator_names(), tid, seed)
     return TrialResult(row.as_dict(), series, file_meta(cfg_hash, cfg.sim.engine))
 
 
@@ -148,15 +148,57 @@ def _controller(cfg: Config, gait: str, step_height_m: float) -> Controller:
     return TransitionSupervisor(cfg, Thresholds(table).at)
 
 
+class _Samples:
+    """The trial's samples in the order they come: one at a time (step by step: tuples)
+    or a block's at once (arrays); :meth:`columns` joins them for the series."""
+
+    def __init__(self):
+        self.rows: list[tuple] = []  # (t, phase, x, y, z, roll, pitch, yaw) not in a chunk yet
+        self.energy: list[np.ndarray] = []  # those samples' energies per actuator
+        self.chunks: list[tuple] = []  # (t (k,), phases, pose (k, 6), energy (k, J))
+        self.extras: list[dict] = []  # one per sample, in order
+
+    def __len__(self) -> int:
+        return len(self.extras)
+
+    def add(self, row: tuple, energy: np.ndarray, extra: dict) -> None:
+        self.rows.append(row)
+        self.energy.append(energy)
+        self.extras.append(extra)
+
+    def add_block(self, t, phases: list, pose: np.ndarray, energy, extras: list) -> None:
+        self._flush()
+        self.chunks.append((t, phases, pose, energy))
+        self.extras.extend(extras)
+
+    def _flush(self) -> None:
+        if self.rows:
+            t, phase, *pose = zip(*self.rows, strict=True)
+            self.chunks.append((np.array(t), list(phase), np.array(pose).T, self.energy))
+            self.rows, self.energy = [], []
+
+    def columns(self, n_energy: int) -> tuple:
+        """(t (n,), phases, pose (n, 6), energy (n, J)) of every sample so far."""
+        self._flush()
+        if not self.chunks:
+            return np.zeros(0), [], np.zeros((0, 6)), np.zeros((0, n_energy))
+        ts, phases, poses, energies = zip(*self.chunks, strict=True)
+        E = np.concatenate([np.asarray(e, dtype=float).reshape(-1, n_energy) for e in energies])
+        return (
+            np.concatenate(ts).astype(float),
+            [p for ph in phases for p in ph],
+            np.concatenate(poses).astype(float),
+            E,
+        )
+
+
 @dataclass
 class _Run:
     """What the loop of a trial leaves: its verdict, its samples, the judge's trace."""
 
     verdict: Verdict
     steps: int
-    samples: list[tuple]
-    energy_rows: list[np.ndarray]
-    extras: list[dict]
+    samples: _Samples
     xs: list[float]
     min_margin_m: float
 
@@ -201,7 +243,7 @@ class _Loop:
         self.sample_every = max(1, int(round(1.0 / (cfg.sim.sample_rate_hz * self.dt))))
         self.judge = Judge(Rules.of(cfg, self.world.step_x_m, self.world.step_height_m))
         self.tip_links = ctx.robot.tip_links
-        self.run = _Run(None, 0, [], [], [], self.judge.xs, math.inf)
+        self.run = _Run(None, 0, _Samples(), self.judge.xs, math.inf)
         self.touched_step = False
         self.n = 0
 
@@ -254,9 +296,9 @@ class _Loop:
             pos, orn = sim.body_pose_raw()
             if not self.touched_step and sim.contacts(world.step):
                 self._touched()
-            run.samples.append((n * dt, ctx.phase, *pos, *sim.euler(orn)))
-            run.energy_rows.append(meter.joint_j.copy())
-            run.extras.append(dict(ctx.extra))
+            run.samples.add(
+                (n * dt, ctx.phase, *pos, *sim.euler(orn)), meter.joint_j.copy(), dict(ctx.extra)
+            )
             if observer is not None:
                 observer(ctx)
             margin = ctx.extra.get("stability_margin_m", math.inf)
@@ -327,15 +369,13 @@ class _Loop:
             blk.tip_pos_m[rows], self.ctrl, ctx,
         )  # fmt: skip
         last = samples - 1 if found is None else found[0]
-        eul = self.sim.euler_rows(quat[: last + 1])
-        t = (ns[: last + 1] * dt).tolist()
-        run.samples.extend(
-            (ti, ph, *p, *e)
-            for ti, ph, p, e in zip(t, phases, pos[: last + 1].tolist(), eul, strict=False)
+        k = last + 1
+        pose = np.empty((k, 6))
+        pose[:, :3] = pos[:k]
+        pose[:, 3:] = self.sim.euler_rows(quat[:k])
+        run.samples.add_block(
+            ns[:k] * dt, phases[:k], pose, mech[:k] + heat[:k], [dict(ctx.extra) for _ in range(k)]
         )
-        joint = mech[: last + 1] + heat[: last + 1]
-        run.energy_rows.extend(joint)
-        run.extras.extend(dict(ctx.extra) for _ in range(last + 1))
         margin = ctx.extra.get("stability_margin_m", math.inf)
         run.min_margin_m = min(run.min_margin_m, margin)
         ctx.phase = phases[last]
@@ -394,23 +434,18 @@ _ENERGY_FIELDS = (
 )
 
 
-def _series_frame(samples, energy_rows, extras, names, tid, seed) -> pd.DataFrame:
+def _series_frame(samples: _Samples, names, tid, seed) -> pd.DataFrame:
     """The trial's series: one row per sample (columns in ``docs/COLUMNS.md``).  Built
     from whole columns in one frame (no per-column inserts)."""
-    n = len(samples)
-    E = np.array(energy_rows, dtype=float) if energy_rows else np.zeros((0, len(names)))
+    t, phase, P, E = samples.columns(len(names))
+    n = len(t)
     pose = ["x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad"]
-    if n:
-        t, phase, *rest = zip(*samples, strict=True)
-        P = np.array(rest, dtype=float)
-    else:
-        t, phase, P = (), (), np.zeros((6, 0))
     data = {
         "trial_id": pd.array([tid] * n, dtype="str"),
         "seed": np.full(n, seed, dtype=np.int64),
-        "t_s": np.array(t, dtype=float),
-        "phase": pd.array(list(phase), dtype="str"),
-        **dict(zip(pose, P, strict=True)),
+        "t_s": t,
+        "phase": pd.array(phase, dtype="str"),
+        **{c: P[:, i] for i, c in enumerate(pose)},
     }
     data.update({f"energy_{nm}_j": E[:, i] for i, nm in enumerate(names)})
     idx = {nm: i for i, nm in enumerate(names)}
@@ -418,6 +453,7 @@ def _series_frame(samples, energy_rows, extras, names, tid, seed) -> pd.DataFram
         data[f"energy_{g}_j"] = E[:, [idx[m] for m in members]].sum(axis=1)
     data["energy_total_j"] = E.sum(axis=1)
     df = pd.DataFrame(data, copy=False)
+    extras = samples.extras
     if extras and any(extras):
         df = pd.concat([df, pd.DataFrame(extras)], axis=1)
     return df
