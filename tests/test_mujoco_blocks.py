@@ -38,8 +38,8 @@ def _count_blocks(monkeypatch) -> dict:
     seen = {"taken": 0, "refused": 0}
     run = BlockRunner.run
 
-    def counted(self, n):
-        blk = run(self, n)
+    def counted(self, n, every=1):
+        blk = run(self, n, every)
         seen["taken" if blk is not None else "refused"] += 1
         return blk
 

@@ -83,14 +83,16 @@ class NamedParts:
 
 @dataclass(frozen=True)
 class StepBlock:
-    """``n`` engine steps taken in one call (``Engine.run_block``), row ``i`` for step ``i``.
+    """``n`` engine steps taken in one call (``Engine.run_block(n, every)``).
 
-    ``torque_nm`` and ``speed_rad_s`` (n, 20) are what the servos and the belt drives
-    (``ServoDrive.step`` then ``TrackDrive.apply``) would have returned before each step, in
-    the meter's order.  The body's pose and velocities are its state after each step;
-    ``tip_pos_m`` (n, 4, 3) and ``touching`` (world body id -> (n,) bool: the robot touches
-    it) are what ``link_positions`` and ``contacts`` would have said after each step.
-    The arrays may be views of the engine's buffers: valid until its next block."""
+    ``torque_nm`` and ``speed_rad_s`` (n, 20), row ``i`` for step ``i``, are what the
+    servos and the belt drives (``ServoDrive.step`` then ``TrackDrive.apply``) would have
+    returned before each step, in the meter's order.  The rest has a row for every
+    ``every``-th step only (steps ``every - 1``, ``2 every - 1``, ...: the samples): the
+    body's pose and velocities after that step, and ``tip_pos_m`` (n / every, 4, 3) and
+    ``touching`` (world body id -> bool per row: the robot touches it), what
+    ``link_positions`` and ``contacts`` would have said then.  The arrays may be views of
+    the engine's buffers: valid until its next block."""
 
     torque_nm: np.ndarray
     speed_rad_s: np.ndarray
@@ -168,10 +170,11 @@ class Engine(Protocol):
     def reset_base(self, position_m, orientation_quat=(0, 0, 0, 1)) -> None: ...
 
     # commands (each lasts one step)
-    def run_block(self, n_steps: int) -> StepBlock | None:
-        """Take ``n_steps`` steps at once, with the servo targets and belt commands as they
-        are, when the engine can do so exactly (else None and nothing happened: step one
-        at a time).  ``end_block(i)`` then leaves the state after the block's step ``i``."""
+    def run_block(self, n_steps: int, every: int = 1) -> StepBlock | None:
+        """Take ``n_steps`` steps at once (a multiple of ``every``), with the servo targets
+        and belt commands as they are, when the engine can do so exactly (else None and
+        nothing happened: step one at a time).  ``end_block(i)`` then leaves the state
+        after the block's step ``i``."""
         ...
 
     def end_block(self, row: int) -> None: ...

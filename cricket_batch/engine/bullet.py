@@ -101,7 +101,7 @@ class Sim(NamedParts):
 
     supports_blocks = False
 
-    def run_block(self, n_steps: int) -> None:
+    def run_block(self, n_steps: int, every: int = 1) -> None:
         """No blocks: PyBullet's servos and track traction are Python at every step."""
         return None
 

@@ -294,7 +294,7 @@ class MujocoEngine(NamedParts):
     _blocks: BlockRunner | None = None
     supports_blocks = True
 
-    def run_block(self, n_steps: int):
+    def run_block(self, n_steps: int, every: int = 1):
         """``n_steps`` steps in one call (``mujoco_block``) when the belts run and the servos
         are the native ones, and no per-step rule would act in them; else None."""
         if self._belts is None or self._python_servo or self._pending_force:
@@ -303,7 +303,7 @@ class MujocoEngine(NamedParts):
             self.m  # noqa: B018 - compiles a new world geom first
             bodies = dict(self._world)
             self._blocks = BlockRunner(self, self.cfg.mujoco.belt_contact_slots, bodies)
-        return self._blocks.run(n_steps)
+        return self._blocks.run(n_steps, every)
 
     def end_block(self, row: int) -> None:
         """Leave the state as it was after the last block's step ``row``."""

@@ -117,7 +117,7 @@ class BlockRunner:
         self._state = np.empty((1, n, self.nstate))
         self._sens = np.empty((1, n, m.nsensordata))
 
-    def run(self, n: int) -> StepBlock | None:
+    def run(self, n: int, every: int = 1) -> StepBlock | None:
         eng = self.eng
         m, d = eng.m, eng.d
         servos, belts = eng._servos, eng._belts
@@ -159,7 +159,7 @@ class BlockRunner:
         belts._applied = belts.speed.copy()
         belts.force = force[-1].copy()
         eng.steps += n
-        return self._block(sens, force, held_tau, held_om, om_prev, belts)
+        return self._block(sens, force, held_tau, held_om, om_prev, belts, every)
 
     def engine_steps(self, n: int, start: int = 0) -> None:
         """The block's steps ``start`` to ``start + n`` from the data's state, in one call:
@@ -238,9 +238,10 @@ class BlockRunner:
             f += per[..., j]
         return f, _within(f, speeds, belts, ramp)
 
-    def _block(self, sens, force, held_tau, held_om, om_prev, belts) -> StepBlock:
+    def _block(self, sens, force, held_tau, held_om, om_prev, belts, every) -> StepBlock:
         n = sens.shape[0]
-        st = self._state[0]
+        rows = slice(every - 1, None, every)  # the steps the pose is wanted after
+        st = self._state[0, rows]
         tau = np.empty((n, N_LEG_JOINTS + 4))
         om = np.empty_like(tau)
         tau[0], om[0] = held_tau, held_om
@@ -254,6 +255,7 @@ class BlockRunner:
         nq = self.eng.m.nq
         v = st[:, 1 + nq : 1 + nq + 6]
         quat = q[:, [4, 5, 6, 3]]
+        sr = sens[rows]
         return StepBlock(
             torque_nm=tau,
             speed_rad_s=om,
@@ -261,8 +263,8 @@ class BlockRunner:
             body_quat_xyzw=quat,
             body_vel_m_s=v[:, 0:3],
             body_rate_rad_s=_rotate(quat, v[:, 3:6]),
-            tip_pos_m=sens[:, self.a_tip : self.a_tip + 12].reshape(n, 4, 3),
-            touching={b: sens[:, a] > 0 for b, a in self.touch.items()},
+            tip_pos_m=sr[:, self.a_tip : self.a_tip + 12].reshape(-1, 4, 3),
+            touching={b: sr[:, a] > 0 for b, a in self.touch.items()},
         )
 
     def _slot_columns(self, used: int) -> np.ndarray:

@@ -256,7 +256,7 @@ class _Loop:
         while done < n_steps:
             m = min(k, n_steps - done)
             self.drive(self.ctx.belt_speed_m_s)  # the command (its report is not metered)
-            if self.sim.run_block(m) is None:
+            if self.sim.run_block(m, m) is None:
                 self._settle_steps(m)
             done += m
 
@@ -325,7 +325,7 @@ class _Loop:
         while True:
             k = size * self.sample_every
             self.drive(ctx.belt_speed_m_s)  # the command (reported per step by the block)
-            blk = sim.run_block(k)
+            blk = sim.run_block(k, self.sample_every)
             if blk is None:
                 if self.steps(limit=self.n + k) is not None:
                     return
@@ -351,23 +351,21 @@ class _Loop:
     def _take(self, blk, samples: int) -> bool:
         """Meter, sample and judge a block; True when the trial ended inside it."""
         se, n0, dt, ctx, run = self.sample_every, self.n, self.dt, self.ctx, self.run
-        rows = np.arange(se - 1, samples * se, se)
+        rows = np.arange(se - 1, samples * se, se)  # the block's pose rows are these steps
         ns = n0 + rows + 1
         mech, heat = self.meter.integrate_samples(blk.torque_nm, blk.speed_rad_s, se)
         phases = [ctx.phase] * samples
         if not self.touched_step:
-            hit = np.flatnonzero(blk.touching[self.world.step][rows])
+            hit = np.flatnonzero(blk.touching[self.world.step])
             if hit.size:
                 before = ctx.phase
                 self._touched()
                 phases[int(hit[0]) :] = [ctx.phase] * (samples - int(hit[0]))
                 ctx.phase = before  # set again below if the trial gets that far
-        quat = blk.body_quat_xyzw[rows]
-        pos = blk.body_pos_m[rows]
+        quat, pos = blk.body_quat_xyzw, blk.body_pos_m
         found = self.judge.block(
-            ns, pos, quat, blk.body_vel_m_s[rows], blk.body_rate_rad_s[rows],
-            blk.tip_pos_m[rows], self.ctrl, ctx,
-        )  # fmt: skip
+            ns, pos, quat, blk.body_vel_m_s, blk.body_rate_rad_s, blk.tip_pos_m, self.ctrl, ctx
+        )
         last = samples - 1 if found is None else found[0]
         k = last + 1
         pose = np.empty((k, 6))
