@@ -16,6 +16,7 @@ shifted by one 2 ms step).
 from __future__ import annotations
 
 import functools
+import operator
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -100,42 +101,54 @@ class MujocoEngine(NamedParts):
         if cfg.sim.dt_s != self.dt_s:
             raise SimError("the engine's step differs from the config's")
         urdf = Path(cfg.urdf_path)
-        spec = _SPECS.copy(cfg, urdf)
+        spec, entry = _SPECS.copy(cfg, urdf)  # the robot's own friction is in the spec
         spec.body("body").pos = [float(v) for v in position_m]
         self.spec = spec
         self._m = spec.compile()
         sensors_off(self._m)
         self._belt_ids = None
         self._d = _DATA.take(self._m)
-        set_robot_friction(self.m, cfg, spec=spec)
-        self._index(urdf)
+        if entry.index is None:  # the same numbering for every copy of the spec
+            entry.index = self._index(urdf)
+        self._set_index(entry.index)
         mujoco.mj_forward(self.m, self.d)
         self.robot = 0
         self._servos = MujocoServos(self.m, self.d, cfg)
         return self.robot
 
-    def _index(self, urdf: Path) -> None:
-        """PyBullet's joint and link numbering, read from the URDF's joint order."""
-        joints, root_link = _urdf_joints(*_file_key(urdf))
+    def _index(self, urdf: Path) -> tuple[dict, ...]:
+        """PyBullet's joint and link numbering, read from the URDF's joint order: (joints,
+        links, link -> body, link -> qpos address, link -> dof address)."""
+        joints_in_order, root_link = _urdf_joints(*_file_key(urdf))
         m = self.m
-        self.joints, self.links = {}, {}
-        self._link_body = {-1: m.body("body").id}
-        self._link_qadr: dict[int, int] = {}
-        self._link_dof: dict[int, int] = {}
-        for j, (name, child, is_fixed, lo, hi, eff, vel) in enumerate(joints):
-            self.joints[name] = JointInfo(
+        joints, links = {}, {}
+        link_body = {-1: m.body("body").id}
+        link_qadr: dict[int, int] = {}
+        link_dof: dict[int, int] = {}
+        for j, (name, child, is_fixed, lo, hi, eff, vel) in enumerate(joints_in_order):
+            joints[name] = JointInfo(
                 j, name, self.FIXED if is_fixed else self.REVOLUTE, lo, hi, eff, vel, child
             )
-            self.links[child] = j
-            self._link_body[j] = m.body(child).id
+            links[child] = j
+            link_body[j] = m.body(child).id
             if not is_fixed:
                 jid = m.joint(name).id
-                self._link_qadr[j] = int(m.jnt_qposadr[jid])
-                self._link_dof[j] = int(m.jnt_dofadr[jid])
-        self.links[root_link] = -1
+                link_qadr[j] = int(m.jnt_qposadr[jid])
+                link_dof[j] = int(m.jnt_dofadr[jid])
+        links[root_link] = -1
+        return joints, links, link_body, link_qadr, link_dof
+
+    def _set_index(self, index: tuple[dict, ...]) -> None:
+        joints, links, link_body, link_qadr, link_dof = index
+        self.joints, self.links = dict(joints), dict(links)
+        self._link_body, self._link_qadr, self._link_dof = (
+            dict(link_body),
+            dict(link_qadr),
+            dict(link_dof),
+        )
         self._body_link = {b: k for k, b in self._link_body.items()}
         self._geom_link = np.array(
-            [self._body_link.get(int(b), -2) for b in m.geom_bodyid], dtype=int
+            [self._body_link.get(int(b), -2) for b in self.m.geom_bodyid], dtype=int
         )
 
     def _recompile(self) -> None:
@@ -400,7 +413,12 @@ class MujocoEngine(NamedParts):
 
 def _file_key(path: Path) -> tuple[str, int, int]:
     st = path.stat()
-    return str(path.resolve()), st.st_mtime_ns, st.st_size
+    return _resolved(str(path)), st.st_mtime_ns, st.st_size
+
+
+@functools.lru_cache(maxsize=64)
+def _resolved(path: str) -> str:
+    return str(Path(path).resolve())
 
 
 @functools.lru_cache(maxsize=8)
@@ -425,31 +443,42 @@ def _urdf_joints(path: str, _mtime_ns: int, _size: int) -> tuple[tuple, str]:
     return tuple(out), root.find("link").get("name")
 
 
+class _SpecEntry:
+    """A cached robot spec and the joint and link numbering of its compiled model (found
+    by the first engine that compiles a copy)."""
+
+    def __init__(self, spec: mujoco.MjSpec):
+        self.spec = spec
+        self.index: tuple[dict, ...] | None = None
+
+
 class _SpecCache:
-    """The robot's spec with the block's sensors (``robot_spec``), built once per config
-    and URDF version in a process (a sweep's trials share it); each trial compiles a copy.
-    The last config object is kept with its spec, so its hash is not computed again."""
+    """The robot's spec with the block's sensors (``robot_spec``) and the robot's own
+    friction coefficients (``set_robot_friction``), built once per config and URDF version
+    in a process (a sweep's trials share it); each trial compiles a copy.  The last config
+    object is kept with its entry, so its hash is not computed again."""
 
     def __init__(self, size: int = 4):
         self.size = size
-        self.specs: dict[tuple, mujoco.MjSpec] = {}  # (URDF file, config hash, slots) -> spec
-        self.last: tuple | None = None  # (cfg, URDF file key, spec); holds cfg: no id reuse
+        self.specs: dict[tuple, _SpecEntry] = {}  # (URDF file, config hash, slots) -> entry
+        self.last: tuple | None = None  # (cfg, URDF file key, entry); holds cfg: no id reuse
 
-    def copy(self, cfg, urdf: Path) -> mujoco.MjSpec:
+    def copy(self, cfg, urdf: Path) -> tuple[mujoco.MjSpec, _SpecEntry]:
         fkey = _file_key(urdf)
         if self.last is not None and self.last[0] is cfg and self.last[1] == fkey:
-            return self.last[2].copy()
+            return self.last[2].spec.copy(), self.last[2]
         # the sensor slots are left out of the config's hash (speed only), not of the spec
         key = (*fkey, cfg.hash(), cfg.mujoco.belt_contact_slots)
-        spec = self.specs.get(key)
-        if spec is None:
+        entry = self.specs.get(key)
+        if entry is None:
             spec = robot_spec(cfg, str(urdf))
             add_robot_sensors(spec, cfg.mujoco.belt_contact_slots)
+            set_robot_friction(spec.compile(), cfg, spec=spec)
             if len(self.specs) >= self.size:
                 self.specs.pop(next(iter(self.specs)))
-            self.specs[key] = spec
-        self.last = (cfg, fkey, spec)
-        return spec.copy()
+            entry = self.specs[key] = _SpecEntry(spec)
+        self.last = (cfg, fkey, entry)
+        return entry.spec.copy(), entry
 
 
 _SPECS = _SpecCache()
@@ -466,12 +495,13 @@ class _DataPool:
     def __init__(self, keep: int = 2):
         self.keep = keep
         self.free: dict[tuple, list[mujoco.MjData]] = {}
-        self._sizes: tuple[str, ...] | None = None  # the int attributes n...: nq, nbuffer, ...
+        self._sizes = None  # reads the model's int attributes n...: nq, nbuffer, ...
 
     def key(self, m: mujoco.MjModel) -> tuple:
         if self._sizes is None:
-            self._sizes = tuple(a for a in dir(m) if a[:1] == "n" and type(getattr(m, a)) is int)
-        return tuple(getattr(m, a) for a in self._sizes)
+            names = [a for a in dir(m) if a[:1] == "n" and type(getattr(m, a)) is int]
+            self._sizes = operator.attrgetter(*names)
+        return self._sizes(m)
 
     def take(self, m: mujoco.MjModel) -> mujoco.MjData:
         spare = self.free.get(self.key(m))
