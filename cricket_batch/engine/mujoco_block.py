@@ -21,6 +21,8 @@ per-step path pays nothing for them.
 
 from __future__ import annotations
 
+import functools
+
 import mujoco
 import numpy as np
 from mujoco import rollout as _rollout
@@ -223,19 +225,35 @@ class BlockRunner:
         if used == 0:
             f = np.zeros((n, 4))
             return f, _within(f, speeds, belts, ramp)
-        # the used slots' force (x, y), normal and tangent, gathered into one array
-        X = sens[:, self._slot_columns(used)].reshape(n, 8, 4, used)
-        fx, fy, nx, ny, nz, tx, ty, tz = (X[:, i] for i in range(8))
-        lat = sens[:, self.a_lat : self.a_lat + 12].reshape(n, 4, 1, 3) * belts._sign3[:, None]
-        lx, ly, lz = lat[..., 0], lat[..., 1], lat[..., 2]
-        lt1 = tx * lx + ty * ly + tz * lz
-        # t2 = n x t1, as MuJoCo's contact frame has it
-        lt2 = (ny * tz - nz * ty) * lx + (nz * tx - nx * tz) * ly + (nx * ty - ny * tx) * lz
-        per = fx * lt2 - fy * lt1  # (n, 4, used); empty slots are zeros
+        # the used slots' force (x, y), normal and tangent, gathered field by field into
+        # contiguous (pod, slot, step) arrays; the products in place, in after_step's order
+        X = np.ascontiguousarray(sens[:, self._slot_columns(used)].T).reshape(8, 4, used, n)
+        fx, fy, nx, ny, nz, tx, ty, tz = X
+        lat = sens[:, self.a_lat : self.a_lat + 12].reshape(n, 4, 3) * belts._sign3
+        lx, ly, lz = (v[:, None] for v in np.ascontiguousarray(lat.transpose(2, 1, 0)))
+        lt1 = tx * lx  # t1 . l
+        lt1 += ty * ly
+        lt1 += tz * lz
+        # t2 . l with t2 = n x t1, as MuJoCo's contact frame has it
+        per = ny * tz
+        per -= nz * ty
+        per *= lx
+        b = nz * tx
+        b -= nx * tz
+        b *= ly
+        c = nx * ty
+        c -= ny * tx
+        c *= lz
+        per += b
+        per += c
+        per *= fx  # f1 (t2 . l) - f2 (t1 . l): (pod, slot, step); empty slots are zeros
+        lt1 *= fy
+        per -= lt1
         # summed slot after slot from zero (contact order), as after_step's bincount sums
-        f = np.zeros((n, 4))
+        f = np.zeros((4, n))
         for j in range(used):
-            f += per[..., j]
+            f += per[:, j]
+        f = f.T
         return f, _within(f, speeds, belts, ramp)
 
     def _block(self, sens, force, held_tau, held_om, om_prev, belts, every) -> StepBlock:
@@ -310,18 +328,27 @@ def belt_speeds(belts, n: int) -> tuple[np.ndarray, int] | None:
     hi, lo = belts.limits(v)
     if (f > hi).any() or (f < lo).any():
         return None
-    cmd, alpha = belts.command.tolist(), belts.alpha
+    return _ramp(tuple(v.tolist()), tuple(belts.command.tolist()), float(belts.alpha), n)
+
+
+@functools.lru_cache(maxsize=64)
+def _ramp(v: tuple, cmd: tuple, alpha: float, n: int) -> tuple[np.ndarray, int]:
+    """The ramp of :func:`belt_speeds` (a pure function of its arguments: a sweep's
+    trials start the same ramps; the array is read-only)."""
     out = np.empty((n, 4))
-    x = v.tolist()
+    x, c_ = list(v), list(cmd)
+    ramped = n
     for i in range(n):
-        if x == cmd:  # at the command from step i on: steps 0..i-1 ramped
-            out[i:] = cmd
-            return out, i
-        x = [a + alpha * (c - a) for a, c in zip(x, cmd, strict=True)]
-        if all(abs(a - c) < 1e-9 for a, c in zip(x, cmd, strict=True)):
-            x = list(cmd)
+        if x == c_:  # at the command from step i on: steps 0..i-1 ramped
+            out[i:] = c_
+            ramped = i
+            break
+        x = [a + alpha * (c - a) for a, c in zip(x, c_, strict=True)]
+        if all(abs(a - c) < 1e-9 for a, c in zip(x, c_, strict=True)):
+            x = list(c_)
         out[i] = x
-    return out, n
+    out.setflags(write=False)
+    return out, ramped
 
 
 def _within(f: np.ndarray, speeds: np.ndarray, belts, ramp: bool) -> bool:
