@@ -15,6 +15,7 @@ shifted by one 2 ms step).
 
 from __future__ import annotations
 
+import copy
 import functools
 import operator
 import xml.etree.ElementTree as ET
@@ -102,10 +103,13 @@ class MujocoEngine(NamedParts):
             raise SimError("the engine's step differs from the config's")
         urdf = Path(cfg.urdf_path)
         spec, entry = _SPECS.copy(cfg, urdf)  # the robot's own friction is in the spec
-        spec.body("body").pos = [float(v) for v in position_m]
+        pos = tuple(float(v) for v in position_m)
+        spec.body("body").pos = list(pos)
         self.spec = spec
-        self._m = spec.compile()
-        sensors_off(self._m)
+        if entry.model is None or entry.model_pos != pos:  # a copy of it is a compile
+            entry.model, entry.model_pos = spec.compile(), pos
+            sensors_off(entry.model)
+        self._m = copy.copy(entry.model)
         self._belt_ids = None
         self._d = _DATA.take(self._m)
         if entry.index is None:  # the same numbering for every copy of the spec
@@ -444,12 +448,16 @@ def _urdf_joints(path: str, _mtime_ns: int, _size: int) -> tuple[tuple, str]:
 
 
 class _SpecEntry:
-    """A cached robot spec and the joint and link numbering of its compiled model (found
-    by the first engine that compiles a copy)."""
+    """A cached robot spec, its compiled model and that model's joint and link numbering
+    (found by the first engine that compiles a copy)."""
 
     def __init__(self, spec: mujoco.MjSpec):
         self.spec = spec
         self.index: tuple[dict, ...] | None = None
+        # the compiled robot at a base position: trials start from copies of it (a copy
+        # is half a compile) and change the copy (masses, friction, pose)
+        self.model: mujoco.MjModel | None = None
+        self.model_pos: tuple | None = None
 
 
 class _SpecCache:
