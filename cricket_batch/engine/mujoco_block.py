@@ -21,6 +21,8 @@ per-step path pays nothing for them.
 
 from __future__ import annotations
 
+import functools
+
 import mujoco
 import numpy as np
 from mujoco import rollout as _rollout
@@ -107,7 +109,7 @@ class BlockRunner:
         self._mid_state = np.empty((1, self.nstate))
         self._mid_warm = np.empty((1, m.nv))
         self._n = 0
-        self._group_ids: dict[tuple[int, int], np.ndarray] = {}
+        self._columns: dict[int, np.ndarray] = {}  # used slots -> sensor columns
         self._alloc(1)
 
     def _alloc(self, n: int) -> None:
@@ -117,7 +119,7 @@ class BlockRunner:
         self._state = np.empty((1, n, self.nstate))
         self._sens = np.empty((1, n, m.nsensordata))
 
-    def run(self, n: int) -> StepBlock | None:
+    def run(self, n: int, every: int = 1) -> StepBlock | None:
         eng = self.eng
         m, d = eng.m, eng.d
         servos, belts = eng._servos, eng._belts
@@ -159,7 +161,7 @@ class BlockRunner:
         belts._applied = belts.speed.copy()
         belts.force = force[-1].copy()
         eng.steps += n
-        return self._block(sens, force, held_tau, held_om, om_prev, belts)
+        return self._block(sens, force, held_tau, held_om, om_prev, belts, every)
 
     def engine_steps(self, n: int, start: int = 0) -> None:
         """The block's steps ``start`` to ``start + n`` from the data's state, in one call:
@@ -223,23 +225,41 @@ class BlockRunner:
         if used == 0:
             f = np.zeros((n, 4))
             return f, _within(f, speeds, belts, ramp)
-        c = con[:, :, :used]
-        lat = sens[:, self.a_lat : self.a_lat + 12].reshape(n, 4, 1, 3) * belts._sign3[:, None]
-        lx, ly, lz = lat[..., 0], lat[..., 1], lat[..., 2]
-        nx, ny, nz = c[..., 4], c[..., 5], c[..., 6]
-        tx, ty, tz = c[..., 7], c[..., 8], c[..., 9]
-        lt1 = tx * lx + ty * ly + tz * lz
-        # t2 = n x t1, as MuJoCo's contact frame has it
-        lt2 = (ny * tz - nz * ty) * lx + (nz * tx - nx * tz) * ly + (nx * ty - ny * tx) * lz
-        per = c[..., 2] * lt2 - c[..., 3] * lt1  # (n, 4, used); empty slots are zeros
-        # summed slot after slot (contact order), as after_step's bincount sums them
-        f = np.bincount(self._groups(n, used), weights=per.ravel(), minlength=4 * n)
-        f = f.reshape(n, 4)
+        # the used slots' force (x, y), normal and tangent, gathered field by field into
+        # contiguous (pod, slot, step) arrays; the products in place, in after_step's order
+        X = np.ascontiguousarray(sens[:, self._slot_columns(used)].T).reshape(8, 4, used, n)
+        fx, fy, nx, ny, nz, tx, ty, tz = X
+        lat = sens[:, self.a_lat : self.a_lat + 12].reshape(n, 4, 3) * belts._sign3
+        lx, ly, lz = (v[:, None] for v in np.ascontiguousarray(lat.transpose(2, 1, 0)))
+        lt1 = tx * lx  # t1 . l
+        lt1 += ty * ly
+        lt1 += tz * lz
+        # t2 . l with t2 = n x t1, as MuJoCo's contact frame has it
+        per = ny * tz
+        per -= nz * ty
+        per *= lx
+        b = nz * tx
+        b -= nx * tz
+        b *= ly
+        c = nx * ty
+        c -= ny * tx
+        c *= lz
+        per += b
+        per += c
+        per *= fx  # f1 (t2 . l) - f2 (t1 . l): (pod, slot, step); empty slots are zeros
+        lt1 *= fy
+        per -= lt1
+        # summed slot after slot from zero (contact order), as after_step's bincount sums
+        f = np.zeros((4, n))
+        for j in range(used):
+            f += per[:, j]
+        f = f.T
         return f, _within(f, speeds, belts, ramp)
 
-    def _block(self, sens, force, held_tau, held_om, om_prev, belts) -> StepBlock:
+    def _block(self, sens, force, held_tau, held_om, om_prev, belts, every) -> StepBlock:
         n = sens.shape[0]
-        st = self._state[0]
+        rows = slice(every - 1, None, every)  # the steps the pose is wanted after
+        st = self._state[0, rows]
         tau = np.empty((n, N_LEG_JOINTS + 4))
         om = np.empty_like(tau)
         tau[0], om[0] = held_tau, held_om
@@ -253,6 +273,7 @@ class BlockRunner:
         nq = self.eng.m.nq
         v = st[:, 1 + nq : 1 + nq + 6]
         quat = q[:, [4, 5, 6, 3]]
+        sr = sens[rows]
         return StepBlock(
             torque_nm=tau,
             speed_rad_s=om,
@@ -260,16 +281,21 @@ class BlockRunner:
             body_quat_xyzw=quat,
             body_vel_m_s=v[:, 0:3],
             body_rate_rad_s=_rotate(quat, v[:, 3:6]),
-            tip_pos_m=sens[:, self.a_tip : self.a_tip + 12].reshape(n, 4, 3),
-            touching={b: sens[:, a] > 0 for b, a in self.touch.items()},
+            tip_pos_m=sr[:, self.a_tip : self.a_tip + 12].reshape(-1, 4, 3),
+            touching={b: sr[:, a] > 0 for b, a in self.touch.items()},
         )
 
-    def _groups(self, n: int, used: int) -> np.ndarray:
-        key = (n, used)
-        g = self._group_ids.get(key)
-        if g is None:
-            g = self._group_ids[key] = np.repeat(np.arange(4 * n), used)
-        return g
+    def _slot_columns(self, used: int) -> np.ndarray:
+        """The sensor columns of the first ``used`` contact slots of each pod: force x, y,
+        normal, tangent (fields 2-9), in (field, pod, slot) order."""
+        cols = self._columns.get(used)
+        if cols is None:
+            k, a = self.slots, self.a_con
+            cols = self._columns[used] = np.array(
+                [a + (p * k + s) * _SLOT + f for f in range(2, 10) for p in range(4)
+                 for s in range(used)]
+            )  # fmt: skip
+        return cols
 
     def restore(self, row: int | None = None) -> None:
         """Back to the state before the last block (``row`` None), or to the state after its
@@ -302,18 +328,27 @@ def belt_speeds(belts, n: int) -> tuple[np.ndarray, int] | None:
     hi, lo = belts.limits(v)
     if (f > hi).any() or (f < lo).any():
         return None
-    cmd, alpha = belts.command.tolist(), belts.alpha
+    return _ramp(tuple(v.tolist()), tuple(belts.command.tolist()), float(belts.alpha), n)
+
+
+@functools.lru_cache(maxsize=64)
+def _ramp(v: tuple, cmd: tuple, alpha: float, n: int) -> tuple[np.ndarray, int]:
+    """The ramp of :func:`belt_speeds` (a pure function of its arguments: a sweep's
+    trials start the same ramps; the array is read-only)."""
     out = np.empty((n, 4))
-    x = v.tolist()
+    x, c_ = list(v), list(cmd)
+    ramped = n
     for i in range(n):
-        if x == cmd:  # at the command from step i on: steps 0..i-1 ramped
-            out[i:] = cmd
-            return out, i
-        x = [a + alpha * (c - a) for a, c in zip(x, cmd, strict=True)]
-        if all(abs(a - c) < 1e-9 for a, c in zip(x, cmd, strict=True)):
-            x = list(cmd)
+        if x == c_:  # at the command from step i on: steps 0..i-1 ramped
+            out[i:] = c_
+            ramped = i
+            break
+        x = [a + alpha * (c - a) for a, c in zip(x, c_, strict=True)]
+        if all(abs(a - c) < 1e-9 for a, c in zip(x, c_, strict=True)):
+            x = list(c_)
         out[i] = x
-    return out, n
+    out.setflags(write=False)
+    return out, ramped
 
 
 def _within(f: np.ndarray, speeds: np.ndarray, belts, ramp: bool) -> bool:
