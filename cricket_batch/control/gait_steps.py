@@ -237,21 +237,22 @@ def _rear_lift_margin(gait, c, leg, q_base=None, moved=None) -> float:
 
 
 def _best_retract(gait, ctx, leg, need, always=False):
-    """The front retract (in quarters of ``front_retract_m``) whose planned rear lift
-    keeps the largest margin; the shortest of those that reach ``need``.  None if no
-    retract improves on none.  ``always``: a retract is made even if the lift keeps
-    ``need`` without one (the shortest that improves on none)."""
+    """The front retract (in quarters of ``front_retract_m``) before a rear lift: the
+    shortest whose planned lift keeps ``need``, else the one keeping the largest margin.
+    None if the lift keeps ``need`` without one (``always``: none is made only if no
+    retract keeps ``need`` nor improves on none)."""
     m_best, best = _rear_lift_margin(gait, ctx, leg), None
-    if m_best < need or always:
-        for frac in (0.25, 0.5, 0.75, 1.0):
-            plan = plan_retract(gait, ctx, frac * gait.g.front_retract_m)
-            if plan is None:
-                continue
-            m = _rear_lift_margin(gait, ctx, leg, q_base=plan[0], moved=plan[2])
-            if m > m_best + 1e-3:
-                m_best, best = m, plan
-            if m_best >= need and best is not None:
-                break
+    if m_best >= need and not always:
+        return None
+    for frac in (0.25, 0.5, 0.75, 1.0):
+        plan = plan_retract(gait, ctx, frac * gait.g.front_retract_m)
+        if plan is None:
+            continue
+        m = _rear_lift_margin(gait, ctx, leg, q_base=plan[0], moved=plan[2])
+        if m >= need:
+            return plan
+        if m > m_best + 1e-3:
+            m_best, best = m, plan
     return best
 
 
