@@ -134,4 +134,17 @@ def test_reach_cli_prints_each_gait(root):
         text=True,
     )
     assert r.returncode == 0, r.stderr
-    assert "whole_body: up to" in r.stdout and "rear_body: up to" in r.stdout
+    for gait in ("whole_body", "rear_body"):
+        assert f"{gait}: kinematic" in r.stdout, r.stdout
+    assert r.stdout.count("statically stable") == 2
+    assert "searched the rr lift (4/4)" in r.stderr
+
+
+def test_reach_cli_refuses_a_bad_height_before_searching(capsys):
+    from cricket_batch.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["reach", "--pose-at", "tall"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2
+    assert len(err.splitlines()) == 1 and err.startswith("error:"), err

@@ -435,21 +435,68 @@ def figures(
 
 
 @app.command()
-def reach(config: ConfigOpt = None) -> None:
-    """Print the highest step each walking gait can reach in principle (kinematics only:
-    the D-H table, joint ranges, shoulders, body box and pod radius; no physics, no
-    stability), with the limit of each of its leg lifts.
+def reach(
+    config: ConfigOpt = None,
+    pose_at: Annotated[
+        str | None,
+        typer.Option(
+            "--pose-at",
+            help="also print, per lift, the pose with the largest support margin found "
+            "at this step height (metres, or a multiple of h: 4.5h)",
+        ),
+    ] = None,
+    payload_kg: Annotated[
+        float,
+        typer.Option(
+            "--payload-kg",
+            help="payload at the body's origin in the mass model (the gaits' model carries "
+            "the trial's seed-drawn payload: none for seed 0, up to [seeds] payload_kg)",
+        ),
+    ] = 0.0,
+) -> None:
+    """Print the highest step each walking gait can reach in principle, kinematic and
+    statically stable side by side (the D-H table, joint ranges, shoulders, body box,
+    pod radius and links; the config's mass model, the centre of mass over the standing
+    pods with gait.stability_margin_m), per leg lift, and the lift that limits each.
+    Takes about 20 s (a line per lift searched on stderr).
 
-    Example: cricket reach --config configs/default.toml
+    Example: cricket reach --pose-at 4.5h
     """
     from ..model.reach import reach_limits
+    from ..model.reach_stable import describe_pose, lift_pose_at
 
     cfg = _config(config)
     h = cfg.h_m
-    for lim in reach_limits(cfg):
-        lifts = ", ".join(f"{leg} {v:.3f} m ({v / h:.2f}h)" for leg, v in lim.per_lift_m.items())
+    at_m = None
+    if not 0.0 <= payload_kg < 1e3:
+        fail(f"--payload-kg must be >= 0 kg (got {payload_kg})")
+    if pose_at is not None:
+        try:
+            at_m = parse_height(pose_at, h, cfg.world.max_step_height_m)
+        except ValueError as exc:
+            fail(str(exc))
+
+    def fmt(v: float) -> str:
+        return f"{v:.3f} m ({v / h:.2f}h)"
+
+    def progress(done: int, total: int, lift) -> None:
+        typer.echo(f"  searched the {lift.leg} lift ({done}/{total})", err=True)
+
+    lims = reach_limits(cfg, payload_kg=payload_kg, progress=progress)
+    for lim in lims:
         typer.echo(
-            f"{lim.gait}: up to {lim.step_height_max_m:.3f} m "
-            f"({lim.step_height_max_m / h:.2f}h), limited by the {lim.limiting_leg} lift "
-            f"[lifts: {lifts}]"
+            f"{lim.gait}: kinematic {fmt(lim.kinematic_m)}, limited by the "
+            f"{lim.kinematic_leg} lift; statically stable {fmt(lim.stable_m)}, limited by "
+            f"the {lim.stable_leg} lift"
         )
+        for leg, r in lim.lifts.items():
+            typer.echo(f"  lift {leg}: kinematic {fmt(r.kinematic_m)}, stable {fmt(r.stable_m)}")
+    if at_m is not None:
+        done = set()
+        for lim in lims:
+            for r in lim.lifts.values():
+                if r.lift in done:
+                    continue
+                done.add(r.lift)
+                p = lift_pose_at(cfg, r.lift, at_m, r, payload_kg)
+                typer.echo(f"at {fmt(at_m)}, lift {r.lift.leg}: " + describe_pose(cfg, p))

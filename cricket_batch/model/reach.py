@@ -1,5 +1,14 @@
 """Reach study: the highest step each walking gait can reach in principle.
 
+:func:`reach_limits` (what ``cricket reach`` prints) is the search of
+:mod:`reach_stable`: in joint space, theta1 free, the lifting pod also standing on the
+ground before it lifts, the leg links out of the step, and besides the kinematic limit the
+statically stable one (the centre of mass over the standing pods with
+``gait.stability_margin_m``).  This module holds the gaits' lifts (:data:`GAIT_LIFTS`),
+the step geometry both searches use, and the first study, a grid search in the legs'
+sagittal planes (:func:`lift_feasible`, :func:`lift_limit`; 7.2h with the default
+robot, the pods never asked to start from the ground, the body centre at most 0.5 m up):
+
 A pure kinematic question, answered from the D-H table, the joint ranges (centred on the
 home pose), the shoulder placement, the body box and the pod radius (h/2); no physics, no
 stability.  It asks of every leg lift a gait makes whether some body pose and some
@@ -319,14 +328,6 @@ def lift_feasible(cfg: Config, lift: Lift, height_m: float) -> LiftPose | None:
     return None
 
 
-@dataclass(frozen=True)
-class ReachLimit:
-    gait: str
-    step_height_max_m: float
-    limiting_leg: str
-    per_lift_m: dict
-
-
 def lift_limit(cfg: Config, lift: Lift, hi_m: float = 1.0, tol_m: float = 0.0025) -> float:
     """Highest step height (m) at which ``lift`` is feasible, by bisection (feasibility
     is taken to be monotone in height); 0 if it fails already at ``tol_m``."""
@@ -343,16 +344,10 @@ def lift_limit(cfg: Config, lift: Lift, hi_m: float = 1.0, tol_m: float = 0.0025
     return lo
 
 
-def reach_limits(cfg: Config, gaits=("whole_body", "rear_body"), tol_m: float = 0.0025) -> list:
-    """The reach limit of each gait (the least of its lifts' limits)."""
-    cache: dict[Lift, float] = {}
-    out = []
-    for gait in gaits:
-        per = {}
-        for lift in GAIT_LIFTS[gait]:
-            if lift not in cache:
-                cache[lift] = lift_limit(cfg, lift, tol_m=tol_m)
-            per[lift.leg] = cache[lift]
-        leg = min(per, key=per.get)
-        out.append(ReachLimit(gait, per[leg], leg, per))
-    return out
+def reach_limits(cfg: Config, gaits=("whole_body", "rear_body"), **kw) -> list:
+    """Each gait's reach, kinematic and statically stable: see
+    :func:`reach_stable.reach_limits` (the search in joint space that ``cricket reach``
+    prints)."""
+    from .reach_stable import reach_limits as limits
+
+    return limits(cfg, gaits, **kw)
