@@ -15,7 +15,9 @@ shifted by one 2 ms step).
 
 from __future__ import annotations
 
+import copy
 import functools
+import operator
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -84,6 +86,8 @@ class MujocoEngine(NamedParts):
         return self._d
 
     def close(self) -> None:
+        if self._d is not None and not self._stale:
+            _DATA.give(self._m, self._d)
         self._m = self._d = None
         self._stale = False
 
@@ -98,52 +102,70 @@ class MujocoEngine(NamedParts):
         if cfg.sim.dt_s != self.dt_s:
             raise SimError("the engine's step differs from the config's")
         urdf = Path(cfg.urdf_path)
-        spec = _SPECS.copy(cfg, urdf)
-        spec.body("body").pos = [float(v) for v in position_m]
+        spec, entry = _SPECS.copy(cfg, urdf)  # the robot's own friction is in the spec
+        pos = tuple(float(v) for v in position_m)
+        spec.body("body").pos = list(pos)
         self.spec = spec
-        self._m = spec.compile()
-        sensors_off(self._m)
-        self._d = mujoco.MjData(self._m)
-        set_robot_friction(self.m, cfg, spec=spec)
-        self._index(urdf)
+        if entry.model is None or entry.model_pos != pos:  # a copy of it is a compile
+            entry.model, entry.model_pos = spec.compile(), pos
+            sensors_off(entry.model)
+        self._m = copy.copy(entry.model)
+        self._belt_ids = None
+        self._d = _DATA.take(self._m)
+        if entry.index is None:  # the same numbering for every copy of the spec
+            entry.index = self._index(urdf)
+        self._set_index(entry.index)
         mujoco.mj_forward(self.m, self.d)
         self.robot = 0
         self._servos = MujocoServos(self.m, self.d, cfg)
         return self.robot
 
-    def _index(self, urdf: Path) -> None:
-        """PyBullet's joint and link numbering, read from the URDF's joint order."""
-        joints, root_link = _urdf_joints(*_file_key(urdf))
+    def _index(self, urdf: Path) -> tuple[dict, ...]:
+        """PyBullet's joint and link numbering, read from the URDF's joint order: (joints,
+        links, link -> body, link -> qpos address, link -> dof address)."""
+        joints_in_order, root_link = _urdf_joints(*_file_key(urdf))
         m = self.m
-        self.joints, self.links = {}, {}
-        self._link_body = {-1: m.body("body").id}
-        self._link_qadr: dict[int, int] = {}
-        self._link_dof: dict[int, int] = {}
-        for j, (name, child, is_fixed, lo, hi, eff, vel) in enumerate(joints):
-            self.joints[name] = JointInfo(
+        joints, links = {}, {}
+        link_body = {-1: m.body("body").id}
+        link_qadr: dict[int, int] = {}
+        link_dof: dict[int, int] = {}
+        for j, (name, child, is_fixed, lo, hi, eff, vel) in enumerate(joints_in_order):
+            joints[name] = JointInfo(
                 j, name, self.FIXED if is_fixed else self.REVOLUTE, lo, hi, eff, vel, child
             )
-            self.links[child] = j
-            self._link_body[j] = m.body(child).id
+            links[child] = j
+            link_body[j] = m.body(child).id
             if not is_fixed:
                 jid = m.joint(name).id
-                self._link_qadr[j] = int(m.jnt_qposadr[jid])
-                self._link_dof[j] = int(m.jnt_dofadr[jid])
-        self.links[root_link] = -1
+                link_qadr[j] = int(m.jnt_qposadr[jid])
+                link_dof[j] = int(m.jnt_dofadr[jid])
+        links[root_link] = -1
+        return joints, links, link_body, link_qadr, link_dof
+
+    def _set_index(self, index: tuple[dict, ...]) -> None:
+        joints, links, link_body, link_qadr, link_dof = index
+        self.joints, self.links = dict(joints), dict(links)
+        self._link_body, self._link_qadr, self._link_dof = (
+            dict(link_body),
+            dict(link_qadr),
+            dict(link_dof),
+        )
         self._body_link = {b: k for k, b in self._link_body.items()}
         self._geom_link = np.array(
-            [self._body_link.get(int(b), -2) for b in m.geom_bodyid], dtype=int
+            [self._body_link.get(int(b), -2) for b in self.m.geom_bodyid], dtype=int
         )
 
     def _recompile(self) -> None:
         # world geoms change no joint: the state carries over as it is
         self._stale = False
-        d0 = self._d
+        m0, d0 = self._m, self._d
         qpos, qvel, t = d0.qpos.copy(), d0.qvel.copy(), d0.time
+        _DATA.give(m0, d0)
         self._m = self.spec.compile()
         sensors_off(self._m)
         self._blocks = None
-        self._d = mujoco.MjData(self._m)
+        self._belt_ids = None
+        self._d = _DATA.take(self._m)
         self._d.qpos[:], self._d.qvel[:], self._d.time = qpos, qvel, t
         self._world = {b: self._m.geom(nm).id for b, nm in self._world_names.items()}
         self._geom_body = {g: b for b, g in self._world.items()}
@@ -157,6 +179,7 @@ class MujocoEngine(NamedParts):
         mujoco.mj_forward(self.m, self.d)
 
     _servo_targets = None
+    _belt_ids: set[int] | None = None
 
     # ------------------------------------------------------------------ world
     def _add_world_geom(self, name, **kw) -> int:
@@ -210,16 +233,18 @@ class MujocoEngine(NamedParts):
 
     def set_link_friction(self, link: int, friction: float) -> None:
         """Friction of a link's geoms; the belts keep ``track.friction`` (MuJoCo's own)."""
-        belt = {
-            self.m.geom(f"{leg}_belt_{n}").id
-            for leg in ("fl", "fr", "rl", "rr")
-            for n in ("bottom", "top", "end0", "end1")
-        }
+        m = self.m
+        if self._belt_ids is None:  # geom ids change when a world geom is compiled in
+            self._belt_ids = {
+                m.geom(f"{leg}_belt_{n}").id
+                for leg in ("fl", "fr", "rl", "rr")
+                for n in ("bottom", "top", "end0", "end1")
+            }
         for g in self._link_geoms(link):
-            if int(g) in belt:
+            if int(g) in self._belt_ids:
                 continue
-            self.m.geom_friction[g, 0] = friction * friction
-            sg = self.spec.geom(self.m.geom(g).name)
+            m.geom_friction[g, 0] = friction * friction
+            sg = self.spec.geom(m.geom(g).name)
             sg.friction = [friction * friction, *sg.friction[1:]]
 
     def set_link_dynamics(self, link: int, **kwargs) -> None:
@@ -286,7 +311,7 @@ class MujocoEngine(NamedParts):
     _blocks: BlockRunner | None = None
     supports_blocks = True
 
-    def run_block(self, n_steps: int):
+    def run_block(self, n_steps: int, every: int = 1):
         """``n_steps`` steps in one call (``mujoco_block``) when the belts run and the servos
         are the native ones, and no per-step rule would act in them; else None."""
         if self._belts is None or self._python_servo or self._pending_force:
@@ -295,7 +320,7 @@ class MujocoEngine(NamedParts):
             self.m  # noqa: B018 - compiles a new world geom first
             bodies = dict(self._world)
             self._blocks = BlockRunner(self, self.cfg.mujoco.belt_contact_slots, bodies)
-        return self._blocks.run(n_steps)
+        return self._blocks.run(n_steps, every)
 
     def end_block(self, row: int) -> None:
         """Leave the state as it was after the last block's step ``row``."""
@@ -392,7 +417,12 @@ class MujocoEngine(NamedParts):
 
 def _file_key(path: Path) -> tuple[str, int, int]:
     st = path.stat()
-    return str(path.resolve()), st.st_mtime_ns, st.st_size
+    return _resolved(str(path)), st.st_mtime_ns, st.st_size
+
+
+@functools.lru_cache(maxsize=64)
+def _resolved(path: str) -> str:
+    return str(Path(path).resolve())
 
 
 @functools.lru_cache(maxsize=8)
@@ -417,33 +447,85 @@ def _urdf_joints(path: str, _mtime_ns: int, _size: int) -> tuple[tuple, str]:
     return tuple(out), root.find("link").get("name")
 
 
+class _SpecEntry:
+    """A cached robot spec, its compiled model and that model's joint and link numbering
+    (found by the first engine that compiles a copy)."""
+
+    def __init__(self, spec: mujoco.MjSpec):
+        self.spec = spec
+        self.index: tuple[dict, ...] | None = None
+        # the compiled robot at a base position: trials start from copies of it (a copy
+        # is half a compile) and change the copy (masses, friction, pose)
+        self.model: mujoco.MjModel | None = None
+        self.model_pos: tuple | None = None
+
+
 class _SpecCache:
-    """The robot's spec with the block's sensors (``robot_spec``), built once per config
-    and URDF version in a process (a sweep's trials share it); each trial compiles a copy.
-    The last config object is kept with its spec, so its hash is not computed again."""
+    """The robot's spec with the block's sensors (``robot_spec``) and the robot's own
+    friction coefficients (``set_robot_friction``), built once per config and URDF version
+    in a process (a sweep's trials share it); each trial compiles a copy.  The last config
+    object is kept with its entry, so its hash is not computed again."""
 
     def __init__(self, size: int = 4):
         self.size = size
-        self.specs: dict[tuple, mujoco.MjSpec] = {}  # (URDF file key, config hash) -> spec
-        self.last: tuple | None = None  # (cfg, URDF file key, spec); holds cfg: no id reuse
+        self.specs: dict[tuple, _SpecEntry] = {}  # (URDF file, config hash, slots) -> entry
+        self.last: tuple | None = None  # (cfg, URDF file key, entry); holds cfg: no id reuse
 
-    def copy(self, cfg, urdf: Path) -> mujoco.MjSpec:
+    def copy(self, cfg, urdf: Path) -> tuple[mujoco.MjSpec, _SpecEntry]:
         fkey = _file_key(urdf)
         if self.last is not None and self.last[0] is cfg and self.last[1] == fkey:
-            return self.last[2].copy()
-        key = (*fkey, cfg.hash())
-        spec = self.specs.get(key)
-        if spec is None:
+            return self.last[2].spec.copy(), self.last[2]
+        # the sensor slots are left out of the config's hash (speed only), not of the spec
+        key = (*fkey, cfg.hash(), cfg.mujoco.belt_contact_slots)
+        entry = self.specs.get(key)
+        if entry is None:
             spec = robot_spec(cfg, str(urdf))
             add_robot_sensors(spec, cfg.mujoco.belt_contact_slots)
+            set_robot_friction(spec.compile(), cfg, spec=spec)
             if len(self.specs) >= self.size:
                 self.specs.pop(next(iter(self.specs)))
-            self.specs[key] = spec
-        self.last = (cfg, fkey, spec)
-        return spec.copy()
+            entry = self.specs[key] = _SpecEntry(spec)
+        self.last = (cfg, fkey, entry)
+        return entry.spec.copy(), entry
 
 
 _SPECS = _SpecCache()
+
+
+class _DataPool:
+    """Spare ``MjData`` for models of the same sizes: a trial's data goes back here when
+    its engine closes (or recompiles), and the next model of those sizes takes it, reset.
+    MuJoCo's Python wrapper takes about 0.45 ms to make an ``MjData`` and ``mj_resetData``
+    5 us; a reset one is a fresh one (``mj_makeData`` is allocation and ``mj_resetData``;
+    the C API takes model and data apart, so any model of the same sizes may use it).
+    Same rows and series, bit for bit (``tests/test_mujoco_engine.py``)."""
+
+    def __init__(self, keep: int = 2):
+        self.keep = keep
+        self.free: dict[tuple, list[mujoco.MjData]] = {}
+        self._sizes = None  # reads the model's int attributes n...: nq, nbuffer, ...
+
+    def key(self, m: mujoco.MjModel) -> tuple:
+        if self._sizes is None:
+            names = [a for a in dir(m) if a[:1] == "n" and type(getattr(m, a)) is int]
+            self._sizes = operator.attrgetter(*names)
+        return self._sizes(m)
+
+    def take(self, m: mujoco.MjModel) -> mujoco.MjData:
+        spare = self.free.get(self.key(m))
+        if not spare:
+            return mujoco.MjData(m)
+        d = spare.pop()
+        mujoco.mj_resetData(m, d)
+        return d
+
+    def give(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        spare = self.free.setdefault(self.key(m), [])
+        if len(spare) < self.keep and all(x is not d for x in spare):
+            spare.append(d)
+
+
+_DATA = _DataPool()
 
 
 class _ServoDrive:

@@ -192,14 +192,14 @@ class MujocoConfig(_Frozen):
         "drive's limit (torque limit or DC-motor line) and back to the command",
     )
     block_samples: int = Field(
-        50,
+        100,
         ge=0,
         description="samples per block: a controller that commands nothing between samples "
         "(rolling, the settle) runs this many samples of engine steps in one call, exactly "
         "as step by step (0: always step by step)",
     )
     belt_contact_slots: int = Field(
-        16, ge=1, le=256, description="contacts per pod a block records (more: step by step)"
+        8, ge=1, le=256, description="contacts per pod a block records (more: step by step)"
     )
     torsional_friction: float = Field(0.005, ge=0, description="MuJoCo's default, m")
     rolling_friction: float = Field(0.0001, ge=0, description="MuJoCo's default, m")
@@ -282,6 +282,12 @@ class GaitConfig(_Frozen):
         ge=0, default=0.06, description="a sway seeks this margin for the coming leg lift"
     )
     move_time_s: float = Field(gt=0, default=0.6, description="duration of a keyframe move")
+    joint_accel_rad_s2: float = Field(
+        ge=0, default=0.0, description="a keyframe move's peak joint acceleration (0: off)"
+    )
+    joint_speed_frac: float = Field(
+        gt=0, le=1, default=0.5, description="a keyframe move's peak joint speed / speed limit"
+    )
     settle_time_s: float = Field(ge=0, default=0.1, description="hold after a keyframe")
     settle_max_s: float = Field(
         ge=0, default=1.0, description="wait at most this for all pods to touch before a lift"
