@@ -262,7 +262,9 @@ def lift_rear_leg(gait, ctx, leg: str):
     margin + ``retract_below_extra_m``: the body is levelled; for the second rear pod
     (the other one on the step), all tracks drive forward by up to ``rear_creep_m``
     (:func:`creep_forward`); if it still would, the front pods roll back by up to
-    ``front_retract_m``."""
+    ``front_retract_m``.  The second rear lift rolls the front pods back at every step
+    height (the shortest quarter that keeps that margin): one keyframe sequence for every
+    height."""
     g, sense, motion = gait.g, gait.sense, gait.motion
     need = g.stability_margin_m + g.retract_below_extra_m
 
