@@ -158,3 +158,16 @@ def test_the_stable_limit_never_exceeds_the_kinematic(cfg):
     assert r.kinematic_pose.height_m == r.kinematic_m
     assert r.stable_pose.margin_m >= cfg.gait.stability_margin_m - 1e-6
     assert all(p.margin_m >= cfg.gait.stability_margin_m - 1e-6 for p in r.path)
+
+
+def test_sagittal_legs_keep_the_centre_of_mass_on_the_centre_line(cfg):
+    """theta1 held at 0: every leg in its sagittal plane, so the links' lateral places
+    are fixed and mirror each other: the CoM stays on the body's centre line (y = 0)
+    whatever the pose, and no lateral shift over the pods is possible."""
+    prob = rs.Problem(cfg, RR_LIFT, dict.fromkeys(("fl", "fr", "rl"), True), None, 0.0, 0.0)
+    u = rs._first_pose(prob, cfg.gait.stability_margin_m, 0.5 * cfg.h_m)
+    assert u is not None
+    p = prob.pose(u)
+    assert all(q[0] == 0.0 for q in [*p.q.values(), *p.q_lift.values()])
+    coms, _ = prob._eval(u)[3]
+    assert all(c[1] == pytest.approx(0.0, abs=1e-12) for c in coms)

@@ -3,6 +3,7 @@ the app of :mod:`cricket_batch.cli`)."""
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from pathlib import Path
@@ -453,6 +454,14 @@ def reach(
             "the trial's seed-drawn payload: none for seed 0, up to [seeds] payload_kg)",
         ),
     ] = 0.0,
+    theta1_max_deg: Annotated[
+        float | None,
+        typer.Option(
+            "--theta1-max-deg",
+            help="hold every shoulder yaw (theta1) within this of 0 (0: the legs stay in "
+            "their sagittal planes; default: the joint range)",
+        ),
+    ] = None,
 ) -> None:
     """Print the highest step each walking gait can reach in principle, kinematic and
     statically stable side by side (the D-H table, joint ranges, shoulders, body box,
@@ -470,6 +479,9 @@ def reach(
     at_m = None
     if not 0.0 <= payload_kg < 1e3:
         fail(f"--payload-kg must be >= 0 kg (got {payload_kg})")
+    if theta1_max_deg is not None and not 0.0 <= theta1_max_deg <= 180.0:
+        fail(f"--theta1-max-deg must be within 0-180 deg (got {theta1_max_deg})")
+    yaw = None if theta1_max_deg is None else math.radians(theta1_max_deg)
     if pose_at is not None:
         try:
             at_m = parse_height(pose_at, h, cfg.world.max_step_height_m)
@@ -482,7 +494,7 @@ def reach(
     def progress(done: int, total: int, lift) -> None:
         typer.echo(f"  searched the {lift.leg} lift ({done}/{total})", err=True)
 
-    lims = reach_limits(cfg, payload_kg=payload_kg, progress=progress)
+    lims = reach_limits(cfg, payload_kg=payload_kg, progress=progress, theta1_max_rad=yaw)
     for lim in lims:
         typer.echo(
             f"{lim.gait}: kinematic {fmt(lim.kinematic_m)}, limited by the "
@@ -498,5 +510,5 @@ def reach(
                 if r.lift in done:
                     continue
                 done.add(r.lift)
-                p = lift_pose_at(cfg, r.lift, at_m, r, payload_kg)
+                p = lift_pose_at(cfg, r.lift, at_m, r, payload_kg, yaw)
                 typer.echo(f"at {fmt(at_m)}, lift {r.lift.leg}: " + describe_pose(cfg, p))

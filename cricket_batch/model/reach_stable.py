@@ -13,10 +13,13 @@ moment it leaves the ground), over the edge, and landed.
 
 The pose: the body's centre height z, pitch theta (nose-up), the face's x (the body's
 centre at x = y = 0), and every leg's four joint angles within their ranges.  **The legs
-may leave their sagittal plane** (theta1 != 0): a pod's lateral place relative to the
-body, so the body's lateral shift over the standing pods, follows from theta1, as in the
-gaits' sways.  One body pose and one placement of the standing pods serve all three
-phases (the body does not move while the pod is in the air).
+may leave their sagittal plane** (theta1 != 0, within its range or ``theta1_max_rad``): a
+pod's lateral place relative to the body, so the body's lateral shift over the standing
+pods, follows from theta1, as in the gaits' sways.  With ``theta1_max_rad`` = 0 the legs
+stay in their sagittal planes and the body cannot shift sideways over its pods (the
+centre of mass stays on the body's centre line).  One body pose and one placement of
+the standing pods serve all three phases (the body does not move while the pod is in
+the air).
 
 Conditions (those of :mod:`reach`'s first study, in joint space, plus the lift-off and
 the links):
@@ -185,7 +188,15 @@ class Problem:
     and ``ineq(u)`` >= 0 are the kinematic conditions; ``margins(u)`` the support margin
     at each phase (the CoM with the lifting leg there, over the standing pods)."""
 
-    def __init__(self, cfg: Config, lift: Lift, flat: dict, height_m=None, payload_kg=0.0):
+    def __init__(
+        self,
+        cfg: Config,
+        lift: Lift,
+        flat: dict,
+        height_m=None,
+        payload_kg=0.0,
+        theta1_max_rad: float | None = None,
+    ):
         rb, g = cfg.robot, cfg.gait
         self.cfg, self.lift, self.flat = cfg, lift, dict(flat)
         self.height_m = height_m
@@ -203,6 +214,8 @@ class Problem:
         hi = [1.5] * self.n0 + [1.5, math.radians(60.0), 1.5]
         for x in self.stand + [lift.leg] * 3:
             a, b = joint_limits(rb, x)
+            if theta1_max_rad is not None:  # the shoulder yaw held within +-theta1_max
+                a[0], b[0] = max(a[0], -theta1_max_rad), min(b[0], theta1_max_rad)
             lo += list(a)
             hi += list(b)
         self.bounds = list(zip(lo, hi, strict=True))
@@ -543,6 +556,7 @@ def highest_pose(
     payload_kg: float = 0.0,
     starts_from=(),
     path: list | None = None,
+    theta1_max_rad: float | None = None,
 ) -> StablePose | None:
     """The highest step (and its pose) the search finds for ``lift``: kinematics only
     (``margin_m`` None: the standing pods may tilt, the margins are not asked) or with
@@ -555,7 +569,7 @@ def highest_pose(
     h = cfg.h_m
     best: StablePose | None = None
     for flat in choices:
-        prob = Problem(cfg, lift, flat, None, payload_kg)
+        prob = Problem(cfg, lift, flat, None, payload_kg, theta1_max_rad)
         u0s = [prob.vector(p) for p in starts_from]
         first = _first_pose(prob, margin_m, 0.5 * h)
         if first is not None:
@@ -570,7 +584,12 @@ def highest_pose(
 
 
 def best_margin_pose(
-    cfg: Config, lift: Lift, height_m: float, payload_kg: float = 0.0, starts_from=()
+    cfg: Config,
+    lift: Lift,
+    height_m: float,
+    payload_kg: float = 0.0,
+    starts_from=(),
+    theta1_max_rad: float | None = None,
 ) -> StablePose | None:
     """At step height ``height_m``: the pose with the largest least support margin (over
     the lift's three phases) that the search finds, or None if it finds no pose meeting
@@ -584,7 +603,7 @@ def best_margin_pose(
         tries = [(flat, []) for flat in flat_choices(stand)]
     best: StablePose | None = None
     for flat, poses in tries:
-        prob = Problem(cfg, lift, flat, height_m, payload_kg)
+        prob = Problem(cfg, lift, flat, height_m, payload_kg, theta1_max_rad)
         u0s = [prob.vector(p) for p in poses] if poses else prob.starts(height_m)
         for u0 in u0s:
             # a start that checks at this height counts too (the solve may not finish)
@@ -608,13 +627,17 @@ class LiftReach:
     path: tuple = ()  # the checked poses of the stable search's climbs
 
 
-def lift_reach(cfg: Config, lift: Lift, payload_kg: float = 0.0) -> LiftReach:
+def lift_reach(
+    cfg: Config, lift: Lift, payload_kg: float = 0.0, theta1_max_rad: float | None = None
+) -> LiftReach:
     """Both limits of ``lift``.  The kinematic search also starts from the stable pose,
     and a stable pose is a reachable one, so the stable limit never exceeds the
     kinematic one."""
     path: list = []
-    stable = highest_pose(cfg, lift, cfg.gait.stability_margin_m, payload_kg, path=path)
-    kin = highest_pose(cfg, lift, None, payload_kg, () if stable is None else (stable,))
+    m = cfg.gait.stability_margin_m
+    stable = highest_pose(cfg, lift, m, payload_kg, (), path, theta1_max_rad)
+    starts = () if stable is None else (stable,)
+    kin = highest_pose(cfg, lift, None, payload_kg, starts, None, theta1_max_rad)
     if stable is not None and (kin is None or kin.height_m < stable.height_m):
         kin = stable
     return LiftReach(
@@ -641,7 +664,11 @@ class GaitReach:
 
 
 def reach_limits(
-    cfg: Config, gaits=("whole_body", "rear_body"), payload_kg: float = 0.0, progress=None
+    cfg: Config,
+    gaits=("whole_body", "rear_body"),
+    payload_kg: float = 0.0,
+    progress=None,
+    theta1_max_rad: float | None = None,
 ) -> list[GaitReach]:
     """Each gait's reach: :func:`lift_reach` for each of its lifts (a lift two gaits share
     is searched once); ``progress(done, total, lift)`` after each lift searched."""
@@ -650,7 +677,7 @@ def reach_limits(
         todo += [x for x in GAIT_LIFTS[gait] if x not in todo]
     found: dict[Lift, LiftReach] = {}
     for i, lift in enumerate(todo):
-        found[lift] = lift_reach(cfg, lift, payload_kg)
+        found[lift] = lift_reach(cfg, lift, payload_kg, theta1_max_rad)
         if progress is not None:
             progress(i + 1, len(todo), lift)
     out = []
@@ -668,6 +695,7 @@ def lift_pose_at(
     height_m: float,
     found: LiftReach | None = None,
     payload_kg: float = 0.0,
+    theta1_max_rad: float | None = None,
 ):
     """:func:`best_margin_pose` at ``height_m``, starting (if ``found``, a
     :func:`lift_reach` result, is given) from the pose nearest in height of each
@@ -677,7 +705,8 @@ def lift_pose_at(
         key = tuple(sorted(p.flat.items()))
         if key not in near or abs(p.height_m - height_m) < abs(near[key].height_m - height_m):
             near[key] = p
-    return best_margin_pose(cfg, lift, height_m, payload_kg, list(near.values()))
+    starts = list(near.values())
+    return best_margin_pose(cfg, lift, height_m, payload_kg, starts, theta1_max_rad)
 
 
 def pod_ends_world(cfg: Config, p: StablePose) -> dict:
