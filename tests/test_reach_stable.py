@@ -171,3 +171,13 @@ def test_sagittal_legs_keep_the_centre_of_mass_on_the_centre_line(cfg):
     assert all(q[0] == 0.0 for q in [*p.q.values(), *p.q_lift.values()])
     coms, _ = prob._eval(u)[3]
     assert all(c[1] == pytest.approx(0.0, abs=1e-12) for c in coms)
+
+
+def test_the_search_is_deterministic(cfg):
+    """Fixed starts, no randomness: the same pose, bit for bit, twice."""
+    runs = []
+    for _ in range(2):
+        prob = rs.Problem(cfg, FR_LIFT, dict.fromkeys(("fl", "rl", "rr"), True), None)
+        runs.append(rs._first_pose(prob, cfg.gait.stability_margin_m, 0.5 * cfg.h_m))
+    assert runs[0] is not None
+    assert runs[0].tobytes() == runs[1].tobytes()
