@@ -498,7 +498,7 @@ class _DataPool:
     MuJoCo's Python wrapper takes about 0.45 ms to make an ``MjData`` and ``mj_resetData``
     5 us; a reset one is a fresh one (``mj_makeData`` is allocation and ``mj_resetData``;
     the C API takes model and data apart, so any model of the same sizes may use it).
-    Same rows and series, bit for bit (``tests/test_mujoco_engine.py``)."""
+    Same rows and series, bit for bit (``tests/test_mujoco.py``)."""
 
     def __init__(self, keep: int = 2):
         self.keep = keep
