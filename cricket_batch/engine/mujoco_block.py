@@ -186,9 +186,10 @@ class BlockRunner:
             return
         eng = self.eng
         m, d = eng.m, eng.d
-        surf = m.geom_surfacevel  # views of MuJoCo's arrays, held for the loop
-        sv = np.broadcast_to(surf, (n, *surf.shape)).copy()  # every geom's, step by step
-        sv[:, belts.gids] = belts.unit[None] * speeds[:n, belts.pod_of_geom, None]
+        lo, hi = int(belts.gids.min()), int(belts.gids.max()) + 1  # the geoms from belt to belt
+        surf = m.geom_surfacevel[lo:hi]  # a view of MuJoCo's array, held for the loop
+        sv = np.broadcast_to(surf, (n, *surf.shape)).copy()  # those geoms', step by step
+        sv[:, belts.gids - lo] = belts.unit[None] * speeds[:n, belts.pod_of_geom, None]
         step, get, full = eng.mj_step, mujoco.mj_getState, self.FULL
         sens, state, sd = self._sens[0], self._state[0], d.sensordata
         for i in range(n):
