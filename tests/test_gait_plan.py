@@ -15,6 +15,7 @@ from cricket_batch.control.gait_motion import GaitFailure
 from cricket_batch.control.gait_plan import (
     IDX,
     LegModel,
+    belly_over_edge,
     lift_heights,
     nose_up,
     pivot_shift,
@@ -251,6 +252,38 @@ def test_ik_round_trip(cfg):
         q = home_angles(cfg.robot, leg)
         tip, pitch = model.leg_body(leg, q)
         assert model.ik(leg, tip, pitch, q) == pytest.approx(q, abs=1e-6)
+
+
+def test_belly_over_edge_by_hand(cfg):
+    rb = cfg.robot  # body 0.46 m long, 0.10 m high
+    pos = np.array([0.0, 0.0, 0.30])
+    # level: the underside is 0.25 m up wherever it is past the face
+    assert belly_over_edge(rb, pos, np.eye(3), 0.0, 0.20) == pytest.approx(0.05)
+    assert belly_over_edge(rb, pos, np.eye(3), 0.3, 0.20) == math.inf  # nothing past it
+    # nose-up by th: the lowest point past the face is the one at the face
+    th = 0.2
+    R = tilted(np.eye(3), th)
+    z_face = 0.30 - 0.05 / math.cos(th)  # underside height above x = 0
+    grid = 0.46 / 20 * math.sin(th)  # the points are 1/20 of the length apart
+    m = belly_over_edge(rb, pos, R, 0.0, 0.20)
+    assert z_face - 0.20 <= m <= z_face - 0.20 + grid
+
+
+def test_roll_pose_puts_the_front_pods_on_the_top(cfg):
+    model = LegModel(cfg)
+    q = np.concatenate([home_angles(cfg.robot, leg) for leg in LEGS])
+    r = cfg.robot.track_tip_radius_m
+    pitches = []
+    for H in (0.0, 0.1, 0.2):
+        z, R = model.roll_pose(q, np.eye(3), H, r)
+        lows = {}
+        for leg in LEGS:
+            a, t = model.pod_ends_world(leg, q[4 * IDX[leg] : 4 * IDX[leg] + 4], [0, 0, z], R)
+            lows[leg] = min(a[2], t[2]) - r
+        assert min(lows["rl"], lows["rr"]) == pytest.approx(0.0, abs=1e-9)
+        assert min(lows["fl"], lows["fr"]) == pytest.approx(H, abs=1e-6)
+        pitches.append(nose_up(R))
+    assert pitches[0] < pitches[1] < pitches[2]  # a taller top pitches it more nose-up
 
 
 # ----------------------------------------------------------------- the runner

@@ -325,3 +325,55 @@ class LegModel:
             if score > best_score:
                 best, best_score = (shift, m_min), score
         return best
+
+    def roll_pose(self, q, R, H: float, r: float) -> tuple[float, np.ndarray]:
+        """The body's height above the rear pods' ground and its rotation (the heading of
+        ``R``, level sideways) when it rolls with the legs held at ``q``, the front pods
+        on a top ``H`` above the rear pods' ground: the pitch at which the lowest point
+        of the front pods (capsules of radius ``r``) is ``H`` above that of the rear pods
+        (bisection)."""
+        R0 = level_rotation(R)
+        zero = np.zeros(3)
+
+        def low(legs, Rt) -> float:
+            return (
+                min(
+                    min(
+                        float(e[2])
+                        for e in self.pod_ends_world(x, q[4 * IDX[x] : 4 * IDX[x] + 4], zero, Rt)
+                    )
+                    for x in legs
+                )
+                - r
+            )
+
+        def gap(th) -> float:
+            Rt = tilted(R0, th)
+            return low(FRONT, Rt) - low(REAR, Rt) - H
+
+        lo, hi = -math.pi / 3, math.pi / 3
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if gap(mid) < 0 else (lo, mid)
+        Rt = tilted(R0, 0.5 * (lo + hi))
+        return -low(REAR, Rt), Rt
+
+
+def level_rotation(R) -> np.ndarray:
+    """The body rotation with ``R``'s heading, level (no pitch, no roll)."""
+    h = heading(R)
+    return np.array([[h[0], -h[1], 0.0], [h[1], h[0], 0.0], [0.0, 0.0, 1.0]])
+
+
+def belly_over_edge(rb, pos, R, face_x: float, H: float, n: int = 21) -> float:
+    """Least height above the step top of the body's underside (its centre line, a box
+    of the config's length and height) at the points that are at or past the step face:
+    with the body at (``pos``, ``R``) after a roll forward with its pose kept, what passed
+    over the top edge on the way; +inf if no part of the body is past the face."""
+    hx, hz = 0.5 * rb.body_length_m, 0.5 * rb.body_height_m
+    best = math.inf
+    for u in np.linspace(-hx, hx, n):
+        p = np.asarray(pos, dtype=float) + R @ np.array([u, 0.0, -hz])
+        if p[0] >= face_x:
+            best = min(best, float(p[2]) - H)
+    return best

@@ -18,6 +18,8 @@ from .gait_plan import (
     FRONT,
     IDX,
     LIFT_OVERHANG_FRACS,
+    REAR,
+    belly_over_edge,
     heading,
     nose_up,
     pivot_shift,
@@ -344,6 +346,41 @@ def raise_front(gait, ctx):
         return True
     ok = yield from tilt_to(gait, ctx, math.asin(dz / span), down=False)
     return ok
+
+
+def raise_for_roll(gait, ctx):
+    """Before whole_body's roll forward over the step's edge with the legs held (until
+    the rear pods' front ends are ``backup_clearance_m`` short of the face): the body's
+    pose in that roll is planned (:meth:`~.gait_plan.LegModel.roll_pose`: front pods on
+    the top, rear pods on the ground); if its underside would come within ``near_m`` of
+    the edge (:func:`~.gait_plan.belly_over_edge`; a body pitched nose-up lowers its
+    belly onto the edge as it comes forward), the body is first raised until it would
+    pass ``lift_clearance_m`` over it (a swinging pod's clearance), every pod kept where
+    it stands; as large a part of the raise as the legs reach (quarters)."""
+    g, sense, motion, model = gait.g, gait.sense, gait.motion, gait.model
+    _, R = sense.pose(ctx)
+    z, R_roll = model.roll_pose(motion.q_cmd, R, gait.H, gait.r)
+    q = motion.q_cmd
+    ankles = [
+        model.pod_ends_world(x, q[4 * IDX[x] : 4 * IDX[x] + 4], np.zeros(3), R_roll)[0]
+        for x in REAR
+    ]
+    rear_x = max(float(a[0]) for a in ankles)  # the rear ankle caps' centres, from the body
+    x_end = sense.face_x - g.backup_clearance_m - gait.r - rear_x
+    clear = belly_over_edge(gait.cfg.robot, np.array([x_end, 0.0, z]), R_roll, sense.face_x, gait.H)
+    if clear >= g.near_m:
+        return True
+    yield from motion.touch_down(ctx)
+    stance = sense.stance(ctx)
+    for frac in (1.0, 0.75, 0.5, 0.25):
+        shift = (0.0, 0.0, frac * (g.lift_clearance_m - clear))
+        try:
+            q1, com = motion.plan_q(ctx, {}, shift)
+        except IKError:
+            continue
+        ok = yield from motion.execute(ctx, q1, sense.margin(ctx, com, stance))
+        return ok
+    return True
 
 
 def pods_home(gait, ctx, legs):

@@ -261,6 +261,8 @@ class WholeBody(WalkingGait):
                 or sense.rear_touching_step(c)
             )
 
+        # the body clear of the edge for the roll, then roll with the legs held
+        yield from steps.raise_for_roll(self, ctx)
         yield from motion.roll_until(ctx, g.track_speed_m_s, ready, g.phase_timeout_s, keep=LEGS)
         yield from motion.wait(ctx, g.settle_time_s)
         # all legs back to their home places (pods rolling along): the sways of phase 1
