@@ -338,15 +338,15 @@ class _Loop:
         """Samples in the next block: all of them, unless the success line is nearer.  A
         trial that ends inside a block has stepped the rest of it for nothing, so near the
         line (every tip past ``on_top_x``) the blocks shrink to the samples the body needs
-        at its speed to get there, down to an eighth.  Speed only: any size gives the
-        same trial."""
+        at its speed to get there, down to one (a block costs less than the steps an
+        eighth of one wasted, measured).  Speed only: any size gives the same trial."""
         rules = self.judge.rules
         gap_m = rules.on_top_x_m - float(blk.tip_pos_m[-1, :, 0].min())
         v = float(blk.body_vel_m_s[-1, 0])
         if v <= 0.0:
             return samples
         need = gap_m / (v * self.sample_every * self.dt)
-        return int(min(samples, max(samples // 8, 1, math.ceil(need))))
+        return int(min(samples, max(1, math.ceil(need))))
 
     def _take(self, blk, samples: int) -> bool:
         """Meter, sample and judge a block; True when the trial ended inside it."""
