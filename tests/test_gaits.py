@@ -194,6 +194,16 @@ def test_whole_body_climbs_4h(cfg):
     _check_success(res, cfg, 4 * cfg.h_m)
 
 
+@pytest.mark.slow
+def test_whole_body_rolls_over_the_edge_at_4_5h(cfg):
+    """At 4.5h the belly caught the step edge in the forward roll (``stuck``, walking
+    revision 8): the body is raised first where its planned roll pose would graze the
+    edge.  The trial still fails, at the second rear lift (issue 11), not before."""
+    res = run_trial(cfg, "whole_body", 4.5 * cfg.h_m, 0)
+    assert res.row["failure_reason"] != "stuck"
+    assert res.row["failure_detail"].startswith("lift_r"), res.row["failure_detail"]
+
+
 def test_tilted_pitches_the_body_about_its_lateral_axis():
     """Pure planning geometry (no simulation): a tilt adds nose-up pitch about the body's
     horizontal lateral axis, keeps the heading and the rotation orthonormal, and two
