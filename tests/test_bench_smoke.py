@@ -53,7 +53,12 @@ def test_bench_writes_every_figure(tmp_path, capsys):
     assert set(report["targets"]) == set(bench.TARGETS)
     assert set(report["engine_targets"]) == set(bench.ENGINE_TARGETS)
     for name in ("pybullet", "mujoco"):
-        for key in ("real_time_factor", "overhead_ratio", "python_per_step_frac"):
+        for key in (
+            "real_time_factor",
+            "overhead_ratio",
+            "python_per_step_frac",
+            "overhead_ratio_back_to_back",
+        ):
             assert report["engines"][name][key] > 0, (name, key)
     assert report["mujoco_speedup"] > 0
     assert "python_per_step_frac" in capsys.readouterr().out

@@ -22,7 +22,9 @@ Measures, on the default config unless ``--config`` says otherwise:
   engine in the same run, each with ``real_time_factor``, ``overhead_ratio`` (over its
   bare engine steps: ``stepSimulation``; ``mj_step`` and a block's rollout call, its
   sensors included) and ``python_per_step_frac``; steps a block took past the trial's
-  end count as overhead;
+  end count as overhead.  These alternate the engines trial by trial; beside them,
+  ``overhead_ratio_back_to_back`` is the same trial run ``--repeats`` times in a row on one
+  engine after one unmeasured run, as a sweep's worker runs its trials (not a target);
   ``mujoco_speedup`` = PyBullet's trial wall time over MuJoCo's (targets in
   ``engine_targets``).
 - ``peak_rss_mb``: the largest peak resident set of a worker process (MB).
@@ -313,6 +315,19 @@ def measure_engines(cfg, gait: str, height_m: float, seed: int, repeats: int) ->
         fig["trial"] = rs[0]["trial"]
         fig["steps"] = rs[0]["steps"]
         out["engines"][name] = fig
+    # the same trial back to back on one engine, as a sweep's worker runs its trials (the
+    # figures above alternate the engines, so each trial starts with the other's caches);
+    # reported beside them, not in the targets
+    for name in ENGINES:
+        c = cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"engine": name})})
+        b2b = measure_overhead(c, gait, height_m, seed, repeats + 1)
+        ratios = [
+            w / e
+            for w, e in zip(
+                b2b["trial_wall_s_all"], b2b["engine_steps_in_trial_s_all"], strict=True
+            )
+        ][1:]
+        out["engines"][name]["overhead_ratio_back_to_back"] = statistics.median(ratios)
     pb, mj = out["engines"]["pybullet"], out["engines"]["mujoco"]
     out["mujoco_speedup"] = pb["trial_wall_s"] / mj["trial_wall_s"]
     out["engine_targets"] = _verdict(
@@ -418,6 +433,8 @@ def main(argv: list[str] | None = None) -> int:
             f"{key:24s} {v['value']:>10.3f}  (target {v['target']}: "
             f"{'met' if v['met'] else 'NOT met'})"
         )
+    b2b = report["engines"]["mujoco"]["overhead_ratio_back_to_back"]
+    print(f"{'mujoco_overhead_ratio, trials back to back':24s} {b2b:>10.3f}  (not a target)")
     print(f"{'series_bytes_per_sim_s':24s} {report['series_bytes_per_sim_s']:>10.0f}")
     print(f"-> {args.out}")
     return 0
