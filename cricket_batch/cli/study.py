@@ -471,8 +471,7 @@ def reach(
 
     Example: cricket reach --pose-at 4.5h
     """
-    from ..model.reach import reach_limits
-    from ..model.reach_stable import describe_pose, lift_pose_at
+    from ..model.reach_stable import describe_pose, lift_pose_at, reach_limits
 
     cfg = _config(config)
     h = cfg.h_m

@@ -1,13 +1,14 @@
 """Reach study: the highest step each walking gait can reach in principle.
 
-:func:`reach_limits` (what ``cricket reach`` prints) is the search of
-:mod:`reach_stable`: in joint space, theta1 free, the lifting pod also standing on the
-ground before it lifts, the leg links out of the step, and besides the kinematic limit the
-statically stable one (the centre of mass over the standing pods with
-``gait.stability_margin_m``).  This module holds the gaits' lifts (:data:`GAIT_LIFTS`),
-the step geometry both searches use, and the first study, a grid search in the legs'
-sagittal planes (:func:`lift_feasible`, :func:`lift_limit`; 7.2h with the default
-robot, the pods never asked to start from the ground, the body centre at most 0.5 m up):
+:func:`reach_stable.reach_limits` (what ``cricket reach`` prints) is the search of
+:mod:`reach_stable`, which imports this module (not the other way round): in joint space,
+theta1 free, the lifting pod also standing on the ground before it lifts, the leg links
+out of the step, and besides the kinematic limit the statically stable one (the centre
+of mass over the standing pods with ``gait.stability_margin_m``).  This module holds the
+gaits' lifts (:data:`GAIT_LIFTS`), the step geometry both searches use, and the first
+study, a grid search in the legs' sagittal planes (:func:`lift_feasible`,
+:func:`lift_limit`; 7.2h with the default robot, the pods never asked to start from the
+ground, the body centre at most 0.5 m up):
 
 A pure kinematic question, answered from the D-H table, the joint ranges (centred on the
 home pose), the shoulder placement, the body box and the pod radius (h/2); no physics, no
@@ -342,12 +343,3 @@ def lift_limit(cfg: Config, lift: Lift, hi_m: float = 1.0, tol_m: float = 0.0025
         else:
             lo = mid
     return lo
-
-
-def reach_limits(cfg: Config, gaits=("whole_body", "rear_body"), **kw) -> list:
-    """Each gait's reach, kinematic and statically stable: see
-    :func:`reach_stable.reach_limits` (the search in joint space that ``cricket reach``
-    prints)."""
-    from .reach_stable import reach_limits as limits
-
-    return limits(cfg, gaits, **kw)
