@@ -14,7 +14,7 @@ import pytest
 from cricket_batch.model import reach_stable as rs
 from cricket_batch.model.config import LEGS
 from cricket_batch.model.kinematics import home_angles, leg_base_transform, leg_frames
-from cricket_batch.model.reach import GAIT_LIFTS, Lift
+from cricket_batch.model.reach import GAIT_LIFTS, BodyPose, Lift
 from cricket_batch.model.stability import com_body_model, support_margin
 
 FR_LIFT = GAIT_LIFTS["whole_body"][0]  # fr; fl, rl and rr on the ground
@@ -73,7 +73,7 @@ def _independent_margin(cfg, prob, u, phase):
     H, z, th, face, q, *lift_q = prob.split(u)
     ql = dict(zip(rs.PHASES, lift_q, strict=True))[phase]
     q16 = np.concatenate([q[x] if x in q else ql for x in LEGS])
-    R = rs._rot(th)
+    R = BodyPose(z, th).rotation()
     o = np.array([0.0, 0.0, z])
     com = o + R @ com_body_model(cfg.robot, q16, 0.0)
     pts = []

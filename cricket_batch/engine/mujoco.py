@@ -501,6 +501,8 @@ class _DataPool:
     Same rows and series, bit for bit (``tests/test_mujoco.py``)."""
 
     def __init__(self, keep: int = 2):
+        # a trial closes one data per model size (the robot's, then robot and world's);
+        # two per size leave room for two engines open at once in one process
         self.keep = keep
         self.free: dict[tuple, list[mujoco.MjData]] = {}
         self._sizes = None  # reads the model's int attributes n...: nq, nbuffer, ...

@@ -61,7 +61,7 @@ from scipy.optimize import minimize
 
 from .config import LEGS, Config, RobotConfig
 from .kinematics import home_angles, is_front, joint_limits, leg_base_position, leg_base_rotation
-from .reach import GAIT_LIFTS, Lift
+from .reach import GAIT_LIFTS, BodyPose, Lift, step_distance
 from .stability import convex_hull, support_margin
 
 STAND_PITCH_MAX_RAD = math.radians(40.0)
@@ -118,11 +118,6 @@ class LegGeometry:
         )
 
 
-def _rot(theta: float) -> np.ndarray:
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
-
-
 def _lead_trail(leg: str, ank, tip):
     """(leading end, trailing end): a front pod leads with its tip, a rear pod with its
     ankle."""
@@ -140,20 +135,13 @@ def pod_step_clearance(a_xz, b_xz, face_x_m: float, height_m: float) -> float:
     L2 = ex * ex + ez * ez
     t = 0.0 if L2 == 0 else min(1.0, max(0.0, ((f - ax) * ex + (H - az) * ez) / L2))
     dc = math.hypot(f - ax - t * ex, H - az - t * ez)
-    d = min(_point_step(ax, az, f, H), _point_step(bx, bz, f, H), dc)
+    d = min(step_distance((ax, az), f, H), step_distance((bx, bz), f, H), dc)
     if d >= 0:
         (lx, lz), (hx, hz) = ((ax, az), (bx, bz)) if ax <= bx else ((bx, bz), (ax, az))
         if lx < f <= hx and not (lz > H and hz > H):
             if lz + (hz - lz) * (f - lx) / (hx - lx) <= H:
                 return -dc  # cuts through the step below its edge
     return d
-
-
-def _point_step(x: float, z: float, f: float, H: float) -> float:
-    dx, dz = f - x, z - H
-    if dx <= 0 and dz <= 0:
-        return max(dx, dz)
-    return math.hypot(max(dx, 0.0), max(dz, 0.0))
 
 
 # ----------------------------------------------------------------------------- problem
@@ -246,7 +234,7 @@ class Problem:
             self._blocks.clear()
         H, z, th, face = self.split(u)[:4]
         head = u[: self.n0 + 3].tobytes()
-        R, o = _rot(th), np.array([0.0, 0.0, z])
+        R, o = BodyPose(z, th).rotation(), np.array([0.0, 0.0, z])
         eq, ineq, pts, mcs = [], [], [], []
         k = self.n0 + 3
         for j, role in enumerate(self.roles):
@@ -712,7 +700,7 @@ def lift_pose_at(
 def pod_ends_world(cfg: Config, p: StablePose) -> dict:
     """World (x, y, z) of each pod's (leading, trailing) end in a pose: the standing
     legs by name, the lifting leg as "<leg> <phase>"."""
-    R, o = _rot(p.pitch_rad), np.array([0.0, 0.0, p.z_m])
+    R, o = BodyPose(p.z_m, p.pitch_rad).rotation(), np.array([0.0, 0.0, p.z_m])
     out = {}
     items = list(p.q.items()) + [(f"{p.lift.leg} {k}", q) for k, q in p.q_lift.items()]
     for name, q in items:

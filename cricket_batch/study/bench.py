@@ -320,13 +320,8 @@ def measure_engines(cfg, gait: str, height_m: float, seed: int, repeats: int) ->
     # reported beside them, not in the targets
     for name in ENGINES:
         c = cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"engine": name})})
-        b2b = measure_overhead(c, gait, height_m, seed, repeats + 1)
-        ratios = [
-            w / e
-            for w, e in zip(
-                b2b["trial_wall_s_all"], b2b["engine_steps_in_trial_s_all"], strict=True
-            )
-        ][1:]
+        runs_b2b = [_timed_trial(c, gait, height_m, seed)[:2] for _ in range(repeats + 1)]
+        ratios = [wall / engine for wall, engine in runs_b2b[1:]]  # the first unmeasured
         out["engines"][name]["overhead_ratio_back_to_back"] = statistics.median(ratios)
     pb, mj = out["engines"]["pybullet"], out["engines"]["mujoco"]
     out["mujoco_speedup"] = pb["trial_wall_s"] / mj["trial_wall_s"]
