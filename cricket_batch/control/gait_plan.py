@@ -266,7 +266,14 @@ class LegModel:
         return qn
 
     def plan(
-        self, q_base, pos, R, targets: dict | None = None, shift=(0.0, 0.0, 0.0), tilt_rad=0.0
+        self,
+        q_base,
+        pos,
+        R,
+        targets: dict | None = None,
+        shift=(0.0, 0.0, 0.0),
+        tilt_rad=0.0,
+        carried=(),
     ):
         """Joint angles and predicted world CoM of a keyframe from joint angles ``q_base``
         and body pose (``pos``, ``R``).
@@ -274,7 +281,9 @@ class LegModel:
         ``targets``: leg -> (tip world position, pod world elevation rad) for moving legs;
         ``shift``: a world translation of the body, the other legs' pods staying put;
         ``tilt_rad``: a nose-up rotation of the body about its lateral axis (through its
-        origin, after the shift), the other legs' pods staying put."""
+        origin, after the shift), the other legs' pods staying put; ``carried``: legs
+        whose joint angles are kept (their pods move with the body: rolling on free
+        belts)."""
         targets = targets or {}
         shift = np.asarray(shift, dtype=float)
         pos_new = pos + shift
@@ -283,6 +292,8 @@ class LegModel:
         q1 = np.array(q_base, dtype=float)
         for leg in LEGS:
             k = IDX[leg]
+            if leg in carried and leg not in targets:
+                continue
             if leg in targets:
                 p_w, elev = targets[leg]
                 p_b = R_new.T @ (np.asarray(p_w, float) - pos_new)

@@ -68,7 +68,9 @@ def lift_options(gait, ctx, leg: str, overhang_m: float) -> list[list[dict]]:
     ]
 
 
-def best_lift_shift(gait, ctx, leg, keys, prefer, n=9, lateral=True, q_base=None, moved=None):
+def best_lift_shift(
+    gait, ctx, leg, keys, prefer, n=9, lateral=True, q_base=None, moved=None, body_shift=None
+):
     """The body shift (horizontally within ``sway_m``, up by 0, half or all of
     ``body_raise_m``) before a leg's keyframes ``keys`` that keeps every keyframe
     reachable and brings their least predicted margin over the other three pods to
@@ -76,12 +78,15 @@ def best_lift_shift(gait, ctx, leg, keys, prefer, n=9, lateral=True, q_base=None
     target, the one furthest along ``prefer``.  Returns (shift, least margin), or None
     when no shift makes the keyframes reachable.  ``q_base`` and ``moved`` plan from
     other joint angles than the commanded ones, with the pods of ``moved`` (leg -> xy
-    offset) displaced: a lift after a planned move."""
+    offset) displaced, and the body translated by ``body_shift``: a lift after a planned
+    move."""
     g, sense = gait.g, gait.sense
     moved = moved or {}
     pts_stay = sense.support_moved(ctx, [x for x in LEGS if x != leg], moved)
     pts_all = sense.support_moved(ctx, sense.stance(ctx), moved)
     pos, R = sense.pose(ctx)
+    if body_shift is not None:
+        pos = pos + np.asarray(body_shift, dtype=float)
     q0 = gait.motion.q_cmd if q_base is None else q_base
     grid = sway_grid(g.sway_m, n, lateral, g.body_raise_m)
     return gait.model.best_sway(
@@ -89,7 +94,9 @@ def best_lift_shift(gait, ctx, leg, keys, prefer, n=9, lateral=True, q_base=None
     )
 
 
-def pick_option(gait, ctx, leg, options, prefer, lateral, q_base=None, moved=None):
+def pick_option(
+    gait, ctx, leg, options, prefer, lateral, q_base=None, moved=None, body_shift=None
+):
     """(index, (shift, least margin)) of the keyframe set of ``options`` a lift uses: the
     first that some sway (:func:`best_lift_shift`) reaches with at least the stability
     margin, else the reachable one with the largest margin; None if no sway reaches
@@ -97,8 +104,9 @@ def pick_option(gait, ctx, leg, options, prefer, lateral, q_base=None, moved=Non
     best = None
     for j0, keys in enumerate(options):
         found = best_lift_shift(
-            gait, ctx, leg, keys, prefer, lateral=lateral, q_base=q_base, moved=moved
-        )
+            gait, ctx, leg, keys, prefer, lateral=lateral, q_base=q_base, moved=moved,
+            body_shift=body_shift,
+        )  # fmt: skip
         if found is None:
             continue
         if found[1] >= gait.g.stability_margin_m:
@@ -230,32 +238,53 @@ def lift_front_leg(gait, ctx, leg: str):
     return ok
 
 
-def _rear_lift_margin(gait, c, leg, q_base=None, moved=None) -> float:
+def _rear_lift_margin(gait, c, leg, q_base=None, moved=None, body_shift=None) -> float:
     """The margin of a rear lift as :func:`lift_leg` will make it (:func:`pick_option`
     over its keyframe sets)."""
     options = lift_options(gait, c, leg, gait.g.rear_on_step_m)
-    picked = pick_option(gait, c, leg, options, (1.0, 0.0), False, q_base, moved)
+    picked = pick_option(gait, c, leg, options, (1.0, 0.0), False, q_base, moved, body_shift)
     return -math.inf if picked is None else float(picked[1][1])
 
 
 def _best_retract(gait, ctx, leg, need, always=False):
     """The front retract (in quarters of ``front_retract_m``) before a rear lift: the
     shortest whose planned lift keeps ``need``, else the one keeping the largest margin.
-    None if the lift keeps ``need`` without one (``always``: none is made only if no
-    retract keeps ``need`` nor improves on none)."""
+    Returns (plan or None, the lift's planned margin with it); None if the lift keeps
+    ``need`` without one (``always``: none is made only if no retract keeps ``need`` nor
+    improves on none)."""
     m_best, best = _rear_lift_margin(gait, ctx, leg), None
     if m_best >= need and not always:
-        return None
+        return None, m_best
     for frac in (0.25, 0.5, 0.75, 1.0):
         plan = plan_retract(gait, ctx, frac * gait.g.front_retract_m)
         if plan is None:
             continue
         m = _rear_lift_margin(gait, ctx, leg, q_base=plan[0], moved=plan[2])
         if m >= need:
-            return plan
+            return plan, m
         if m > m_best + 1e-3:
             m_best, best = m, plan
-    return best
+    return best, m_best
+
+
+def _best_push(gait, ctx, leg, need):
+    """The body push before a rear lift (:func:`plan_push`: a raise by 0, half or all of
+    ``rear_push_raise_m``, then forward by a quarter ... all of ``rear_push_m``): the
+    shortest push (and, for it, the smallest raise) whose planned lift keeps ``need``,
+    else the one keeping the largest margin.  Returns (plan or None, its margin)."""
+    g = gait.g
+    best, m_best = None, -math.inf
+    for frac in (0.25, 0.5, 0.75, 1.0):
+        for rise in (0.0, 0.5, 1.0):
+            plan = plan_push(gait, ctx, frac * g.rear_push_m, rise * g.rear_push_raise_m)
+            if plan is None:
+                continue
+            m = _rear_lift_margin(gait, ctx, leg, plan[1], plan[3], plan[4])
+            if m >= need:
+                return plan, m
+            if m > m_best + 1e-3:
+                m_best, best = m, plan
+    return best, m_best
 
 
 def lift_rear_leg(gait, ctx, leg: str):
@@ -266,7 +295,9 @@ def lift_rear_leg(gait, ctx, leg: str):
     (:func:`creep_forward`); if it still would, the front pods roll back by up to
     ``front_retract_m``.  The second rear lift rolls the front pods back at every step
     height (the shortest quarter that keeps that margin): one keyframe sequence for every
-    height."""
+    height.  If the lift is still short of that margin (retracted or not), and moving the
+    body forward over the rear pods plans a larger one (:func:`_best_push`), that push is
+    made instead of the retract: a planned margin test, as the retract's, not a height."""
     g, sense, motion = gait.g, gait.sense, gait.motion
     need = g.stability_margin_m + g.retract_below_extra_m
 
@@ -281,12 +312,21 @@ def lift_rear_leg(gait, ctx, leg: str):
         yield from level_body(gait, ctx)
     if g.rear_creep_m > 0 and sense.on_step(ctx, other) and short(ctx):
         yield from creep_forward(gait, ctx, leg, g.rear_creep_m)
+    best, m = None, math.inf
     if g.front_retract_m > 0:
         yield from motion.touch_down(ctx)
         # the second rear lift (the other rear pod on the step) retracts at every height
-        best = _best_retract(gait, ctx, leg, need, always=sense.on_step(ctx, other))
-        if best is not None:
-            yield from retract_front(gait, ctx, best)
+        best, m = _best_retract(gait, ctx, leg, need, always=sense.on_step(ctx, other))
+    elif g.rear_push_m > 0:
+        m = _rear_lift_margin(gait, ctx, leg)
+    if m < need and g.rear_push_m > 0:
+        # still short: the body forward over the rear pods instead, if that plans more
+        push, m_push = _best_push(gait, ctx, leg, need)
+        if push is not None and m_push > m + 1e-3:
+            yield from push_body(gait, ctx, push)
+            best = None
+    if best is not None:
+        yield from retract_front(gait, ctx, best)
     ok = yield from lift_leg(
         gait, ctx, leg, g.rear_on_step_m, prefer=(1.0, 0.0), sway_back=False, lateral=False
     )
@@ -432,6 +472,50 @@ def retract_front(gait, ctx, plan):
     return ok
 
 
+def plan_push(gait, ctx, dx_m: float, dz_m: float = 0.0):
+    """Joint angles and predicted CoM of raising the body ``dz_m`` (every pod kept where
+    it stands), then moving it ``dx_m`` forward along its heading over the rear pods (they
+    stay, the rear legs stretch back) with the front legs held (their pods roll along
+    the top with the body, free belts): (raise angles, push angles, CoM, support offsets
+    leg -> xy, body shift).  The rear pod that lifts next then starts further behind its
+    shoulder, and the CoM comes forward over the other rear pod's support.  None if the
+    legs cannot reach."""
+    sense, model = gait.sense, gait.model
+    pos, R = sense.pose(ctx)
+    rise = np.array([0.0, 0.0, dz_m])
+    fwd = dx_m * heading(R)
+    try:
+        q_up, _ = model.plan(gait.motion.q_cmd, pos, R, {}, rise)
+        q1, com = model.plan(q_up, pos + rise, R, {}, fwd, carried=FRONT)
+    except IKError:
+        return None
+    return q_up, q1, com, {leg: fwd[:2] for leg in FRONT}, rise + fwd
+
+
+def push_body(gait, ctx, plan):
+    """Execute a :func:`plan_push` plan: the raise (if any), then the push planned again
+    from where the raise left the body (its margin over the moved support)."""
+    sense, motion = gait.sense, gait.motion
+    _, _, _, _, shift = plan
+    dz = float(shift[2])
+    dx = float(np.hypot(shift[0], shift[1]))
+    if dz > 0:
+        try:
+            q_up, com = motion.plan_q(ctx, {}, (0.0, 0.0, dz))
+        except IKError:
+            return False
+        yield from motion.execute(ctx, q_up, sense.margin(ctx, com, sense.stance(ctx)))
+        yield from motion.touch_down(ctx)
+    again = plan_push(gait, ctx, dx)
+    if again is None:
+        return False
+    _, q1, com, moved, _ = again
+    margin = support_margin(com[:2], sense.support_moved(ctx, LEGS, moved))
+    ok = yield from motion.execute(ctx, q1, margin, free=FRONT)
+    yield from motion.touch_down(ctx)
+    return ok
+
+
 # ------------------------------------------------------------------ rolling pieces
 def creep_forward(gait, ctx, leg: str, dx_m: float):
     """Drive all tracks forward (legs held) until the body has moved ``dx_m`` along its
@@ -491,3 +575,4 @@ def back_up_and_lift_rears(gait, ctx):
     while True:
         ctx.set_belts(g.track_speed_m_s)
         yield
+

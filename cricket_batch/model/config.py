@@ -314,6 +314,15 @@ class GaitConfig(_Frozen):
     front_retract_m: float = Field(
         ge=0, default=0.05, description="front pods roll back this far if a rear lift needs it"
     )
+    rear_push_m: float = Field(
+        ge=0,
+        default=0.2,
+        description="a rear lift short of margin: the body moves up to this far forward over "
+        "the rear pods, the front pods rolling along with it",
+    )
+    rear_push_raise_m: float = Field(
+        ge=0, default=0.1, description="... raised first by up to this (the rear legs' room)"
+    )
     retract_below_extra_m: float = Field(
         ge=0, default=0.01, description="retract if the best sway's margin is below margin + this"
     )
