@@ -31,6 +31,7 @@ from .gait_plan import (
 )
 
 VIA_COUNTS = (2, 3, 4, 6)  # a swing move that would graze the step: split into this many
+PUSH_ROUNDS = int(__import__("os").environ.get("PUSHR", 3))  # a rear lift still short of margin after a push: push again, at most this often
 
 
 # ------------------------------------------------------------------ lift planning
@@ -94,9 +95,7 @@ def best_lift_shift(
     )
 
 
-def pick_option(
-    gait, ctx, leg, options, prefer, lateral, q_base=None, moved=None, body_shift=None
-):
+def pick_option(gait, ctx, leg, options, prefer, lateral, q_base=None, moved=None, body_shift=None):
     """(index, (shift, least margin)) of the keyframe set of ``options`` a lift uses: the
     first that some sway (:func:`best_lift_shift`) reaches with at least the stability
     margin, else the reachable one with the largest margin; None if no sway reaches
@@ -319,12 +318,22 @@ def lift_rear_leg(gait, ctx, leg: str):
         best, m = _best_retract(gait, ctx, leg, need, always=sense.on_step(ctx, other))
     elif g.rear_push_m > 0:
         m = _rear_lift_margin(gait, ctx, leg)
-    if m < need and g.rear_push_m > 0:
-        # still short: the body forward over the rear pods instead, if that plans more
+    for _ in range(PUSH_ROUNDS if g.rear_push_m > 0 else 0):
+        if m >= need:
+            break
+        # still short: the body forward over the rear pods instead, if that plans more;
+        # again from where it ended (the legs' compliance leaves the body short of it)
         push, m_push = _best_push(gait, ctx, leg, need)
-        if push is not None and m_push > m + 1e-3:
-            yield from push_body(gait, ctx, push)
-            best = None
+        if push is None or m_push <= m + 1e-3:
+            break
+        yield from push_body(gait, ctx, push)
+        best, m = None, _rear_lift_margin(gait, ctx, leg)
+        if m < need and g.front_retract_m > 0:
+            # the front pods back under the body, now that it stands higher
+            best, m = _best_retract(gait, ctx, leg, need)
+            if best is not None:
+                yield from retract_front(gait, ctx, best)
+                best, m = None, _rear_lift_margin(gait, ctx, leg)
     if best is not None:
         yield from retract_front(gait, ctx, best)
     ok = yield from lift_leg(
@@ -473,13 +482,16 @@ def retract_front(gait, ctx, plan):
 
 
 def plan_push(gait, ctx, dx_m: float, dz_m: float = 0.0):
-    """Joint angles and predicted CoM of raising the body ``dz_m`` (every pod kept where
-    it stands), then moving it ``dx_m`` forward along its heading over the rear pods (they
-    stay, the rear legs stretch back) with the front legs held (their pods roll along
-    the top with the body, free belts): (raise angles, push angles, CoM, support offsets
-    leg -> xy, body shift).  The rear pod that lifts next then starts further behind its
-    shoulder, and the CoM comes forward over the other rear pod's support.  None if the
-    legs cannot reach."""
+    """The joint angles and predicted CoM of raising the body ``dz_m`` (every pod kept
+    where it stands), then moving it ``dx_m`` forward along its heading over the rear
+    pods (they stay where they stand, the rear legs stretch back), the front legs held:
+    their pods roll along the top with the body (free belts).  Returns (raise angles,
+    push angles, CoM, support offsets leg -> xy, body shift); None if the legs cannot
+    reach.  The rear pod that lifts next then starts further behind its shoulder, and
+    the CoM comes forward over the other rear pod's support.  A standing leg keeps its
+    tip and its pod's pitch: a rear pod on the step, resting on its front (ankle) end on
+    the edge, swings round its tip as the leg's yaw turns, and its support slides along
+    the edge with that end (measured: 3 cm for a 0.18 rad turn): the offsets carry it."""
     sense, model = gait.sense, gait.model
     pos, R = sense.pose(ctx)
     rise = np.array([0.0, 0.0, dz_m])
@@ -489,14 +501,21 @@ def plan_push(gait, ctx, dx_m: float, dz_m: float = 0.0):
         q1, com = model.plan(q_up, pos + rise, R, {}, fwd, carried=FRONT)
     except IKError:
         return None
-    return q_up, q1, com, {leg: fwd[:2] for leg in FRONT}, rise + fwd
+    moved = {leg: fwd[:2] for leg in FRONT}
+    for leg in REAR:
+        if sense.on_step(ctx, leg):
+            k = IDX[leg]
+            a0, _ = model.pod_ends_world(leg, q_up[4 * k : 4 * k + 4], pos + rise, R)
+            a1, _ = model.pod_ends_world(leg, q1[4 * k : 4 * k + 4], pos + rise + fwd, R)
+            moved[leg] = (a1 - a0)[:2]
+    return q_up, q1, com, moved, rise + fwd
 
 
 def push_body(gait, ctx, plan):
     """Execute a :func:`plan_push` plan: the raise (if any), then the push planned again
     from where the raise left the body (its margin over the moved support)."""
     sense, motion = gait.sense, gait.motion
-    _, _, _, _, shift = plan
+    shift = plan[4]
     dz = float(shift[2])
     dx = float(np.hypot(shift[0], shift[1]))
     if dz > 0:
@@ -575,4 +594,3 @@ def back_up_and_lift_rears(gait, ctx):
     while True:
         ctx.set_belts(g.track_speed_m_s)
         yield
-
