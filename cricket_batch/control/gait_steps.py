@@ -31,7 +31,8 @@ from .gait_plan import (
 )
 
 VIA_COUNTS = (2, 3, 4, 6)  # a swing move that would graze the step: split into this many
-PUSH_ROUNDS = int(__import__("os").environ.get("PUSHR", 3))  # a rear lift still short of margin after a push: push again, at most this often
+PUSH_FRACS = (0.25, 0.5, 0.75, 1.0)  # a push's lengths, in parts of rear_push_m
+PUSH_ROUNDS = 3  # a rear lift still short of margin after a push: push again, this often at most
 
 
 # ------------------------------------------------------------------ lift planning
@@ -266,21 +267,22 @@ def _best_retract(gait, ctx, leg, need, always=False):
     return best, m_best
 
 
-def _best_push(gait, ctx, leg, need):
+def _best_push(gait, ctx, leg):
     """The body push before a rear lift (:func:`plan_push`: a raise by 0, half or all of
-    ``rear_push_raise_m``, then forward by a quarter ... all of ``rear_push_m``): the
-    shortest push (and, for it, the smallest raise) whose planned lift keeps ``need``,
-    else the one keeping the largest margin.  Returns (plan or None, its margin)."""
+    ``rear_push_raise_m``, then forward by :data:`PUSH_FRACS` of ``rear_push_m``) whose
+    planned lift keeps the largest margin (of near-equal ones, within 1 mm, the shortest
+    and lowest).  Not the shortest that keeps the threshold: the legs' compliance leaves
+    the body 1-2 cm short of a push, and the lift's margin 1-3 cm below the planned one
+    (measured at 4.5h), so the push that plans the most is the one that keeps enough.
+    Returns (plan or None, its margin)."""
     g = gait.g
     best, m_best = None, -math.inf
-    for frac in (0.25, 0.5, 0.75, 1.0):
+    for frac in PUSH_FRACS:
         for rise in (0.0, 0.5, 1.0):
             plan = plan_push(gait, ctx, frac * g.rear_push_m, rise * g.rear_push_raise_m)
             if plan is None:
                 continue
             m = _rear_lift_margin(gait, ctx, leg, plan[1], plan[3], plan[4])
-            if m >= need:
-                return plan, m
             if m > m_best + 1e-3:
                 m_best, best = m, plan
     return best, m_best
@@ -323,7 +325,7 @@ def lift_rear_leg(gait, ctx, leg: str):
             break
         # still short: the body forward over the rear pods instead, if that plans more;
         # again from where it ended (the legs' compliance leaves the body short of it)
-        push, m_push = _best_push(gait, ctx, leg, need)
+        push, m_push = _best_push(gait, ctx, leg)
         if push is None or m_push <= m + 1e-3:
             break
         yield from push_body(gait, ctx, push)
