@@ -226,7 +226,7 @@ def test_tilted_pitches_the_body_about_its_lateral_axis():
 # cricket_batch/control/registry.py (so that old results folders rerun their walking
 # trials instead of keeping rows of the old gaits), then update the pins.
 WALKING_PINS = {("whole_body", 1.0): 214.59634679010293, ("rear_body", 3.0): 137.9020766983705}
-PINNED_REVISION = 9
+PINNED_REVISION = 10
 
 
 @pytest.mark.parametrize(("gait", "height_h"), list(WALKING_PINS))

@@ -320,7 +320,10 @@ def lift_rear_leg(gait, ctx, leg: str):
         best, m = _best_retract(gait, ctx, leg, need, always=sense.on_step(ctx, other))
     elif g.rear_push_m > 0:
         m = _rear_lift_margin(gait, ctx, leg)
-    for _ in range(PUSH_ROUNDS if g.rear_push_m > 0 else 0):
+    # the push only where the lift could not be made at all (its planned margin short of
+    # the stability margin); then again while it is short of the threshold
+    rounds = PUSH_ROUNDS if g.rear_push_m > 0 and m < g.stability_margin_m else 0
+    for _ in range(rounds):
         if m >= need:
             break
         # still short: the body forward over the rear pods instead, if that plans more;

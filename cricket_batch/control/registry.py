@@ -77,7 +77,7 @@ TRANSITION = "transition"
 # sweep or `make reproduce` into an old results folder reruns them instead of keeping
 # rows of the old gaits.  tests/test_gaits.py pins a short walking trial to catch a change.
 # Rolling has none: its trials keep their ids.
-WALKING_REVISION = 9
+WALKING_REVISION = 10
 
 
 def revision(gait: str) -> int | None:
