@@ -237,6 +237,31 @@ def test_a_sway_keeps_the_pods_and_moves_the_com_less_than_the_body(cfg):
     assert abs(c1[0] - c0[0]) > abs(d[0])
 
 
+def test_a_push_carries_the_front_pods_and_keeps_the_rear_ones(cfg):
+    # plan(carried=FRONT): the body forward over the rear pods, the front legs held
+    model = LegModel(cfg)
+    q0, pos, R = _home(cfg), np.array([0.0, 0.0, 0.2]), np.eye(3)
+    shift = np.array([0.04, 0.0, 0.0])
+    q1, com1 = model.plan(q0, pos, R, {}, shift, carried=("fl", "fr"))
+    for leg in LEGS:
+        k = slice(4 * IDX[leg], 4 * IDX[leg] + 4)
+        tip0 = pos + R @ model.leg_body(leg, q0[k])[0]
+        tip1 = pos + shift + R @ model.leg_body(leg, q1[k])[0]
+        if leg in ("fl", "fr"):
+            assert np.array_equal(q1[k], q0[k])  # joints held: exactly
+            assert tip1 == pytest.approx(tip0 + shift, abs=1e-12)  # the pod rolls along
+        else:
+            assert tip1 == pytest.approx(tip0, abs=1e-6)  # the rear pods stay put
+    assert com1 == pytest.approx(model.com(q1, pos + shift, R))
+    _, com_sway = model.plan(q0, pos, R, {}, shift)
+    # the CoM comes further forward than in a sway of the same shift (front legs carried)
+    assert com_sway[0] < com1[0] < pos[0] + shift[0] + model.com(q0, np.zeros(3), R)[0] + 1e-12
+    # a target overrides carried
+    tg = {"fl": (pos + R @ model.leg_body("fl", q0[0:4])[0], 0.0)}
+    q2, _ = model.plan(q0, pos, R, tg, shift, carried=("fl", "fr"))
+    assert not np.array_equal(q2[0:4], q0[0:4])
+
+
 def test_tilt_pivot_stays_put():
     R = tilted(np.eye(3), 0.2)
     p = np.array([-0.15, 0.0, 0.05])
