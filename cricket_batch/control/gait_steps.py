@@ -296,9 +296,12 @@ def lift_rear_leg(gait, ctx, leg: str):
     (:func:`creep_forward`); if it still would, the front pods roll back by up to
     ``front_retract_m``.  The second rear lift rolls the front pods back at every step
     height (the shortest quarter that keeps that margin): one keyframe sequence for every
-    height.  If the lift is still short of that margin (retracted or not), and moving the
-    body forward over the rear pods plans a larger one (:func:`_best_push`), that push is
-    made instead of the retract: a planned margin test, as the retract's, not a height."""
+    height.  Where the lift's planned margin (retracted or not) is below the stability
+    margin, so that it could not be made at all, and moving the body forward over the
+    rear pods plans a larger one (:func:`_best_push`), that push is made instead of the
+    retract, and again (with the retract tried after each) while the lift is short of the
+    stability margin + ``retract_below_extra_m``, at most :data:`PUSH_ROUNDS` times: a
+    planned margin test, as the retract's, not a height."""
     g, sense, motion = gait.g, gait.sense, gait.motion
     need = g.stability_margin_m + g.retract_below_extra_m
 
