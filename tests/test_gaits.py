@@ -195,13 +195,14 @@ def test_whole_body_climbs_4h(cfg):
 
 
 @pytest.mark.slow
-def test_whole_body_rolls_over_the_edge_at_4_5h(cfg):
-    """At 4.5h the belly caught the step edge in the forward roll (``stuck``, walking
-    revision 8): the body is raised first where its planned roll pose would graze the
-    edge.  The trial still fails, at the second rear lift (issue 11), not before."""
-    res = run_trial(cfg, "whole_body", 4.5 * cfg.h_m, 0)
-    assert res.row["failure_reason"] != "stuck"
-    assert res.row["failure_detail"].startswith("lift_r"), res.row["failure_detail"]
+@pytest.mark.parametrize("gait", ["rear_body", "whole_body"])
+def test_gaits_climb_4_5h(cfg, gait):
+    """At 4.5h the second rear lift could not be made (planned margin below the stability
+    margin after the retract; walking revision 9): the body is first raised and moved
+    forward over the rear pods, the front pods rolling along the top.  Whole-body also
+    rolls over the edge without its belly catching it (``stuck``, revision 8)."""
+    res = run_trial(cfg, gait, 4.5 * cfg.h_m, 0)
+    _check_success(res, cfg, 4.5 * cfg.h_m)
 
 
 def test_tilted_pitches_the_body_about_its_lateral_axis():
