@@ -1,3 +1,27 @@
 """cricket-batch: when should a track-legged robot stop rolling and start walking?"""
 
+import os as _os
+
 __version__ = "0.1.0"
+
+# OpenBLAS (numpy's BLAS: the gaits' small matrix products and norms) picks its kernels by
+# CPU, and kernels for different CPUs round differently: the same walking trial gave 136.18
+# J on an AMD EPYC (Haswell kernels) and 137.90 J on an earlier machine.  One kernel set
+# on every x86-64 CPU that has it (AVX2 and FMA) keeps results the same from machine to
+# machine.  Set before numpy loads (worker processes inherit it); a value already set wins.
+BLAS_CORETYPE = "Haswell"
+
+
+def _pin_blas_kernels() -> None:
+    if "OPENBLAS_CORETYPE" in _os.environ:
+        return
+    try:
+        with open("/proc/cpuinfo") as f:
+            flags = next((ln for ln in f if ln.startswith("flags")), "").split()
+    except OSError:  # not Linux: OpenBLAS chooses
+        return
+    if "avx2" in flags and "fma" in flags:
+        _os.environ["OPENBLAS_CORETYPE"] = BLAS_CORETYPE
+
+
+_pin_blas_kernels()

@@ -225,7 +225,10 @@ def test_tilted_pitches_the_body_about_its_lateral_axis():
 # code moves them, the walking gaits behave differently: raise WALKING_REVISION in
 # cricket_batch/control/registry.py (so that old results folders rerun their walking
 # trials instead of keeping rows of the old gaits), then update the pins.
-WALKING_PINS = {("whole_body", 1.0): 214.59634679010293, ("rear_body", 3.0): 137.9020766983705}
+# The pins are numbers of one BLAS kernel set (``cricket_batch.BLAS_CORETYPE``, set on
+# import): with a machine's own kernels they moved (revision 9 on an earlier machine gave
+# 214.59634679010293 and 137.9020766983705, the same code).
+WALKING_PINS = {("whole_body", 1.0): 214.52067225418202, ("rear_body", 3.0): 136.17986771121775}
 PINNED_REVISION = 9
 
 

@@ -274,7 +274,7 @@ def test_reused_data_gives_the_fresh_data_trial(cfg, monkeypatch):
     monkeypatch.setattr(mj_engine.mujoco, "MjData", lambda m: made.append(1) or real(m))
     monkeypatch.setattr(mj_engine, "_DATA", mj_engine._DataPool())
     fresh = run_trial(c, "rolling", 0.06, 0)
-    assert len(made) == 2  # the robot's model, then robot and world
+    assert len(made) == 2  # the trial's own, and mj_setConst's scratch (a payload)
     run_trial(c, "rolling", 0.09, 3)  # takes both back from the pool and dirties them
     assert len(made) == 2
     again = run_trial(c, "rolling", 0.06, 0)
@@ -310,3 +310,88 @@ def test_pooled_data_comes_back_as_fresh_data(cfg):
             assert a == b, name
     assert checked > 50
     sim.sim.close()
+
+
+def _model_arrays_differ(a, b, skip=()) -> list[str]:
+    out = []
+    for name in dir(b):
+        if name.startswith("_") or name in skip:
+            continue
+        x, y = getattr(a, name), getattr(b, name)
+        if isinstance(y, np.ndarray):
+            if x.shape != y.shape or not np.array_equal(x, y, equal_nan=True):
+                out.append(name)
+        elif isinstance(y, int | float) and x != y:
+            out.append(name)
+    return out
+
+
+@pytest.mark.parametrize("height_m, seed", [(0.06, 0), (0.21, 1), (0.12, 3), (0.3, 4)])
+def test_world_slots_give_the_model_a_compile_gives(cfg, height_m, seed):
+    """A trial's model is a copy of the robot compiled with the world's slots; the ground
+    and the step set their fields (and a payload the masses' constants) instead of a new
+    compile.  Every array of it equals a compile of the same spec, the seeds' payloads and
+    start offsets included (the belts' surface speeds are the run's, set after).  MuJoCo's
+    ``stat`` (extent, mean inertia) stays the template's: simulation does not read it."""
+    c = _mj(cfg)
+    sim, robot, world, pert = setup(c, height_m, seed)
+    make_tracks(robot, world.surface_friction)
+    assert not sim._spare and not sim._needs_compile  # both slots claimed, no compile
+    assert seed == 0 or pert.payload_kg > 0
+    compiled = sim.spec.compile()
+    assert _model_arrays_differ(sim.m, compiled, skip={"geom_surfacevel"}) == []
+    assert np.array_equal(sim.m.body_mass, compiled.body_mass)
+    sim.close()
+
+
+def test_a_world_without_slots_is_compiled(cfg):
+    """A geom the model has no slot for (a second box, a box behind the plane's origin)
+    makes the engine compile the spec, as before slots existed."""
+    c = _mj(cfg)
+    for place in ((3.0, 0.0, 0.05), (-3.0, 0.0, 0.05)):
+        sim, robot, world, _ = setup(c, 0.06, 0)
+        if place[0] > 0:
+            sim.add_box((0.1, 0.1, 0.05), place, 0.8)  # a third world geom
+        else:  # the step's slot taken by a box behind the origin
+            sim2 = type(sim)(c.sim.dt_s)
+            sim2.load_model(c, (0.0, 0.0, 1.0))
+            sim2.add_ground(0.8)
+            sim2.add_box((0.1, 0.1, 0.05), place, 0.8)
+            sim.close()
+            sim = sim2
+        assert sim._needs_compile
+        m = sim.m
+        assert not sim._needs_compile
+        assert _model_arrays_differ(m, sim.spec.compile(), skip={"geom_surfacevel"}) == []
+        assert m.geom(f"box{sim._next_body - 1}").pos[0] == place[0]
+        sim.close()
+
+
+def test_unclaimed_slots_touch_nothing(cfg):
+    """A robot loaded with no world: its model's spare ground and box are there, switched
+    off: no contacts as it falls, no ray hits them."""
+    from cricket_batch.engine import make_sim
+
+    c = _mj(cfg)
+    sim = make_sim(c)
+    sim.load_model(c, (0.0, 0.0, 0.5))
+    assert [s[0] for s in sim._spare] == ["ground", "box2"]
+    for _ in range(400):  # 0.8 s: from 0.5 m it would have landed on a ground
+        sim.step()
+    assert sim.d.ncon == 0 and sim.d.qpos[2] < -0.5
+    assert sim.ray_test([[0.0, 0.0, 5.0]], [[0.0, 0.0, -50.0]])[0][0] == -1
+    sim.close()
+
+
+def test_euler_rows_are_euler_of_each_row():
+    """The block's angles in arrays give libm's numbers, bit for bit, row by row."""
+    from cricket_batch.engine.mujoco_query import _euler, euler_rows
+
+    rng = np.random.default_rng(7)
+    q = rng.normal(size=(5000, 4))
+    q[:100] = [0.0, 0.0, 0.0, 1.0] + 1e-6 * q[:100]  # near upright, as a trial is
+    q[100:110] = [0.0, 0.7071067811865476, 0.0, 0.7071067811865476]  # pitch 90 deg
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    got = euler_rows(q)
+    want = np.array([_euler(*row) for row in q.tolist()])
+    assert got.shape == (5000, 3) and np.array_equal(got, want)

@@ -58,7 +58,9 @@ class MujocoEngine(NamedParts):
         self.spec = None
         self._m = None
         self._d = None
-        self._stale = False  # world geoms added since the last compile
+        self._stale = False  # the model needs work before use: a compile or _set_const
+        self._needs_compile = False  # world geoms the model has no slot for were added
+        self._spare: list[tuple[str, int, int]] = []  # world slots not claimed yet
         self.cfg = None
         self._world: dict[int, int] = {}  # our body id -> MuJoCo geom id (ground, step)
         self._geom_body: dict[int, int] = {}  # MuJoCo world geom id -> our body id
@@ -74,22 +76,23 @@ class MujocoEngine(NamedParts):
     # ------------------------------------------------------------------ lifecycle
     @property
     def m(self) -> mujoco.MjModel:
-        """The compiled model (compiled here when world geoms were added since)."""
+        """The compiled model (brought up to date here: see :meth:`_refresh`)."""
         if self._stale:
-            self._recompile()
+            self._refresh()
         return self._m
 
     @property
     def d(self) -> mujoco.MjData:
         if self._stale:
-            self._recompile()
+            self._refresh()
         return self._d
 
     def close(self) -> None:
-        if self._d is not None and not self._stale:
+        if self._d is not None and not self._needs_compile:
             _DATA.give(self._m, self._d)
         self._m = self._d = None
-        self._stale = False
+        self._stale = self._needs_compile = False
+        self._spare = []
 
     def __enter__(self):
         return self
@@ -107,9 +110,10 @@ class MujocoEngine(NamedParts):
         spec.body("body").pos = list(pos)
         self.spec = spec
         if entry.model is None or entry.model_pos != pos:  # a copy of it is a compile
-            entry.model, entry.model_pos = spec.compile(), pos
+            (entry.model, entry.slots), entry.model_pos = _with_world_slots(spec, cfg), pos
             sensors_off(entry.model)
         self._m = copy.copy(entry.model)
+        self._spare = _spare_slots(self._m) if entry.slots else []
         self._belt_ids = None
         self._d = _DATA.take(self._m)
         if entry.index is None:  # the same numbering for every copy of the spec
@@ -155,9 +159,27 @@ class MujocoEngine(NamedParts):
             [self._body_link.get(int(b), -2) for b in self.m.geom_bodyid], dtype=int
         )
 
+    def _refresh(self) -> None:
+        """Before the model is used: compiled again if world geoms were added that it has
+        no slot for; else the constants MuJoCo derives from masses (``mj_setConst``)
+        recomputed after a mass changed (what a compile would give: tested)."""
+        if self._needs_compile:
+            self._recompile()
+        else:
+            self._set_const()
+
+    def _set_const(self) -> None:
+        self._stale = False
+        m = self._m
+        scratch = _DATA.take(m)  # mj_setConst works at qpos0 in a data of its own
+        mujoco.mj_setConst(m, scratch)
+        _DATA.give(m, scratch)
+        mujoco.mj_forward(m, self._d)
+
     def _recompile(self) -> None:
         # world geoms change no joint: the state carries over as it is
-        self._stale = False
+        self._stale = self._needs_compile = False
+        self._spare = []
         m0, d0 = self._m, self._d
         qpos, qvel, t = d0.qpos.copy(), d0.qvel.copy(), d0.time
         _DATA.give(m0, d0)
@@ -183,21 +205,19 @@ class MujocoEngine(NamedParts):
 
     # ------------------------------------------------------------------ world
     def _add_world_geom(self, name, **kw) -> int:
-        mj = self.cfg.mujoco
-        self.spec.worldbody.add_geom(
-            name=name,
-            contype=WORLD_CONTYPE,
-            conaffinity=WORLD_CONAFFINITY,
-            group=WORLD_GROUP,
-            solref=[mj.contact_timeconst_s, mj.contact_dampratio],
-            **kw,
-        )
-        add_touch_sensor(self.spec, name)
-        # compiled when next needed (the ground and the step: one compile, not two)
-        self._stale = True
+        _world_geom(self.spec, self.cfg, name, **kw)  # the spec stays the whole model
         body = self._next_body
         self._next_body += 1
         self._world_names[body] = name
+        spare = self._spare
+        if not self._needs_compile and spare and _fits(spare[0], name, kw):
+            _, _, gid = spare.pop(0)  # the model has this geom: set it as a compile would
+            _claim_slot(self._m, gid, kw)
+            self._world[body] = gid
+            self._geom_body[gid] = body
+            self._stale = True  # brought up to date before the next use, as a compile was
+        else:  # compiled when next needed (the model's slots and this geom: one compile)
+            self._needs_compile = self._stale = True
         return body
 
     def _friction3(self, friction: float) -> list[float]:
@@ -264,6 +284,7 @@ class MujocoEngine(NamedParts):
         b = self._link_body[link]
         self.m.body_mass[b] = mass_kg
         self.spec.body(self.m.body(b).name).mass = mass_kg
+        self._stale = True  # the constants derived from masses, before the next use
 
     def total_mass_kg(self) -> float:
         return float(self.m.body_mass[1:].sum())
@@ -447,6 +468,107 @@ def _urdf_joints(path: str, _mtime_ns: int, _size: int) -> tuple[tuple, str]:
     return tuple(out), root.find("link").get("name")
 
 
+# the world geoms a trial adds, in order (``build_world``: the ground, then the step):
+# the model a trial starts from has them already, switched off (no contacts, a geom group
+# nothing looks at), so that adding them sets their fields instead of compiling again
+WORLD_SLOTS = (("ground", mujoco.mjtGeom.mjGEOM_PLANE), ("box2", mujoco.mjtGeom.mjGEOM_BOX))
+_SPARE_GROUP = 5  # the unclaimed slots' geom group (rays and pictures see WORLD_GROUP)
+_PLANE, _BOX = int(mujoco.mjtGeom.mjGEOM_PLANE), int(mujoco.mjtGeom.mjGEOM_BOX)
+
+
+def _world_geom(spec: mujoco.MjSpec, cfg, name: str, **kw) -> None:
+    """A world geom and its touch sensor, as every world geom is added to a spec."""
+    mj = cfg.mujoco
+    spec.worldbody.add_geom(
+        name=name,
+        contype=WORLD_CONTYPE,
+        conaffinity=WORLD_CONAFFINITY,
+        group=WORLD_GROUP,
+        solref=[mj.contact_timeconst_s, mj.contact_dampratio],
+        **kw,
+    )
+    add_touch_sensor(spec, name)
+
+
+def _with_world_slots(spec: mujoco.MjSpec, cfg) -> tuple[mujoco.MjModel, bool]:
+    """The robot compiled with the world's slots (``WORLD_SLOTS``: the ground's plane and
+    a unit box), and whether their fields can be set later as a compile sets them (the
+    world body's bounding volumes: a root over the plane's leaf, then the box's)."""
+    s = spec.copy()
+    for name, kind in WORLD_SLOTS:
+        size = [0.0, 0.0, 1.0] if kind == mujoco.mjtGeom.mjGEOM_PLANE else [1.0, 1.0, 1.0]
+        _world_geom(s, cfg, name, type=kind, size=size, friction=[1.0, 0.005, 0.0001])
+    m = s.compile()
+    g0, g1 = (m.geom(nm).id for nm, _ in WORLD_SLOTS)
+    a, n = int(m.body_bvhadr[0]), int(m.body_bvhnum[0])
+    ok = (
+        n == 3
+        and m.bvh_child[a].tolist() == [1, 2]
+        and m.bvh_nodeid[a : a + 3].tolist() == [-1, g0, g1]
+        and (m.geom_quat[[g0, g1]] == [1.0, 0.0, 0.0, 0.0]).all()
+        and not m.body_pos[0].any()
+        and not m.body_ipos[0].any()
+    )
+    return m, bool(ok)
+
+
+def _spare_slots(m: mujoco.MjModel) -> list[tuple[str, int, int]]:
+    """A fresh copy's slots, switched off until claimed: (name, geom type, geom id)."""
+    out = []
+    for name, kind in WORLD_SLOTS:
+        gid = m.geom(name).id
+        m.geom_contype[gid] = m.geom_conaffinity[gid] = 0
+        m.geom_group[gid] = _SPARE_GROUP
+        out.append((name, int(kind), gid))
+    return out
+
+
+def _fits(slot: tuple[str, int, int], name: str, kw: dict) -> bool:
+    """Can this slot be the geom ``kw``: the same name and type, and (a box) in front of
+    the plane along x, where the bounding-volume tree keeps its order."""
+    if slot[:2] != (name, int(kw["type"])):
+        return False
+    if slot[1] == _PLANE:
+        return list(kw.get("size", ())) == [0, 0, 1] and "pos" not in kw
+    return float(kw["pos"][0]) >= 0.0 and len(kw.get("size", ())) == 3
+
+
+def _claim_slot(m: mujoco.MjModel, gid: int, kw: dict) -> None:
+    """Give a world slot the fields a compile of the geom ``kw`` gives: size, place,
+    friction, contact bits and group, bounding sphere and box, and the world body's
+    bounding volumes (the compiler's arithmetic, in the same order; tested against a
+    compile, array by array)."""
+    if int(kw["type"]) == _BOX:
+        size = np.asarray(kw["size"], dtype=float)
+        m.geom_size[gid] = size
+        m.geom_pos[gid] = np.asarray(kw["pos"], dtype=float)
+        m.geom_rbound[gid] = np.sqrt(size[0] * size[0] + size[1] * size[1] + size[2] * size[2])
+        m.geom_aabb[gid] = (0.0, 0.0, 0.0, *size)
+    m.geom_friction[gid] = kw["friction"]
+    m.geom_contype[gid], m.geom_conaffinity[gid] = WORLD_CONTYPE, WORLD_CONAFFINITY
+    m.geom_group[gid] = WORLD_GROUP
+    _world_bvh(m)
+
+
+def _world_bvh(m: mujoco.MjModel) -> None:
+    """The world body's bounding volumes (root, plane, box) from its geoms, as the
+    compiler makes them: each leaf's corners placed (identity rotations), the root their
+    hull; stored as centre and half sizes."""
+    a = int(m.body_bvhadr[0])
+    leaves = []
+    for node in (a + 1, a + 2):
+        g = int(m.bvh_nodeid[node])
+        c, h, p = m.geom_aabb[g, :3], m.geom_aabb[g, 3:], m.geom_pos[g]
+        lo, hi = (c - h) + p, (c + h) + p
+        leaves.append((lo, hi))
+        m.bvh_aabb[node, :3] = (hi + lo) / 2
+        m.bvh_aabb[node, 3:] = (hi - lo) / 2
+    lo = np.minimum(leaves[0][0], leaves[1][0])
+    hi = np.maximum(leaves[0][1], leaves[1][1])
+    m.bvh_aabb[a, :3] = (hi + lo) / 2
+    m.bvh_aabb[a, 3:] = (hi - lo) / 2
+
+
 class _SpecEntry:
     """A cached robot spec, its compiled model and that model's joint and link numbering
     (found by the first engine that compiles a copy)."""
@@ -458,6 +580,7 @@ class _SpecEntry:
         # is half a compile) and change the copy (masses, friction, pose)
         self.model: mujoco.MjModel | None = None
         self.model_pos: tuple | None = None
+        self.slots = False  # the model's world slots can be claimed (``_with_world_slots``)
 
 
 class _SpecCache:

@@ -153,9 +153,15 @@ def euler(orientation_quat) -> np.ndarray:
     return np.array(_euler(*orientation_quat))
 
 
-def euler_rows(quats_xyzw: np.ndarray) -> list[tuple[float, float, float]]:
-    """:func:`euler` of each row (a block's samples), as plain floats."""
-    return [_euler(*q) for q in quats_xyzw.tolist()]
+def euler_rows(quats_xyzw: np.ndarray) -> np.ndarray:
+    """:func:`euler` of each row (a block's samples), (n, 3): the same arithmetic in
+    arrays (numpy's arctan2 and arcsin give libm's results: bit-identical, tested)."""
+    x, y, z, w = np.asarray(quats_xyzw, dtype=float).T
+    out = np.empty((x.shape[0], 3))
+    out[:, 0] = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    out[:, 1] = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    out[:, 2] = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return out
 
 
 def rotation(orientation_quat) -> np.ndarray:

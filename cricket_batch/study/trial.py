@@ -372,8 +372,8 @@ class _Loop:
         pose[:, :3] = pos[:k]
         pose[:, 3:] = self.sim.euler_rows(quat[:k])
         run.samples.add_block(
-            ns[:k] * dt, phases[:k], pose, mech[:k] + heat[:k], [dict(ctx.extra) for _ in range(k)]
-        )
+            ns[:k] * dt, phases[:k], pose, mech[:k] + heat[:k], [dict(ctx.extra)] * k
+        )  # a block's samples share one copy of the extras (constant in a block; read only)
         margin = ctx.extra.get("stability_margin_m", math.inf)
         run.min_margin_m = min(run.min_margin_m, margin)
         ctx.phase = phases[last]
