@@ -194,3 +194,21 @@ def test_absurd_heights_are_named_in_metres_and_h(text, h_text):
         parse_heights(text, 0.06, 1.0)
     msg = str(exc.value)
     assert " m (" in msg and h_text in msg and "limit 1.0 m, 16.67h" in msg
+
+
+def test_hash_is_kept_per_config_until_a_file_it_reads_changes(cfg, tmp_path):
+    """A config's hash is computed once and kept with the object; an edited URDF (the
+    same config object, its file's bytes changed) gives the new bytes' hash."""
+    import os
+    import shutil
+
+    urdf = tmp_path / "robot.urdf"
+    shutil.copy(cfg.urdf_path, urdf)
+    c = cfg.model_copy(update={"robot": cfg.robot.model_copy(update={"urdf": str(urdf)})})
+    first = c.hash()
+    assert c.hash() == first == c._hash()
+    urdf.write_text(urdf.read_text() + "\n<!-- edited -->\n")
+    st = urdf.stat()
+    os.utime(urdf, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))
+    assert c.hash() != first
+    assert c.hash() == c._hash()

@@ -131,3 +131,27 @@ def test_contact_slots_change_no_result_in_one_process(cfg):
     assert trials[0].row["energy_tracks_j"] > 0
     _same_trial(trials[0], trials[1])
     _same_trial(trials[0], trials[2])
+
+
+def test_blocks_end_where_the_judge_may_end_the_trial(cfg, monkeypatch):
+    """Blocks shrink before the stuck rule could fire and at the success line: a stuck
+    rolling trial (3.5h seed 1) and a climb (1h) in 300-sample blocks step no more than
+    they keep (without the shrink the stuck trial stepped up to a block in vain)."""
+    from cricket_batch.engine.mujoco_block import BlockRunner
+
+    stepped = [0]
+    for name in ("engine_steps", "ramp_steps"):
+        real = getattr(BlockRunner, name)
+
+        def counted(self, n, *args, _real=real):
+            stepped[0] += n
+            return _real(self, n, *args)
+
+        monkeypatch.setattr(BlockRunner, name, counted)
+    c = _mj(cfg, block_samples=300)
+    for height_h, seed, fails in ((3.5, 1, "stuck"), (1.0, 0, None)):
+        stepped[0] = 0
+        res = run_trial(c, "rolling", height_h * cfg.h_m, seed)
+        kept = round((c.sim.settle_s + res.row["duration_s"]) / c.sim.dt_s)
+        assert res.row["failure_reason"] == fails
+        assert kept <= stepped[0] <= kept + 5, (height_h, stepped[0] - kept)

@@ -260,12 +260,13 @@ class MujocoEngine(NamedParts):
                 for leg in ("fl", "fr", "rl", "rr")
                 for n in ("bottom", "top", "end0", "end1")
             }
+        f2 = friction * friction
         for g in self._link_geoms(link):
-            if int(g) in self._belt_ids:
-                continue
-            m.geom_friction[g, 0] = friction * friction
+            if int(g) in self._belt_ids or m.geom_friction[g, 0] == f2:
+                continue  # a belt, or the value it has (in the spec too: mirrored)
+            m.geom_friction[g, 0] = f2
             sg = self.spec.geom(m.geom(g).name)
-            sg.friction = [friction * friction, *sg.friction[1:]]
+            sg.friction = [f2, *sg.friction[1:]]
 
     def set_link_dynamics(self, link: int, **kwargs) -> None:
         """PyBullet's ``changeDynamics`` options that mean something here: the friction of

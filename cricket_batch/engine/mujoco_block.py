@@ -109,7 +109,6 @@ class BlockRunner:
         self._mid_state = np.empty((1, self.nstate))
         self._mid_warm = np.empty((1, m.nv))
         self._n = 0
-        self._columns: dict[int, np.ndarray] = {}  # used slots -> sensor columns
         self._alloc(1)
 
     def _alloc(self, n: int) -> None:
@@ -289,14 +288,7 @@ class BlockRunner:
     def _slot_columns(self, used: int) -> np.ndarray:
         """The sensor columns of the first ``used`` contact slots of each pod: force x, y,
         normal, tangent (fields 2-9), in (field, pod, slot) order."""
-        cols = self._columns.get(used)
-        if cols is None:
-            k, a = self.slots, self.a_con
-            cols = self._columns[used] = np.array(
-                [a + (p * k + s) * _SLOT + f for f in range(2, 10) for p in range(4)
-                 for s in range(used)]
-            )  # fmt: skip
-        return cols
+        return _slot_columns(self.a_con, self.slots, used)
 
     def restore(self, row: int | None = None) -> None:
         """Back to the state before the last block (``row`` None), or to the state after its
@@ -313,6 +305,17 @@ class BlockRunner:
         mujoco.mj_setState(m, d, self._state[0, row], self.FULL)
         mujoco.mj_forward(m, d)
         eng.steps -= self._n - 1 - row
+
+
+@functools.lru_cache(maxsize=64)
+def _slot_columns(a: int, k: int, used: int) -> np.ndarray:
+    """:meth:`BlockRunner._slot_columns` (a pure function: the same for every trial of a
+    model; the array is read-only)."""
+    cols = np.array(
+        [a + (p * k + s) * _SLOT + f for f in range(2, 10) for p in range(4) for s in range(used)]
+    )
+    cols.setflags(write=False)
+    return cols
 
 
 def belt_speeds(belts, n: int) -> tuple[np.ndarray, int] | None:

@@ -192,7 +192,7 @@ class MujocoConfig(_Frozen):
         "drive's limit (torque limit or DC-motor line) and back to the command",
     )
     block_samples: int = Field(
-        100,
+        300,
         ge=0,
         description="samples per block: a controller that commands nothing between samples "
         "(rolling, the settle) runs this many samples of engine steps in one call, exactly "
@@ -468,7 +468,19 @@ class Config(_Frozen):
         return self.world.model_dump(mode="json")
 
     def hash(self) -> str:
-        """:meth:`model_hash`, plus the threshold table's bytes when one is set."""
+        """:meth:`model_hash`, plus the threshold table's bytes when one is set.  The last
+        config's hash is kept with the object (a config is frozen) and the versions of the
+        files it read (size and modification time): a sweep's trials hash it once."""
+        files = (self.urdf_path, self.transition.table)
+        key = tuple(_file_version(f) for f in files)
+        memo = _HASH_MEMO.get("last")
+        if memo is not None and memo[0] is self and memo[1] == key:
+            return memo[2]
+        out = self._hash()
+        _HASH_MEMO["last"] = (self, key, out)
+        return out
+
+    def _hash(self) -> str:
         if self.transition.table is None:
             return self.model_hash()
         digest = hashlib.sha256(self.model_hash().encode())
@@ -477,6 +489,19 @@ class Config(_Frozen):
         except OSError:
             pass
         return digest.hexdigest()[:16]
+
+
+_HASH_MEMO: dict[str, tuple] = {}  # "last": (config, its files' versions, hash)
+
+
+def _file_version(path) -> tuple | None:
+    if path is None:
+        return None
+    try:
+        st = Path(path).stat()
+    except OSError:
+        return ()
+    return (str(path), st.st_mtime_ns, st.st_size)
 
 
 # settings that change how fast a trial runs, never what it gives (blocks are exact:

@@ -335,18 +335,46 @@ class _Loop:
                 size = self._next_size(blk, samples)
 
     def _next_size(self, blk, samples: int) -> int:
-        """Samples in the next block: all of them, unless the success line is nearer.  A
-        trial that ends inside a block has stepped the rest of it for nothing, so near the
-        line (every tip past ``on_top_x``) the blocks shrink to the samples the body needs
-        at its speed to get there, down to one (a block costs less than the steps an
-        eighth of one wasted, measured).  Speed only: any size gives the same trial."""
+        """Samples in the next block: all of them, unless a verdict may come sooner.  A
+        trial that ends inside a block has stepped the rest of it for nothing, so the
+        blocks shrink (down to one sample) where the judge could end the trial:
+
+        * near the success line (every tip past ``on_top_x``): to the samples the body
+          needs at its speed to get there;
+        * before the stuck rule could fire: to the first sample at which it would, were
+          the body to stop where it is now (its progress over the window, in the samples
+          already judged);
+        * at the time limit.
+
+        Speed only: any size gives the same trial (tested)."""
+        size = min(samples, self._size_to_line(blk, samples), self._size_to_stuck(samples))
         rules = self.judge.rules
-        gap_m = rules.on_top_x_m - float(blk.tip_pos_m[-1, :, 0].min())
+        left = -(-(rules.max_steps - self.n) // self.sample_every)
+        return int(max(1, min(size, left)))
+
+    def _size_to_line(self, blk, samples: int) -> int:
+        gap_m = self.judge.rules.on_top_x_m - float(blk.tip_pos_m[-1, :, 0].min())
         v = float(blk.body_vel_m_s[-1, 0])
         if v <= 0.0:
             return samples
         need = gap_m / (v * self.sample_every * self.dt)
         return int(min(samples, max(1, math.ceil(need))))
+
+    def _size_to_stuck(self, samples: int) -> int:
+        if not self.ctrl.expects_progress(self.ctx):
+            return samples
+        rules, xs = self.judge.rules, self.judge.xs
+        k = rules.stuck_samples
+        c = len(xs) - 1  # the last sample judged; the next block's j-th is c + j
+        lo = max(0, c + 1 - k)  # partners of samples c + 1 .. c + k
+        if lo > c:
+            return samples
+        past = np.asarray(xs[lo : c + 1])
+        near = np.abs(xs[c] - past) < 1.5 * rules.stuck_progress_m
+        hits = np.flatnonzero(near)
+        if not hits.size:
+            return min(samples, k)
+        return int(min(samples, max(1, lo + int(hits[0]) + k - c)))
 
     def _take(self, blk, samples: int) -> bool:
         """Meter, sample and judge a block; True when the trial ended inside it."""
