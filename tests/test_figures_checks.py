@@ -125,12 +125,17 @@ DAMAGE = {
 }
 
 
-@given(
-    which=st.sampled_from(["series", "trials", "both"]),
-    damage=st.sampled_from(sorted(DAMAGE)),
-    n=st.integers(1, 6),
-)
-@settings(max_examples=25)
+# every damage to every file kind once (each case draws every figure: about 2 s), with 1
+# to 6 series files damaged
+_CASES = [
+    (which, damage, 1 + i % 6)
+    for i, (which, damage) in enumerate(
+        (w, dm) for w in ("series", "trials", "both") for dm in sorted(DAMAGE)
+    )
+]
+
+
+@pytest.mark.parametrize(("which", "damage", "n"), _CASES)
 def test_damaged_files_never_make_figures_traceback(tmp_path_factory, which, damage, n):
     d = tmp_path_factory.mktemp("dmg")
     fake_sweep(d / "paper")
