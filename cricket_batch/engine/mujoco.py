@@ -562,12 +562,23 @@ def _world_bvh(m: mujoco.MjModel) -> None:
         c, h, p = m.geom_aabb[g, :3], m.geom_aabb[g, 3:], m.geom_pos[g]
         lo, hi = (c - h) + p, (c + h) + p
         leaves.append((lo, hi))
-        m.bvh_aabb[node, :3] = (hi + lo) / 2
-        m.bvh_aabb[node, 3:] = (hi - lo) / 2
+        _store_box(m.bvh_aabb[node], lo.copy(), hi.copy())
     lo = np.minimum(leaves[0][0], leaves[1][0])
     hi = np.maximum(leaves[0][1], leaves[1][1])
-    m.bvh_aabb[a, :3] = (hi + lo) / 2
-    m.bvh_aabb[a, 3:] = (hi - lo) / 2
+    _store_box(m.bvh_aabb[a], lo, hi)
+
+
+def _store_box(out: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+    """A node's box as the compiler stores it: flat sides widened by mjEPS, then centre
+    and half sizes."""
+    flat = np.abs(lo - hi) < _MJ_EPS
+    lo[flat] -= _MJ_EPS
+    hi[flat] += _MJ_EPS
+    out[:3] = (hi + lo) / 2
+    out[3:] = (hi - lo) / 2
+
+
+_MJ_EPS = 1e-14  # MuJoCo's mjEPS
 
 
 class _SpecEntry:
