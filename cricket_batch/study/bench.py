@@ -405,7 +405,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--out", type=Path, default=Path("results/bench.json"))
     ap.add_argument("--config", type=Path, default=None, help="default: configs/default.toml")
-    ap.add_argument("--repeats", type=int, default=3, help="runs of each single-trial timing")
+    ap.add_argument("--repeats", type=int, default=5, help="runs of each single-trial timing")
     ap.add_argument("--trials", type=int, default=16, help="trials of each timed sweep (>= 8)")
     ap.add_argument(
         "--sweep-repeats", type=int, default=2, help="alternated jobs-1/jobs-2 sweep pairs"
