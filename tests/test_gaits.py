@@ -128,9 +128,15 @@ def test_rear_body_smoke_1h(cfg):
     assert 0 < row["energy_gait_j"] < row["energy_total_j"]
 
 
-def test_whole_body_smoke_1h(cfg):
+@pytest.fixture(scope="module")
+def whole_body_1h(cfg):
+    """Whole-body 1h seed 0, run once for the smoke test and the revision pin."""
+    return run_trial(cfg, "whole_body", cfg.h_m, 0)
+
+
+def test_whole_body_smoke_1h(cfg, whole_body_1h):
     h = cfg.h_m
-    res = run_trial(cfg, "whole_body", h, 0)
+    res = whole_body_1h
     _check_success(res, cfg, h)
     phases = list(dict.fromkeys(res.series["phase"]))
     assert phases == ["approach", "lift_fr", "lift_fl", "forward", "lift_rl", "lift_rr", "finish"]
@@ -235,10 +241,13 @@ PINNED_REVISION = 10
 
 
 @pytest.mark.parametrize(("gait", "height_h"), list(WALKING_PINS))
-def test_walking_trials_are_the_pinned_revision(cfg, gait, height_h):
+def test_walking_trials_are_the_pinned_revision(cfg, request, gait, height_h):
     from cricket_batch.control.registry import WALKING_REVISION
 
-    res = run_trial(cfg, gait, height_h * cfg.h_m, 0)
+    if (gait, height_h) == ("whole_body", 1.0):
+        res = request.getfixturevalue("whole_body_1h")
+    else:
+        res = run_trial(cfg, gait, height_h * cfg.h_m, 0)
     assert res.row["success"], res.row["failure_reason"]
     assert WALKING_REVISION == PINNED_REVISION, "update the pins for the new revision"
     assert res.row["energy_total_j"] == WALKING_PINS[(gait, height_h)], (
