@@ -164,7 +164,13 @@ def test_every_path_option_of_every_command_is_checked():
 
 
 @pytest.mark.parametrize(
-    "name", ["Müller-数据", "with space", "trailing-slash/", "ü/nested/deeper/"]
+    "name",
+    [
+        "Müller-数据",
+        pytest.param("with space", marks=pytest.mark.slow),
+        pytest.param("trailing-slash/", marks=pytest.mark.slow),
+        pytest.param("ü/nested/deeper/", marks=pytest.mark.slow),
+    ],
 )
 def test_good_unicode_and_trailing_slash_paths_work(inputs, tmp_path, name):
     out = tmp_path / name

@@ -73,7 +73,11 @@ def figs(monkeypatch):
 
 
 # ------------------------------------------------------------------ any sweep folder
-@pytest.mark.parametrize("layout", ["one", "several", "nested_trailing_slash"])
+@pytest.mark.parametrize(
+    "layout",
+    ["several", pytest.param("one", marks=pytest.mark.slow),
+     pytest.param("nested_trailing_slash", marks=pytest.mark.slow)],
+)  # fmt: skip
 def test_figures_draw_what_any_sweep_folder_holds(tmp_path, layout):
     if layout == "one":
         fake_sweep(tmp_path / "custom")
@@ -125,10 +129,10 @@ DAMAGE = {
 }
 
 
-# every damage to every file kind once (each case draws every figure: about 2 s), with 1
-# to 6 series files damaged
+# every damage to every file kind once (each case draws every figure: about 1 s), with 1
+# to 6 series files damaged; each damage once in the fast suite (the file kinds in turn)
 _CASES = [
-    (which, damage, 1 + i % 6)
+    pytest.param(which, damage, 1 + i % 6, marks=[] if i in (0, 3, 5, 10) else [pytest.mark.slow])
     for i, (which, damage) in enumerate(
         (w, dm) for w in ("series", "trials", "both") for dm in sorted(DAMAGE)
     )

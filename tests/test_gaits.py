@@ -143,6 +143,7 @@ def test_whole_body_smoke_1h(cfg, whole_body_1h):
     assert res.row["energy_gait_j"] == pytest.approx(res.row["energy_total_j"])
 
 
+@pytest.mark.slow  # a whole walking trial to its first lift
 def test_unkeepable_margin_fails_unstable(cfg):
     strict = cfg.model_copy(
         update={"gait": cfg.gait.model_copy(update={"stability_margin_m": 0.5})}

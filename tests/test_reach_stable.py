@@ -151,6 +151,7 @@ def test_a_stable_height_is_stable_lower_down(cfg, rr_climb, frac):
     assert low.margin_m >= cfg.gait.stability_margin_m
 
 
+@pytest.mark.slow  # a whole search of one lift (the arithmetic's tests stay fast)
 def test_the_stable_limit_never_exceeds_the_kinematic(cfg):
     r = rs.lift_reach(cfg, Lift("fl", ("fr",)))
     assert r.stable_pose is not None and r.kinematic_pose is not None

@@ -267,6 +267,7 @@ def cli(*args, timeout=300) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow  # the library's resume of damaged rows stays in the fast suite
 def test_cli_names_a_damaged_row_and_reruns_it(tiny, tmp_path):
     out = tmp_path / "s"
     r = cli("sweep", "--config", str(tiny), "--out", str(out), "--quiet", "--jobs", "1")
@@ -295,7 +296,7 @@ def test_cli_caps_jobs_and_says_so(tiny, tmp_path):
 @pytest.mark.parametrize(
     "after_s",
     [
-        0.3,
+        pytest.param(0.3, marks=pytest.mark.slow),
         pytest.param(0.9, marks=pytest.mark.slow),
         1.6,
         pytest.param(3.0, marks=pytest.mark.slow),

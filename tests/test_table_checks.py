@@ -256,11 +256,11 @@ def test_build_table_notes_name_the_missing_walking_gaits(gaits, missing):
     ("col", "value"),
     [
         ("energy_mean_j", math.inf),
-        ("energy_mean_j", math.nan),
-        ("energy_gait_mean_j", -math.inf),
-        ("energy_gait_std_j", -2.0),
+        pytest.param("energy_mean_j", math.nan, marks=pytest.mark.slow),
+        pytest.param("energy_gait_mean_j", -math.inf, marks=pytest.mark.slow),
+        pytest.param("energy_gait_std_j", -2.0, marks=pytest.mark.slow),
         ("n_success", 7),
-        ("step_height_m", math.nan),
+        pytest.param("step_height_m", math.nan, marks=pytest.mark.slow),
     ],
 )
 def test_lookup_and_run_transition_refuse_a_bad_table_in_one_line(
@@ -332,6 +332,7 @@ def test_build_table_says_when_a_walking_gait_is_missing(tmp_path, cricket_exe, 
     assert {n for n in ("T_wb", "T_rb") if any(n in ln for ln in notes)} == said
 
 
+@pytest.mark.slow  # the table's notes on it stay fast (table_notes)
 def test_lookup_says_a_threshold_rests_on_fewer_than_all_seeds(tmp_path, cricket_exe):
     import subprocess
 
