@@ -598,18 +598,15 @@ class _SpecEntry:
 class _SpecCache:
     """The robot's spec with the block's sensors (``robot_spec``) and the robot's own
     friction coefficients (``set_robot_friction``), built once per config and URDF version
-    in a process (a sweep's trials share it); each trial compiles a copy.  The last config
-    object is kept with its entry, so its hash is not computed again."""
+    in a process (a sweep's trials share it); each trial starts from a copy (the config's
+    hash is kept with the config object: ``Config.hash``)."""
 
     def __init__(self, size: int = 4):
         self.size = size
         self.specs: dict[tuple, _SpecEntry] = {}  # (URDF file, config hash, slots) -> entry
-        self.last: tuple | None = None  # (cfg, URDF file key, entry); holds cfg: no id reuse
 
     def copy(self, cfg, urdf: Path) -> tuple[mujoco.MjSpec, _SpecEntry]:
         fkey = _file_key(urdf)
-        if self.last is not None and self.last[0] is cfg and self.last[1] == fkey:
-            return self.last[2].spec.copy(), self.last[2]
         # the sensor slots are left out of the config's hash (speed only), not of the spec
         key = (*fkey, cfg.hash(), cfg.mujoco.belt_contact_slots)
         entry = self.specs.get(key)
@@ -620,7 +617,6 @@ class _SpecCache:
             if len(self.specs) >= self.size:
                 self.specs.pop(next(iter(self.specs)))
             entry = self.specs[key] = _SpecEntry(spec)
-        self.last = (cfg, fkey, entry)
         return entry.spec.copy(), entry
 
 

@@ -227,7 +227,8 @@ class BlockRunner:
             return f, _within(f, speeds, belts, ramp)
         # the used slots' force (x, y), normal and tangent, gathered field by field into
         # contiguous (pod, slot, step) arrays; the products in place, in after_step's order
-        X = np.ascontiguousarray(sens[:, self._slot_columns(used)].T).reshape(8, 4, used, n)
+        cols = _slot_columns(self.a_con, self.slots, used)
+        X = np.ascontiguousarray(sens[:, cols].T).reshape(8, 4, used, n)
         fx, fy, nx, ny, nz, tx, ty, tz = X
         lat = sens[:, self.a_lat : self.a_lat + 12].reshape(n, 4, 3) * belts._sign3
         lx, ly, lz = (v[:, None] for v in np.ascontiguousarray(lat.transpose(2, 1, 0)))
@@ -285,11 +286,6 @@ class BlockRunner:
             touching={b: sr[:, a] > 0 for b, a in self.touch.items()},
         )
 
-    def _slot_columns(self, used: int) -> np.ndarray:
-        """The sensor columns of the first ``used`` contact slots of each pod: force x, y,
-        normal, tangent (fields 2-9), in (field, pod, slot) order."""
-        return _slot_columns(self.a_con, self.slots, used)
-
     def restore(self, row: int | None = None) -> None:
         """Back to the state before the last block (``row`` None), or to the state after its
         step ``row`` (its kinematics recomputed): where a trial that ends inside a block
@@ -309,8 +305,9 @@ class BlockRunner:
 
 @functools.lru_cache(maxsize=64)
 def _slot_columns(a: int, k: int, used: int) -> np.ndarray:
-    """:meth:`BlockRunner._slot_columns` (a pure function: the same for every trial of a
-    model; the array is read-only)."""
+    """The sensor columns of the first ``used`` contact slots of each of the 4 pods (``k``
+    slots a pod from column ``a``): force x, y, normal, tangent (fields 2-9), in (field,
+    pod, slot) order; cached (the same for every trial of a model; read-only)."""
     cols = np.array(
         [a + (p * k + s) * _SLOT + f for f in range(2, 10) for p in range(4) for s in range(used)]
     )
