@@ -154,14 +154,13 @@ def euler(orientation_quat) -> np.ndarray:
 
 
 def euler_rows(quats_xyzw: np.ndarray) -> np.ndarray:
-    """:func:`euler` of each row (a block's samples), (n, 3): the same arithmetic in
-    arrays (numpy's arctan2 and arcsin give libm's results: bit-identical, tested)."""
-    x, y, z, w = np.asarray(quats_xyzw, dtype=float).T
-    out = np.empty((x.shape[0], 3))
-    out[:, 0] = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    out[:, 1] = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    out[:, 2] = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return out
+    """:func:`euler` of each row (a block's samples), (n, 3), computed by the very
+    function the single step uses (libm through :mod:`math`).  numpy's own ``arctan2`` and
+    ``arcsin`` take other code paths on some CPUs (AVX-512: the last bit differs for a few
+    per cent of inputs), so a block and its steps would disagree there."""
+    q = np.asarray(quats_xyzw, dtype=float)
+    out = np.array([_euler(*row) for row in q.tolist()], dtype=float)
+    return out.reshape(q.shape[0], 3)
 
 
 def rotation(orientation_quat) -> np.ndarray:

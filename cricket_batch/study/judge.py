@@ -54,8 +54,21 @@ class Rules:
 def tilt_deg(orn) -> float:
     """Angle between the body's z axis and the world's vertical (quaternion x, y, z, w)."""
     x, y, z, w = orn
-    czz = 1 - 2 * (x * x + y * y)  # body z axis . world z
+    return _tilt_of_czz(1 - 2 * (x * x + y * y))  # body z axis . world z
+
+
+def _tilt_of_czz(czz: float) -> float:
     return math.degrees(math.acos(max(-1.0, min(1.0, czz))))
+
+
+def _speed(vec) -> float:
+    return math.hypot(*vec)
+
+
+def _rows(fn, arr: np.ndarray) -> np.ndarray:
+    """``fn`` of each row (or element) of ``arr``, by the same :mod:`math` call as one
+    sample: numpy's vector loops differ from libm in the last bit on some CPUs."""
+    return np.array([fn(a) for a in arr.tolist()], dtype=float)
 
 
 class Judge:
@@ -86,7 +99,7 @@ class Judge:
         xs = self.xs
         xs.append(pos[0])
         if not all(map(math.isfinite, (*pos, *v, *w))) or (
-            math.hypot(*v) > r.diverge_speed_m_s or math.hypot(*w) > r.diverge_rate_rad_s
+            _speed(v) > r.diverge_speed_m_s or _speed(w) > r.diverge_rate_rad_s
         ):
             return Verdict(False, DIVERGED)
         tilt = tilt_deg(orn)
@@ -126,11 +139,11 @@ class Judge:
         checks: list[tuple[np.ndarray, Verdict]] = []
         finite = np.isfinite(pos).all(1) & np.isfinite(v).all(1) & np.isfinite(w).all(1)
         with np.errstate(invalid="ignore"):
-            fast = (np.sqrt((v * v).sum(1)) > r.diverge_speed_m_s) | (
-                np.sqrt((w * w).sum(1)) > r.diverge_rate_rad_s
+            fast = (_rows(_speed, v) > r.diverge_speed_m_s) | (
+                _rows(_speed, w) > r.diverge_rate_rad_s
             )
             czz = 1 - 2 * (orn[:, 0] * orn[:, 0] + orn[:, 1] * orn[:, 1])
-            tilt = np.degrees(np.arccos(np.clip(czz, -1.0, 1.0)))
+            tilt = _rows(_tilt_of_czz, czz)
         checks.append((~finite | fast, Verdict(False, DIVERGED)))
         checks.append((tilt > r.tip_angle_deg, Verdict(False, TIPPED)))
         if ctrl.failure:
