@@ -53,6 +53,10 @@ COMMANDS = {
         ["reproduce", "--out", "{tmp}/r"],
         {"--out": "out-folder", "--report": "out-file", "--config": "in-file"},
     ),
+    "tune": (
+        ["tune", "--gait", "rear_body", "--budget", "1"],
+        {"--out": "out-folder", "--config": "in-file"},
+    ),
     "figures": (
         ["figures", "--results", "{sweep}", "--out", "{tmp}/f", "--no-filmstrips"],
         {"--results": "in-folder", "--out": "out-folder", "--gallery": "out-folder"},
