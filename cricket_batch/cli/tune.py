@@ -123,11 +123,14 @@ def tune(
     except (TuneInputError, ParamError, ValueError) as exc:
         fail(str(exc))
     command = "cricket " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-    with TuneBar(gait) as bar:
-        res = run_tune(
-            cfg, settings, out, executor=executor, jobs=jobs, fresh=fresh,
-            progress=bar.update, config_path=config, command=command,
-        )  # fmt: skip
+    try:
+        with TuneBar(gait) as bar:
+            res = run_tune(
+                cfg, settings, out, executor=executor, jobs=jobs, fresh=fresh,
+                progress=bar.update, config_path=config, command=command,
+            )  # fmt: skip
+    except KeyboardInterrupt:
+        raise typer.Exit(130) from None  # the entry point says how to resume
     _report(res, out)
 
 

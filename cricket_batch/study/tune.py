@@ -362,17 +362,19 @@ def tune(
     ex = make_executor(executor, jobs) if isinstance(executor, str) else executor
     run = _Run(cfg, s, space, out, ex, progress, done)
     es = _make_es(space, cfg, s)
-    run.generation(-1, [space.start(cfg)])  # the config's own parameters
-    gen = 0
-    while len(run.evals) < s.budget:
-        xs = [np.asarray(x, dtype=float) for x in es.ask()]
-        left = s.budget - len(run.evals)
-        f = run.generation(gen, xs[:left])
-        if left >= len(xs):
-            es.tell(xs, f)
-        write_outputs(run, config_path, command, last=False)
-        gen += 1
-    write_outputs(run, config_path, command)
+    try:
+        run.generation(-1, [space.start(cfg)])  # the config's own parameters
+        gen = 0
+        while len(run.evals) < s.budget:
+            xs = [np.asarray(x, dtype=float) for x in es.ask()]
+            left = s.budget - len(run.evals)
+            f = run.generation(gen, xs[:left])
+            if left >= len(xs):
+                es.tell(xs, f)
+            write_outputs(run, config_path, command, last=False)
+            gen += 1
+    finally:  # interrupted too: the best so far is in tuned.toml
+        write_outputs(run, config_path, command)
     evals = pd.DataFrame(run.evals)
     return TuneResult(out, evals, run.best(), run.evals[0], run.trials_run)
 
