@@ -41,7 +41,7 @@ def energy_per_evaluation(evals: pd.DataFrame, path: Path, threshold: str) -> Pa
     ax.set_ylim(bottom, top * 1.02)
     ax.set_xlabel("evaluation")
     ax.set_ylabel(f"{threshold} energy (J), mean over heights and seeds")
-    ax.legend(loc="upper right", frameon=False)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
