@@ -248,3 +248,20 @@ def test_a_real_tiny_tuning_through_the_cli(tmp_path, capsys):
     assert len(tr) == 2 and set(tr["failure_reason"]) == {"timeout"}
     assert (tr["score_j"] > 2000).all()
     assert "no tuned.toml" in cap.out
+
+
+def test_the_committed_tuned_config_only_retunes_the_gait():
+    """configs/tuned.toml (made by `cricket tune`, its command in its comment) extends the
+    default and changes [gait] only, within the tuner's bounds."""
+    path = Path(__file__).resolve().parent.parent / "configs" / "tuned.toml"
+    if not path.exists():
+        pytest.skip("no configs/tuned.toml")
+    assert "cricket tune" in path.read_text()
+    tuned = load_config(path)
+    a, b = tuned.model_dump(), CFG.model_dump()
+    assert {k for k in a if a[k] != b[k]} == {"gait"}
+    changed = [k for k in a["gait"] if a["gait"][k] != b["gait"][k]]
+    assert changed
+    for k in changed:
+        lo, hi = PARAMS[k].bounds(CFG)
+        assert lo <= a["gait"][k] <= hi, k
