@@ -25,37 +25,55 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import datetime as _dt
-import json
 import math
 import os
-import platform
 import shutil
 import time
 from collections import Counter
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
 
-from .. import __version__
-from ..control.registry import GAITS, choices
-from ..io import atomic_write_json, read_parquet_meta, write_parquet
-from ..model.config import Config, height_label, parse_heights
+from ..io import atomic_write_json, write_parquet
+from ..model.config import Config
 from .executors import ExecutorUnavailable, Outcome, TrialSpec, make_executor
-from .layout import DAMAGED, MANIFEST, ROWS, SERIES
+from .layout import DAMAGED, MANIFEST, ROWS, SERIES  # noqa: F401 - DAMAGED re-exported
 from .layout import TRIALS as TABLE
-from .row import CRASHED, SCHEMA_VERSION, file_meta, is_broken, is_error, trial_id
+from .row import CRASHED, file_meta, is_broken, is_error
+from .sweep_folder import (  # noqa: F401 - re-exported: the sweep's public names
+    LOCK,
+    DamagedFile,
+    _clear,
+    _drop_temporaries,
+    _folder_hash,
+    _locked,
+    _read_row,
+    check_out,
+    check_row_file,
+    check_series_file,
+    done_ids,
+    scan_done,
+)
+from .sweep_grid import (  # noqa: F401 - re-exported
+    MAX_SEEDS,
+    MAX_TRIALS,
+    Grid,
+    SweepInputError,
+    make_grid,
+    parse_axes,
+)
+from .sweep_manifest import (
+    _counts,
+    _kind,
+    _now,
+    _previous_manifest,
+    _start_manifest,
+    _write_manifest_somehow,
+)
 
 SORT_KEYS = ["gait", "step_height_m", "seed"]
-LOCK = ".sweep.lock"
-MAX_SEEDS = 100_000  # seeds 0 .. N-1 of one sweep
-MAX_TRIALS = 100_000  # trials of one grid
-
-
-class SweepInputError(ValueError):
-    """Bad input to a sweep (grid, jobs, output folder): nothing has been written."""
 
 
 class SweepStopped(RuntimeError):
@@ -64,346 +82,6 @@ class SweepStopped(RuntimeError):
 
 
 NO_SPACE_ERRNOS = {28, 122}  # ENOSPC, EDQUOT (a full disk, a full quota)
-
-
-@dataclass(frozen=True)
-class DamagedFile:
-    """A trial's file that did not read back, and where it was set aside."""
-
-    trial_id: str
-    path: str  # relative to the sweep folder, where it was
-    problem: str
-    moved_to: str | None = None
-    rerun: bool = False  # a trial of the grid being run (so run again now)
-
-
-# --------------------------------------------------------------------------- the grid
-@dataclass(frozen=True)
-class Grid:
-    heights_m: tuple[float, ...]
-    gaits: tuple[str, ...]
-    seeds: int
-    axes: tuple = ()  # ((config key, (values...)), ...) from --set: crossed with the rest
-
-    @property
-    def size(self) -> int:
-        n = 1
-        for _, values in self.axes:
-            n *= len(values)
-        return len(self.heights_m) * len(self.gaits) * self.seeds * n
-
-    def specs(self, config_hash: str, cfg: Config | None = None) -> list[TrialSpec]:
-        """One spec per trial; with axes, ``cfg`` tells which values change the config
-        (a value equal to the config's own gives the same trial id as no value)."""
-        from ..model.overrides import effective, points
-
-        pts = points(self.axes)
-        if self.axes and cfg is None:
-            raise ValueError("a grid with axes needs the config to name its trials")
-        return [
-            TrialSpec(trial_id(config_hash, g, h, s, effective(cfg, p) if p else ()), g, h, s, p)
-            for g in self.gaits
-            for p in pts
-            for h in self.heights_m
-            for s in range(self.seeds)
-        ]
-
-    def describe(self, h_m: float) -> dict:
-        from ..model.overrides import describe
-
-        return {
-            "heights_m": list(self.heights_m),
-            "height_labels": [height_label(h, h_m) for h in self.heights_m],
-            "gaits": list(self.gaits),
-            "seeds": self.seeds,
-            "axes": describe(self.axes),
-            "n_trials": self.size,
-        }
-
-
-def _split(text: str) -> list[str]:
-    return [p.strip() for p in text.split(",")]
-
-
-def make_grid(
-    cfg: Config,
-    heights: str | None = None,
-    gaits: str | None = None,
-    seeds: int | None = None,
-    check_available: bool = True,
-    sets: list[str] | None = None,
-) -> Grid:
-    """The grid from the command line (``heights="1h,2h"`` or ``"0.5h:3.5h:0.25h"``,
-    ``gaits="rolling,whole_body"``, ``seeds=N`` for seeds 0..N-1), each falling back to
-    the config's ``[sweep]`` section.  Duplicates are dropped (first one kept).
-
-    With ``check_available``, a gait that is not implemented yet is bad input too.
-    Raises :class:`SweepInputError` naming the problem."""
-    sw = cfg.sweep
-    if heights is not None:
-        h_items, h_from = [heights], "--heights"
-    else:
-        h_items, h_from = list(sw.heights), "config [sweep] heights"
-    hs: list[float] = []
-    for item in h_items:
-        try:
-            hs.extend(parse_heights(str(item), cfg.h_m, cfg.world.max_step_height_m))
-        except ValueError as exc:
-            raise SweepInputError(f"{h_from}: {exc}") from None
-    hs = list(dict.fromkeys(hs))
-    if not hs:
-        raise SweepInputError(f"{h_from}: no step heights")
-
-    if gaits is not None:
-        g_items, g_from = _split(gaits), "--gaits"
-    else:
-        g_items, g_from = [g.strip() for g in sw.gaits], "config [sweep] gaits"
-    gs = list(dict.fromkeys(g_items))
-    if not gs or any(not g for g in gs):
-        raise SweepInputError(f"{g_from}: empty gait name in '{','.join(g_items)}'")
-    for g in gs:
-        if g not in GAITS:
-            raise SweepInputError(f"{g_from}: unknown gait '{g}' (choose {choices()})")
-    if check_available:
-        from ..control.base import GaitUnavailable
-        from ..control.registry import make_controller
-
-        for g in gs:
-            try:
-                make_controller(g, cfg, cfg.h_m)
-            except GaitUnavailable as exc:
-                raise SweepInputError(f"{g_from}: {exc}") from None
-
-    n = sw.seeds if seeds is None else seeds
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise SweepInputError(f"seeds must be >= 1, got {n}")
-    if n > MAX_SEEDS:
-        raise SweepInputError(f"seeds must be at most {MAX_SEEDS}, got {n}")
-    axes = parse_axes(cfg, sets)
-    grid = Grid(tuple(hs), tuple(gs), int(n), axes)
-    if grid.size > MAX_TRIALS:
-        extra = "".join(f" x {len(v)} {k}" for k, v in axes)
-        raise SweepInputError(
-            f"the grid has {grid.size} trials ({len(hs)} heights x {len(gs)} gaits x {n} "
-            f"seeds{extra}; limit {MAX_TRIALS}): split it into several sweeps"
-        )
-    return grid
-
-
-def parse_axes(cfg: Config, sets: list[str] | None) -> tuple:
-    """The ``--set KEY=V1,V2`` axes, every combination validated through the config
-    model (:class:`SweepInputError` naming the key otherwise)."""
-    from ..model.config import ConfigError
-    from ..model.overrides import check_combinations, parse_set
-
-    try:
-        axes = parse_set(cfg, sets)
-        check_combinations(cfg, axes)
-    except ConfigError as exc:
-        raise SweepInputError(str(exc)) from None
-    return axes
-
-
-# --------------------------------------------------------------------------- the folder
-def _read_manifest(out: Path, damaged_ok: bool = False) -> dict | None:
-    """The folder's manifest, or None when there is none.  A manifest that does not read
-    back is bad input, unless ``damaged_ok`` (then None: a sweep folder whose rows still
-    read is rebuilt from them)."""
-    path = out / MANIFEST
-    if not path.exists():
-        return None
-    try:
-        data = json.loads(path.read_text())
-        if not isinstance(data, dict) or "config_hash" not in data:
-            raise ValueError("not a manifest")
-    except (OSError, ValueError, UnicodeDecodeError):
-        if damaged_ok:
-            return None
-        raise SweepInputError(f"{path} is not a sweep manifest (unreadable)") from None
-    return data
-
-
-def _folder_hash(out: Path) -> str | None:
-    """The config hash of results already in ``out`` (None when there are none): from
-    its manifest, else from the first of its table and row files that reads (a damaged
-    one is skipped here, and set aside by the sweep that runs into the folder)."""
-    has_rows = (out / ROWS).is_dir() or (out / TABLE).is_file()
-    man = _read_manifest(out, damaged_ok=has_rows)
-    if man is not None:
-        return str(man.get("config_hash"))
-    candidates = [out / TABLE]
-    if (out / ROWS).is_dir():
-        candidates += sorted((out / ROWS).glob("*.parquet"))
-    for path in candidates:
-        if path.is_file():
-            try:
-                found = read_parquet_meta(path).get("config_hash")
-            except Exception:  # noqa: BLE001 - damaged: try the next one
-                continue
-            if found:
-                return found
-    return None
-
-
-def check_out(out: Path, config_hash: str, fresh: bool = False, what: str = "config") -> None:
-    """Refuse an output folder holding results of another ``what`` (unless ``fresh``),
-    or one that is a file.  Writes nothing."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise SweepInputError(f"output path {out} is a file, not a folder")
-    if fresh or not out.is_dir():
-        return
-    found = _folder_hash(out)
-    if found is not None and found != config_hash:
-        raise SweepInputError(
-            f"{out} holds results of another {what} (hash {found}, this one is "
-            f"{config_hash}): use another --out, or --fresh to discard them"
-        )
-
-
-@contextlib.contextmanager
-def _locked(out: Path) -> Iterator[None]:
-    """One sweep at a time in a folder (the lock dies with its process)."""
-    import fcntl
-
-    fh = open(out / LOCK, "a")  # noqa: SIM115
-    try:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            raise SweepInputError(f"another sweep is running into {out}") from None
-        yield
-    finally:
-        fh.close()
-
-
-def _clear(out: Path) -> None:
-    for name in (ROWS, SERIES):
-        shutil.rmtree(out / name, ignore_errors=True)
-    for name in (TABLE, MANIFEST):
-        (out / name).unlink(missing_ok=True)
-
-
-def _drop_temporaries(out: Path) -> None:
-    """Temporary files left by a killed writer (``.<name>.<random>.tmp``)."""
-    for folder in (out, out / ROWS, out / SERIES):
-        if folder.is_dir():
-            for tmp in folder.glob(".*.tmp"):
-                tmp.unlink(missing_ok=True)
-
-
-def done_ids(out: Path) -> set[str]:
-    rows = Path(out) / ROWS
-    return {p.stem for p in rows.glob("*.parquet")} if rows.is_dir() else set()
-
-
-def _read_row(out: Path, tid: str) -> dict:
-    df = pd.read_parquet(out / ROWS / f"{tid}.parquet")
-    return df.iloc[0].to_dict()
-
-
-ROW_KEYS = ("trial_id", "gait", "step_height_m", "seed", "success")
-
-
-def _problem(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-    return text[:120]
-
-
-def check_row_file(path: Path, tid: str, config_hash: str) -> dict:
-    """The row of a row file, read back; raises ValueError naming what is wrong."""
-    try:
-        if path.stat().st_size == 0:
-            raise ValueError("empty file")
-        meta = read_parquet_meta(path)
-        df = pd.read_parquet(path)
-    except ValueError:
-        raise
-    except Exception as exc:  # noqa: BLE001 - garbled, truncated, not Parquet
-        raise ValueError(f"unreadable ({_problem(exc)})") from None
-    if meta.get("config_hash") != config_hash:
-        raise ValueError(f"of another config ({meta.get('config_hash')})")
-    if len(df) != 1:
-        raise ValueError(f"{len(df)} rows, not 1")
-    missing = [k for k in ROW_KEYS if k not in df.columns]
-    if missing:
-        raise ValueError(f"lacks columns {missing}")
-    row = df.iloc[0].to_dict()
-    if row["trial_id"] != tid:
-        raise ValueError(f"holds trial {row['trial_id']}")
-    return row
-
-
-def check_series_file(path: Path, tid: str) -> None:
-    """A series file reads back whole (and is of trial ``tid`` when it says);
-    raises ValueError naming what is wrong."""
-    import pyarrow.parquet as pq
-
-    try:
-        if not path.is_file():
-            raise ValueError("missing")
-        if path.stat().st_size == 0:
-            raise ValueError("empty file")
-        tab = pq.read_table(path)
-    except ValueError:
-        raise
-    except Exception as exc:  # noqa: BLE001
-        raise ValueError(f"unreadable ({_problem(exc)})") from None
-    if tab.num_rows == 0:
-        raise ValueError("no samples")
-    if "trial_id" in tab.column_names:
-        ids = set(tab.column("trial_id").to_pylist())
-        if ids != {tid}:
-            raise ValueError(f"holds trial {sorted(map(str, ids))[:1]}")
-
-
-def _set_aside(out: Path, path: Path) -> str | None:
-    """Move a damaged file to ``out/damaged/`` (a new name if one is there already)."""
-    dest_dir = out / DAMAGED
-    try:
-        dest_dir.mkdir(exist_ok=True)
-        dest = dest_dir / f"{path.parent.name}-{path.name}"
-        k = 1
-        while dest.exists():
-            dest = dest_dir / f"{path.parent.name}-{path.name}.{k}"
-            k += 1
-        os.replace(path, dest)
-        return str(dest.relative_to(out))
-    except OSError:
-        return None
-
-
-def scan_done(out: Path, config_hash: str) -> tuple[dict[str, dict], list[DamagedFile]]:
-    """Every trial done in ``out``: its row read back, and its series unless the trial
-    errored or crashed.  The files of a trial that does not read back are set aside in
-    ``out/damaged/`` (so the trial is not done, and a sweep runs it again)."""
-    out = Path(out)
-    done: dict[str, dict] = {}
-    damaged: list[DamagedFile] = []
-    folder = out / ROWS
-    if not folder.is_dir():
-        return done, damaged
-    for path in sorted(folder.glob("*.parquet")):
-        tid = path.stem
-        series = out / SERIES / f"{tid}.parquet"
-        try:
-            row = check_row_file(path, tid, config_hash)
-        except ValueError as exc:
-            moved = _set_aside(out, path)
-            damaged.append(DamagedFile(tid, f"{ROWS}/{path.name}", str(exc), moved))
-            if series.is_file():  # without its row, the series is an orphan: rerun both
-                _set_aside(out, series)
-            continue
-        if not is_broken(row.get("failure_reason")):
-            try:
-                check_series_file(series, tid)
-            except ValueError as exc:
-                moved = _set_aside(out, series) if series.exists() else None
-                damaged.append(DamagedFile(tid, f"{SERIES}/{series.name}", str(exc), moved))
-                _set_aside(out, path)  # the row alone does not make the trial done
-                continue
-        done[tid] = row
-    return done, damaged
 
 
 # --------------------------------------------------------------------------- running
@@ -451,27 +129,7 @@ class SweepResult:
         return 1 if self.errors or self.crashed else 0
 
 
-def _now() -> str:
-    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-
-
 table_meta = file_meta  # the metadata of the sweep's Parquet files
-
-
-def _versions() -> dict:
-    from importlib import metadata
-
-    from ..engine import engine_version
-
-    out = {
-        "cricket_batch": __version__,
-        "engine": engine_version(),
-        "python": platform.python_version(),
-    }
-    for dist in ("pybullet", "numpy", "pandas", "pyarrow", "ray"):
-        with contextlib.suppress(metadata.PackageNotFoundError):
-            out[dist] = metadata.version(dist)
-    return out
 
 
 def assemble(rows: list[dict]) -> pd.DataFrame:
@@ -666,17 +324,6 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
     )
 
 
-def _previous_manifest(out: Path, damaged: list) -> dict:
-    """The folder's last manifest ({} if none); one that does not read back is set aside
-    (and added to ``damaged``)."""
-    previous = _read_manifest(out, damaged_ok=True)
-    if previous is None and (out / MANIFEST).exists():  # does not read back: set aside
-        damaged.append(
-            DamagedFile("", MANIFEST, "unreadable manifest", _set_aside(out, out / MANIFEST))
-        )
-    return previous or {}
-
-
 def _finished_rows(out: Path, specs, config_hash: str, reuse, retry_failed: bool, damaged):
     """(every trial done in the folder, the rows of this grid's: not run again).  Trials
     of the ``reuse`` folders are copied in first; a damaged file is added to ``damaged``
@@ -692,34 +339,6 @@ def _finished_rows(out: Path, specs, config_hash: str, reuse, retry_failed: bool
         for tid in [t for t, r in rows.items() if is_broken(r.get("failure_reason"))]:
             del rows[tid]
     return known, rows
-
-
-def _start_manifest(cfg, config_hash, grid, ex, jobs, previous: dict, started: str, damaged):
-    """The manifest of a run that starts now (``previous``: the folder's last one)."""
-    manifest = {
-        "kind": "cricket sweep",
-        "schema_version": SCHEMA_VERSION,
-        "config_hash": config_hash,
-        "config": cfg.model_dump(mode="json"),
-        "grid": grid.describe(cfg.h_m),
-        "versions": _versions(),
-        "executor": getattr(ex, "name", type(ex).__name__),
-        "jobs": getattr(ex, "jobs", jobs),
-        "jobs_requested": jobs,
-        "created_at": previous.get("created_at", started),
-        "started_at": started,
-        "finished_at": None,
-        "status": "running",
-        "counts": {},
-        "history": list(previous.get("history", [])),
-    }
-    if damaged:
-        manifest["damaged"] = [vars(d) for d in damaged]
-    if previous.get("status") == "running":  # we hold the lock: that run was killed
-        manifest["history"].append(
-            {"started_at": previous.get("started_at"), "finished_at": None, "status": "killed"}
-        )
-    return manifest
 
 
 def _write_outcome(out: Path, oc, meta: dict, n_done: int) -> None:
@@ -764,42 +383,6 @@ def _write_partial_table(out: Path, cfg, grid, specs, known: dict, meta: dict, r
             [k for k, _ in grid.axes],
         )
         write_parquet(out / TABLE, table, meta)
-
-
-def _counts(grid, rows: dict, outcomes, kinds: Counter) -> dict:
-    """The manifest's counts of a run's trials (``kinds``: success, failure, broken)."""
-    reasons = Counter(str(r.get("failure_reason")) for r in rows.values() if not r.get("success"))
-    return {
-        "total": grid.size,
-        "done": len(rows),
-        "resumed": len(rows) - len(outcomes),
-        "ran": len(outcomes),
-        "successes": kinds["success"],
-        "failures": kinds["failure"],
-        "errors": sum(n for k, n in reasons.items() if is_error(k)),
-        "crashed": reasons.get(CRASHED, 0),
-        "failure_reasons": dict(sorted(reasons.items())),
-    }
-
-
-def _write_manifest_somehow(path: Path, manifest: dict) -> None:
-    """The last manifest of a run: atomically; on a full disk, over the old file (its
-    blocks are freed first, so it fits where a new file might not); else left as it is
-    (the next run then records this one as killed)."""
-    try:
-        atomic_write_json(path, manifest)
-        return
-    except OSError:
-        pass
-    text = json.dumps(manifest, indent=2, sort_keys=True, default=str) + "\n"
-    with contextlib.suppress(OSError), open(path, "w") as fh:
-        fh.write(text)
-
-
-def _kind(row: dict) -> str:
-    if row.get("success"):
-        return "success"
-    return "broken" if is_broken(row.get("failure_reason")) else "failure"
 
 
 # --------------------------------------------------------------------------- summary

@@ -1,0 +1,144 @@
+"""A sweep's grid: step heights x gaits x seeds x the ``--set`` axes, from the command
+line or the config's ``[sweep]`` section, checked before anything runs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..control.registry import GAITS, choices
+from ..model.config import Config, height_label, parse_heights
+from .executors import TrialSpec
+from .row import trial_id
+
+MAX_SEEDS = 100_000  # seeds 0 .. N-1 of one sweep
+MAX_TRIALS = 100_000  # trials of one grid
+
+
+class SweepInputError(ValueError):
+    """Bad input to a sweep (grid, jobs, output folder): nothing has been written."""
+
+
+@dataclass(frozen=True)
+class Grid:
+    heights_m: tuple[float, ...]
+    gaits: tuple[str, ...]
+    seeds: int
+    axes: tuple = ()  # ((config key, (values...)), ...) from --set: crossed with the rest
+
+    @property
+    def size(self) -> int:
+        n = 1
+        for _, values in self.axes:
+            n *= len(values)
+        return len(self.heights_m) * len(self.gaits) * self.seeds * n
+
+    def specs(self, config_hash: str, cfg: Config | None = None) -> list[TrialSpec]:
+        """One spec per trial; with axes, ``cfg`` tells which values change the config
+        (a value equal to the config's own gives the same trial id as no value)."""
+        from ..model.overrides import effective, points
+
+        pts = points(self.axes)
+        if self.axes and cfg is None:
+            raise ValueError("a grid with axes needs the config to name its trials")
+        return [
+            TrialSpec(trial_id(config_hash, g, h, s, effective(cfg, p) if p else ()), g, h, s, p)
+            for g in self.gaits
+            for p in pts
+            for h in self.heights_m
+            for s in range(self.seeds)
+        ]
+
+    def describe(self, h_m: float) -> dict:
+        from ..model.overrides import describe
+
+        return {
+            "heights_m": list(self.heights_m),
+            "height_labels": [height_label(h, h_m) for h in self.heights_m],
+            "gaits": list(self.gaits),
+            "seeds": self.seeds,
+            "axes": describe(self.axes),
+            "n_trials": self.size,
+        }
+
+
+def _split(text: str) -> list[str]:
+    return [p.strip() for p in text.split(",")]
+
+
+def make_grid(
+    cfg: Config,
+    heights: str | None = None,
+    gaits: str | None = None,
+    seeds: int | None = None,
+    check_available: bool = True,
+    sets: list[str] | None = None,
+) -> Grid:
+    """The grid from the command line (``heights="1h,2h"`` or ``"0.5h:3.5h:0.25h"``,
+    ``gaits="rolling,whole_body"``, ``seeds=N`` for seeds 0..N-1), each falling back to
+    the config's ``[sweep]`` section.  Duplicates are dropped (first one kept).
+
+    With ``check_available``, a gait that is not implemented yet is bad input too.
+    Raises :class:`SweepInputError` naming the problem."""
+    sw = cfg.sweep
+    if heights is not None:
+        h_items, h_from = [heights], "--heights"
+    else:
+        h_items, h_from = list(sw.heights), "config [sweep] heights"
+    hs: list[float] = []
+    for item in h_items:
+        try:
+            hs.extend(parse_heights(str(item), cfg.h_m, cfg.world.max_step_height_m))
+        except ValueError as exc:
+            raise SweepInputError(f"{h_from}: {exc}") from None
+    hs = list(dict.fromkeys(hs))
+    if not hs:
+        raise SweepInputError(f"{h_from}: no step heights")
+
+    if gaits is not None:
+        g_items, g_from = _split(gaits), "--gaits"
+    else:
+        g_items, g_from = [g.strip() for g in sw.gaits], "config [sweep] gaits"
+    gs = list(dict.fromkeys(g_items))
+    if not gs or any(not g for g in gs):
+        raise SweepInputError(f"{g_from}: empty gait name in '{','.join(g_items)}'")
+    for g in gs:
+        if g not in GAITS:
+            raise SweepInputError(f"{g_from}: unknown gait '{g}' (choose {choices()})")
+    if check_available:
+        from ..control.base import GaitUnavailable
+        from ..control.registry import make_controller
+
+        for g in gs:
+            try:
+                make_controller(g, cfg, cfg.h_m)
+            except GaitUnavailable as exc:
+                raise SweepInputError(f"{g_from}: {exc}") from None
+
+    n = sw.seeds if seeds is None else seeds
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise SweepInputError(f"seeds must be >= 1, got {n}")
+    if n > MAX_SEEDS:
+        raise SweepInputError(f"seeds must be at most {MAX_SEEDS}, got {n}")
+    axes = parse_axes(cfg, sets)
+    grid = Grid(tuple(hs), tuple(gs), int(n), axes)
+    if grid.size > MAX_TRIALS:
+        extra = "".join(f" x {len(v)} {k}" for k, v in axes)
+        raise SweepInputError(
+            f"the grid has {grid.size} trials ({len(hs)} heights x {len(gs)} gaits x {n} "
+            f"seeds{extra}; limit {MAX_TRIALS}): split it into several sweeps"
+        )
+    return grid
+
+
+def parse_axes(cfg: Config, sets: list[str] | None) -> tuple:
+    """The ``--set KEY=V1,V2`` axes, every combination validated through the config
+    model (:class:`SweepInputError` naming the key otherwise)."""
+    from ..model.config import ConfigError
+    from ..model.overrides import check_combinations, parse_set
+
+    try:
+        axes = parse_set(cfg, sets)
+        check_combinations(cfg, axes)
+    except ConfigError as exc:
+        raise SweepInputError(str(exc)) from None
+    return axes
