@@ -12,6 +12,25 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 
+class UnsafeName(ValueError):
+    """A name read from data that cannot be one part of a path (it would leave its folder)."""
+
+
+def safe_name(name: str) -> str:
+    """``name`` when it can be a file name inside a folder: not empty, no ``/`` or ``\\``,
+    no NUL, not ``.`` or ``..`` nor starting with a dot; :class:`UnsafeName` otherwise."""
+    text = str(name)
+    bad = (
+        not text
+        or text.startswith(".")
+        or any(c in text for c in "/\\\0")
+        or len(text.encode("utf-8", "replace")) > 200
+    )
+    if bad:
+        raise UnsafeName(f"{text[:60]!r} (read from the data) is not a safe file name")
+    return text
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)

@@ -33,10 +33,10 @@ GAITS = ("rolling", "whole_body", "rear_body")
 @st.composite
 def trial_rows(draw, gaits=GAITS):
     """Trial rows of a sweep: some heights x gaits x seeds, any success pattern, finite
-    non-negative energies."""
+    positive energies (a threshold of 0 J is refused)."""
     ks = draw(st.lists(st.integers(1, 14), min_size=1, max_size=5, unique=True))
     seeds = draw(st.integers(1, 3))
-    energy = st.floats(0, 2000, allow_nan=False)
+    energy = st.floats(1e-3, 2000, allow_nan=False)
     recs = []
     for g in gaits:
         for k in ks:
@@ -51,7 +51,7 @@ def trial_rows(draw, gaits=GAITS):
                         seed=s,
                         success=ok,
                         energy_total_j=e,
-                        energy_gait_j=draw(st.floats(0, 1, allow_nan=False)) * e,
+                        energy_gait_j=draw(st.floats(1e-3, 1, allow_nan=False)) * e,
                         duration_s=draw(st.floats(0.5, 60, allow_nan=False)),
                     )
                 )

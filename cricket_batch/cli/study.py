@@ -11,8 +11,8 @@ from typing import Annotated
 
 import typer
 
-from ..model.config import parse_height, parse_heights
-from ..study.layout import FIGURES, RESULTS_MD, TRIALS
+from ..model.config import parse_height_for, parse_heights_for
+from ..study.layout import FIGURES, TRIALS
 from .common import (
     ConfigOpt,
     EngineOpt,
@@ -25,6 +25,7 @@ from .common import (
     app,
     fail,
 )
+from .guards import check_report, check_table_apart, check_table_out
 
 
 def _echo_columns(df, cols: list[str], fmt: str) -> None:
@@ -37,7 +38,7 @@ def build_table_cmd(
     sweep: Annotated[list[Path], typer.Option("--sweep", help="sweep folder (repeatable)")],
     out: Annotated[
         Path, typer.Option(help="table file (.parquet; a .csv is written beside)")
-    ] = Path("results/table.parquet"),
+    ] = Path("results/try/table.parquet"),
     config: ConfigOpt = None,
 ) -> None:
     """Build the height-indexed threshold lookup table from sweep results.
@@ -47,15 +48,15 @@ def build_table_cmd(
     from ..study.table import TableError, build_table, load_sweep_rows, write_table
 
     cfg = _config(config)
-    _check_table_out(out)
+    check_table_out(out)
     try:
         rows, chash = load_sweep_rows(list(sweep))
-    except TableError as exc:
+        if chash != cfg.model_hash():
+            fail(f"sweeps are of config {chash}, not of this config ({cfg.model_hash()})")
+        table = build_table(rows, cfg.h_m)
+        write_table(out, table, chash, cfg.h_m, cfg)
+    except TableError as exc:  # e.g. every trial errored: nothing to build a table of
         fail(str(exc))
-    if chash != cfg.model_hash():
-        fail(f"sweeps are of config {chash}, not of this config ({cfg.model_hash()})")
-    table = build_table(rows, cfg.h_m)
-    write_table(out, table, chash, cfg.h_m, cfg)
     from ..study.table import table_notes as built_table_notes
 
     with __import__("pandas").option_context("display.width", 160, "display.max_columns", 20):
@@ -63,19 +64,6 @@ def build_table_cmd(
     typer.echo(f"-> {out} and {out.with_suffix('.csv')}")
     for note in built_table_notes(table):  # e.g. a sweep without the walking gaits
         typer.echo(f"note: {note}")
-
-
-def _check_table_out(out: Path) -> None:
-    """A table goes to a .parquet file (its .csv beside it) that is new or a table."""
-    from ..study.table import is_table_file
-
-    if out.suffix != ".parquet":
-        fail(f"--out {out} must be a .parquet file (the .csv is written beside it)")
-    if out.is_dir():
-        fail(f"--out {out} is a folder, not a table file")
-    if out.exists() and not is_table_file(out):
-        fail(f"--out {out} exists and is not a threshold table: remove it or choose another")
-    _check_out_dir(out.parent)
 
 
 @app.command()
@@ -96,7 +84,7 @@ def lookup(
 
     cfg = _config(config)
     try:
-        h_m = parse_height(height, cfg.h_m, cfg.world.max_step_height_m)
+        h_m = parse_height_for(cfg, height)
         tab, _ = read_table(table, cfg.model_hash())
     except (ValueError, TableError) as exc:
         fail(str(exc))
@@ -169,7 +157,7 @@ def run_transition_cmd(
     seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1")] = 1,
     config: ConfigOpt = None,
     engine: EngineOpt = None,
-    out: Annotated[Path, typer.Option(help="output folder")] = Path("results/transition"),
+    out: Annotated[Path, typer.Option(help="output folder")] = Path("results/try/transition"),
     jobs: JobsOpt = None,
     executor: Annotated[str, typer.Option(help="local or ray")] = "local",
     baseline: Annotated[bool, typer.Option(help="run the rolling-only baseline too")] = True,
@@ -201,8 +189,8 @@ def run_transition_cmd(
 
     cfg = _config(config, engine)
     try:
-        hs = parse_heights(heights, cfg.h_m, cfg.world.max_step_height_m)
-        axes = parse_axes(cfg, set_)
+        hs = parse_heights_for(cfg, heights)
+        axes = parse_axes(cfg, set_, len(hs) * max(1, seeds), f"{len(hs)} heights x {seeds} seeds")
     except (ValueError, SweepInputError) as exc:
         fail(str(exc))
     if not 1 <= seeds <= MAX_SEEDS:
@@ -211,7 +199,11 @@ def run_transition_cmd(
         if not r.is_dir():
             fail(f"--reuse {r} is not a folder")
     notes = _table_or_fail(table, cfg, hs, axes)
+    check_table_apart(table, out)
     _check_out_dir(out)
+    from ..study.transitions import with_table
+
+    _check_sweep_out(out, with_table(cfg, table).hash(), fresh)
     if oracle:
         _check_sweep_out(out / ALONE, cfg.hash(), fresh)
     for n in notes:
@@ -311,7 +303,8 @@ def reproduce(
         cfg, dense, study_heights, terrain_heights, set_, study_seeds, oracle
     )
     _check_urdf(cfg)
-    report = _check_report(out, report)
+    report = check_report(out, report)
+    _check_study_gaits(cfg, config)
     t0 = time.perf_counter()
     try:
         check_outputs(cfg, out)
@@ -320,34 +313,30 @@ def reproduce(
         fail(str(exc))
     write_results(out, report, cfg)
     typer.echo(f"report -> {report}")
-    made = make_figures(out, out / FIGURES, config=config)
+    from ..io import UnsafeName
+
+    try:
+        made = make_figures(out, out / FIGURES, config=config)
+    except UnsafeName as exc:
+        fail(f"{out}: a figure's name {exc}")
     n = sum(1 for paths in made.values() for p in paths if p.suffix == ".png")
     typer.echo(f"figures: {n} PNG (+ PDF) -> {out / FIGURES}")
     typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
 
 
-def _check_report(out: Path, report: Path | None) -> Path:
-    """The report path (default OUT/RESULTS.md), refused in one line unless it can be
-    written: not a folder, and not a file that some other tool wrote."""
-    report = out / RESULTS_MD if report is None else report
-    if report.is_dir():
-        fail(f"--report {report} is a folder, not a file")
-    if report.is_file() and not _is_results_report(report):
-        fail(f"--report {report} exists and is not a results report: remove it or choose another")
-    _check_out_dir(out)
-    _check_out_dir(report.parent)
-    return report
+def _check_study_gaits(cfg, config: Path) -> None:
+    """reproduce builds its table from the walking gaits of the config's [sweep]: a
+    config whose grid lacks them would run a rolling-only study, so it is refused."""
+    from ..study.table import THRESHOLD_GAIT
 
-
-def _is_results_report(path: Path) -> bool:
-    """Was ``path`` written by `cricket reproduce` (its first line), so it may be replaced?"""
-    from ..report.results import REPORT_TITLE
-
-    try:
-        with open(path, encoding="utf-8", errors="replace") as fh:
-            return fh.readline().strip() == REPORT_TITLE
-    except OSError:
-        return False
+    need = [g for g, _ in THRESHOLD_GAIT.values()]
+    lacking = [g for g in need if g not in cfg.sweep.gaits]
+    if lacking:
+        fail(
+            f"{config}: its [sweep] gaits ({', '.join(cfg.sweep.gaits)}) lack "
+            f"{', '.join(lacking)}, so reproduce would run a rolling-only study with no "
+            "threshold table: use configs/paper.toml or add the walking gaits to [sweep]"
+        )
 
 
 def _path_exists(path: Path) -> bool:
@@ -362,12 +351,11 @@ def _study_inputs(cfg, dense, study_heights, terrain_heights, sets, seeds, oracl
     from ..study.reproduce import Study
     from ..study.sweep import MAX_SEEDS, SweepInputError, make_grid, parse_axes
 
-    top = cfg.world.max_step_height_m
     try:
-        dense_m = parse_heights(dense, cfg.h_m, top) if dense else []
+        dense_m = parse_heights_for(cfg, dense) if dense else []
         make_grid(cfg, None, None, None, check_available=False)  # the config's [sweep]
-        study_m = parse_heights(study_heights, cfg.h_m, top)
-        terrain_m = parse_heights(terrain_heights, cfg.h_m, top)
+        study_m = parse_heights_for(cfg, study_heights)
+        terrain_m = parse_heights_for(cfg, terrain_heights)
         axes = parse_axes(cfg, sets if sets is not None else ["world.ground_friction=0.5,0.7,0.9"])
     except (ValueError, SweepInputError) as exc:
         fail(str(exc))
@@ -419,7 +407,12 @@ def figures(
     _check_out_dir(out)
     if gallery is not None:
         _check_out_dir(gallery)
-    made = make_figures(results, out, filmstrips=filmstrips)
+    from ..io import UnsafeName
+
+    try:
+        made = make_figures(results, out, filmstrips=filmstrips)
+    except UnsafeName as exc:
+        fail(f"{results}: a figure's name {exc}")
     n = 0
     for name, paths in made.items():
         pngs = [p for p in paths if p.suffix == ".png"]
@@ -483,7 +476,7 @@ def reach(
     yaw = None if theta1_max_deg is None else math.radians(theta1_max_deg)
     if pose_at is not None:
         try:
-            at_m = parse_height(pose_at, h, cfg.world.max_step_height_m)
+            at_m = parse_height_for(cfg, pose_at)
         except ValueError as exc:
             fail(str(exc))
 

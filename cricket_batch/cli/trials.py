@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from ..control.registry import GAITS, choices
-from ..model.config import parse_height
+from ..model.config import parse_height_for
 from ..study.layout import MANIFEST, ROWS, SERIES_FILE, TRIALS
 from .common import (
     MAX_SEED,
@@ -24,6 +24,7 @@ from .common import (
     app,
     fail,
 )
+from .guards import check_trial_out
 
 
 @app.command()
@@ -50,7 +51,7 @@ def trial(
     if gait not in GAITS:
         fail(f"unknown gait '{gait}' (choose {choices()})")
     try:
-        h_m = parse_height(height, cfg.h_m, cfg.world.max_step_height_m)
+        h_m = parse_height_for(cfg, height)
     except ValueError as exc:
         fail(str(exc))
     if not 0 <= seed <= MAX_SEED:
@@ -65,6 +66,7 @@ def trial(
     _check_out_dir(out)
     if (out / MANIFEST).exists() or (out / ROWS).is_dir():
         fail(f"{out} holds a sweep (manifest.json, rows/): give `cricket trial` another --out")
+    check_trial_out(out)
     try:
         res = run_trial(cfg, gait, h_m, seed, gui=gui)
     except SimError as exc:

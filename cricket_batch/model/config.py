@@ -85,6 +85,12 @@ class RobotConfig(_Frozen):
     def track_tip_radius_m(self) -> float:
         return self.track_height_m / 2.0
 
+    @property
+    def leg_length_m(self) -> float:
+        """The leg stretched out: the sum of its D-H link lengths (no step above it is in
+        the robot's reach; a bare height number above it is taken for a slip)."""
+        return float(sum(abs(link.a_m) for link in self.dh))
+
 
 class MotorConfig(_Frozen):
     """DC motor + gearbox.  ``kt_nm_per_a`` is the motor's own torque constant; the energy
@@ -630,9 +636,14 @@ MAX_RANGE_HEIGHTS = 1000  # heights one range may give
 _HEIGHT_RE = re.compile(r"^\s*([-+]?[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(h|m)?\s*$")
 
 
-def parse_height(text: str, h_m: float, max_m: float | None = None) -> float:
+def parse_height(
+    text: str, h_m: float, max_m: float | None = None, bare_max_m: float | None = None
+) -> float:
     """Parse a step height: ``2h``, ``2.5h`` (multiples of the track height) or metres
-    (``0.12``, ``0.12m``).  Returns metres; raises ValueError naming the problem."""
+    (``0.12``, ``0.12m``).  Returns metres; raises ValueError naming the problem.
+
+    A bare number (no unit) is metres, but above ``bare_max_m`` (the robot's leg length,
+    :func:`parse_height_for`) it is refused as a likely slip for ``h``."""
     if not isinstance(text, str):
         text = str(text)
     m = _HEIGHT_RE.match(text)
@@ -640,6 +651,12 @@ def parse_height(text: str, h_m: float, max_m: float | None = None) -> float:
         raise ValueError(f"unparsable step height '{text}' (use e.g. 2h, 2.5h, 0.12 or 0.12m)")
     value = float(m.group(1))
     metres = value * h_m if m.group(2) == "h" else value
+    if m.group(2) is None and bare_max_m is not None and value > bare_max_m:
+        raise ValueError(
+            f"step height '{text.strip()}' has no unit, and {value:g} m is above the "
+            f"robot's reach (its leg is {bare_max_m:.3g} m long): write {value:g}h for "
+            f"{value:g} x h ({value * h_m:.3g} m), or {value:g}m if you mean metres"
+        )
     if not math.isfinite(metres) or metres <= 0:
         raise ValueError(f"step height must be positive, got '{text}'")
     if metres < MIN_STEP_HEIGHT_M:
@@ -654,7 +671,19 @@ def parse_height(text: str, h_m: float, max_m: float | None = None) -> float:
     return metres
 
 
-def parse_heights(text: str, h_m: float, max_m: float | None = None) -> list[float]:
+def parse_height_for(cfg: Config, text: str) -> float:
+    """:func:`parse_height` with ``cfg``'s h, height limit and leg length."""
+    return parse_height(text, cfg.h_m, cfg.world.max_step_height_m, cfg.robot.leg_length_m)
+
+
+def parse_heights_for(cfg: Config, text: str) -> list[float]:
+    """:func:`parse_heights` with ``cfg``'s h, height limit and leg length."""
+    return parse_heights(text, cfg.h_m, cfg.world.max_step_height_m, cfg.robot.leg_length_m)
+
+
+def parse_heights(
+    text: str, h_m: float, max_m: float | None = None, bare_max_m: float | None = None
+) -> list[float]:
     """A comma list (``1h,2h,3h``) or a range ``start:stop:step`` (inclusive of stop)."""
     text = text.strip()
     if not text:
@@ -666,9 +695,9 @@ def parse_heights(text: str, h_m: float, max_m: float | None = None) -> list[flo
             pieces = part.split(":")
             if len(pieces) != 3:
                 raise ValueError(f"height range '{part}' must be start:stop:step")
-            start, stop = (parse_height(p, h_m, None) for p in pieces[:2])
+            start, stop = (parse_height(p, h_m, None, bare_max_m) for p in pieces[:2])
             try:
-                step = parse_height(pieces[2], h_m, None)
+                step = parse_height(pieces[2], h_m, None, bare_max_m)
             except ValueError:
                 raise ValueError(
                     f"height range '{part}': the step '{pieces[2].strip()}' must be a "
@@ -690,7 +719,7 @@ def parse_heights(text: str, h_m: float, max_m: float | None = None) -> list[flo
                     )
             out.extend(vals)
         else:
-            out.append(parse_height(part, h_m, max_m))
+            out.append(parse_height(part, h_m, max_m, bare_max_m))
     return [round(v, 9) for v in out]
 
 

@@ -37,6 +37,67 @@ def _parse_value(text: str) -> object:
         return text  # a bare word: a string (e.g. dc_motor)
 
 
+_SCALARS = (bool, int, float, str, type(None))
+
+
+def _leaf_annotation(key: str):
+    """The type annotation of a config key's field (None when not a plain field)."""
+    from pydantic import BaseModel
+
+    model: type = Config
+    ann = None
+    for part in key.split("."):
+        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+            return None
+        field = model.model_fields.get(part)
+        if field is None:
+            return None
+        ann = model = field.annotation
+    return ann
+
+
+def _scalar_annotation(ann) -> bool:
+    """Is ``ann`` a scalar (float, int, bool, str, a Literal, or an optional one)?"""
+    import types
+    import typing
+
+    origin = typing.get_origin(ann)
+    if origin is typing.Literal:
+        return True
+    if origin in (typing.Union, types.UnionType):
+        return all(_scalar_annotation(a) for a in typing.get_args(ann))
+    return ann in _SCALARS
+
+
+def check_strict(key: str, raw: object, text: str, where: str) -> None:
+    """Refuse a value of the wrong type for a scalar key, without conversion: ``true``
+    for a number, ``"0.5"`` (text) for a number, ``1.5`` for a whole number (pydantic's
+    lax mode would take them as 1.0, 0.5, ...)."""
+    from pydantic import TypeAdapter
+
+    ann = _leaf_annotation(key)
+    if ann is None or not _scalar_annotation(ann):
+        return
+    adapter = TypeAdapter(ann)
+    try:
+        adapter.validate_python(raw, strict=True)
+    except ValidationError:
+        try:
+            adapter.validate_python(raw)
+        except ValidationError:
+            return  # a wrong value, not only a wrong type: the config model names it
+        what = {bool: "true/false", str: "text", int: "a whole number", float: "a number"}
+        got = what.get(type(raw), type(raw).__name__)
+        import typing
+
+        kinds = [a for a in (typing.get_args(ann) or (ann,)) if a is not type(None)]
+        want = " or ".join(dict.fromkeys(what.get(a, "a choice") for a in kinds))
+        raise ConfigError(
+            f"{where}: '{text.strip()}' is {got}, and '{key}' takes {want} "
+            '(values are not converted: write 0.5, not "0.5" nor true)'
+        ) from None
+
+
 def get_key(cfg: Config, key: str) -> object:
     obj: object = cfg
     for part in key.split("."):
@@ -109,6 +170,7 @@ def parse_set(cfg: Config, items: Sequence[str] | None) -> Axes:
                 raise ConfigError(f"{where}: empty value in '{text}'") from None
             if isinstance(raw, float) and not math.isfinite(raw):
                 raise ConfigError(f"{where}: '{part.strip()}' is not a finite number")
+            check_strict(key, raw, part, where)
             try:
                 v = get_key(apply_overrides(cfg, [(key, raw)]), key)
             except ConfigError as exc:

@@ -25,7 +25,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .config import LEGS, Config, load_config
+from .config import LEGS, Config, ConfigError, load_config
 from .kinematics import home_angles, joint_limits, leg_base_transform
 
 _COLORS = {
@@ -239,15 +239,57 @@ def write_urdf(
     return path
 
 
+def _own_urdf(config: str | None) -> bool:
+    """Does the config file itself set ``robot.urdf`` (not only a file it extends)?"""
+    import tomllib
+
+    if config is None:
+        return False
+    try:
+        data = tomllib.loads(Path(config).read_text())
+    except (OSError, ValueError):
+        return False
+    robot = data.get("robot")
+    return isinstance(robot, dict) and "urdf" in robot
+
+
+def _target(a, cfg: Config) -> Path:
+    """Where the URDF goes: --out, or the config's own robot.urdf; never a URDF the config
+    only inherits (the packaged robot's, tracked or in site-packages), never anything that
+    is not a regular file of URDF text."""
+    if a.out:
+        out = Path(a.out)
+    elif not _own_urdf(a.config):
+        where = f"{a.config} sets" if a.config else "without --config, the default config sets"
+        raise ConfigError(
+            f"{where} no robot.urdf of its own, so the URDF would replace the packaged "
+            f'{cfg.urdf_path}: add [robot] urdf = "my_robot.urdf" to the config or pass --out'
+        )
+    else:
+        out = cfg.urdf_path
+    if out.is_symlink() or (out.exists() and not out.is_file()):
+        raise ConfigError(f"--out {out} is not a regular file (a link, a folder, a pipe)")
+    if out.exists():
+        with open(out, encoding="utf-8", errors="replace") as fh:
+            head = fh.read(200).lstrip()
+        if not head.startswith("<?xml") or "<robot" not in head:
+            raise ConfigError(f"{out} exists and is not a URDF: remove it or pass another --out")
+    return out
+
+
 def main(argv: list[str] | None = None) -> None:
+    """Write the URDF of ``--config`` (bad input: one line on stderr, exit status 2)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", default=None)
-    ap.add_argument("--out", default=None, help="default: the config's robot.urdf")
+    ap.add_argument("--out", default=None, help="default: the config's own robot.urdf")
     ap.add_argument("--track-model", default="traction", choices=["traction", "rollers"])
     ap.add_argument("--rollers", type=int, default=6)
     a = ap.parse_args(argv)
-    cfg = load_config(a.config)
-    out = Path(a.out) if a.out else cfg.urdf_path
+    try:
+        cfg = load_config(a.config)
+        out = _target(a, cfg)
+    except (ConfigError, OSError) as exc:
+        ap.exit(2, f"error: {exc}\n")
     write_urdf(cfg, out, a.track_model, a.rollers)
     print(out)
 

@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from ..control.registry import REGISTRY  # noqa: E402
+from ..io import safe_name  # noqa: E402
 
 COL_W_IN = 3.5
 GAIT_LABEL = {name: g.label for name, g in REGISTRY.items()}
@@ -35,6 +36,11 @@ plt.rcParams.update(
 def _save(fig, out: Path, name: str) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = []
+    try:
+        safe_name(name)  # a figure's name may hold a label read from the data
+    except ValueError:
+        plt.close(fig)
+        raise
     for ext in ("png", "pdf"):
         p = out / f"{name}.{ext}"
         fig.savefig(p, bbox_inches="tight")

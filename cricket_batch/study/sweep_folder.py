@@ -7,7 +7,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import shutil
+import stat
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,10 +41,15 @@ def _read_manifest(out: Path, damaged_ok: bool = False) -> dict | None:
     path = out / MANIFEST
     if not path.exists():
         return None
+    if not is_regular(path):  # a pipe, a device, a folder: never opened (a pipe hangs)
+        raise SweepInputError(f"{path} is not a regular file: move it away")
     try:
         data = json.loads(path.read_text())
         if not isinstance(data, dict) or "config_hash" not in data:
             raise ValueError("not a manifest")
+        history = data.get("history", [])
+        if not isinstance(history, list) or not all(isinstance(h, dict) for h in history):
+            raise ValueError("not a manifest's history")
     except (OSError, ValueError, UnicodeDecodeError):
         if damaged_ok:
             return None
@@ -74,13 +79,79 @@ def _folder_hash(out: Path) -> str | None:
     return None
 
 
-def check_out(out: Path, config_hash: str, fresh: bool = False, what: str = "config") -> None:
-    """Refuse an output folder holding results of another ``what`` (unless ``fresh``),
-    or one that is a file.  Writes nothing."""
+SWEEP_KIND = "cricket sweep"  # the manifest's "kind": the mark of a sweep folder
+SUBFOLDERS = (ROWS, SERIES, DAMAGED)  # folders a sweep writes into (never through a link)
+FILES = (TABLE, MANIFEST)  # files a sweep writes (regular files only)
+
+
+def is_regular(path: Path) -> bool:
+    """Is ``path`` a regular file (not a pipe, a device, a folder; links followed)?"""
+    try:
+        return stat.S_ISREG(path.stat().st_mode)
+    except OSError:
+        return False
+
+
+def check_shape(out: Path) -> None:
+    """Refuse (:class:`SweepInputError`, one line) an output folder a sweep cannot write
+    into as it is, before any trial runs: a file or a dangling link in place of the
+    folder; ``rows/``, ``series/`` or ``damaged/`` a link (a sweep never writes through
+    one) or a file; ``trials.parquet`` or ``manifest.json`` a link, a folder or another
+    non-regular file.  Writes nothing."""
     out = Path(out)
+    if out.is_symlink() and not out.exists():
+        raise SweepInputError(f"output path {out} is a dangling symbolic link")
     if out.exists() and not out.is_dir():
         raise SweepInputError(f"output path {out} is a file, not a folder")
-    if fresh or not out.is_dir():
+    if not out.is_dir():
+        return
+    for name in SUBFOLDERS:
+        sub = out / name
+        if sub.is_symlink():
+            raise SweepInputError(
+                f"{sub} is a symbolic link: a sweep writes into its own {name}/ folder only"
+            )
+        if sub.exists() and not sub.is_dir():
+            raise SweepInputError(f"{sub} is a file, not the sweep's {name}/ folder")
+    for name in FILES:
+        f = out / name
+        if f.is_symlink():
+            raise SweepInputError(f"{f} is a symbolic link: a sweep replaces only its own files")
+        if f.exists() and not is_regular(f):
+            what = "a folder" if f.is_dir() else "not a regular file"
+            raise SweepInputError(f"{f} is {what}: move it away or use another --out")
+
+
+def is_sweep_folder(out: Path) -> bool:
+    """Does ``out`` carry a sweep's mark (a manifest.json a sweep wrote)?"""
+    path = Path(out) / MANIFEST
+    if not is_regular(path):
+        return False
+    try:
+        return json.loads(path.read_text()).get("kind") == SWEEP_KIND
+    except (OSError, ValueError, UnicodeDecodeError, AttributeError):
+        return False
+
+
+def _holds_sweep_files(out: Path) -> bool:
+    return any((out / n).exists() or (out / n).is_symlink() for n in (*FILES, ROWS, SERIES))
+
+
+def check_out(out: Path, config_hash: str, fresh: bool = False, what: str = "config") -> None:
+    """Refuse an output folder holding results of another ``what`` (unless ``fresh``),
+    one that is not of a sweep's shape (:func:`check_shape`), and, with ``fresh``, one
+    that holds a sweep's file names but no sweep's mark (--fresh deletes only what a
+    sweep wrote).  Writes nothing."""
+    out = Path(out)
+    check_shape(out)
+    if not out.is_dir():
+        return
+    if fresh:
+        if _holds_sweep_files(out) and not is_sweep_folder(out):
+            raise SweepInputError(
+                f"--fresh: {out} is not a sweep folder (no manifest.json written by a "
+                "sweep): nothing was deleted; use another --out"
+            )
         return
     found = _folder_hash(out)
     if found is not None and found != config_hash:
@@ -107,8 +178,15 @@ def _locked(out: Path) -> Iterator[None]:
 
 
 def _clear(out: Path) -> None:
+    """Remove what a sweep wrote (``--fresh``): its row and series files, its table and
+    manifest; any other file in ``rows/`` or ``series/`` stays (and so does the folder)."""
     for name in (ROWS, SERIES):
-        shutil.rmtree(out / name, ignore_errors=True)
+        folder = out / name
+        if folder.is_dir() and not folder.is_symlink():
+            for f in [*folder.glob("*.parquet"), *folder.glob(".*.tmp")]:
+                f.unlink(missing_ok=True)
+            with contextlib.suppress(OSError):
+                folder.rmdir()  # only when empty
     for name in (TABLE, MANIFEST):
         (out / name).unlink(missing_ok=True)
 

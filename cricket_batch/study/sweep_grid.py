@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..control.registry import GAITS, choices
-from ..model.config import Config, height_label, parse_heights
+from ..model.config import Config, height_label, parse_heights_for
 from .executors import TrialSpec
 from .row import trial_id
 
@@ -87,7 +87,7 @@ def make_grid(
     hs: list[float] = []
     for item in h_items:
         try:
-            hs.extend(parse_heights(str(item), cfg.h_m, cfg.world.max_step_height_m))
+            hs.extend(parse_heights_for(cfg, str(item)))
         except ValueError as exc:
             raise SweepInputError(f"{h_from}: {exc}") from None
     hs = list(dict.fromkeys(hs))
@@ -119,25 +119,33 @@ def make_grid(
         raise SweepInputError(f"seeds must be >= 1, got {n}")
     if n > MAX_SEEDS:
         raise SweepInputError(f"seeds must be at most {MAX_SEEDS}, got {n}")
-    axes = parse_axes(cfg, sets)
-    grid = Grid(tuple(hs), tuple(gs), int(n), axes)
-    if grid.size > MAX_TRIALS:
-        extra = "".join(f" x {len(v)} {k}" for k, v in axes)
-        raise SweepInputError(
-            f"the grid has {grid.size} trials ({len(hs)} heights x {len(gs)} gaits x {n} "
-            f"seeds{extra}; limit {MAX_TRIALS}): split it into several sweeps"
-        )
-    return grid
+    rest = f"{len(hs)} heights x {len(gs)} gaits x {n} seeds"
+    axes = parse_axes(cfg, sets, len(hs) * len(gs) * int(n), rest)
+    return Grid(tuple(hs), tuple(gs), int(n), axes)
 
 
-def parse_axes(cfg: Config, sets: list[str] | None) -> tuple:
+def parse_axes(cfg: Config, sets: list[str] | None, times: int = 1, what: str = "") -> tuple:
     """The ``--set KEY=V1,V2`` axes, every combination validated through the config
-    model (:class:`SweepInputError` naming the key otherwise)."""
+    model (:class:`SweepInputError` naming the key otherwise).  The size of the cross
+    product, times ``times`` (the rest of the grid, ``what``), is checked against
+    :data:`MAX_TRIALS` first, before any combination is made."""
     from ..model.config import ConfigError
     from ..model.overrides import check_combinations, parse_set
 
     try:
         axes = parse_set(cfg, sets)
+    except ConfigError as exc:
+        raise SweepInputError(str(exc)) from None
+    size = times
+    for _, values in axes:
+        size *= len(values)
+    if size > MAX_TRIALS:
+        extra = " x ".join([*([what] if what else []), *(f"{len(v)} {k}" for k, v in axes)])
+        raise SweepInputError(
+            f"the grid has {size} trials ({extra}; limit {MAX_TRIALS}): split it into "
+            "several sweeps"
+        )
+    try:
         check_combinations(cfg, axes)
     except ConfigError as exc:
         raise SweepInputError(str(exc)) from None

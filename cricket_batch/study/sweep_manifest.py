@@ -14,7 +14,7 @@ from .. import __version__
 from ..io import atomic_write_json
 from .layout import MANIFEST
 from .row import CRASHED, SCHEMA_VERSION, is_broken, is_error
-from .sweep_folder import DamagedFile, _read_manifest, _set_aside
+from .sweep_folder import SWEEP_KIND, DamagedFile, _read_manifest, _set_aside
 
 
 def _now() -> str:
@@ -51,7 +51,7 @@ def _previous_manifest(out: Path, damaged: list) -> dict:
 def _start_manifest(cfg, config_hash, grid, ex, jobs, previous: dict, started: str, damaged):
     """The manifest of a run that starts now (``previous``: the folder's last one)."""
     manifest = {
-        "kind": "cricket sweep",
+        "kind": SWEEP_KIND,
         "schema_version": SCHEMA_VERSION,
         "config_hash": config_hash,
         "config": cfg.model_dump(mode="json"),

@@ -43,6 +43,9 @@ THRESHOLD_GAIT = {
 }
 
 
+MAX_ENERGY_J = 1e9  # a gigajoule for one step: a table holding more is damaged or crafted
+
+
 class TableError(ValueError):
     """A table (or the sweeps it is built from) is invalid for the purpose."""
 
@@ -225,9 +228,13 @@ def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | No
     if len(table) == 0:
         raise TableError("table has no rows")
     table = table.reset_index(drop=True)
+    from ..control.registry import GAITS
+
     for i, g in enumerate(table["gait"].to_numpy(dtype=object)):
         if not isinstance(g, str) or not g.strip():
             raise TableError(f"table row {i}: gait is {g!r}, not a gait name")
+        if g not in GAITS:
+            raise TableError(f"table row {i}: unknown gait {g!r} (known: {', '.join(GAITS)})")
     num = {c: _numeric(table, c) for c in TABLE_COLUMNS if c not in ("gait", "usable")}
     usable = table["usable"].to_numpy(dtype=object)
     for i, u in enumerate(usable):
@@ -262,8 +269,11 @@ def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | No
         if not usable[i]:
             continue
         for col in ("energy_mean_j", "energy_gait_mean_j", "energy_std_j", "energy_gait_std_j"):
-            if not (math.isfinite(num[col][i]) and num[col][i] >= 0):
-                raise bad(i, col, "must be finite and >= 0")
+            if not (math.isfinite(num[col][i]) and 0 <= num[col][i] <= MAX_ENERGY_J):
+                raise bad(i, col, f"must be finite and within 0-{MAX_ENERGY_J:g} J")
+        for gait, col in THRESHOLD_GAIT.values():  # a threshold of 0 J switches at once
+            if table["gait"].iloc[i] == gait and not num[col][i] > 0:
+                raise bad(i, col, "must be > 0 (a threshold of a gait that climbed)")
         if not (math.isfinite(num["duration_mean_s"][i]) and num["duration_mean_s"][i] > 0):
             raise bad(i, "duration_mean_s", "must be finite and > 0")
     key = pd.DataFrame({"gait": table["gait"], "step_height_m": num["step_height_m"]})

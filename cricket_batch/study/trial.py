@@ -16,7 +16,7 @@ import pandas as pd
 from ..control.base import Controller
 from ..control.context import TrialContext
 from ..control.registry import GAITS, TRANSITION, make_controller
-from ..engine import make_sim
+from ..engine import SimError, make_sim
 from ..engine.world import build_world
 from ..model.config import LEGS, Config
 from ..model.kinematics import leg_base_transform, leg_frames
@@ -26,6 +26,24 @@ from .judge import Judge, Rules, Verdict
 from .row import SCHEMA_VERSION, TrialRow, check_summary, file_meta, identity, trial_id
 
 __all__ = ["GAITS", "SCHEMA_VERSION", "TrialContext", "run_trial", "setup", "trial_id"]
+
+
+class NonFiniteMeasurement(SimError):
+    """A trial measured an energy that is not a finite number (inf, NaN): its result is
+    no result, and the trial becomes an error row naming the measurement."""
+
+
+def check_finite(measured: dict) -> None:
+    """Raise :class:`NonFiniteMeasurement` naming the first energy of ``measured`` that is
+    not finite."""
+    energies = {k: v for k, v in measured.items() if k.startswith("energy_")}
+    energies.update(measured.get("energies") or {})
+    for k, v in energies.items():
+        if not math.isfinite(float(v)):
+            raise NonFiniteMeasurement(
+                f"{k} is {float(v)} (a setting outside what the model holds, e.g. a motor "
+                "constant near 0)"
+            )
 
 
 @dataclass(frozen=True)
@@ -123,6 +141,7 @@ def run_trial(
         measured = _measurements(ctx, ctrl, run, pert)  # the controller may read the sim
     finally:
         sim.close()
+    check_finite(measured)
     row = TrialRow(
         **ident,
         success=run.verdict.success,
