@@ -10,12 +10,34 @@ from __future__ import annotations
 import importlib
 import sys
 
+STOPPED = []  # the signals received (SIGTERM is turned into KeyboardInterrupt)
+
+
+def _sigterm_as_interrupt() -> None:
+    """SIGTERM (a scheduler's stop, `kill`) ends a command like Ctrl-C: finished work is
+    kept and the manifest says interrupted.  Installed first, before any heavy import, so a
+    SIGTERM in the first second ends in one line too."""
+    import signal
+
+    def handler(signum, frame):
+        STOPPED.append(signum)
+        raise KeyboardInterrupt
+
+    try:
+        signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # pragma: no cover - not the main thread
+        pass
+
 
 def main(argv: list[str] | None = None):
     """The ``cricket`` command: :func:`cricket_batch.cli.entry.main`, imported here."""
+    _sigterm_as_interrupt()
     try:
         entry = importlib.import_module(".entry", __name__)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ImportError) as exc:
+        # an interrupt inside a lazy import (scipy's) may surface as an ImportError
+        if isinstance(exc, ImportError) and not STOPPED:
+            raise
         print("interrupted before the command started: nothing was written", file=sys.stderr)
         sys.exit(130)
     return entry.main(argv)

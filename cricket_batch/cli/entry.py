@@ -23,24 +23,12 @@ from .common import BadInput, app, check_path_args
 PATH_ERRNOS = {errno.ENAMETOOLONG, errno.ENOTDIR, errno.EISDIR, errno.ELOOP, errno.EACCES}
 
 
-def _sigterm_as_interrupt() -> None:
-    """SIGTERM (a scheduler's stop, `kill`) ends a command like Ctrl-C: finished work is
-    kept and the manifest says interrupted."""
-    import signal
-
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    try:
-        signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # pragma: no cover - not the main thread
-        pass
-
-
 def main(argv: list[str] | None = None) -> None:
     """Entry point: one-line errors with exit status 2 for bad input; 130 and one line
     when interrupted."""
-    _sigterm_as_interrupt()
+    from . import STOPPED, _sigterm_as_interrupt
+
+    _sigterm_as_interrupt()  # again: a caller of entry.main may not have come through cli.main
     args = sys.argv[1:] if argv is None else list(argv)
     try:
         check_path_args(args)
@@ -63,6 +51,13 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(2)
     except (typer.Abort, KeyboardInterrupt):
         print("aborted", file=sys.stderr)
+        sys.exit(130)
+    except ImportError:  # an interrupt inside a lazy import (scipy's) surfaces so
+        if not STOPPED:
+            raise
+        print(
+            "interrupted: finished work is kept; run the command again to resume", file=sys.stderr
+        )
         sys.exit(130)
     except typer.Exit as exc:
         sys.exit(exc.exit_code)

@@ -34,6 +34,7 @@ from .mujoco_model import (
     WORLD_GROUP,
     robot_spec,
     set_robot_friction,
+    urdf_problem,
 )
 from .mujoco_query import xyzw as _xyzw
 
@@ -105,7 +106,10 @@ class MujocoEngine(NamedParts):
         if cfg.sim.dt_s != self.dt_s:
             raise SimError("the engine's step differs from the config's")
         urdf = Path(cfg.urdf_path)
-        spec, entry = _SPECS.copy(cfg, urdf)  # the robot's own friction is in the spec
+        try:
+            spec, entry = _SPECS.copy(cfg, urdf)  # the robot's own friction is in the spec
+        except (ValueError, KeyError, IndexError, AttributeError, TypeError) as exc:
+            raise SimError(urdf_problem(urdf, exc)) from None
         pos = tuple(float(v) for v in position_m)
         spec.body("body").pos = list(pos)
         self.spec = spec

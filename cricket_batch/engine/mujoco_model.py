@@ -18,6 +18,7 @@ contact physics) and joint limits.  To it this module adds what a URDF cannot sa
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -171,3 +172,18 @@ def set_robot_friction(
         for g in robot:
             sg = spec.geom(model.geom(g).name)
             sg.friction = [float(model.geom_friction[g, 0]), *sg.friction[1:]]
+
+
+def urdf_problem(urdf: Path, exc: BaseException) -> str:
+    """One line on a URDF MuJoCo cannot build the robot from: unreadable, without the
+    Cricket's named links, or of the roller track model (pods of rollers, not one box)."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    text = text.removeprefix(f"MuJoCo cannot read the URDF {urdf}: ")
+    if isinstance(exc, AttributeError | KeyError):
+        text = (
+            "it lacks the links and joints of the naming convention (legs fl fr rl rr, "
+            f"joints {{leg}}_j1..j4, the pod {{leg}}_l4) ({text})"
+        )
+    if "rollers" in Path(urdf).name or "box geom" in text:
+        text += " (MuJoCo takes the traction track model: a URDF whose pods are one box each)"
+    return f"MuJoCo cannot build the robot from {urdf}: {text[:300]}"

@@ -200,6 +200,7 @@ class MujocoConfig(_Frozen):
     block_samples: int = Field(
         300,
         ge=0,
+        le=10_000,  # a block's arrays grow with it (10,000 samples: about 0.1 GiB)
         description="samples per block: a controller that commands nothing between samples "
         "(rolling, the settle) runs this many samples of engine steps in one call, exactly "
         "as step by step (0: always step by step)",
@@ -429,6 +430,17 @@ class Config(_Frozen):
             )
         return self
 
+    @model_validator(mode="after")
+    def _sample_within_trial(self):
+        period_s = 1.0 / self.sim.sample_rate_hz
+        if period_s > self.trial.max_duration_s:
+            raise ValueError(
+                f"sim.sample_rate_hz = {self.sim.sample_rate_hz:g} gives one sample every "
+                f"{period_s:.3g} s, more than trial.max_duration_s = "
+                f"{self.trial.max_duration_s:g} s (the time limit is judged at samples)"
+            )
+        return self
+
     @property
     def h_m(self) -> float:
         return self.robot.track_height_m
@@ -561,7 +573,10 @@ def _extends_path(path: Path, parent: str) -> Path:
                 f"(choose {', '.join(PACKAGED_PREFIX + k for k in known)})"
             )
         return (folder / f"{name}.toml").resolve()
-    ppath = (path.parent / parent).resolve()
+    try:
+        ppath = (path.parent / parent).resolve()
+    except (OSError, RuntimeError) as exc:  # a loop of symbolic links
+        raise ConfigError(f"{path}: extends = {parent!r}: {exc}") from None
     if not _is_file(ppath):
         raise ConfigError(
             f"{path}: extends = {parent!r} names {ppath}, which is not a config file (a "
@@ -583,6 +598,8 @@ def _read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
         data = tomllib.loads(path.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(f"malformed config {path}: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"malformed config {path}: nested too deep") from None
     except OSError as exc:
         raise ConfigError(f"cannot read config {path}: {exc.strerror or exc}") from None
     urdf = data.get("robot", {}).get("urdf") if isinstance(data.get("robot"), dict) else None
@@ -598,9 +615,13 @@ def _read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
                 f"{path}: 'extends' must be a file name or {PACKAGED_PREFIX}NAME, got {parent!r}"
             )
         ppath = _extends_path(path, parent)
-        if ppath in seen or ppath == path.resolve():
+        try:
+            here = path.resolve()
+        except (OSError, RuntimeError) as exc:
+            raise ConfigError(f"{path}: {exc}") from None
+        if ppath in seen or ppath == here:
             raise ConfigError(f"{path}: circular 'extends'")
-        data = _deep_merge(_read_toml(ppath, seen + (path.resolve(),)), data)
+        data = _deep_merge(_read_toml(ppath, seen + (here,)), data)
     return data
 
 
@@ -616,12 +637,16 @@ def load_config(path: str | Path | None = None) -> Config:
     URDF's bytes, not its path.
     """
     path = Path(path) if path is not None else default_config_path()
-    data = _read_toml(path)
     try:
+        data = _read_toml(path)
         return Config.model_validate(data)
+    except RecursionError:
+        raise ConfigError(f"malformed config {path}: nested too deep") from None
     except ValidationError as exc:
         err = exc.errors()[0]
         loc = _format_loc(err["loc"])
+        if not loc:  # a rule across keys
+            raise ConfigError(f"{path}: {err['msg'].removeprefix('Value error, ')}") from None
         if err["type"] == "extra_forbidden":
             raise ConfigError(f"{path}: unknown config key '{loc}'") from None
         if err["type"] == "missing":

@@ -33,6 +33,8 @@ def _parse_value(text: str) -> object:
         raise ValueError("empty value")
     try:
         return tomllib.loads(f"v = {text}")["v"]
+    except RecursionError:
+        raise ValueError("nested too deep") from None
     except tomllib.TOMLDecodeError:
         return text  # a bare word: a string (e.g. dc_motor)
 
@@ -143,6 +145,8 @@ def apply_overrides(cfg: Config, overrides: Iterable[tuple[str, object]]) -> Con
     except ValidationError as exc:
         err = exc.errors()[0]
         loc = ".".join(str(p) for p in err["loc"])
+        if not loc:  # a rule across keys
+            raise ConfigError(f"--set: {err['msg'].removeprefix('Value error, ')}") from None
         raise ConfigError(f"--set: invalid value for '{loc}': {err['msg']}") from None
 
 
@@ -166,8 +170,8 @@ def parse_set(cfg: Config, items: Sequence[str] | None) -> Axes:
         for part in text.split(","):
             try:
                 raw = _parse_value(part)
-            except ValueError:
-                raise ConfigError(f"{where}: empty value in '{text}'") from None
+            except ValueError as exc:
+                raise ConfigError(f"{where}: {exc} in '{text}'") from None
             if isinstance(raw, float) and not math.isfinite(raw):
                 raise ConfigError(f"{where}: '{part.strip()}' is not a finite number")
             check_strict(key, raw, part, where)

@@ -84,9 +84,20 @@ def available_gaits(cfg: Config, say=_quiet) -> list[str]:
 
 
 def check_outputs(cfg: Config, out: Path) -> None:
-    """Refuse (SweepInputError) sweep folders of ``out`` that hold another config."""
+    """Refuse (SweepInputError) sweep folders of ``out`` that hold another config, and
+    any of its sweep folders a sweep cannot write into as it is (a file in place of
+    ``rows/``, a link, ...), before the first trial."""
+    from .sweep_folder import check_shape
+
     for sub in (PAPER, DENSE):
         check_out(out / sub, cfg.hash())
+    trans = out / TRANSITION
+    for folder in (trans, trans / ALONE, out / MUJOCO / CROSS_SWEEP, out / MUJOCO / TRANSITION):
+        check_shape(folder)
+        check_shape(folder / ALONE)
+    table = out / THRESHOLD_TABLE
+    if table.is_symlink() or (table.exists() and not table.is_file()):
+        raise SweepInputError(f"{table} is not a regular file: move it away")
 
 
 def _sweeps(cfg, grid: Grid, dense_m, out: Path, jobs, bar, say) -> dict:

@@ -56,9 +56,15 @@ def merge_baseline(rows, keys=()):
             b["h_key"] = b.pop("step_height_m").round(6)
             b = b.drop_duplicates(subset=on, keep="last")
             tr = tr.merge(b, on=on, how="left")
-        elif gait == "rolling":
-            for c in cols.values():
-                tr[c] = pd.NA
+        if len(alone) or gait == "rolling":  # every trial of a kind errored: no energies
+            for c in _mode_columns(gait).values():
+                if c not in tr:
+                    tr[c] = pd.NA
+    for c in ("energy_total_j", "duration_s"):  # likewise, the transitions themselves
+        if c not in tr:
+            tr[c] = float("nan")
+    for c in ("energy_total_j", "baseline_energy_j"):
+        tr[c] = pd.to_numeric(tr[c], errors="coerce")
     saving = (tr["baseline_energy_j"] - tr["energy_total_j"]) / tr["baseline_energy_j"]
     # the same energy summed in another order differs in the last bits: that is no saving
     tr["energy_saving_frac"] = saving.mask(saving.abs() < 1e-12, 0.0)
