@@ -8,6 +8,7 @@ status 130 like a Ctrl-C at any later moment, not with an import traceback.
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 
 STOPPED = []  # the signals received (SIGTERM is turned into KeyboardInterrupt)
@@ -39,7 +40,10 @@ def main(argv: list[str] | None = None):
         if isinstance(exc, ImportError) and not STOPPED:
             raise
         print("interrupted before the command started: nothing was written", file=sys.stderr)
-        sys.exit(130)
+        sys.stderr.flush()
+        # nothing to clean up yet; and an interrupt inside an import makes a plain exit end
+        # by SIGINT (Python's unhandled-interrupt flag), not with status 130
+        os._exit(130)
     return entry.main(argv)
 
 
