@@ -36,7 +36,7 @@ def one_line_error(r: subprocess.CompletedProcess, *words: str) -> None:
     ("args", "words"),
     [
         (["--heights", "1h:2h:1e-9h"], ["1 mm"]),
-        (["--heights", "0.001:1.0:0.001", "--seeds", "101"], ["101000 trials", "limit"]),
+        (["--heights", "0.001m:1.0m:0.001m", "--seeds", "101"], ["101000 trials", "limit"]),
         (["--heights", "1e-300"], ["below"]),
         (["--seeds", "99999999999"], ["seeds", "at most"]),
     ],
