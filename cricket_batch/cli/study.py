@@ -126,6 +126,18 @@ def _check_sweep_out(folder: Path, config_hash: str, fresh: bool) -> None:
         fail(str(exc))
 
 
+def _check_transition_out(cfg, table: Path, out: Path, fresh: bool, oracle: bool) -> None:
+    """run-transition's folders, checked before any trial: writable, of this config and
+    table (or --fresh on a sweep folder), of a sweep's shape; the table outside them."""
+    from ..study.transitions import ALONE, with_table
+
+    check_table_apart(table, out)
+    _check_out_dir(out)
+    _check_sweep_out(out, with_table(cfg, table).hash(), fresh)
+    if oracle:
+        _check_sweep_out(out / ALONE, cfg.hash(), fresh)
+
+
 def _transition_columns(axes, baseline: bool, oracle: bool) -> list[str]:
     cols = [k for k, _ in axes] + [
         "step_height_h",
@@ -199,13 +211,7 @@ def run_transition_cmd(
         if not r.is_dir():
             fail(f"--reuse {r} is not a folder")
     notes = _table_or_fail(table, cfg, hs, axes)
-    check_table_apart(table, out)
-    _check_out_dir(out)
-    from ..study.transitions import with_table
-
-    _check_sweep_out(out, with_table(cfg, table).hash(), fresh)
-    if oracle:
-        _check_sweep_out(out / ALONE, cfg.hash(), fresh)
+    _check_transition_out(cfg, table, out, fresh, oracle)
     for n in notes:
         typer.echo(f"note: {n}", err=True)
     alone = ares = None
@@ -288,7 +294,6 @@ def reproduce(
     Example: cricket reproduce --config configs/paper.toml --out results
     """
     from ..model.config import ConfigError
-    from ..report.figures import make_figures
     from ..report.results import write_results
     from ..study.reproduce import check_outputs, reproduce
     from ..study.sweep import SweepInputError
@@ -313,7 +318,13 @@ def reproduce(
         fail(str(exc))
     write_results(out, report, cfg)
     typer.echo(f"report -> {report}")
+    _reproduce_figures(out, config)
+    typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
+
+
+def _reproduce_figures(out: Path, config: Path) -> None:
     from ..io import UnsafeName
+    from ..report.figures import make_figures
 
     try:
         made = make_figures(out, out / FIGURES, config=config)
@@ -321,7 +332,6 @@ def reproduce(
         fail(f"{out}: a figure's name {exc}")
     n = sum(1 for paths in made.values() for p in paths if p.suffix == ".png")
     typer.echo(f"figures: {n} PNG (+ PDF) -> {out / FIGURES}")
-    typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
 
 
 def _check_study_gaits(cfg, config: Path) -> None:

@@ -228,13 +228,7 @@ def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | No
     if len(table) == 0:
         raise TableError("table has no rows")
     table = table.reset_index(drop=True)
-    from ..control.registry import GAITS
-
-    for i, g in enumerate(table["gait"].to_numpy(dtype=object)):
-        if not isinstance(g, str) or not g.strip():
-            raise TableError(f"table row {i}: gait is {g!r}, not a gait name")
-        if g not in GAITS:
-            raise TableError(f"table row {i}: unknown gait {g!r} (known: {', '.join(GAITS)})")
+    _check_gaits(table)
     num = {c: _numeric(table, c) for c in TABLE_COLUMNS if c not in ("gait", "usable")}
     usable = table["usable"].to_numpy(dtype=object)
     for i, u in enumerate(usable):
@@ -271,9 +265,7 @@ def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | No
         for col in ("energy_mean_j", "energy_gait_mean_j", "energy_std_j", "energy_gait_std_j"):
             if not (math.isfinite(num[col][i]) and 0 <= num[col][i] <= MAX_ENERGY_J):
                 raise bad(i, col, f"must be finite and within 0-{MAX_ENERGY_J:g} J")
-        for gait, col in THRESHOLD_GAIT.values():  # a threshold of 0 J switches at once
-            if table["gait"].iloc[i] == gait and not num[col][i] > 0:
-                raise bad(i, col, "must be > 0 (a threshold of a gait that climbed)")
+        _check_threshold(table["gait"].iloc[i], num, i, bad)
         if not (math.isfinite(num["duration_mean_s"][i]) and num["duration_mean_s"][i] > 0):
             raise bad(i, "duration_mean_s", "must be finite and > 0")
     key = pd.DataFrame({"gait": table["gait"], "step_height_m": num["step_height_m"]})
@@ -281,6 +273,24 @@ def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | No
         raise TableError("table has duplicate gait/height rows")
     if not key.equals(key.sort_values(["gait", "step_height_m"], ignore_index=True)):
         raise TableError("table rows are not sorted by gait and height")
+
+
+def _check_gaits(table: pd.DataFrame) -> None:
+    """Every row's gait is a registered gait's name."""
+    from ..control.registry import GAITS
+
+    for i, g in enumerate(table["gait"].to_numpy(dtype=object)):
+        if not isinstance(g, str) or not g.strip():
+            raise TableError(f"table row {i}: gait is {g!r}, not a gait name")
+        if g not in GAITS:
+            raise TableError(f"table row {i}: unknown gait {g!r} (known: {', '.join(GAITS)})")
+
+
+def _check_threshold(gait: str, num: dict, i: int, bad) -> None:
+    """A usable row of a threshold's gait holds a threshold > 0 (0 J switches at once)."""
+    for g, col in THRESHOLD_GAIT.values():
+        if gait == g and not num[col][i] > 0:
+            raise bad(i, col, "must be > 0 (a threshold of a gait that climbed)")
 
 
 def read_table(path: Path, config_hash: str | None = None) -> tuple[pd.DataFrame, dict]:
