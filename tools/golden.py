@@ -5,7 +5,8 @@ compare a JSON of fingerprints.
     python tools/golden.py record  --out /tmp/golden --json tools/golden_ref.json
     python tools/golden.py compare --out /tmp/golden2 --json tools/golden_ref.json
 
-``--quick`` runs a smaller grid (1h, 3.5h; seed 0-1).  Both engines, rolling, both
+``--quick`` runs a smaller grid (1h, 3.5h; seed 0-1) and compares its rolling and gait
+trials only (its table, and so its transitions, come from that smaller grid).  Both engines, rolling, both
 walking gaits and the transition (against a table built from the same grid).
 """
 
@@ -97,6 +98,8 @@ def main() -> None:
         return
     ref = json.loads(a.json.read_text())
     bad = []
+    if a.quick:  # its table comes from a smaller grid: the transitions cannot match
+        found = {k: v for k, v in found.items() if "|transition|" not in k}
     for k, v in sorted(found.items()):
         r = ref.get(k)
         if r is None:
