@@ -13,13 +13,21 @@ import math
 import numpy as np
 
 from ..model.config import LEGS, Config
-from ..model.kinematics import IKError, ik_tip_body, joint_limits, leg_base_transform, leg_frames
+from ..model.kinematics import (
+    IKError,
+    Memo,
+    _base_transform,
+    ik_tip_body,
+    joint_limits,
+    leg_frames_shared,
+)
 from ..model.stability import com_body_model, support_margin
 
 FRONT = ("fl", "fr")
 REAR = ("rl", "rr")
 LIFT_OVERHANG_FRACS = (1.0, 0.75, 0.5)  # a lift's overhang, shortened if out of reach
 IDX = {leg: k for k, leg in enumerate(LEGS)}
+_LEG_BODY = Memo()  # LegModel.leg_body's results
 FWD = {"fl": 1.0, "fr": 1.0, "rl": -1.0, "rr": -1.0}  # which way a pod's tip points
 
 
@@ -207,18 +215,24 @@ class LegModel:
 
     def leg_body(self, leg: str, q4) -> tuple[np.ndarray, float]:
         """Body-frame tip position and pod pitch (tip end raised) of a leg at ``q4``."""
-        T = leg_base_transform(self.rb, leg)
-        fr = leg_frames(self.rb, q4)
+        qa = np.asarray(q4, dtype=float)
+        key = (id(self.rb), leg, qa.tobytes())
+        hit = _LEG_BODY.get(key, self.rb)
+        if hit is not None:
+            return hit
+        T = _base_transform(self.rb, leg)
+        fr = leg_frames_shared(self.rb, qa)
         ank = (T @ fr[3])[:3, 3]
         tip = (T @ fr[4])[:3, 3]
         d = tip - ank
-        return tip, math.atan2(d[2], FWD[leg] * d[0])
+        tip.flags.writeable = False
+        return _LEG_BODY.put(key, self.rb, (tip, math.atan2(d[2], FWD[leg] * d[0])))
 
     def pod_ends_world(self, leg: str, q4, pos, R) -> tuple[np.ndarray, np.ndarray]:
         """World centres of a leg's ankle (frame 4) and tip (frame 5) caps at ``q4``, the
         body at (``pos``, ``R``)."""
-        T = leg_base_transform(self.rb, leg)
-        fr = leg_frames(self.rb, q4)
+        T = _base_transform(self.rb, leg)
+        fr = leg_frames_shared(self.rb, q4)
         return pos + R @ (T @ fr[3])[:3, 3], pos + R @ (T @ fr[4])[:3, 3]
 
     def path_clearance(self, leg, q0, q1, pos, R, step, n: int = 9) -> float:

@@ -64,24 +64,76 @@ def leg_base_position(robot: RobotConfig, leg: str) -> np.ndarray:
 
 
 def leg_base_transform(robot: RobotConfig, leg: str) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = _BASE_ROT[leg]
-    T[:3, 3] = leg_base_position(robot, leg)
-    return T
+    return _base_transform(robot, leg).copy()
+
+
+_EYE4 = np.eye(4)
+_EYE4.flags.writeable = False
+
+
+class Memo:
+    """The results of a pure function of a robot config and joint angles, kept for the
+    last ``size`` distinct inputs (keyed by the robot object and the angles' bytes, so
+    -0.0 and 0.0 stay apart): the planner asks for the same legs' frames many times over.
+    Results are returned as stored (callers must not modify them)."""
+
+    def __init__(self, size: int = 4096):
+        self.size = size
+        self._d: dict = {}
+
+    def get(self, key, robot):
+        hit = self._d.get(key)
+        return hit[1] if hit is not None and hit[0] is robot else None
+
+    def put(self, key, robot, value):
+        d = self._d
+        if len(d) >= self.size:
+            d.pop(next(iter(d)))
+        d[key] = (robot, value)
+        return value
+
+
+def _robot_consts(robot: RobotConfig) -> tuple:
+    """(D-H rows (b, a, cos alpha, sin alpha), base transforms per leg) of a robot config,
+    computed once per config object."""
+    hit = _CONSTS.get(id(robot))
+    if hit is not None and hit[0] is robot:
+        return hit[1]
+    rows = tuple(
+        (r.b_m, r.a_m, math.cos(r.alpha_rad), math.sin(r.alpha_rad)) for r in robot.dh
+    )
+    base = {}
+    for leg in LEGS:
+        T = np.eye(4)
+        T[:3, :3] = _BASE_ROT[leg]
+        T[:3, 3] = leg_base_position(robot, leg)
+        T.flags.writeable = False
+        base[leg] = T
+    if len(_CONSTS) > 64:
+        _CONSTS.clear()
+    _CONSTS[id(robot)] = (robot, (rows, base))
+    return rows, base
+
+
+_CONSTS: dict = {}
+
+
+def _base_transform(robot: RobotConfig, leg: str) -> np.ndarray:
+    """:func:`leg_base_transform`, shared and read-only."""
+    return _robot_consts(robot)[1][leg]
 
 
 def dh_transform(theta: float, b: float, a: float, alpha: float) -> np.ndarray:
     """Standard D-H: Rz(theta) Tz(b) Tx(a) Rx(alpha)."""
+    return _dh(theta, b, a, math.cos(alpha), math.sin(alpha))
+
+
+def _dh(theta: float, b: float, a: float, ca: float, sa: float) -> np.ndarray:
     ct, st = math.cos(theta), math.sin(theta)
-    ca, sa = math.cos(alpha), math.sin(alpha)
     return np.array(
-        [
-            [ct, -st * ca, st * sa, a * ct],
-            [st, ct * ca, -ct * sa, a * st],
-            [0.0, sa, ca, b],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
-    )
+        [ct, -st * ca, st * sa, a * ct, st, ct * ca, -ct * sa, a * st, 0.0, sa, ca, b]
+        + [0.0, 0.0, 0.0, 1.0]
+    ).reshape(4, 4)
 
 
 def dh_params(robot: RobotConfig) -> list[tuple[float, float, float]]:
@@ -90,12 +142,27 @@ def dh_params(robot: RobotConfig) -> list[tuple[float, float, float]]:
 
 def leg_frames(robot: RobotConfig, q: Sequence[float]) -> list[np.ndarray]:
     """Frames 1..5 of a leg, expressed in frame 1 (5 transforms; the first is identity)."""
-    frames = [np.eye(4)]
-    T = np.eye(4)
-    for theta, (b, a, alpha) in zip(q, dh_params(robot), strict=True):
-        T = T @ dh_transform(theta, b, a, alpha)
+    return [F.copy() for F in leg_frames_shared(robot, q)]
+
+
+_FRAMES = Memo()
+
+
+def leg_frames_shared(robot: RobotConfig, q: Sequence[float]) -> tuple[np.ndarray, ...]:
+    """:func:`leg_frames`, the same numbers, remembered (:class:`Memo`) and read-only."""
+    qa = np.asarray(q, dtype=float)
+    key = (id(robot), qa.tobytes())
+    hit = _FRAMES.get(key, robot)
+    if hit is not None:
+        return hit
+    rows = _robot_consts(robot)[0]
+    frames = [_EYE4]
+    T = _EYE4
+    for theta, (b, a, ca, sa) in zip(qa.tolist(), rows, strict=True):
+        T = T @ _dh(theta, b, a, ca, sa)
+        T.flags.writeable = False
         frames.append(T)
-    return frames
+    return _FRAMES.put(key, robot, tuple(frames))
 
 
 def fk_tip(robot: RobotConfig, q: Sequence[float]) -> np.ndarray:

@@ -21,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .config import LEGS, RobotConfig
-from .kinematics import dh_transform, leg_base_transform, leg_frames
+from .kinematics import Memo, _base_transform, dh_transform, leg_frames_shared
 
 
 # ----------------------------------------------------------------------------- geometry
@@ -78,9 +78,16 @@ def support_margin(com_xy, points_xy) -> float:
 # ----------------------------------------------------------------------------- CoM
 def leg_link_coms(robot: RobotConfig, leg: str, q: Sequence[float]):
     """(mass kg, COM in the body frame) of a leg's links, as the URDF generator places
-    them (link 1 at the shoulder, link k's COM at (a_k/2, 0, b_k) in its own frame)."""
-    T0 = leg_base_transform(robot, leg)
-    frames = leg_frames(robot, q)
+    them (link 1 at the shoulder, link k's COM at (a_k/2, 0, b_k) in its own frame).
+    Remembered (:class:`~.kinematics.Memo`): callers must not modify the result."""
+    qa = np.asarray(q, dtype=float)
+    key = (id(robot), leg, qa.tobytes())
+    hit = _COMS.get(key, robot)
+    if hit is not None:
+        return hit
+    T0 = _base_transform(robot, leg)
+    frames = leg_frames_shared(robot, qa)
+    q = qa.tolist()
     out = [(robot.link1_mass_kg, T0[:3, 3].copy())]
     masses = {2: robot.link2.mass_kg, 3: robot.link3.mass_kg, 4: robot.track_mass_kg}
     for k, m in masses.items():
@@ -88,7 +95,12 @@ def leg_link_coms(robot: RobotConfig, leg: str, q: Sequence[float]):
         link = frames[k - 1] @ dh_transform(q[k - 1], 0.0, 0.0, 0.0)
         c = T0 @ link @ np.array([row.a_m / 2, 0.0, row.b_m, 1.0])
         out.append((m, c[:3]))
-    return out
+    for _, c in out:
+        c.flags.writeable = False
+    return _COMS.put(key, robot, tuple(out))
+
+
+_COMS = Memo()
 
 
 def com_body_model(robot: RobotConfig, q16: Sequence[float], payload_kg: float = 0.0):

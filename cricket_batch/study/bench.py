@@ -27,6 +27,9 @@ Measures, on the default config unless ``--config`` says otherwise:
   engine after one unmeasured run, as a sweep's worker runs its trials (not a target);
   ``mujoco_speedup`` = PyBullet's trial wall time over MuJoCo's (targets in
   ``engine_targets``).
+- ``engines.<name>.walking.<gait>``: both walking gaits at 2h on each engine, in the same
+  run: the same figures, each with a breakdown of where its time goes (see
+  :mod:`.bench_walking`); ``walking_targets`` their targets.
 - ``peak_rss_mb``: the largest peak resident set of a worker process (MB).
 - ``series_bytes_per_sim_s``: bytes of series Parquet per simulated (sampled) second.
 
@@ -346,7 +349,13 @@ def _verdict(figures: dict, targets: dict = TARGETS) -> dict:
 
 
 def run(
-    config: Path | None, repeats: int, trials: int, workdir: Path | None, sweep_repeats: int = 2
+    config: Path | None,
+    repeats: int,
+    trials: int,
+    workdir: Path | None,
+    sweep_repeats: int = 2,
+    walking_repeats: int = 3,
+    sweeps: bool = True,
 ) -> dict:
     from importlib import metadata
 
@@ -360,9 +369,20 @@ def run(
     over = measure_overhead(cfg, "rolling", h_m, 0, repeats)
     floor = measure_api_floor(cfg, "rolling", h_m, 0)
     engines = measure_engines(cfg, "rolling", h_m, 0, repeats)
+    if walking_repeats:
+        from .bench_walking import measure_walking
+
+        walk = measure_walking(cfg, walking_repeats)
+        for name, gaits in walk["walking"].items():
+            engines["engines"][name]["walking"] = gaits
+        engines["walking_targets"] = walk["walking_targets"]
     seeds = max(1, -(-trials // 2))  # two heights
-    with tempfile.TemporaryDirectory(prefix="cricket-bench-", dir=workdir) as tmp:
-        sw = measure_sweeps(cfg, "1h,2h", seeds, Path(tmp), sweep_repeats)
+    if sweeps:
+        with tempfile.TemporaryDirectory(prefix="cricket-bench-", dir=workdir) as tmp:
+            sw = measure_sweeps(cfg, "1h,2h", seeds, Path(tmp), sweep_repeats)
+    else:
+        nan = float("nan")
+        sw = {"parallel_speedup_2": nan, "peak_rss_mb": nan, "series_bytes_per_sim_s": nan}
     figures = {
         "python_per_step_frac": over["python_per_step_frac"],
         "api_floor_frac": floor["api_floor_frac"],
@@ -410,7 +430,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--sweep-repeats", type=int, default=2, help="alternated jobs-1/jobs-2 sweep pairs"
     )
+    ap.add_argument(
+        "--walking-repeats",
+        type=int,
+        default=3,
+        help="runs of each walking timing (both gaits at 2h, both engines; 0: none)",
+    )
+    ap.add_argument(
+        "--no-sweeps", action="store_true", help="skip the timed sweeps (single trials only)"
+    )
     args = ap.parse_args(argv)
+    if args.walking_repeats < 0:
+        print("error: --walking-repeats must be >= 0", file=sys.stderr)
+        return 2
     if min(args.repeats, args.trials, args.sweep_repeats) < 1:
         print("error: --repeats, --trials and --sweep-repeats must be >= 1", file=sys.stderr)
         return 2
@@ -418,7 +450,15 @@ def main(argv: list[str] | None = None) -> int:
     from ..model.config import ConfigError
 
     try:
-        report = run(args.config, args.repeats, args.trials, None, args.sweep_repeats)
+        report = run(
+            args.config,
+            args.repeats,
+            args.trials,
+            None,
+            args.sweep_repeats,
+            args.walking_repeats,
+            not args.no_sweeps,
+        )
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -428,6 +468,12 @@ def main(argv: list[str] | None = None) -> int:
             f"{key:24s} {v['value']:>10.3f}  (target {v['target']}: "
             f"{'met' if v['met'] else 'NOT met'})"
         )
+    for gait, verdicts in report.get("walking_targets", {}).items():
+        for key, v in verdicts.items():
+            print(
+                f"walking {gait} {key:24s} {v['value']:>8.3f}  (target {v['target']}: "
+                f"{'met' if v['met'] else 'NOT met'})"
+            )
     b2b = report["engines"]["mujoco"]["overhead_ratio_back_to_back"]
     print(f"{'mujoco_overhead_ratio, trials back to back':24s} {b2b:>10.3f}  (not a target)")
     print(f"{'series_bytes_per_sim_s':24s} {report['series_bytes_per_sim_s']:>10.0f}")
