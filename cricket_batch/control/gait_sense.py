@@ -25,14 +25,21 @@ class PodSense:
         self.r = cfg.robot.track_tip_radius_m
         self.face_x: float | None = None
         self._contact_mem: dict = {}
-        self._slot: dict | None = None  # pod link -> leg
         self._step_cache: dict = {}  # name -> (engine step, value): read once per step
 
     # ------------------------------------------------------------------ raw state
-    @staticmethod
-    def pose(ctx):
+    def pose(self, ctx):
+        """Body position and rotation matrix, read once per simulation step (read-only:
+        shared by every caller within the step)."""
+        hit = self._step_cache.get("pose")
+        if hit is not None and hit[0] == ctx.sim.steps:
+            return hit[1]
         pos, orn = ctx.sim.body_pose()
-        return pos, ctx.sim.rotation(orn)
+        R = ctx.sim.rotation(orn)
+        pos.flags.writeable = False
+        R.flags.writeable = False
+        self._step_cache["pose"] = (ctx.sim.steps, (pos, R))
+        return pos, R
 
     def ends(self, ctx) -> tuple[np.ndarray, np.ndarray]:
         """World centres of each pod's ankle (frame 4) and tip (frame 5) caps (4x3 each).
@@ -52,13 +59,8 @@ class PodSense:
         hit = self._step_cache.get("contacts")
         if hit is not None and hit[0] == ctx.sim.steps:
             return hit[1]
-        slot = self._slot
-        if slot is None:
-            slot = self._slot = dict(zip(ctx.robot.pod_links, LEGS, strict=True))
-        out: dict[str, list[np.ndarray]] = {leg: [] for leg in LEGS}
-        for c in ctx.sim.contacts():
-            if c.link in slot and c.other_body != ctx.sim.robot:
-                out[slot[c.link]].append(np.asarray(c.position_m))
+        pts = ctx.sim.link_contact_points(ctx.robot.pod_links)
+        out: dict[str, list[np.ndarray]] = dict(zip(LEGS, pts, strict=True))
         self._step_cache["contacts"] = (ctx.sim.steps, out)
         return out
 

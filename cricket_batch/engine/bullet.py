@@ -332,6 +332,12 @@ class Sim(NamedParts):
         new = tuple.__new__  # pybullet's 8 fields are LinkState's, in its order
         return [new(LinkState, s) for s in st]
 
+    def link_com_positions(self, links) -> np.ndarray:
+        """World centres of mass of the links (n x 3): ``link_kinematics``'s
+        ``com_position_m``, without the rest."""
+        st = p.getLinkStates(self.robot, links, physicsClientId=self.client)
+        return np.array([s[0] for s in st])
+
     def contacts(self, other: int | None = None) -> list[Contact]:
         """The robot's contacts (with ``other`` only, when given)."""
         if other is None:
@@ -340,6 +346,18 @@ class Sim(NamedParts):
             raw = p.getContactPoints(bodyA=self.robot, bodyB=other, physicsClientId=self.client)
         new = tuple.__new__
         return [new(Contact, _CONTACT_FIELDS(c)) for c in raw]
+
+    def link_contact_points(self, links) -> list[list[np.ndarray]]:
+        """Per link of ``links``: the world points (on the robot) of its contacts with
+        other bodies, in the order of :meth:`contacts`."""
+        slot = {k: i for i, k in enumerate(links)}
+        out: list[list[np.ndarray]] = [[] for _ in links]
+        robot = self.robot
+        for c in p.getContactPoints(bodyA=robot, physicsClientId=self.client):
+            k = slot.get(c[3])
+            if k is not None and c[2] != robot:
+                out[k].append(np.array(c[5]))
+        return out
 
     def ray_test(self, starts, ends) -> list[tuple[int, float, np.ndarray]]:
         """Batch ray casts: (hit body id or -1, hit fraction, hit position) per ray."""

@@ -80,6 +80,32 @@ def contacts(eng, other: int | None = None) -> list[Contact]:
     return out
 
 
+def link_contact_points(eng, links) -> list[list[np.ndarray]]:
+    """Per link of ``links``: the points of its contacts with the world, in the order of
+    :func:`contacts` (the same numbers as its ``position_m``)."""
+    out: list[list[np.ndarray]] = [[] for _ in links]
+    d = eng.d
+    if d.ncon == 0:
+        return out
+    slot = {int(k): i for i, k in enumerate(links)}
+    gl, gb = eng._geom_link, eng._geom_body
+    con = d.contact
+    pos = None
+    for i, (g1, g2) in enumerate(con.geom.tolist()):
+        if g1 in gb:
+            k = slot.get(int(gl[g2]))
+        elif g2 in gb:
+            k = slot.get(int(gl[g1]))
+        else:
+            continue
+        if k is None:
+            continue
+        if pos is None:
+            pos = con.pos
+        out[k].append(pos[i].copy())
+    return out
+
+
 def ray_test(eng, starts, ends):
     """(hit body id or -1, hit fraction, hit point) per ray; the rays see the world
     only (the robot never blocks them).  Rays from one point (the range sensor's fan)

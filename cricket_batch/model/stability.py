@@ -16,6 +16,7 @@ planner checks a keyframe with before it moves).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -27,7 +28,7 @@ from .kinematics import Memo, _base_transform, dh_transform, leg_frames_shared
 # ----------------------------------------------------------------------------- geometry
 def convex_hull(points) -> np.ndarray:
     """2-D convex hull, counter-clockwise, without collinear points (Andrew's chain)."""
-    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, float).reshape(-1, 2)})
+    pts = sorted({(x, y) for x, y in np.asarray(points, float).reshape(-1, 2).tolist()})
     if len(pts) <= 2:
         return np.array(pts, dtype=float).reshape(-1, 2)
 
@@ -48,22 +49,28 @@ def convex_hull(points) -> np.ndarray:
 
 
 def _segment_distance(p, a, b) -> float:
-    ab = b - a
-    L2 = float(ab @ ab)
-    t = 0.0 if L2 == 0 else min(1.0, max(0.0, float((p - a) @ ab) / L2))
-    return float(np.linalg.norm(p - (a + t * ab)))
+    """Distance from ``p`` to the segment ``a``-``b`` (2-D points as (x, y) floats), in
+    plain floats: the very arithmetic numpy's 2-vector dot products and norm do."""
+    px, py = p
+    ax, ay = a
+    abx, aby = b[0] - ax, b[1] - ay
+    L2 = abx * abx + aby * aby
+    t = 0.0 if L2 == 0 else min(1.0, max(0.0, ((px - ax) * abx + (py - ay) * aby) / L2))
+    dx, dy = px - (ax + t * abx), py - (ay + t * aby)
+    return math.sqrt(dx * dx + dy * dy)
 
 
 def support_margin(com_xy, points_xy) -> float:
     """Signed distance (m) from ``com_xy`` to the edge of the convex hull of
     ``points_xy``: positive inside, negative outside.  Fewer than three non-collinear
     points make a degenerate polygon: the result is minus the distance to it."""
-    p = np.asarray(com_xy, dtype=float)[:2]
-    hull = convex_hull(points_xy)
+    p = np.asarray(com_xy, dtype=float)[:2].tolist()
+    hull = convex_hull(points_xy).tolist()
     if len(hull) == 0:
         return -np.inf
     if len(hull) == 1:
-        return -float(np.linalg.norm(p - hull[0]))
+        dx, dy = p[0] - hull[0][0], p[1] - hull[0][1]
+        return -math.sqrt(dx * dx + dy * dy)
     n = len(hull)
     edges = [(hull[i], hull[(i + 1) % n]) for i in range(n if n > 2 else 1)]
     dist = min(_segment_distance(p, a, b) for a, b in edges)
@@ -128,8 +135,7 @@ class MeasuredCoM:
 
     def world(self) -> np.ndarray:
         pos, _ = self.sim.body_pose()
-        st = self.sim.link_kinematics(self.links)
-        coms = np.array([s.com_position_m for s in st])
+        coms = self.sim.link_com_positions(self.links)
         return (self.m_base * pos + self.m @ coms) / self.total
 
 
@@ -146,12 +152,11 @@ def pod_support_points(
     if len(contacts_world) == 0:
         return np.zeros((0, 2))
     cps = np.asarray(contacts_world, dtype=float).reshape(-1, 3)
-    out = []
-    for e in np.asarray(ends_world, dtype=float):
-        if np.min(np.linalg.norm(cps - e, axis=1)) <= radius_m + tol_m:
-            out.append(e[:2])
-    out.extend(cps[:, :2])
-    return np.array(out)
+    ends = np.asarray(ends_world, dtype=float)
+    # each end's distance to each contact, both ends in one call
+    near = np.linalg.norm(cps[None, :, :] - ends[:, None, :], axis=2).min(axis=1)
+    touch = near <= radius_m + tol_m
+    return np.concatenate([ends[touch, :2], cps[:, :2]])
 
 
 __all__ = [
