@@ -192,9 +192,15 @@ class Motion:
         if keep is None:
             keep = [x for x in self.sense.touching(ctx) if x not in self._pending]
         self.reach_start(ctx, keep)
+        ts, Q, QD = self._move_table(tr, t0)
+        k = 0
         while True:
             t = ctx.t_s - t0
-            q, qd, _ = tr.eval(t)
+            if k < len(ts) and ts[k] == t:  # the step the table was made for (always)
+                q, qd = Q[k], QD[k]
+            else:
+                q, qd, _ = tr.eval(t)
+            k += 1
             ctx.robot.hold(self.reach_down(ctx, q), qd)
             ctx.set_belts(self._free_belts(ctx, belts, free) if free else belts)
             if t >= T:
@@ -208,6 +214,15 @@ class Motion:
         self.moving = True
         self._record_tracking(ctx)
         return True
+
+    def _move_table(self, tr: Quintic, t0: float):
+        """The move's targets at each step it will take, computed once (``tr.eval_rows``:
+        the same numbers as ``tr.eval`` at each step): (times from the start, q, qd)."""
+        dt = self.cfg.sim.dt_s
+        n0 = round(t0 / dt)
+        ts = [(n0 + k) * dt - t0 for k in range(int(math.ceil(tr.duration_s / dt)) + 2)]
+        Q, QD = tr.eval_rows(ts)
+        return ts, Q, QD
 
     def move_duration(self, dq) -> float:
         """Duration of a keyframe move by ``dq`` (joint angles)."""

@@ -212,6 +212,7 @@ class LegModel:
         self.limits = {leg: joint_limits(self.rb, leg) for leg in LEGS}
         self.payload_kg = payload_kg
         self.ik_error_max_m = 0.0
+        self._plans: dict = {}  # plan()'s results (or IKError) per exact input
 
     def leg_body(self, leg: str, q4) -> tuple[np.ndarray, float]:
         """Body-frame tip position and pod pitch (tip end raised) of a leg at ``q4``."""
@@ -297,7 +298,25 @@ class LegModel:
         ``tilt_rad``: a nose-up rotation of the body about its lateral axis (through its
         origin, after the shift), the other legs' pods staying put; ``carried``: legs
         whose joint angles are kept (their pods move with the body: rolling on free
-        belts)."""
+        belts).
+
+        Remembered per exact input (the sway search plans the same keyframes from the
+        same pose many times over); the results are copies."""
+        key = _plan_key(q_base, pos, R, targets, shift, tilt_rad, carried, self.payload_kg)
+        hit = self._plans.get(key)
+        if hit is None:
+            try:
+                hit = self._plan(q_base, pos, R, targets, shift, tilt_rad, carried)
+            except IKError as exc:
+                hit = exc
+            if len(self._plans) >= 4096:
+                self._plans.pop(next(iter(self._plans)))
+            self._plans[key] = hit
+        if isinstance(hit, IKError):
+            raise IKError(*hit.args)
+        return hit[0].copy(), hit[1].copy()
+
+    def _plan(self, q_base, pos, R, targets, shift, tilt_rad, carried):
         targets = targets or {}
         shift = np.asarray(shift, dtype=float)
         pos_new = pos + shift
@@ -382,6 +401,28 @@ class LegModel:
             lo, hi = (mid, hi) if gap(mid) < 0 else (lo, mid)
         Rt = tilted(R0, 0.5 * (lo + hi))
         return -low(REAR, Rt), Rt
+
+
+def _bytes(x) -> bytes:
+    return np.asarray(x, dtype=float).tobytes()
+
+
+def _plan_key(q_base, pos, R, targets, shift, tilt_rad, carried, payload_kg) -> tuple:
+    """An exact key of a plan's input (bytes of the arrays, floats by their hex: -0.0 and
+    0.0 apart)."""
+    tg = tuple(
+        (leg, _bytes(p_w), float(elev).hex()) for leg, (p_w, elev) in (targets or {}).items()
+    )
+    return (
+        _bytes(q_base),
+        _bytes(pos),
+        _bytes(R),
+        tg,
+        _bytes(shift),
+        float(tilt_rad).hex(),
+        tuple(carried),
+        float(payload_kg).hex(),
+    )
 
 
 def level_rotation(R) -> np.ndarray:

@@ -76,11 +76,11 @@ class PodSense:
         cps = self.pod_contacts(ctx)
         if not any(cps.values()):
             return
-        ank, tip = self.ends(ctx)
-        both = np.stack([ank, tip], axis=1)  # pod k's ends: both[k]
+        ends = self.ends(ctx)  # this step's (ank, tip): pod k's ends stacked when read
+        t, mem = ctx.t_s, self._contact_mem
         for leg in LEGS:
             if cps[leg]:
-                self._contact_mem[leg] = (ctx.t_s, cps[leg], both[IDX[leg]])
+                mem[leg] = (t, cps[leg], ends)
 
     def support_points(self, ctx, legs) -> np.ndarray:
         """Ground points of the pods of ``legs`` in contact.  A pod that lost contact
@@ -101,7 +101,8 @@ class PodSense:
                 if (
                     mem is not None
                     and ctx.t_s - mem[0] <= self.g.contact_memory_s
-                    and np.max(np.linalg.norm(mem[2] - ends, axis=1)) < self.g.contact_memory_move_m
+                    and np.max(np.linalg.norm(_mem_ends(mem[2], k) - ends, axis=1))
+                    < self.g.contact_memory_move_m
                 ):
                     c = mem[1]
             p = pod_support_points(ends, c, self.r)
@@ -214,3 +215,10 @@ class PodSense:
         height), none of them on the ground below."""
         c = self.pod_contacts(ctx)[leg]
         return bool(c) and min(float(p[2]) for p in c) > self.H - self.g.surface_tol_m
+
+
+def _mem_ends(ends, k: int) -> np.ndarray:
+    """A remembered pod's ends (2x3): stored as such, or as the step's (ankles, tips)."""
+    if isinstance(ends, tuple):
+        return np.stack([ends[0][k], ends[1][k]])
+    return ends

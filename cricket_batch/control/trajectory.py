@@ -48,6 +48,17 @@ class Quintic:
         qdd = 2 * c[2] + t * (6 * c[3] + t * (12 * c[4] + t * 20 * c[5]))
         return q, qd, qdd
 
+    def eval_rows(self, ts_s) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, qd)`` of :meth:`eval` at each time of ``ts_s``, one row per time, in one
+        pass of array arithmetic: the same operations on each element as :meth:`eval`
+        (the same numbers, bit for bit: tested)."""
+        T = self.duration_s
+        t = np.array([min(max(float(x), 0.0), T) for x in ts_s], dtype=float)[:, None]
+        c = self.c.reshape(6, -1)
+        q = c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))))
+        qd = c[1] + t * (2 * c[2] + t * (3 * c[3] + t * (4 * c[4] + t * 5 * c[5])))
+        return q, qd
+
     def peak_speed(self, n: int = 101) -> np.ndarray:
         """Largest |q'| over the segment, per joint (sampled)."""
         ts = np.linspace(0.0, self.duration_s, n)

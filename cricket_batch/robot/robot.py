@@ -84,10 +84,9 @@ class Robot:
         self.qd_target = (
             np.zeros_like(self.q_target) if qd_rad_s is None else np.asarray(qd_rad_s, float)
         )
-        # plain lists for the per-step loop (numpy on 16 numbers costs more than it saves)
-        self._servo_targets = list(
-            zip(self.q_target.tolist(), self.qd_target.tolist(), strict=True)
-        )
+        # plain lists for the per-step loop (numpy on 16 numbers costs more than it saves);
+        # made when the Python servo first needs them (an engine's own servo does not)
+        self._servo_targets = None
         if self._native_servo is not None:
             self._native_servo.hold(self.q_target, self.qd_target)
 
@@ -100,13 +99,18 @@ class Robot:
         The hot path of every trial: one state read, one command, 16 scalar updates in
         plain Python (measured faster than numpy on 16 numbers; ``make bench``)."""
         states = self.sim.joint_states_raw(self.leg_joints)
+        targets = self._servo_targets
+        if targets is None:
+            targets = self._servo_targets = list(
+                zip(self.q_target.tolist(), self.qd_target.tolist(), strict=True)
+            )
         kp, kd = self.kp, self.kd
         hi = self.tau_max
         lo = -hi
         vmax = self.speed_max
         tau: list[float] = []
         qds: list[float] = []
-        for s, (qt, qdt) in zip(states, self._servo_targets, strict=True):
+        for s, (qt, qdt) in zip(states, targets, strict=True):
             qd = s[1]
             t = kp * (qt - s[0]) + kd * (qdt - qd)
             if t > hi:
