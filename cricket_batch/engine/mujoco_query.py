@@ -82,28 +82,41 @@ def contacts(eng, other: int | None = None) -> list[Contact]:
 
 def link_contact_points(eng, links) -> list[list[np.ndarray]]:
     """Per link of ``links``: the points of its contacts with the world, in the order of
-    :func:`contacts` (the same numbers as its ``position_m``)."""
+    :func:`contacts` (the same numbers as its ``position_m``): which link each contact
+    touches found for all contacts at once."""
     out: list[list[np.ndarray]] = [[] for _ in links]
     d = eng.d
     if d.ncon == 0:
         return out
-    slot = {int(k): i for i, k in enumerate(links)}
-    gl, gb = eng._geom_link, eng._geom_body
     con = d.contact
+    geom = con.geom
+    world = _world_mask(eng)[geom]  # (n, 2): which side of each contact is the world's
+    gl = eng._geom_link
+    link = np.where(world[:, 0], gl[geom[:, 1]], np.where(world[:, 1], gl[geom[:, 0]], -3))
+    slot = {int(k): i for i, k in enumerate(links)}
     pos = None
-    for i, (g1, g2) in enumerate(con.geom.tolist()):
-        if g1 in gb:
-            k = slot.get(int(gl[g2]))
-        elif g2 in gb:
-            k = slot.get(int(gl[g1]))
-        else:
-            continue
-        if k is None:
+    for i, k in enumerate(link.tolist()):
+        j = slot.get(k)
+        if j is None:
             continue
         if pos is None:
             pos = con.pos
-        out[k].append(pos[i].copy())
+        out[j].append(pos[i].copy())
     return out
+
+
+def _world_mask(eng) -> np.ndarray:
+    """geom id -> is a world geom (the keys of ``eng._geom_body``), kept while they do not
+    change."""
+    gb = eng._geom_body
+    key = (tuple(gb), len(eng._geom_link))
+    hit = getattr(eng, "_world_mask_cache", None)
+    if hit is not None and hit[0] == key:
+        return hit[1]
+    mask = np.zeros(len(eng._geom_link), dtype=bool)
+    mask[list(gb)] = True
+    eng._world_mask_cache = (key, mask)
+    return mask
 
 
 def ray_test(eng, starts, ends):

@@ -94,25 +94,32 @@ class Memo:
 
 
 def _robot_consts(robot: RobotConfig) -> tuple:
-    """(D-H rows (b, a, cos alpha, sin alpha), base transforms per leg) of a robot config,
-    computed once per config object."""
+    """Constants of a robot config, computed once per config object: (D-H rows (b, a,
+    cos alpha, sin alpha), base transforms per leg, (a2, a3, a4, lateral offset) of
+    :func:`ik_tip`, per leg (base position, home angles, elbow sign)), all read-only."""
     hit = _CONSTS.get(id(robot))
     if hit is not None and hit[0] is robot:
         return hit[1]
     rows = tuple(
         (r.b_m, r.a_m, math.cos(r.alpha_rad), math.sin(r.alpha_rad)) for r in robot.dh
     )
-    base = {}
+    base, legs = {}, {}
     for leg in LEGS:
         T = np.eye(4)
         T[:3, :3] = _BASE_ROT[leg]
         T[:3, 3] = leg_base_position(robot, leg)
         T.flags.writeable = False
         base[leg] = T
+        pos, home = leg_base_position(robot, leg), home_angles(robot, leg)
+        pos.flags.writeable = home.flags.writeable = False
+        legs[leg] = (pos, home, float(np.sign(home[2]) or 1.0))  # ik_tip_body's elbow
+    (_, _, _), (_, a2, _), (_, a3, _), (_, a4, _) = dh_params(robot)
+    ik = (a2, a3, a4, lateral_offset_m(robot))
     if len(_CONSTS) > 64:
         _CONSTS.clear()
-    _CONSTS[id(robot)] = (robot, (rows, base))
-    return rows, base
+    consts = (rows, base, ik, legs)
+    _CONSTS[id(robot)] = (robot, consts)
+    return consts
 
 
 _CONSTS: dict = {}
@@ -215,8 +222,7 @@ def ik_tip(
     is tried first; ``allow_behind`` also accepts the branch with the tip behind it.
     Raises :class:`IKError`."""
     x, y, z = (float(v) for v in p)
-    (_, _, _), (_, a2, _), (_, a3, _), (_, a4, _) = dh_params(robot)
-    d = lateral_offset_m(robot)
+    a2, a3, a4, d = _robot_consts(robot)[2]
     rho2 = x * x + y * y - d * d
     if rho2 < 0:
         raise IKError(f"tip target {p} is inside the lateral offset")
@@ -263,7 +269,7 @@ def tip_in_body(robot: RobotConfig, leg: str, q: Sequence[float]) -> np.ndarray:
 
 def body_to_leg(robot: RobotConfig, leg: str, p_body: Sequence[float]) -> np.ndarray:
     R = _BASE_ROT[leg]
-    return R.T @ (np.asarray(p_body, dtype=float) - leg_base_position(robot, leg))
+    return R.T @ (np.asarray(p_body, dtype=float) - _robot_consts(robot)[3][leg][0])
 
 
 def ik_tip_body(
@@ -277,8 +283,7 @@ def ik_tip_body(
     # In frame 1, z0 points down for sign=+1 legs and up for sign=-1 legs; tip-raised is
     # negative phi for sign=+1 legs.
     phi = -sign * pitch_body_rad * (1.0)
-    home = home_angles(robot, leg)
-    elbow = float(np.sign(home[2]) or 1.0)
+    _, home, elbow = _robot_consts(robot)[3][leg]
     q = ik_tip(robot, p_leg, phi, elbow=elbow, allow_behind=False)
     # the branch of each angle nearest home (limits are centred on home)
     return home + (q - home + math.pi) % (2 * math.pi) - math.pi
