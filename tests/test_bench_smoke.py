@@ -6,9 +6,9 @@ import json
 import shutil
 from pathlib import Path
 
-from cricket_batch.model.config import load_config
 import pytest
 
+from cricket_batch.model.config import load_config
 from cricket_batch.study import bench, bench_walking
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -100,9 +100,7 @@ def _robot_consts(robot: RobotConfig) -> tuple:
     hit = _CONSTS.get(id(robot))
     if hit is not None and hit[0] is robot:
         return hit[1]
-    rows = tuple(
-        (r.b_m, r.a_m, math.cos(r.alpha_rad), math.sin(r.alpha_rad)) for r in robot.dh
-    )
+    rows = tuple((r.b_m, r.a_m, math.cos(r.alpha_rad), math.sin(r.alpha_rad)) for r in robot.dh)
     base, legs = {}, {}
     for leg in LEGS:
         T = np.eye(4)

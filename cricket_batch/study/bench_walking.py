@@ -163,7 +163,7 @@ def measure_walking(cfg, repeats: int, gaits=WALKING_GAITS, seed: int = 0) -> di
     ``bench.measure_overhead`` (medians of ``repeats``, engines alternated) and one timed
     breakdown.  Returns ``{engine: {gait: figures}}`` and the targets' verdicts."""
     from ..engine import ENGINES
-    from .bench import _verdict, measure_overhead
+    from .bench import _verdict
 
     height_m = WALKING_HEIGHT_H * cfg.h_m
     cfgs = {
