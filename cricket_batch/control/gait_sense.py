@@ -54,6 +54,17 @@ class PodSense:
         self._step_cache["ends"] = (ctx.sim.steps, out)
         return out
 
+    def end_pairs(self, ctx) -> np.ndarray:
+        """Each pod's (ankle, tip) cap centres (4x2x3, read-only): :meth:`ends` paired."""
+        hit = self._step_cache.get("pairs")
+        if hit is not None and hit[0] == ctx.sim.steps:
+            return hit[1]
+        ank, tip = self.ends(ctx)
+        pairs = np.stack([ank, tip], axis=1)
+        pairs.flags.writeable = False
+        self._step_cache["pairs"] = (ctx.sim.steps, pairs)
+        return pairs
+
     def pod_contacts(self, ctx) -> dict[str, list[np.ndarray]]:
         """Contact points (world) of each pod with the world, read once per step."""
         hit = self._step_cache.get("contacts")
@@ -87,12 +98,12 @@ class PodSense:
         less than ``gait.contact_memory_s`` ago without moving (its ends by less than
         ``gait.contact_memory_move_m``) still counts with its last contacts: a pod resting
         on an edge chatters in and out of contact."""
-        ank, tip = self.ends(ctx)
+        pairs = self.end_pairs(ctx)
         cps = self.pod_contacts(ctx)
         pts = []
         for leg in legs:
             k = IDX[leg]
-            ends = np.stack([ank[k], tip[k]])
+            ends = pairs[k]
             c = cps[leg]
             if c:
                 self._contact_mem[leg] = (ctx.t_s, c, ends)

@@ -32,17 +32,24 @@ def convex_hull(points) -> np.ndarray:
     if len(pts) <= 2:
         return np.array(pts, dtype=float).reshape(-1, 2)
 
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
+    # the turn test inlined (a call per point costs more than the test):
+    # cross(o, a, p) = (a.x - o.x)(p.y - o.y) - (a.y - o.y)(p.x - o.x) <= 1e-15: drop a
     lower: list = []
     for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-15:
+        px, py = p
+        while len(lower) >= 2:
+            (ox, oy), (ax, ay) = lower[-2], lower[-1]
+            if not (ax - ox) * (py - oy) - (ay - oy) * (px - ox) <= 1e-15:
+                break
             lower.pop()
         lower.append(p)
     upper: list = []
     for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-15:
+        px, py = p
+        while len(upper) >= 2:
+            (ox, oy), (ax, ay) = upper[-2], upper[-1]
+            if not (ax - ox) * (py - oy) - (ay - oy) * (px - ox) <= 1e-15:
+                break
             upper.pop()
         upper.append(p)
     return np.array(lower[:-1] + upper[:-1], dtype=float)
