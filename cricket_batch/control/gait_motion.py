@@ -99,7 +99,7 @@ class Motion:
         dt = ctx.t_s - self._reach_t
         self._reach_t = ctx.t_s
         cps = self.sense.pod_contacts(ctx)
-        _, R = self.sense.pose(ctx)
+        R = None  # the body's rotation, read only if a pod is lowered
         dz_max = 2.0 * self.g.press_m
         q = np.array(q, dtype=float)
         for leg, st in self._reach.items():
@@ -112,6 +112,8 @@ class Motion:
             if st[1] <= 0:
                 continue
             k = IDX[leg]
+            if R is None:
+                R = self.sense.pose(ctx)[1]
             qn = self.model.lowered(leg, q[4 * k : 4 * k + 4], R, st[1])
             if qn is not None:
                 q[4 * k : 4 * k + 4] = qn

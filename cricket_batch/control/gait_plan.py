@@ -210,6 +210,7 @@ class LegModel:
         self.rb = cfg.robot
         self.max_yaw_step_rad = cfg.gait.max_yaw_step_rad
         self.limits = {leg: joint_limits(self.rb, leg) for leg in LEGS}
+        self._limits_tol = {leg: (lo - 1e-9, hi + 1e-9) for leg, (lo, hi) in self.limits.items()}
         self.payload_kg = payload_kg
         self.ik_error_max_m = 0.0
         self._plans: dict = {}  # plan()'s results (or IKError) per exact input
@@ -253,8 +254,8 @@ class LegModel:
         jump by more than ``max_yaw_step_rad``."""
         q = ik_tip_body(self.rb, leg, p_body, pitch_body)
         q = wrap_near(q, q_ref)
-        lo, hi = self.limits[leg]
-        if np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9):
+        lo, hi = self._limits_tol[leg]
+        if (q < lo).any() or (q > hi).any():
             raise IKError(f"{leg}: joint angles {np.round(q, 3)} outside the joint limits")
         dj1 = abs(float(q[0] - q_ref[0]))
         if dj1 > self.max_yaw_step_rad:
@@ -262,7 +263,8 @@ class LegModel:
             # swing round (sliding its standing end sideways), treat as out of reach
             raise IKError(f"{leg}: theta1 would jump by {dj1:.2f} rad")
         tip, _ = self.leg_body(leg, q)
-        self.ik_error_max_m = max(self.ik_error_max_m, float(np.linalg.norm(tip - p_body)))
+        e = tip - p_body
+        self.ik_error_max_m = max(self.ik_error_max_m, math.sqrt(e.dot(e)))  # |e|, as norm
         return q
 
     def lowered(self, leg: str, qk, R, dz_m: float):
