@@ -115,6 +115,7 @@ class Sim(NamedParts):
     # ----------------------------------------------------------------- world
     def add_ground(self, friction: float) -> int:
         shape = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=self.client)
+        self._resets += 1  # a new body: contacts queried afresh
         body = p.createMultiBody(0, shape, physicsClientId=self.client)
         p.changeDynamics(body, -1, lateralFriction=friction, physicsClientId=self.client)
         return body
@@ -132,6 +133,7 @@ class Sim(NamedParts):
         vis = p.createVisualShape(
             p.GEOM_BOX, halfExtents=half_extents_m, rgbaColor=rgba, physicsClientId=self.client
         )
+        self._resets += 1
         body = p.createMultiBody(0, col, vis, basePosition=position_m, physicsClientId=self.client)
         p.changeDynamics(body, -1, lateralFriction=friction, physicsClientId=self.client)
         return body
@@ -210,10 +212,12 @@ class Sim(NamedParts):
         )
 
     def reset_joints(self, indices, positions_rad) -> None:
+        self._resets += 1
         for j, q in zip(indices, positions_rad, strict=True):
             p.resetJointState(self.robot, j, float(q), 0.0, physicsClientId=self.client)
 
     def reset_base(self, position_m, orientation_quat=(0, 0, 0, 1)) -> None:
+        self._resets += 1
         p.resetBasePositionAndOrientation(
             self.robot, position_m, orientation_quat, physicsClientId=self.client
         )
@@ -338,10 +342,22 @@ class Sim(NamedParts):
         st = p.getLinkStates(self.robot, links, physicsClientId=self.client)
         return np.array([s[0] for s in st])
 
+    def _robot_contacts(self) -> tuple:
+        """All the robot's contact points as PyBullet gives them, queried once per engine
+        step (PyBullet computes them in ``stepSimulation``; a reset queries again)."""
+        key = (self.steps, self._resets, self.robot)
+        if self._raw_contacts[0] != key:
+            raw = p.getContactPoints(bodyA=self.robot, physicsClientId=self.client)
+            self._raw_contacts = (key, raw)
+        return self._raw_contacts[1]
+
+    _raw_contacts: tuple = (None, ())
+    _resets = 0
+
     def contacts(self, other: int | None = None) -> list[Contact]:
         """The robot's contacts (with ``other`` only, when given)."""
         if other is None:
-            raw = p.getContactPoints(bodyA=self.robot, physicsClientId=self.client)
+            raw = self._robot_contacts()
         else:
             raw = p.getContactPoints(bodyA=self.robot, bodyB=other, physicsClientId=self.client)
         new = tuple.__new__
@@ -353,7 +369,7 @@ class Sim(NamedParts):
         slot = {k: i for i, k in enumerate(links)}
         out: list[list[np.ndarray]] = [[] for _ in links]
         robot = self.robot
-        for c in p.getContactPoints(bodyA=robot, physicsClientId=self.client):
+        for c in self._robot_contacts():
             k = slot.get(c[3])
             if k is not None and c[2] != robot:
                 out[k].append(np.array(c[5]))
