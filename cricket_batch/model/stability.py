@@ -28,9 +28,14 @@ from .kinematics import Memo, _base_transform, dh_transform, leg_frames_shared
 # ----------------------------------------------------------------------------- geometry
 def convex_hull(points) -> np.ndarray:
     """2-D convex hull, counter-clockwise, without collinear points (Andrew's chain)."""
+    return np.array(_hull(points), dtype=float).reshape(-1, 2)
+
+
+def _hull(points) -> list:
+    """:func:`convex_hull` as a list of (x, y) tuples."""
     pts = sorted({(x, y) for x, y in np.asarray(points, float).reshape(-1, 2).tolist()})
     if len(pts) <= 2:
-        return np.array(pts, dtype=float).reshape(-1, 2)
+        return pts
 
     # the turn test inlined (a call per point costs more than the test):
     # cross(o, a, p) = (a.x - o.x)(p.y - o.y) - (a.y - o.y)(p.x - o.x) <= 1e-15: drop a
@@ -52,7 +57,7 @@ def convex_hull(points) -> np.ndarray:
                 break
             upper.pop()
         upper.append(p)
-    return np.array(lower[:-1] + upper[:-1], dtype=float)
+    return lower[:-1] + upper[:-1]
 
 
 def _segment_distance(p, a, b) -> float:
@@ -72,7 +77,7 @@ def support_margin(com_xy, points_xy) -> float:
     ``points_xy``: positive inside, negative outside.  Fewer than three non-collinear
     points make a degenerate polygon: the result is minus the distance to it."""
     p = np.asarray(com_xy, dtype=float)[:2].tolist()
-    hull = convex_hull(points_xy).tolist()
+    hull = _hull(points_xy)
     if len(hull) == 0:
         return -np.inf
     if len(hull) == 1:
@@ -158,12 +163,19 @@ def pod_support_points(
     no contact."""
     if len(contacts_world) == 0:
         return np.zeros((0, 2))
-    cps = np.asarray(contacts_world, dtype=float).reshape(-1, 3)
-    ends = np.asarray(ends_world, dtype=float)
-    # each end's distance to each contact, both ends in one call
-    near = np.linalg.norm(cps[None, :, :] - ends[:, None, :], axis=2).min(axis=1)
-    touch = near <= radius_m + tol_m
-    return np.concatenate([ends[touch, :2], cps[:, :2]])
+    cps = np.asarray(contacts_world, dtype=float).reshape(-1, 3).tolist()
+    lim = radius_m + tol_m
+    out = []
+    for ex, ey, ez in np.asarray(ends_world, dtype=float).tolist():
+        # the nearest contact's distance, as numpy's norm sums it: (dx^2 + dy^2) + dz^2
+        near = min(
+            math.sqrt(((cx - ex) * (cx - ex) + (cy - ey) * (cy - ey)) + (cz - ez) * (cz - ez))
+            for cx, cy, cz in cps
+        )
+        if near <= lim:
+            out.append((ex, ey))
+    out.extend((c[0], c[1]) for c in cps)
+    return np.array(out)
 
 
 __all__ = [
