@@ -416,20 +416,13 @@ class MujocoEngine(NamedParts):
     def link_kinematics(self, links):
         return _q.link_kinematics(self, links)
 
-    def link_com_positions(self, links) -> np.ndarray:
-        """World centres of mass of the links (n x 3): ``link_kinematics``'s
-        ``com_position_m``, without the rest."""
-        lb = self._link_body
-        return self.d.xipos[[lb[k] for k in links]]
+    link_com_positions = _q.link_com_positions
 
     def contacts(self, other: int | None = None) -> list[Contact]:
         """The robot's contacts with the world (MuJoCo filters robot-robot pairs out)."""
         return _q.contacts(self, other)
 
-    def link_contact_points(self, links) -> list[list[np.ndarray]]:
-        """Per link of ``links``: the world points of its contacts with the world (those of
-        :meth:`contacts`, in its order), without building the contacts."""
-        return _q.link_contact_points(self, links)
+    link_contact_points = _q.link_contact_points
 
     def ray_test(self, starts, ends):
         """(hit body id or -1, hit fraction, hit point) per ray; see ``mujoco_query``."""

@@ -47,6 +47,13 @@ def link_kinematics(eng, links):
     ]
 
 
+def link_com_positions(eng, links) -> np.ndarray:
+    """World centres of mass of the links (n x 3): :func:`link_kinematics`'s
+    ``com_position_m``, without the rest."""
+    lb = eng._link_body
+    return eng.d.xipos[[lb[k] for k in links]]
+
+
 def contacts(eng, other: int | None = None) -> list[Contact]:
     """The robot's contacts with the world (MuJoCo filters robot-robot pairs out): the
     contact arrays read once, then plain Python on their lists."""
