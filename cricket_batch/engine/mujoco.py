@@ -420,9 +420,13 @@ class MujocoEngine(NamedParts):
     def link_kinematics(self, links):
         return _q.link_kinematics(self, links)
 
+    link_com_positions = _q.link_com_positions
+
     def contacts(self, other: int | None = None) -> list[Contact]:
         """The robot's contacts with the world (MuJoCo filters robot-robot pairs out)."""
         return _q.contacts(self, other)
+
+    link_contact_points = _q.link_contact_points
 
     def ray_test(self, starts, ends):
         """(hit body id or -1, hit fraction, hit point) per ray; see ``mujoco_query``."""

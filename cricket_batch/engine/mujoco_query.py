@@ -47,6 +47,13 @@ def link_kinematics(eng, links):
     ]
 
 
+def link_com_positions(eng, links) -> np.ndarray:
+    """World centres of mass of the links (n x 3): :func:`link_kinematics`'s
+    ``com_position_m``, without the rest."""
+    lb = eng._link_body
+    return eng.d.xipos[[lb[k] for k in links]]
+
+
 def contacts(eng, other: int | None = None) -> list[Contact]:
     """The robot's contacts with the world (MuJoCo filters robot-robot pairs out): the
     contact arrays read once, then plain Python on their lists."""
@@ -78,6 +85,45 @@ def contacts(eng, other: int | None = None) -> list[Contact]:
             Contact(body, int(link), -1, tuple(pos[i]), (nx * sign, ny * sign, nz * sign), force[i])
         )
     return out
+
+
+def link_contact_points(eng, links) -> list[list[np.ndarray]]:
+    """Per link of ``links``: the points of its contacts with the world, in the order of
+    :func:`contacts` (the same numbers as its ``position_m``): which link each contact
+    touches found for all contacts at once."""
+    out: list[list[np.ndarray]] = [[] for _ in links]
+    d = eng.d
+    if d.ncon == 0:
+        return out
+    con = d.contact
+    geom = con.geom
+    world = _world_mask(eng)[geom]  # (n, 2): which side of each contact is the world's
+    gl = eng._geom_link
+    link = np.where(world[:, 0], gl[geom[:, 1]], np.where(world[:, 1], gl[geom[:, 0]], -3))
+    slot = {int(k): i for i, k in enumerate(links)}
+    pos = None
+    for i, k in enumerate(link.tolist()):
+        j = slot.get(k)
+        if j is None:
+            continue
+        if pos is None:
+            pos = con.pos
+        out[j].append(pos[i].copy())
+    return out
+
+
+def _world_mask(eng) -> np.ndarray:
+    """geom id -> is a world geom (the keys of ``eng._geom_body``), kept while they do not
+    change."""
+    gb = eng._geom_body
+    key = (tuple(gb), len(eng._geom_link))
+    hit = getattr(eng, "_world_mask_cache", None)
+    if hit is not None and hit[0] == key:
+        return hit[1]
+    mask = np.zeros(len(eng._geom_link), dtype=bool)
+    mask[list(gb)] = True
+    eng._world_mask_cache = (key, mask)
+    return mask
 
 
 def ray_test(eng, starts, ends):

@@ -64,24 +64,81 @@ def leg_base_position(robot: RobotConfig, leg: str) -> np.ndarray:
 
 
 def leg_base_transform(robot: RobotConfig, leg: str) -> np.ndarray:
-    T = np.eye(4)
-    T[:3, :3] = _BASE_ROT[leg]
-    T[:3, 3] = leg_base_position(robot, leg)
-    return T
+    return _base_transform(robot, leg).copy()
+
+
+_EYE4 = np.eye(4)
+_EYE4.flags.writeable = False
+
+
+class Memo:
+    """The results of a pure function of a robot config and joint angles, kept for the
+    last ``size`` distinct inputs (keyed by the robot object and the angles' bytes, so
+    -0.0 and 0.0 stay apart): the planner asks for the same legs' frames many times over.
+    Results are returned as stored (callers must not modify them)."""
+
+    def __init__(self, size: int = 4096):
+        self.size = size
+        self._d: dict = {}
+
+    def get(self, key, robot):
+        hit = self._d.get(key)
+        return hit[1] if hit is not None and hit[0] is robot else None
+
+    def put(self, key, robot, value):
+        d = self._d
+        if len(d) >= self.size:
+            d.pop(next(iter(d)))
+        d[key] = (robot, value)
+        return value
+
+
+def _robot_consts(robot: RobotConfig) -> tuple:
+    """Constants of a robot config, computed once per config object: (D-H rows (b, a,
+    cos alpha, sin alpha), base transforms per leg, (a2, a3, a4, lateral offset) of
+    :func:`ik_tip`, per leg (base position, home angles, elbow sign)), all read-only."""
+    hit = _CONSTS.get(id(robot))
+    if hit is not None and hit[0] is robot:
+        return hit[1]
+    rows = tuple((r.b_m, r.a_m, math.cos(r.alpha_rad), math.sin(r.alpha_rad)) for r in robot.dh)
+    base, legs = {}, {}
+    for leg in LEGS:
+        T = np.eye(4)
+        T[:3, :3] = _BASE_ROT[leg]
+        T[:3, 3] = leg_base_position(robot, leg)
+        T.flags.writeable = False
+        base[leg] = T
+        pos, home = leg_base_position(robot, leg), home_angles(robot, leg)
+        pos.flags.writeable = home.flags.writeable = False
+        legs[leg] = (pos, home, float(np.sign(home[2]) or 1.0))  # ik_tip_body's elbow
+    (_, _, _), (_, a2, _), (_, a3, _), (_, a4, _) = dh_params(robot)
+    ik = (a2, a3, a4, lateral_offset_m(robot))
+    if len(_CONSTS) > 64:
+        _CONSTS.clear()
+    consts = (rows, base, ik, legs)
+    _CONSTS[id(robot)] = (robot, consts)
+    return consts
+
+
+_CONSTS: dict = {}
+
+
+def _base_transform(robot: RobotConfig, leg: str) -> np.ndarray:
+    """:func:`leg_base_transform`, shared and read-only."""
+    return _robot_consts(robot)[1][leg]
 
 
 def dh_transform(theta: float, b: float, a: float, alpha: float) -> np.ndarray:
     """Standard D-H: Rz(theta) Tz(b) Tx(a) Rx(alpha)."""
+    return _dh(theta, b, a, math.cos(alpha), math.sin(alpha))
+
+
+def _dh(theta: float, b: float, a: float, ca: float, sa: float) -> np.ndarray:
     ct, st = math.cos(theta), math.sin(theta)
-    ca, sa = math.cos(alpha), math.sin(alpha)
     return np.array(
-        [
-            [ct, -st * ca, st * sa, a * ct],
-            [st, ct * ca, -ct * sa, a * st],
-            [0.0, sa, ca, b],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
-    )
+        [ct, -st * ca, st * sa, a * ct, st, ct * ca, -ct * sa, a * st, 0.0, sa, ca, b]
+        + [0.0, 0.0, 0.0, 1.0]
+    ).reshape(4, 4)
 
 
 def dh_params(robot: RobotConfig) -> list[tuple[float, float, float]]:
@@ -90,12 +147,27 @@ def dh_params(robot: RobotConfig) -> list[tuple[float, float, float]]:
 
 def leg_frames(robot: RobotConfig, q: Sequence[float]) -> list[np.ndarray]:
     """Frames 1..5 of a leg, expressed in frame 1 (5 transforms; the first is identity)."""
-    frames = [np.eye(4)]
-    T = np.eye(4)
-    for theta, (b, a, alpha) in zip(q, dh_params(robot), strict=True):
-        T = T @ dh_transform(theta, b, a, alpha)
+    return [F.copy() for F in leg_frames_shared(robot, q)]
+
+
+_FRAMES = Memo()
+
+
+def leg_frames_shared(robot: RobotConfig, q: Sequence[float]) -> tuple[np.ndarray, ...]:
+    """:func:`leg_frames`, the same numbers, remembered (:class:`Memo`) and read-only."""
+    qa = np.asarray(q, dtype=float)
+    key = (id(robot), qa.tobytes())
+    hit = _FRAMES.get(key, robot)
+    if hit is not None:
+        return hit
+    rows = _robot_consts(robot)[0]
+    frames = [_EYE4]
+    T = _EYE4
+    for theta, (b, a, ca, sa) in zip(qa.tolist(), rows, strict=True):
+        T = T @ _dh(theta, b, a, ca, sa)
+        T.flags.writeable = False
         frames.append(T)
-    return frames
+    return _FRAMES.put(key, robot, tuple(frames))
 
 
 def fk_tip(robot: RobotConfig, q: Sequence[float]) -> np.ndarray:
@@ -148,8 +220,7 @@ def ik_tip(
     is tried first; ``allow_behind`` also accepts the branch with the tip behind it.
     Raises :class:`IKError`."""
     x, y, z = (float(v) for v in p)
-    (_, _, _), (_, a2, _), (_, a3, _), (_, a4, _) = dh_params(robot)
-    d = lateral_offset_m(robot)
+    a2, a3, a4, d = _robot_consts(robot)[2]
     rho2 = x * x + y * y - d * d
     if rho2 < 0:
         raise IKError(f"tip target {p} is inside the lateral offset")
@@ -196,7 +267,7 @@ def tip_in_body(robot: RobotConfig, leg: str, q: Sequence[float]) -> np.ndarray:
 
 def body_to_leg(robot: RobotConfig, leg: str, p_body: Sequence[float]) -> np.ndarray:
     R = _BASE_ROT[leg]
-    return R.T @ (np.asarray(p_body, dtype=float) - leg_base_position(robot, leg))
+    return R.T @ (np.asarray(p_body, dtype=float) - _robot_consts(robot)[3][leg][0])
 
 
 def ik_tip_body(
@@ -210,8 +281,7 @@ def ik_tip_body(
     # In frame 1, z0 points down for sign=+1 legs and up for sign=-1 legs; tip-raised is
     # negative phi for sign=+1 legs.
     phi = -sign * pitch_body_rad * (1.0)
-    home = home_angles(robot, leg)
-    elbow = float(np.sign(home[2]) or 1.0)
+    _, home, elbow = _robot_consts(robot)[3][leg]
     q = ik_tip(robot, p_leg, phi, elbow=elbow, allow_behind=False)
     # the branch of each angle nearest home (limits are centred on home)
     return home + (q - home + math.pi) % (2 * math.pi) - math.pi

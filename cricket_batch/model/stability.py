@@ -16,54 +16,73 @@ planner checks a keyframe with before it moves).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
 
 from .config import LEGS, RobotConfig
-from .kinematics import dh_transform, leg_base_transform, leg_frames
+from .kinematics import Memo, _base_transform, dh_transform, leg_frames_shared
 
 
 # ----------------------------------------------------------------------------- geometry
 def convex_hull(points) -> np.ndarray:
     """2-D convex hull, counter-clockwise, without collinear points (Andrew's chain)."""
-    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points, float).reshape(-1, 2)})
+    return np.array(_hull(points), dtype=float).reshape(-1, 2)
+
+
+def _hull(points) -> list:
+    """:func:`convex_hull` as a list of (x, y) tuples."""
+    pts = sorted({(x, y) for x, y in np.asarray(points, float).reshape(-1, 2).tolist()})
     if len(pts) <= 2:
-        return np.array(pts, dtype=float).reshape(-1, 2)
+        return pts
 
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
+    # the turn test inlined (a call per point costs more than the test):
+    # cross(o, a, p) = (a.x - o.x)(p.y - o.y) - (a.y - o.y)(p.x - o.x) <= 1e-15: drop a
     lower: list = []
     for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-15:
+        px, py = p
+        while len(lower) >= 2:
+            (ox, oy), (ax, ay) = lower[-2], lower[-1]
+            if not (ax - ox) * (py - oy) - (ay - oy) * (px - ox) <= 1e-15:
+                break
             lower.pop()
         lower.append(p)
     upper: list = []
     for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-15:
+        px, py = p
+        while len(upper) >= 2:
+            (ox, oy), (ax, ay) = upper[-2], upper[-1]
+            if not (ax - ox) * (py - oy) - (ay - oy) * (px - ox) <= 1e-15:
+                break
             upper.pop()
         upper.append(p)
-    return np.array(lower[:-1] + upper[:-1], dtype=float)
+    return lower[:-1] + upper[:-1]
 
 
 def _segment_distance(p, a, b) -> float:
-    ab = b - a
-    L2 = float(ab @ ab)
-    t = 0.0 if L2 == 0 else min(1.0, max(0.0, float((p - a) @ ab) / L2))
-    return float(np.linalg.norm(p - (a + t * ab)))
+    """Distance from ``p`` to the segment ``a``-``b`` (2-D points as (x, y) floats), in
+    plain floats: the very arithmetic numpy's 2-vector dot products and norm do."""
+    px, py = p
+    ax, ay = a
+    abx, aby = b[0] - ax, b[1] - ay
+    L2 = abx * abx + aby * aby
+    t = 0.0 if L2 == 0 else min(1.0, max(0.0, ((px - ax) * abx + (py - ay) * aby) / L2))
+    dx, dy = px - (ax + t * abx), py - (ay + t * aby)
+    return math.sqrt(dx * dx + dy * dy)
 
 
 def support_margin(com_xy, points_xy) -> float:
     """Signed distance (m) from ``com_xy`` to the edge of the convex hull of
     ``points_xy``: positive inside, negative outside.  Fewer than three non-collinear
     points make a degenerate polygon: the result is minus the distance to it."""
-    p = np.asarray(com_xy, dtype=float)[:2]
-    hull = convex_hull(points_xy)
+    p = np.asarray(com_xy, dtype=float)[:2].tolist()
+    hull = _hull(points_xy)
     if len(hull) == 0:
         return -np.inf
     if len(hull) == 1:
-        return -float(np.linalg.norm(p - hull[0]))
+        dx, dy = p[0] - hull[0][0], p[1] - hull[0][1]
+        return -math.sqrt(dx * dx + dy * dy)
     n = len(hull)
     edges = [(hull[i], hull[(i + 1) % n]) for i in range(n if n > 2 else 1)]
     dist = min(_segment_distance(p, a, b) for a, b in edges)
@@ -78,9 +97,16 @@ def support_margin(com_xy, points_xy) -> float:
 # ----------------------------------------------------------------------------- CoM
 def leg_link_coms(robot: RobotConfig, leg: str, q: Sequence[float]):
     """(mass kg, COM in the body frame) of a leg's links, as the URDF generator places
-    them (link 1 at the shoulder, link k's COM at (a_k/2, 0, b_k) in its own frame)."""
-    T0 = leg_base_transform(robot, leg)
-    frames = leg_frames(robot, q)
+    them (link 1 at the shoulder, link k's COM at (a_k/2, 0, b_k) in its own frame).
+    Remembered (:class:`~.kinematics.Memo`): callers must not modify the result."""
+    qa = np.asarray(q, dtype=float)
+    key = (id(robot), leg, qa.tobytes())
+    hit = _COMS.get(key, robot)
+    if hit is not None:
+        return hit
+    T0 = _base_transform(robot, leg)
+    frames = leg_frames_shared(robot, qa)
+    q = qa.tolist()
     out = [(robot.link1_mass_kg, T0[:3, 3].copy())]
     masses = {2: robot.link2.mass_kg, 3: robot.link3.mass_kg, 4: robot.track_mass_kg}
     for k, m in masses.items():
@@ -88,7 +114,12 @@ def leg_link_coms(robot: RobotConfig, leg: str, q: Sequence[float]):
         link = frames[k - 1] @ dh_transform(q[k - 1], 0.0, 0.0, 0.0)
         c = T0 @ link @ np.array([row.a_m / 2, 0.0, row.b_m, 1.0])
         out.append((m, c[:3]))
-    return out
+    for _, c in out:
+        c.flags.writeable = False
+    return _COMS.put(key, robot, tuple(out))
+
+
+_COMS = Memo()
 
 
 def com_body_model(robot: RobotConfig, q16: Sequence[float], payload_kg: float = 0.0):
@@ -116,8 +147,7 @@ class MeasuredCoM:
 
     def world(self) -> np.ndarray:
         pos, _ = self.sim.body_pose()
-        st = self.sim.link_kinematics(self.links)
-        coms = np.array([s.com_position_m for s in st])
+        coms = self.sim.link_com_positions(self.links)
         return (self.m_base * pos + self.m @ coms) / self.total
 
 
@@ -133,12 +163,18 @@ def pod_support_points(
     no contact."""
     if len(contacts_world) == 0:
         return np.zeros((0, 2))
-    cps = np.asarray(contacts_world, dtype=float).reshape(-1, 3)
+    cps = np.asarray(contacts_world, dtype=float).reshape(-1, 3).tolist()
+    lim = radius_m + tol_m
     out = []
-    for e in np.asarray(ends_world, dtype=float):
-        if np.min(np.linalg.norm(cps - e, axis=1)) <= radius_m + tol_m:
-            out.append(e[:2])
-    out.extend(cps[:, :2])
+    for ex, ey, ez in np.asarray(ends_world, dtype=float).tolist():
+        # the nearest contact's distance, as numpy's norm sums it: (dx^2 + dy^2) + dz^2
+        near = min(
+            math.sqrt(((cx - ex) * (cx - ex) + (cy - ey) * (cy - ey)) + (cz - ez) * (cz - ez))
+            for cx, cy, cz in cps
+        )
+        if near <= lim:
+            out.append((ex, ey))
+    out.extend((c[0], c[1]) for c in cps)
     return np.array(out)
 
 
