@@ -103,7 +103,9 @@ def _write_fake_sweep(folder: Path, chash: str | None = None, failed: tuple = ()
                     },
                 )
             )
-    write_parquet(folder / "trials.parquet", pd.DataFrame(recs), {"config_hash": chash})
+    write_parquet(
+        folder / "trials.parquet", pd.DataFrame(recs), {"config_hash": chash, "schema_version": "1"}
+    )
 
 
 @pytest.fixture(scope="session")

@@ -82,7 +82,8 @@ def test_a_value_equal_to_the_configs_own_is_the_same_trial(cfg):
     ids = [s.trial_id for s in g.specs(h, cfg)]
     assert ids[1] == trial_id(h, "rolling", 0.06, 0)  # 0.9 is the default's own value
     assert ids[0] != ids[1]
-    assert ids[0] == trial_id(h, "rolling", 0.06, 0, (("world.ground_friction", 0.5),))
+    wet = apply_overrides(cfg, [("world.ground_friction", 0.5)])
+    assert ids[0] == trial_id(wet.hash(), "rolling", 0.06, 0)  # named by its effective config
     assert effective(cfg, (("world.ground_friction", 0.9),)) == ()
     with pytest.raises(ValueError, match="needs the config"):
         g.specs(h)

@@ -313,7 +313,9 @@ def test_build_table_says_when_a_walking_gait_is_missing(tmp_path, cricket_exe, 
         ]
     )
     write_parquet(
-        tmp_path / "s" / "trials.parquet", rows, {"config_hash": load_config().model_hash()}
+        tmp_path / "s" / "trials.parquet",
+        rows,
+        {"config_hash": load_config().model_hash(), "schema_version": "1"},
     )
     r = subprocess.run(
         [
@@ -358,7 +360,7 @@ def test_lookup_says_a_threshold_rests_on_fewer_than_all_seeds(tmp_path, cricket
     write_parquet(
         tmp_path / "s" / "trials.parquet",
         pd.DataFrame(recs),
-        {"config_hash": load_config().model_hash()},
+        {"config_hash": load_config().model_hash(), "schema_version": "1"},
     )
     t = tmp_path / "t.parquet"
     subprocess.run(

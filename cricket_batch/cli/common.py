@@ -67,6 +67,12 @@ def _config(path: Path | None, engine: str | None = None):
         if engine not in ENGINES:
             fail(f"unknown engine '{engine}' (choose {', '.join(ENGINES)})")
         cfg = cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"engine": engine})})
+    from ..model.urdfcheck import check_robot_urdf
+
+    try:
+        check_robot_urdf(cfg)
+    except ConfigError as exc:
+        fail(str(exc))
     return cfg
 
 

@@ -16,6 +16,7 @@ try:  # typer >= 0.20 vendors click
 except ImportError:  # pragma: no cover
     import click
 
+from ..study.row import SchemaError
 from . import study, trials  # noqa: F401 - register their commands on the app
 from .common import BadInput, app, check_path_args
 
@@ -45,7 +46,7 @@ def main(argv: list[str] | None = None) -> None:
     try:
         check_path_args(args)
         rv = app(args=args, standalone_mode=False)
-    except BadInput as exc:
+    except (BadInput, SchemaError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         sys.exit(2)
     except OSError as exc:  # the last guard: the system refused a file operation

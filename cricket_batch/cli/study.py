@@ -44,18 +44,19 @@ def build_table_cmd(
 
     Example: cricket build-table --sweep results/paper --out results/table.parquet
     """
-    from ..study.table import TableError, build_table, load_sweep_rows, write_table
+    from ..study.table import TableError, build_table, load_sweep_rows, rows_config, write_table
 
     cfg = _config(config)
     _check_table_out(out)
     try:
         rows, chash = load_sweep_rows(list(sweep))
+        if chash != cfg.model_hash():
+            fail(f"sweeps are of config {chash}, not of this config ({cfg.model_hash()})")
+        eff = rows_config(rows, cfg)  # one robot, one engine, one terrain
     except TableError as exc:
         fail(str(exc))
-    if chash != cfg.model_hash():
-        fail(f"sweeps are of config {chash}, not of this config ({cfg.model_hash()})")
-    table = build_table(rows, cfg.h_m)
-    write_table(out, table, chash, cfg.h_m, cfg)
+    table = build_table(rows, eff.h_m)
+    write_table(out, table, eff.model_hash(), eff.h_m, eff)
     from ..study.table import table_notes as built_table_notes
 
     with __import__("pandas").option_context("display.width", 160, "display.max_columns", 20):

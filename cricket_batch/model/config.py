@@ -7,8 +7,6 @@ wrong type is a :class:`ConfigError` that names the key and the file.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import re
 import tomllib
@@ -71,7 +69,9 @@ class RobotConfig(_Frozen):
         description="half range of each joint about its home (central) position"
     )
     link_friction: float = Field(
-        gt=0, description="engine friction coefficient of the body and the leg links (not pods)"
+        gt=0,
+        default=0.5,
+        description="engine friction coefficient of the body and the leg links (not pods)",
     )
 
     @model_validator(mode="after")
@@ -390,17 +390,6 @@ class TransitionConfig(_Frozen):
     table: str | None = Field(default=None, description="threshold table (set by the CLI)")
 
 
-# Keys added after results were published, each with the value that gives the physics of
-# before it existed: at that value a key is left out of the hash, so those results keep
-# their config hash and trial ids.
-HASH_AS_BEFORE: dict[tuple[str, str], object] = {
-    ("world", "step_friction"): None,  # the ground's friction
-    ("robot", "link_friction"): 0.5,  # was written in robot.py
-    # transition trials only: their ids change anyway with the table's bytes
-    ("transition", "prepare_clearance_m"): 0.05,
-}
-
-
 class Config(_Frozen):
     robot: RobotConfig
     motors: MotorsConfig
@@ -432,45 +421,19 @@ class Config(_Frozen):
         return Path(self.robot.urdf)
 
     def model_hash(self) -> str:
-        """Stable hash of the physics-relevant config and of the URDF file's bytes (not of
-        its path, not of the sweep grid, not of a threshold table).  The engine is part of
-        it: a MuJoCo config hashes ``sim.engine`` and ``[mujoco]``; a PyBullet one hashes
-        neither, so its hash is the one it had before MuJoCo existed."""
-        exclude: dict = {"sweep": True, "robot": {"urdf"}, "transition": {"table"}, **SPEED_ONLY}
-        if self.sim.engine == "pybullet":
-            # the PyBullet hash predates the engine choice: it stays what it was
-            exclude.update({"sim": {"engine"}, "mujoco": True})
-        payload = self.model_dump(mode="json", exclude=exclude)
-        for (section, key), before in HASH_AS_BEFORE.items():
-            if payload[section].get(key, before) == before:
-                payload[section].pop(key, None)
-        blob = json.dumps(payload, sort_keys=True).encode()
-        digest = hashlib.sha256(blob)
-        try:
-            digest.update(self.urdf_path.read_bytes())
-        except OSError:
-            pass
-        return digest.hexdigest()[:16]
+        """Hash of what acts on a trial: the physics config and the bytes of the files it
+        reads (the URDF and its meshes), not of paths, the sweep grid or a threshold table
+        (the rule: :mod:`.identity`)."""
+        from . import identity
+
+        return identity.digest(self)
 
     def robot_hash(self) -> str:
         """:meth:`model_hash` without the terrain (``[world]``): what a threshold table is
         a property of (the robot, its motors, its gaits, the sim), wherever measured."""
-        payload = self.model_dump(
-            mode="json",
-            exclude={
-                "sweep": True,
-                "robot": {"urdf"},
-                "transition": {"table"},
-                "world": True,
-                **SPEED_ONLY,
-            },
-        )
-        digest = hashlib.sha256(json.dumps(payload, sort_keys=True).encode())
-        try:
-            digest.update(self.urdf_path.read_bytes())
-        except OSError:
-            pass
-        return digest.hexdigest()[:16]
+        from . import identity
+
+        return identity.digest(self, with_terrain=False)
 
     def terrain(self) -> dict:
         """The terrain a result was measured on (the ``[world]`` section)."""
@@ -490,14 +453,9 @@ class Config(_Frozen):
         return out
 
     def _hash(self) -> str:
-        if self.transition.table is None:
-            return self.model_hash()
-        digest = hashlib.sha256(self.model_hash().encode())
-        try:
-            digest.update(Path(self.transition.table).read_bytes())
-        except OSError:
-            pass
-        return digest.hexdigest()[:16]
+        from . import identity
+
+        return identity.with_file(self.model_hash(), self.transition.table)
 
 
 _HASH_MEMO: dict[str, tuple] = {}  # "last": (config, its files' versions, hash)
@@ -511,11 +469,6 @@ def _file_version(path) -> tuple | None:
     except OSError:
         return ()
     return (str(path), st.st_mtime_ns, st.st_size)
-
-
-# settings that change how fast a trial runs, never what it gives (blocks are exact:
-# tests/test_mujoco_blocks.py): not in the hashes, so trial ids and tables do not move
-SPEED_ONLY: dict = {"mujoco": {"block_samples", "belt_contact_slots"}}
 
 
 def _format_loc(loc: tuple) -> str:

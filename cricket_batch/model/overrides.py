@@ -148,6 +148,9 @@ def describe(axes: Axes) -> dict[str, list]:
 
 def check_combinations(cfg: Config, axes: Axes) -> None:
     """Validate every point of the cross product (a combination can break a cross-key
-    rule of the config even when each value is fine alone)."""
+    rule of the config even when each value is fine alone), the ``[robot]`` numbers of
+    each against its URDF (:func:`urdfcheck.check_robot_urdf`)."""
+    from .urdfcheck import check_robot_urdf
+
     for p in points(axes):
-        apply_overrides(cfg, p)
+        check_robot_urdf(apply_overrides(cfg, p))

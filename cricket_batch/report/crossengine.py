@@ -12,12 +12,13 @@ import pandas as pd
 
 from ..model.config import Config, height_label
 from ..study.layout import CROSS_SWEEP, DENSE, MUJOCO, PAPER, TRANSITION, TRIALS
+from ..study.row import read_rows
 
 DISAGREE_FRAC = 0.15  # energies further apart than this are called a disagreement
 
 
 def _read(p: Path) -> pd.DataFrame | None:
-    return pd.read_parquet(p) if p.is_file() else None
+    return read_rows(p) if p.is_file() else None
 
 
 def _cat(*frames) -> pd.DataFrame | None:

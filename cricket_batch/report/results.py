@@ -12,6 +12,7 @@ from .. import __version__
 from ..io import atomic_write_text
 from ..model.config import Config, height_label
 from ..study.layout import DENSE, PAPER, THRESHOLD_TABLE, TRANSITION, TRIALS
+from ..study.row import read_rows
 from .crossengine import cross_engine_markdown
 
 PAPER_TRANSITION = {
@@ -25,7 +26,7 @@ REPORT_TITLE = "# Results: the paper beside this tool"  # the first line: a repo
 
 
 def _read(p: Path) -> pd.DataFrame | None:
-    return pd.read_parquet(p) if p.is_file() else None
+    return read_rows(p) if p.is_file() else None
 
 
 def _fmt(v, spec=".1f") -> str:

@@ -48,7 +48,7 @@ def run_cross_engine(cfg: Config, out: Path, gaits, jobs=None, progress=None) ->
         sweeps.append(run_sweep(mcfg, rgrid, sweep, jobs=jobs, progress=progress))
     rows, chash = load_sweep_rows([sweep])
     table = build_table(rows, h)
-    tpath = write_table(out / THRESHOLD_TABLE, table, chash, h)
+    tpath = write_table(out / THRESHOLD_TABLE, table, chash, h, mcfg)
     tres = None
     if {"whole_body", "rear_body"} <= set(walk):
         try:  # the transition trials follow the table: if it changed, run them again

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import pandas as pd
 
 from ..model.config import Config, parse_height
-from .row import CRASHED, error_reason, identity, is_broken
+from .row import CRASHED, error_reason, identify, identity, is_broken
 from .row import failed_row as row_of_failure
 from .trial import run_trial
 
@@ -74,8 +74,14 @@ class Outcome:
 
 
 def failed_row(cfg: Config, config_hash: str, spec: TrialSpec, reason: str) -> dict:
-    """The row of a trial that produced no result (:func:`row.failed_row`)."""
-    ident = identity(cfg.h_m, config_hash, spec.trial_id, spec.gait, spec.step_height_m, spec.seed)
+    """The row of a trial that produced no result (:func:`row.failed_row`), with the
+    identity of its effective config (``config_hash`` is the sweep's config's)."""
+    try:
+        eff = identify(cfg, spec.gait, spec.step_height_m, spec.seed, spec.overrides).cfg
+        config_hash, h_m = eff.hash(), eff.h_m
+    except ValueError:  # a point the config model refuses: named by the sweep's config
+        h_m = cfg.h_m
+    ident = identity(h_m, config_hash, spec.trial_id, spec.gait, spec.step_height_m, spec.seed)
     return row_of_failure(ident, reason, spec.overrides)
 
 

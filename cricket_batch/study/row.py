@@ -52,20 +52,40 @@ def col(unit: str, meaning: str, default=dataclasses.MISSING, label: str | None 
     return field(default=default, metadata={"unit": unit, "meaning": meaning, "label": label})
 
 
-def trial_id(
-    config_hash: str, gait: str, step_height_m: float, seed: int, overrides: tuple = ()
-) -> str:
-    """A trial's id; ``overrides`` are the config values its axes change (those equal to
-    the config's own left out: see :func:`overrides.effective`).  A walking or transition
-    trial's id also holds the walking gaits' revision (``control.registry.revision``)."""
+def trial_id(config_hash: str, gait: str, step_height_m: float, seed: int) -> str:
+    """The id key of a trial of effective config hash ``config_hash`` (use
+    :func:`identify`, which computes that hash).  A gait with a revision
+    (``control.registry.revision``) adds it to the key."""
     from ..control.registry import revision
-    from ..model.overrides import id_suffix
 
-    key = f"{config_hash}|{gait}|{step_height_m:.6f}|{seed}" + id_suffix(tuple(overrides))
+    key = f"{config_hash}|{gait}|{step_height_m:.6f}|{seed}"
     rev = revision(gait)
     if rev is not None:
         key += f"|rev{rev}"
     return hashlib.sha1(key.encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class Identity:
+    """Who a trial is: its effective config (``--set`` overrides applied), that config's
+    hash (:meth:`Config.hash`: the physics config, the bytes of every file it reads, the
+    threshold table's bytes) and its id."""
+
+    cfg: object  # the effective Config
+    config_hash: str
+    trial_id: str
+
+
+def identify(cfg, gait: str, step_height_m: float, seed: int, overrides=()) -> Identity:
+    """The one function that names a trial: from its effective config (``cfg`` with the
+    ``overrides`` applied, validated), the files that config reads and the revision of
+    the code that acts (the gait's).  A value equal to the config's own is no change:
+    the same trial as one run without it."""
+    from ..model.overrides import apply_overrides
+
+    eff = apply_overrides(cfg, tuple(overrides))
+    chash = eff.hash()
+    return Identity(eff, chash, trial_id(chash, gait, step_height_m, seed))
 
 
 _MEASURED = None  # a measurement a trial that errored or crashed does not have
@@ -78,8 +98,8 @@ class TrialRow:
 
     trial_id: str = col(
         "-",
-        "the trial's id: sha1 of config hash, gait, height, seed (and --set values; "
-        "walking and transition trials: the gaits' revision)",
+        "the trial's id: sha1 of its effective config hash (--set applied), gait, height, "
+        "seed (walking and transition trials: the gaits' revision)",
     )
     gait: str = col("-", "rolling, whole_body, rear_body (control/registry.py) or transition")
     step_height_m: float = col("m", "height of the step")
@@ -122,7 +142,11 @@ class TrialRow:
     start_offset_m: float | None = col("m", "start distance offset (seed-drawn)", _MEASURED)
     final_x_m: float | None = col("m", "body x at the end of the trial", _MEASURED)
     engine: str | None = col("-", "the physics engine (sim.engine): pybullet or mujoco", _MEASURED)
-    config_hash: str = col("-", "hash of the physics config and the URDF (Config.hash)")
+    config_hash: str = col(
+        "-",
+        "hash of the trial's effective config (--set applied) and the files it reads "
+        "(URDF, meshes, threshold table): Config.hash",
+    )
     distance_m: float | None = col(
         "m", "the body's net horizontal travel along x, start to end of the trial", _MEASURED
     )
@@ -184,17 +208,46 @@ def identity(
     }
 
 
-def file_meta(config_hash: str, engine: str = "pybullet") -> dict:
-    """The metadata of every Parquet file the studies write."""
+def file_meta(config_hash: str, engine="pybullet") -> dict:
+    """The metadata of every Parquet file the studies write: ``config_hash`` the config
+    the file's study ran (a sweep folder's; each row holds its trial's effective one),
+    ``engine`` the engine (or engines, a list) its trials ran on, with their versions."""
     from .. import __version__
     from ..engine import engine_version
 
+    engines = [engine] if isinstance(engine, str) else list(engine)
     return {
         "schema_version": str(SCHEMA_VERSION),
         "config_hash": config_hash,
         "package_version": __version__,
-        "engine": engine_version(engine),
+        "engine": ", ".join(engine_version(e) for e in engines),
     }
+
+
+class SchemaError(ValueError):
+    """A results file of another row schema version than this package reads."""
+
+
+def check_schema(meta: dict, where) -> None:
+    """Refuse (:class:`SchemaError`, one line) a file whose ``schema_version`` metadata
+    is not :data:`SCHEMA_VERSION` (a file without one predates it: refused too)."""
+    found = meta.get("schema_version")
+    if found != str(SCHEMA_VERSION):
+        raise SchemaError(
+            f"{where} is of row schema version {found}, this version of cricket-batch "
+            f"reads version {SCHEMA_VERSION} (run the study again with this version)"
+        )
+
+
+def read_rows(path):
+    """The rows of a results file (``trials.parquet`` or a row file) as a DataFrame, its
+    schema version checked (:class:`SchemaError`)."""
+    import pandas as pd
+
+    from ..io import read_parquet_meta
+
+    check_schema(read_parquet_meta(path), path)
+    return pd.read_parquet(path)
 
 
 # ---------------------------------------------------------------- controllers' columns

@@ -93,20 +93,28 @@ class Grid:
         return len(self.heights_m) * len(self.gaits) * self.seeds * n
 
     def specs(self, config_hash: str, cfg: Config | None = None) -> list[TrialSpec]:
-        """One spec per trial; with axes, ``cfg`` tells which values change the config
-        (a value equal to the config's own gives the same trial id as no value)."""
-        from ..model.overrides import effective, points
+        """One spec per trial, named by :func:`row.identify` (its effective config: a
+        value equal to the config's own gives the same trial id as no value).  Without
+        axes, ``config_hash`` (the config's) names them; with axes ``cfg`` is needed."""
+        from ..model.overrides import points
 
         pts = points(self.axes)
         if self.axes and cfg is None:
             raise ValueError("a grid with axes needs the config to name its trials")
+        hashes = {p: effective_hash(cfg, p) if p else config_hash for p in pts}
         return [
-            TrialSpec(trial_id(config_hash, g, h, s, effective(cfg, p) if p else ()), g, h, s, p)
+            TrialSpec(trial_id(hashes[p], g, h, s), g, h, s, p)
             for g in self.gaits
             for p in pts
             for h in self.heights_m
             for s in range(self.seeds)
         ]
+
+    def engines(self, cfg: Config) -> list[str]:
+        """The engines the grid's trials run on (sorted)."""
+        from ..model.overrides import apply_overrides, points
+
+        return sorted({apply_overrides(cfg, p).sim.engine for p in points(self.axes)})
 
     def describe(self, h_m: float) -> dict:
         from ..model.overrides import describe
@@ -119,6 +127,13 @@ class Grid:
             "axes": describe(self.axes),
             "n_trials": self.size,
         }
+
+
+def effective_hash(cfg: Config, point) -> str:
+    """The config hash of ``cfg`` with a point of the axes applied."""
+    from ..model.overrides import apply_overrides
+
+    return apply_overrides(cfg, point).hash()
 
 
 def _split(text: str) -> list[str]:
@@ -253,6 +268,12 @@ def check_out(out: Path, config_hash: str, fresh: bool = False, what: str = "con
         raise SweepInputError(f"output path {out} is a file, not a folder")
     if fresh or not out.is_dir():
         return
+    man = _read_manifest(out, damaged_ok=True)
+    if man is not None and str(man.get("schema_version")) != str(SCHEMA_VERSION):
+        raise SweepInputError(
+            f"{out} holds rows of schema version {man.get('schema_version')}, this version "
+            f"writes version {SCHEMA_VERSION}: use another --out, or --fresh to discard them"
+        )
     found = _folder_hash(out)
     if found is not None and found != config_hash:
         raise SweepInputError(
@@ -323,6 +344,8 @@ def check_row_file(path: Path, tid: str, config_hash: str) -> dict:
         raise ValueError(f"unreadable ({_problem(exc)})") from None
     if meta.get("config_hash") != config_hash:
         raise ValueError(f"of another config ({meta.get('config_hash')})")
+    if meta.get("schema_version") != str(SCHEMA_VERSION):
+        raise ValueError(f"of row schema version {meta.get('schema_version')}")
     if len(df) != 1:
         raise ValueError(f"{len(df)} rows, not 1")
     missing = [k for k in ROW_KEYS if k not in df.columns]
@@ -458,14 +481,14 @@ def _now() -> str:
 table_meta = file_meta  # the metadata of the sweep's Parquet files
 
 
-def _versions() -> dict:
+def _versions(engines: list[str]) -> dict:
     from importlib import metadata
 
     from ..engine import engine_version
 
     out = {
         "cricket_batch": __version__,
-        "engine": engine_version(),
+        "engine": ", ".join(engine_version(e) for e in engines),
         "python": platform.python_version(),
     }
     for dist in ("pybullet", "numpy", "pandas", "pyarrow", "ray"):
@@ -601,7 +624,7 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
         ex.jobs = cap_jobs(jobs, len(pending), cores)  # a cluster: only the pending cap
     started = _now()
     t0 = time.perf_counter()
-    meta = table_meta(config_hash)
+    meta = table_meta(config_hash, grid.engines(cfg))
     manifest = _start_manifest(cfg, config_hash, grid, ex, jobs, previous, started, damaged)
     manifest["counts"] = {"total": grid.size, "resumed": len(rows), "to_run": len(pending)}
     atomic_write_json(out / MANIFEST, manifest)
@@ -702,7 +725,8 @@ def _start_manifest(cfg, config_hash, grid, ex, jobs, previous: dict, started: s
         "config_hash": config_hash,
         "config": cfg.model_dump(mode="json"),
         "grid": grid.describe(cfg.h_m),
-        "versions": _versions(),
+        "engines": grid.engines(cfg),
+        "versions": _versions(grid.engines(cfg)),
         "executor": getattr(ex, "name", type(ex).__name__),
         "jobs": getattr(ex, "jobs", jobs),
         "jobs_requested": jobs,
@@ -713,6 +737,8 @@ def _start_manifest(cfg, config_hash, grid, ex, jobs, previous: dict, started: s
         "counts": {},
         "history": list(previous.get("history", [])),
     }
+    if grid.axes:  # each point's effective config: what its trials' rows record
+        manifest["points"] = _points(cfg, grid)
     if damaged:
         manifest["damaged"] = [vars(d) for d in damaged]
     if previous.get("status") == "running":  # we hold the lock: that run was killed
@@ -720,6 +746,16 @@ def _start_manifest(cfg, config_hash, grid, ex, jobs, previous: dict, started: s
             {"started_at": previous.get("started_at"), "finished_at": None, "status": "killed"}
         )
     return manifest
+
+
+def _points(cfg, grid) -> list[dict]:
+    from ..model.overrides import apply_overrides, points
+
+    out = []
+    for p in points(grid.axes):
+        eff = apply_overrides(cfg, p)
+        out.append({"set": dict(p), "config_hash": eff.hash(), "engine": eff.sim.engine})
+    return out
 
 
 def _write_outcome(out: Path, oc, meta: dict, n_done: int) -> None:

@@ -21,6 +21,7 @@ from scipy.interpolate import PchipInterpolator
 from .. import __version__
 from ..io import atomic_write_text, read_parquet_meta, write_parquet
 from .layout import TRIALS
+from .row import SchemaError, read_rows
 
 TABLE_SCHEMA_VERSION = 1
 TABLE_COLUMNS = [
@@ -60,7 +61,9 @@ def load_sweep_rows(dirs: list[Path]) -> tuple[pd.DataFrame, str]:
             raise TableError(f"no trials.parquet in sweep folder {d}")
         try:
             meta = read_parquet_meta(f)
-            frames.append(pd.read_parquet(f))
+            frames.append(read_rows(f))
+        except SchemaError as exc:
+            raise TableError(str(exc)) from None
         except Exception as exc:  # noqa: BLE001 - any unreadable file is bad input
             raise TableError(f"cannot read {f}: {exc}") from None
         hashes.add(meta.get("config_hash", ""))
@@ -69,6 +72,55 @@ def load_sweep_rows(dirs: list[Path]) -> tuple[pd.DataFrame, str]:
     df = pd.concat(frames, ignore_index=True)
     df = df.drop_duplicates(subset="trial_id", keep="last")
     return df, hashes.pop()
+
+
+def _values(rows: pd.DataFrame, col: str) -> list:
+    return sorted({v for v in rows[col].tolist() if v is not None and v == v}, key=repr)
+
+
+def rows_config(rows: pd.DataFrame, cfg):
+    """The one effective config the trial rows ran (``cfg`` with the swept keys' values
+    the rows hold), or :class:`TableError` (one line) when they ran several: a threshold
+    is of one robot, one engine and one terrain.  Rows of several engines or robots are
+    refused; rows of several terrains (``world.*``) too, naming the key and its values
+    (build one table per terrain)."""
+    from ..model.config import ConfigError
+    from ..model.overrides import apply_overrides
+
+    swept = [c for c in rows.columns if "." in c]
+    many = {c: _values(rows, c) for c in swept if len(_values(rows, c)) > 1}
+    engines = _values(rows, "engine") if "engine" in rows else []
+    if len(engines) > 1 or "sim.engine" in many:
+        found = ", ".join(map(str, many.get("sim.engine", engines)))
+        raise TableError(
+            f"the sweeps hold trials of several engines ({found}): a threshold table is of "
+            "one engine; build one table per engine"
+        )
+    if many:
+        key = next(iter(many))
+        vals = ", ".join(map(repr, many[key]))
+        what = "terrains" if all(k.startswith("world.") for k in many) else "configs"
+        raise TableError(
+            f"the sweeps hold trials of several {what} ({key}: {vals}): a threshold is of one "
+            f"robot on one terrain; build one table per value of {key}"
+        )
+    point = [(c, _values(rows, c)[0]) for c in swept if _values(rows, c)]
+    try:
+        eff = apply_overrides(cfg, point)
+    except ConfigError as exc:
+        raise TableError(str(exc)) from None
+    hashes = _values(rows, "config_hash") if "config_hash" in rows else []
+    if len(hashes) > 1:
+        raise TableError(
+            f"the sweeps hold trials of {len(hashes)} configs (config hashes "
+            f"{', '.join(hashes[:3])}): a threshold is of one config; build one table each"
+        )
+    if hashes and hashes[0] not in (eff.hash(), eff.model_hash()):
+        raise TableError(
+            f"the trials are of config {hashes[0]}, not of this config "
+            f"({eff.model_hash()}{' with ' + str(dict(point)) if point else ''})"
+        )
+    return eff
 
 
 def build_table(rows: pd.DataFrame, h_m: float) -> pd.DataFrame:
@@ -133,6 +185,7 @@ def table_meta(config_hash: str, h_m: float, cfg=None) -> dict[str, str]:
     if cfg is not None:
         meta["robot_hash"] = cfg.robot_hash()
         meta["terrain"] = json.dumps(cfg.terrain(), sort_keys=True)
+        meta["engine"] = cfg.sim.engine
     return meta
 
 

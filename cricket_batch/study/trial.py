@@ -23,7 +23,7 @@ from ..model.kinematics import leg_base_transform, leg_frames
 from ..robot.energy import EnergyMeter, cost_of_transport
 from ..robot.robot import Robot, actuator_groups, actuator_names, make_tracks
 from .judge import Judge, Rules, Verdict
-from .row import SCHEMA_VERSION, TrialRow, check_summary, file_meta, identity, trial_id
+from .row import SCHEMA_VERSION, TrialRow, check_summary, file_meta, identify, identity, trial_id
 
 __all__ = ["GAITS", "SCHEMA_VERSION", "TrialContext", "run_trial", "setup", "trial_id"]
 
@@ -108,15 +108,16 @@ def run_trial(
 
     ``observer(ctx)``, when given, is called at every sample (e.g. to render frames).
     ``overrides`` (``((key, value), ...)``, a point of ``--set`` axes) are applied to
-    ``cfg`` for this trial; the row keeps ``cfg``'s hash, an id that includes the
-    overrides that change it, and one column per key."""
-    from ..model.overrides import apply_overrides, effective
+    ``cfg`` for this trial; the row's id and config hash are those of the effective
+    config (:func:`row.identify`), and it has one column per key.  The ``[robot]``
+    numbers are checked against the URDF first (:class:`ConfigError` on a mismatch)."""
+    from ..model.urdfcheck import check_robot_urdf
 
-    cfg_hash = cfg.hash()
-    overrides = tuple(overrides)
-    tid = trial_id(cfg_hash, gait, step_height_m, seed, effective(cfg, overrides))
-    ident = identity(cfg.h_m, cfg_hash, tid, gait, step_height_m, seed)
-    cfg = apply_overrides(cfg, overrides)
+    base_hash = cfg.hash()  # the files' metadata: the config a sweep folder is of
+    who = identify(cfg, gait, step_height_m, seed, overrides)
+    cfg, tid, overrides = who.cfg, who.trial_id, tuple(overrides)
+    check_robot_urdf(cfg)
+    ident = identity(cfg.h_m, who.config_hash, tid, gait, step_height_m, seed)
     sim, robot, world, pert = setup(cfg, step_height_m, seed, gui)
     try:
         ctx, ctrl, run = _run(cfg, gait, step_height_m, sim, robot, world, controller, observer)
@@ -132,7 +133,7 @@ def run_trial(
         axes=dict(overrides),
     )
     series = _series_frame(run.samples, actuator_names(), tid, seed)
-    return TrialResult(row.as_dict(), series, file_meta(cfg_hash, cfg.sim.engine))
+    return TrialResult(row.as_dict(), series, file_meta(base_hash, cfg.sim.engine))
 
 
 def _controller(cfg: Config, gait: str, step_height_m: float) -> Controller:
