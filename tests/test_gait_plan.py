@@ -28,7 +28,7 @@ from cricket_batch.control.gait_plan import (
     tip_from_ankle,
     via_targets,
 )
-from cricket_batch.control.gaits import make_gait
+from cricket_batch.control.registry import make_controller as make_gait
 from cricket_batch.model.config import LEGS
 from cricket_batch.model.kinematics import home_angles
 

@@ -258,11 +258,16 @@ def test_walking_trials_are_the_pinned_revision(cfg, request, gait, height_h):
 
 
 def test_walking_trial_ids_carry_the_revision_and_rolling_ids_do_not(monkeypatch):
+    import dataclasses
+
     from cricket_batch.control import registry
     from cricket_batch.study.row import trial_id
 
     ids = {g: trial_id("abc", g, 0.12, 0) for g in ("rolling", "whole_body", "transition")}
-    monkeypatch.setattr(registry, "WALKING_REVISION", registry.WALKING_REVISION + 1)
+    wb = registry.REGISTRY["whole_body"]  # a gait's revision is a field of its entry
+    monkeypatch.setitem(
+        registry.REGISTRY, "whole_body", dataclasses.replace(wb, revision=wb.revision + 1)
+    )
     assert trial_id("abc", "rolling", 0.12, 0) == ids["rolling"]
     assert trial_id("abc", "whole_body", 0.12, 0) != ids["whole_body"]
     assert trial_id("abc", "transition", 0.12, 0) != ids["transition"]

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from cricket_batch.control.registry import REGISTRY
 from cricket_batch.model import reach
 from cricket_batch.model.kinematics import home_angles, joint_limits, leg_base_transform, leg_frames
 
@@ -115,7 +116,7 @@ def test_leg_reaches_no_further_than_a2_plus_a3(cfg):
 
 def test_the_default_robot_reaches_4h_and_not_a_metre(cfg):
     h = cfg.h_m
-    for lift in reach.GAIT_LIFTS["whole_body"]:
+    for lift in [reach.Lift(*x) for x in REGISTRY["whole_body"].lifts]:
         found = reach.lift_feasible(cfg, lift, 4 * h)
         assert found is not None, lift
         assert reach.body_clear(cfg.robot, found.body, found.face_x_m, 4 * h)

@@ -11,14 +11,15 @@ import math
 import numpy as np
 import pytest
 
+from cricket_batch.control.registry import REGISTRY
 from cricket_batch.model import reach_stable as rs
 from cricket_batch.model.config import LEGS
 from cricket_batch.model.kinematics import home_angles, leg_base_transform, leg_frames
-from cricket_batch.model.reach import GAIT_LIFTS, BodyPose, Lift
+from cricket_batch.model.reach import BodyPose, Lift
 from cricket_batch.model.stability import com_body_model, support_margin
 
-FR_LIFT = GAIT_LIFTS["whole_body"][0]  # fr; fl, rl and rr on the ground
-RR_LIFT = GAIT_LIFTS["rear_body"][1]  # rr; fl, fr and rl on the top
+FR_LIFT = Lift(*REGISTRY["whole_body"].lifts[0])  # fr; fl, rl and rr on the ground
+RR_LIFT = Lift(*REGISTRY["rear_body"].lifts[1])  # rr; fl, fr and rl on the top
 
 
 def test_leg_geometry_is_the_dh_chain_and_the_mass_model(cfg):

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cricket_batch.control.supervisor import EnergyCriterion
+from cricket_batch.control.criteria import EnergyCriterion as _Energy
 from cricket_batch.study.table import (
     OutOfRange,
     TableError,
@@ -21,9 +21,17 @@ from cricket_batch.study.table import (
 from cricket_batch.study.transitions import merge_baseline
 
 
+def EnergyCriterion(t_wb, t_rb, persistence_s=0.0):  # noqa: N802 - the paper's two gaits
+    return _Energy({"T_wb": t_wb, "T_rb": t_rb}, persistence_s)
+
+
+def _e(e_rw, e_rr):
+    return {"total": e_rw, "rear": e_rr}
+
+
 def _trace(crit, e_rw, e_rr, front_up=False, dt=0.01):
     for i, (w, r) in enumerate(zip(e_rw, e_rr, strict=True)):
-        d = crit.update(i * dt, w, r, front_up)
+        d = crit.update(i * dt, _e(w, r), front_up)
         if d is not None:
             return d
     return None
@@ -54,15 +62,15 @@ def test_rear_threshold_waits_for_the_front_unless_no_whole_body_threshold():
 
 def test_patience_while_a_threshold_is_ahead():
     c = EnergyCriterion(100.0, 50.0)
-    assert c.alternatives and c.can_fire(90.0, 60.0) and c.can_fire(120.0, 40.0)
-    assert not c.can_fire(120.0, 60.0)
-    assert not c.needs_front(90.0, 40.0) and c.needs_front(90.0, 60.0)
+    assert c.alternatives and c.can_fire(_e(90.0, 60.0)) and c.can_fire(_e(120.0, 40.0))
+    assert not c.can_fire(_e(120.0, 60.0))
+    assert not c.needs_front(_e(90.0, 40.0)) and c.needs_front(_e(90.0, 60.0))
     one = EnergyCriterion(math.nan, 50.0)
-    assert one.alternatives and one.can_fire(1e9, 40.0) and not one.can_fire(0.0, 60.0)
+    assert one.alternatives and one.can_fire(_e(1e9, 40.0)) and not one.can_fire(_e(0.0, 60.0))
     none = EnergyCriterion(math.nan, math.nan)
-    assert not none.alternatives and not none.can_fire(0.0, 0.0)
-    c.update(0.0, 0.0, 60.0, True)
-    assert c.decision is not None and not c.can_fire(0.0, 0.0)  # decided: no more waiting
+    assert not none.alternatives and not none.can_fire(_e(0.0, 0.0))
+    c.update(0.0, _e(0.0, 60.0), True)
+    assert c.decision is not None and not c.can_fire(_e(0.0, 0.0))  # decided: no more waiting
 
 
 def test_whole_threshold_only_while_front_below():

@@ -11,6 +11,7 @@ from typing import Annotated
 
 import typer
 
+from ..control.criteria import criteria_help
 from ..model.config import parse_height, parse_heights
 from ..study.layout import FIGURES, RESULTS_MD, TRIALS
 from .common import (
@@ -163,6 +164,18 @@ def _transition_columns(axes, baseline: bool, oracle: bool) -> list[str]:
     return cols
 
 
+def _with_criterion(cfg, name: str):
+    """``cfg`` with ``transition.criterion = name`` (a registered one, else exit 2)."""
+    from ..control.criteria import criterion_entry
+    from ..model.overrides import apply_overrides
+
+    try:
+        criterion_entry(name)
+    except ValueError as exc:
+        fail(f"--criterion: {exc}")
+    return apply_overrides(cfg, [("transition.criterion", name)])
+
+
 @app.command("run-transition")
 def run_transition_cmd(
     table: Annotated[Path, typer.Option(help="threshold table from build-table")],
@@ -177,7 +190,7 @@ def run_transition_cmd(
     oracle: Annotated[
         bool,
         typer.Option(
-            help="also run whole-body alone and rear-body alone at every condition (in "
+            help="also run each walking gait alone at every condition (in "
             "OUT/alone) and judge the decision against the cheapest mode that climbed"
         ),
     ] = False,
@@ -187,6 +200,13 @@ def run_transition_cmd(
     ] = None,
     fresh: Annotated[bool, typer.Option(help="start over")] = False,
     set_: SetOpt = None,
+    criterion: Annotated[
+        str | None,
+        typer.Option(
+            help="the decision criterion (default: the config's transition.criterion; "
+            "--set transition.criterion=A,B crosses several). Registered: " + criteria_help()
+        ),
+    ] = None,
 ) -> None:
     """Autonomous rolling-to-walking trials against the table, beside rolling-only baselines
     (and, with --oracle, each walking gait alone and the decision judged).
@@ -201,6 +221,8 @@ def run_transition_cmd(
     from ..study.transitions import ALONE, run_alone, run_transitions
 
     cfg = _config(config, engine)
+    if criterion is not None:
+        cfg = _with_criterion(cfg, criterion)
     try:
         hs = parse_heights(heights, cfg.h_m, cfg.world.max_step_height_m)
         axes = parse_axes(cfg, set_)
@@ -494,7 +516,10 @@ def reach(
     def progress(done: int, total: int, lift) -> None:
         typer.echo(f"  searched the {lift.leg} lift ({done}/{total})", err=True)
 
-    lims = reach_limits(cfg, payload_kg=payload_kg, progress=progress, theta1_max_rad=yaw)
+    from ..control.registry import walking_gaits
+
+    gaits = {g.name: g.lifts for g in walking_gaits() if g.lifts}
+    lims = reach_limits(cfg, gaits, payload_kg=payload_kg, progress=progress, theta1_max_rad=yaw)
     for lim in lims:
         typer.echo(
             f"{lim.gait}: kinematic {fmt(lim.kinematic_m)}, limited by the "

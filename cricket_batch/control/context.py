@@ -30,6 +30,7 @@ class TrialContext:
     phase: str = "approach"
     sample_due: bool = True  # will the runner sample after this step? (set every step)
     extra: dict = field(default_factory=dict)  # per-sample scalars a controller records
+    seed: int = 0  # the trial's seed (a randomized controller draws from it)
 
     def set_belts(self, speed_m_s: float | list[float]) -> None:
         if isinstance(speed_m_s, int | float):

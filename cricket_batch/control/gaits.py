@@ -75,7 +75,6 @@ __all__ = [
     "RearBody",
     "WalkingGait",
     "WholeBody",
-    "make_gait",
     "tilted",
 ]
 
@@ -298,11 +297,3 @@ class WholeBody(WalkingGait):
 
         yield from motion.roll_until(ctx, g.track_speed_m_s, near, g.phase_timeout_s)
         yield from motion.wait(ctx, g.settle_time_s)
-
-
-def make_gait(gait: str, cfg: Config, step_height_m: float | None = None):
-    if gait == "rear_body":
-        return RearBody(cfg, step_height_m)
-    if gait == "whole_body":
-        return WholeBody(cfg, step_height_m)
-    raise GaitUnavailable(f"gait '{gait}' is not available yet")

@@ -5,12 +5,9 @@ Three separate parts:
 * :class:`StepSensor` - a simulated range sensor on the body (a fan of ray casts ahead and
   down) that estimates the step height and the distance to its face.  The supervisor
   never reads the world's configured height.
-* :class:`EnergyCriterion` - the decision logic, pure and unit-tested on synthetic traces:
-  switch to the rear-body gait when the rear legs' rolling energy ``E_Rr`` passes ``T_rb``
-  with the front up the step, to the whole-body gait when the whole robot's ``E_Rw``
-  passes ``T_wb`` while the front is still below (where the table has only one of the
-  thresholds, that one fires wherever the front is); an optional persistence window
-  (CLAWAR 2016) guards against chattering.
+* a :class:`~cricket_batch.control.criteria.Criterion` - the decision logic, pure and
+  unit-tested on synthetic traces, chosen by ``transition.criterion``; the default is the
+  paper's energy rule (:class:`~cricket_batch.control.criteria.EnergyCriterion`).
 * :class:`TransitionSupervisor` - a controller: rolls, senses, accumulates energy from the
   start of the step negotiation, and hands over to a walking gait when the criterion says.
   It is patient: while a threshold is still ahead, rolling without progress is not a
@@ -23,76 +20,15 @@ Three separate parts:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..model.config import Config
 from .base import Controller, Rolling
-from .registry import make_controller
+from .criteria import Criterion, Decision, EnergyCriterion, make_criterion
+from .registry import REGISTRY, make_controller, walking_gaits
 
-
-@dataclass(frozen=True)
-class Decision:
-    gait: str  # "rear_body" or "whole_body"
-    reason: str  # "E_Rr>T_rb" or "E_Rw>T_wb"
-    t_s: float
-    threshold_j: float
-
-
-class EnergyCriterion:
-    """Online energy criterion with a persistence window.
-
-    ``update`` is called with the time and the energies accumulated since the start of the
-    step negotiation; it returns a :class:`Decision` the first time a threshold has been
-    exceeded continuously for ``persistence_s``, else ``None``.  A NaN threshold never
-    fires."""
-
-    def __init__(self, t_wb_j: float, t_rb_j: float, persistence_s: float = 0.0):
-        self.t_wb = t_wb_j
-        self.t_rb = t_rb_j
-        self.persistence_s = persistence_s
-        self._since: dict[str, float | None] = {"rb": None, "wb": None}
-        self.decision: Decision | None = None
-
-    def _held(self, key: str, exceeded: bool, t_s: float) -> bool:
-        if not exceeded:
-            self._since[key] = None
-            return False
-        if self._since[key] is None:
-            self._since[key] = t_s
-        return t_s - self._since[key] >= self.persistence_s - 1e-12
-
-    @property
-    def alternatives(self) -> bool:
-        """Does the table give any walking threshold here?"""
-        return not (math.isnan(self.t_wb) and math.isnan(self.t_rb))
-
-    def can_fire(self, e_rw_j: float, e_rr_j: float) -> bool:
-        """Is a threshold still ahead (so stalled rolling is waiting, not failing)?"""
-        if self.decision is not None:
-            return False
-        return bool(e_rr_j <= self.t_rb) or bool(e_rw_j <= self.t_wb)
-
-    def needs_front(self, e_rw_j: float, e_rr_j: float) -> bool:
-        """Does the decision now depend on where the front is (a threshold is passed)?"""
-        return bool(e_rr_j > self.t_rb) or bool(e_rw_j > self.t_wb)
-
-    def update(self, t_s: float, e_rw_j: float, e_rr_j: float, front_up: bool) -> Decision | None:
-        if self.decision is not None:
-            return self.decision
-        # the rear-body gait rolls its front up first: it needs the front up (a front
-        # stall defeats it), unless the table has no whole-body threshold here; the
-        # whole-body gait is for a front still below, unless there is no rear-body one
-        rb_front = front_up or math.isnan(self.t_wb)
-        wb_front = (not front_up) or math.isnan(self.t_rb)
-        rb = self._held("rb", bool(e_rr_j > self.t_rb) and rb_front, t_s)
-        wb = self._held("wb", bool(e_rw_j > self.t_wb) and wb_front, t_s)
-        if rb:
-            self.decision = Decision("rear_body", "E_Rr>T_rb", t_s, self.t_rb)
-        elif wb:
-            self.decision = Decision("whole_body", "E_Rw>T_wb", t_s, self.t_wb)
-        return self.decision
+__all__ = ["Decision", "EnergyCriterion", "StepSensor", "TransitionSupervisor"]
 
 
 class StepSensor:
@@ -154,9 +90,11 @@ def sim_support_z(sim, tip_links) -> float:
 
 class TransitionSupervisor(Controller):
     """Roll; sense the step; accumulate E_Rw, E_Rr from the start of the negotiation; switch
-    to walking when the :class:`EnergyCriterion` fires; else rolling finishes the step.
+    to walking when the criterion (``transition.criterion``) fires; else rolling finishes
+    the step.
 
-    ``lookup(height_m) -> {"T_wb": J, "T_rb": J}`` comes from the threshold table."""
+    ``lookup(height_m) -> {"T_wb": J, "T_rb": J, ...}`` (one threshold per registered
+    walking gait) comes from the threshold table."""
 
     name = "transition"
 
@@ -167,8 +105,8 @@ class TransitionSupervisor(Controller):
         self.rolling = Rolling(cfg)
         self.active: Controller = self.rolling
         self.perceived_height_m: float | None = None
-        self.thresholds = {"T_wb": math.nan, "T_rb": math.nan}
-        self.criterion: EnergyCriterion | None = None
+        self.thresholds = {g.threshold: math.nan for g in walking_gaits()}
+        self.criterion: Criterion | None = None
         self.e0_total = self.e0_rear = None
         self.decision: Decision | None = None
         self.gait: Controller | None = None  # the gait chosen, started after preparing
@@ -209,10 +147,8 @@ class TransitionSupervisor(Controller):
                 self.perceived_height_m = h
                 if dist < self.cfg.transition.sense_distance_m:
                     self.thresholds = self.lookup(h)
-                    self.criterion = EnergyCriterion(
-                        self.thresholds["T_wb"],
-                        self.thresholds["T_rb"],
-                        self.cfg.transition.persistence_s,
+                    self.criterion = make_criterion(
+                        self.cfg.transition.criterion, self.thresholds, self.cfg, ctx.seed
                     )
                     self.e0_total = ctx.meter.total_j
                     self.e0_rear = ctx.meter.group_j("rear")
@@ -220,15 +156,16 @@ class TransitionSupervisor(Controller):
         e_rw = e_rr = 0.0
         if self.criterion is not None:
             e_rw, e_rr = self._energies(ctx)
+            energies = {"total": e_rw, "rear": e_rr}
             # where is the front? only asked when it matters (a threshold passed)
-            front_up = self.criterion.needs_front(e_rw, e_rr) and self._front_up(ctx)
-            d = self.criterion.update(ctx.t_s, e_rw, e_rr, front_up)
+            front_up = self.criterion.needs_front(energies) and self._front_up(ctx)
+            d = self.criterion.update(ctx.t_s, energies, front_up)
             if d is not None:
                 self.decision = d
                 self.gait = make_controller(d.gait, self.cfg, self.perceived_height_m)
                 self.prep_start_j = ctx.meter.total_j
                 self._prep_t0 = ctx.t_s
-                if d.gait == "whole_body" and not front_up:
+                if not REGISTRY[d.gait].front_up_first and not front_up:
                     self.preparing = True
                     ctx.phase = "prepare"
                     ctx.set_belts(-self.cfg.gait.backup_speed_m_s)
@@ -287,8 +224,8 @@ class TransitionSupervisor(Controller):
     def _record(self, ctx, e_rw: float, e_rr: float) -> None:
         ctx.extra["E_Rw_j"] = e_rw
         ctx.extra["E_Rr_j"] = e_rr
-        ctx.extra["T_wb_j"] = self.thresholds["T_wb"]
-        ctx.extra["T_rb_j"] = self.thresholds["T_rb"]
+        for g in walking_gaits():
+            ctx.extra[g.threshold_column] = self.thresholds.get(g.threshold, math.nan)
         ctx.extra["mode"] = "rolling" if self.decision is None else self.decision.gait
 
     def finished(self, ctx) -> bool:
@@ -336,8 +273,10 @@ class TransitionSupervisor(Controller):
             "preparation_time_s": float(self.prep_time_s) if d else math.nan,
             "switch_time_s": float(d.t_s) if d else math.nan,
             "threshold_j": float(d.threshold_j) if d else math.nan,
-            "T_wb_j": float(self.thresholds["T_wb"]),
-            "T_rb_j": float(self.thresholds["T_rb"]),
+            **{
+                g.threshold_column: float(self.thresholds.get(g.threshold, math.nan))
+                for g in walking_gaits()
+            },
             "E_Rw_final_j": float(ctx.extra.get("E_Rw_j", math.nan)),
             "E_Rr_final_j": float(ctx.extra.get("E_Rr_j", math.nan)),
         }

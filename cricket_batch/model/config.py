@@ -247,7 +247,9 @@ class GaitConfig(_Frozen):
         ge=0, default=0.01, description="a pod is set down this far into the surface"
     )
     stride_m: float = Field(
-        gt=0, default=0.08, description="whole_body: a front pod's tip lands this far past the face"
+        gt=0,
+        default=0.08,
+        description="the whole-body gait: a front pod's tip lands this far past the face",
     )
     contact_memory_s: float = Field(
         ge=0, default=0.2, description="a pod that lost contact this recently still supports"
@@ -345,11 +347,13 @@ class GaitConfig(_Frozen):
     front_shoulder_over_step_m: float = Field(
         ge=0,
         default=0.12,
-        description="whole_body: before a front lift the body tilts nose-up about its rear "
-        "shoulders until the front shoulders are this far above the step top",
+        description="the whole-body gait: before a front lift the body tilts nose-up about "
+        "its rear shoulders until the front shoulders are this far above the step top",
     )
     approach_gap_m: float = Field(
-        ge=0, default=0.03, description="whole_body: front pods stop this short of the face"
+        ge=0,
+        default=0.03,
+        description="the whole-body gait: front pods stop this short of the face",
     )
     phase_timeout_s: float = Field(
         gt=0, default=12.0, description="a rolling phase fails stuck after this"
@@ -388,6 +392,12 @@ class TransitionConfig(_Frozen):
         "past the point where no pod touches the step any more",
     )
     table: str | None = Field(default=None, description="threshold table (set by the CLI)")
+    criterion: str = Field(
+        default="energy",
+        min_length=1,
+        description="the decision criterion (control/criteria.py; `cricket run-transition "
+        "--help` lists them): energy is the paper's rule",
+    )
 
 
 class Config(_Frozen):

@@ -5,7 +5,8 @@
 theta1 free, the lifting pod also standing on the ground before it lifts, the leg links
 out of the step, and besides the kinematic limit the statically stable one (the centre
 of mass over the standing pods with ``gait.stability_margin_m``).  This module holds the
-gaits' lifts (:data:`GAIT_LIFTS`), the step geometry both searches use, and the first
+gaits' lifts (:class:`Lift`; each walking gait's are in its registry entry), the step
+geometry both searches use, and the first
 study, a grid search in the legs' sagittal planes (:func:`lift_feasible`,
 :func:`lift_limit`; 7.2h with the default robot, the pods never asked to start from the
 ground, the body centre at most 0.5 m up):
@@ -66,17 +67,6 @@ class Lift:
 
     leg: str
     on_top: tuple[str, ...]
-
-
-GAIT_LIFTS: dict[str, tuple[Lift, ...]] = {
-    "whole_body": (
-        Lift("fr", ()),
-        Lift("fl", ("fr",)),
-        Lift("rl", ("fl", "fr")),
-        Lift("rr", ("fl", "fr", "rl")),
-    ),
-    "rear_body": (Lift("rl", ("fl", "fr")), Lift("rr", ("fl", "fr", "rl"))),
-}
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,8 @@ stable, besides reachable.
 The walking gaits are quasi-static: a leg lifts only when the centre of mass lies inside
 the support polygon of the standing pods with at least ``gait.stability_margin_m``.  A lift
 that is reachable but cannot be statically stable in any pose is not reachable by such a
-gait.  This module asks, for one lift of :data:`reach.GAIT_LIFTS` and a step height H,
+gait.  This module asks, for one :class:`reach.Lift` (of a gait's registry entry) and a
+step height H,
 whether some pose meets the kinematic conditions below and also puts the centre of mass
 of the config's mass model (:func:`stability.com_body_model`: the body, a payload at its
 origin, the links) inside the support polygon (:func:`stability.support_margin`) with that
@@ -61,7 +62,7 @@ from scipy.optimize import minimize
 
 from .config import LEGS, Config, RobotConfig
 from .kinematics import home_angles, is_front, joint_limits, leg_base_position, leg_base_rotation
-from .reach import GAIT_LIFTS, BodyPose, Lift, step_distance
+from .reach import BodyPose, Lift, step_distance
 from .stability import convex_hull, support_margin
 
 STAND_PITCH_MAX_RAD = math.radians(40.0)
@@ -653,24 +654,27 @@ class GaitReach:
 
 def reach_limits(
     cfg: Config,
-    gaits=("whole_body", "rear_body"),
+    gaits: dict,
     payload_kg: float = 0.0,
     progress=None,
     theta1_max_rad: float | None = None,
 ) -> list[GaitReach]:
-    """Each gait's reach: :func:`lift_reach` for each of its lifts (a lift two gaits share
-    is searched once); ``progress(done, total, lift)`` after each lift searched."""
+    """Each gait's reach (``gaits``: gait name -> its lifts, :class:`Lift` or ``(leg,
+    on_top)`` pairs, as the gait registry holds them): :func:`lift_reach` for each of its
+    lifts (a lift two gaits share is searched once); ``progress(done, total, lift)`` after
+    each lift searched."""
+    lifts = {g: tuple(x if isinstance(x, Lift) else Lift(*x) for x in v) for g, v in gaits.items()}
     todo: list[Lift] = []
-    for gait in gaits:
-        todo += [x for x in GAIT_LIFTS[gait] if x not in todo]
+    for gait in lifts:
+        todo += [x for x in lifts[gait] if x not in todo]
     found: dict[Lift, LiftReach] = {}
     for i, lift in enumerate(todo):
         found[lift] = lift_reach(cfg, lift, payload_kg, theta1_max_rad)
         if progress is not None:
             progress(i + 1, len(todo), lift)
     out = []
-    for gait in gaits:
-        per = {x.leg: found[x] for x in GAIT_LIFTS[gait]}
+    for gait in lifts:
+        per = {x.leg: found[x] for x in lifts[gait]}
         k = min(per, key=lambda leg: per[leg].kinematic_m)
         s = min(per, key=lambda leg: per[leg].stable_m)
         out.append(GaitReach(gait, per[k].kinematic_m, per[s].stable_m, k, s, per))
@@ -739,7 +743,6 @@ def describe_pose(cfg: Config, p: StablePose | None) -> str:
 
 
 __all__ = [
-    "GAIT_LIFTS",
     "PHASES",
     "GaitReach",
     "LegGeometry",

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..control.registry import walking_gaits
 from ..model.config import Config, height_label
 from ..study.layout import CROSS_SWEEP, DENSE, MUJOCO, PAPER, TRANSITION, TRIALS
 from ..study.row import read_rows
@@ -159,16 +160,25 @@ def cross_engine_markdown(results: Path, cfg: Config) -> list[str]:
     return out + _notes(pb, mj, lp, lm, disagree, switches, h)
 
 
+def _energy_rows() -> list[tuple[str, str, str]]:
+    """(gait, row column, label) of the energies compared: rolling's, each walking gait's
+    (its gait phase where that is its threshold's source)."""
+    out = [("rolling", "energy_total_j", "rolling energy")]
+    for g in walking_gaits():
+        name = g.label.removesuffix(" gait")
+        if g.threshold_source == "energy_gait_mean_j":
+            out.append((g.name, "energy_gait_j", f"{name} gait energy ({g.threshold}'s source)"))
+        else:
+            out.append((g.name, "energy_total_j", f"{name} gait energy"))
+    return out
+
+
 def _rows(pb, mj, pbt, mjt, h: float) -> tuple[list[str], list, list]:
     """The table's energy, threshold and switch rows; the energy disagreements and the
     switches found."""
     out: list[str] = []
     disagree = []
-    for gait, col, label in (
-        ("rolling", "energy_total_j", "rolling energy"),
-        ("whole_body", "energy_total_j", "whole-body gait energy"),
-        ("rear_body", "energy_gait_j", "rear-body gait energy (T_rb's source)"),
-    ):
+    for gait, col, label in _energy_rows():
         for k in (1.0, 2.0, 3.0):
             ep, ne, te = _gait_energy(pb, gait, k, h, col)
             em, nm, tm = _gait_energy(mj, gait, k, h, col)

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..control.registry import REGISTRY, walking_gaits
 from ..study.layout import (
     DENSE,
     PAPER,
@@ -108,12 +109,16 @@ def fig_gait_energy(
     return _save(fig, out, name)
 
 
-# line styles of the table figure: rolling drawn wide and pale underneath, the gaits on top
-TABLE_STYLE = {
-    "rolling": dict(marker="o", ls="-", lw=2.6, ms=4.5, alpha=0.55, zorder=2),
-    "whole_body": dict(marker="s", ls="--", lw=1.2, ms=3.0, alpha=1.0, zorder=3),
-    "rear_body": dict(marker="^", ls="-", lw=1.0, ms=3.0, alpha=1.0, zorder=4),
-}
+DEFAULT_STYLE = dict(marker="o", ls="-", lw=1.0, ms=3, alpha=1)
+
+
+def table_style(gait: str) -> dict:
+    """A gait's line style in the table figure (its registry entry's ``plot``): rolling,
+    registered first, drawn underneath, each later gait on top of the earlier ones."""
+    names = list(REGISTRY)
+    if gait not in REGISTRY:
+        return {**DEFAULT_STYLE, "zorder": 3}
+    return {**DEFAULT_STYLE, **dict(REGISTRY[gait].plot), "zorder": 2 + names.index(gait)}
 
 
 def _table_gait(ax, ax2, gait: str, g: pd.DataFrame):
@@ -122,8 +127,13 @@ def _table_gait(ax, ax2, gait: str, g: pd.DataFrame):
     g = g.sort_values("step_height_h")
     ok = g[g.usable.astype(bool)]
     c = GAIT_COLOR.get(gait, None)
-    st = TABLE_STYLE.get(gait, dict(marker="o", ls="-", lw=1.0, ms=3, alpha=1, zorder=3))
-    phase = gait == "rear_body" and "energy_gait_mean_j" in g
+    st = table_style(gait)
+    entry = REGISTRY.get(gait)
+    phase = (
+        entry is not None
+        and entry.threshold_source == "energy_gait_mean_j"
+        and "energy_gait_mean_j" in g
+    )
     col = "energy_gait_mean_j" if phase else "energy_mean_j"
     sd = "energy_gait_std_j" if phase else "energy_std_j"
     lab = GAIT_LABEL.get(gait, gait) + (" (gait phase)" if phase else "")
@@ -374,20 +384,13 @@ def make_figures(
         return made
     paper = results / PAPER
     made = {
-        "fig09_whole_body": fig_gait_energy(
-            paper,
-            "whole_body",
-            out,
-            "fig09_whole_body_energy",
-            "Whole-body climbing gait: cumulative energy",
-        ),
-        "fig10_rear_body": fig_gait_energy(
-            paper,
-            "rear_body",
-            out,
-            "fig10_rear_body_energy",
-            "Rear-body climbing gait: cumulative energy",
-        ),
+        g.figure: fig_gait_energy(
+            paper, g.name, out, f"{g.figure}_energy", f"{g.title}: cumulative energy"
+        )
+        for g in walking_gaits()
+        if g.figure
+    }
+    made |= {
         "rolling": fig_gait_energy(
             paper, "rolling", out, "rolling_energy", "Rolling only: cumulative energy"
         ),
@@ -404,9 +407,12 @@ def make_figures(
     return made
 
 
-GALLERY = (
-    "fig09_whole_body",
-    "fig10_rear_body",
+def gallery_keys() -> tuple[str, ...]:
+    """The headline figures, in order: each walking gait's, then the study's."""
+    return (*(g.figure for g in walking_gaits() if g.figure), *GALLERY_STUDY)
+
+
+GALLERY_STUDY = (
     "table",
     "transition",
     "switch",
@@ -422,7 +428,7 @@ def write_gallery(made: dict[str, list[Path]], folder: Path, width_px: int = 640
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     out = []
-    for key in GALLERY:
+    for key in gallery_keys():
         for p in made.get(key, []):
             if p.suffix != ".png":
                 continue

@@ -9,6 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from .. import __version__
+from ..control.registry import walking_gaits
 from ..io import atomic_write_text
 from ..model.config import Config, height_label
 from ..study.layout import DENSE, PAPER, THRESHOLD_TABLE, TRANSITION, TRIALS
@@ -95,7 +96,9 @@ def results_markdown(results: Path, cfg: Config) -> str:
     dense = _read(results / DENSE / TRIALS)
     study = _read(results / TRANSITION / TRIALS)
     trans = _paper_grid(study, cfg)
-    tab = _read(results / THRESHOLD_TABLE)
+    tp = results / THRESHOLD_TABLE
+    tab = pd.read_parquet(tp) if tp.is_file() else None  # a table: its own schema (table.py)
+    walking = walking_gaits()
     allrows = (
         pd.concat([d for d in (paper, dense) if d is not None], ignore_index=True)
         if (paper is not None or dense is not None)
@@ -117,34 +120,26 @@ def results_markdown(results: Path, cfg: Config) -> str:
             f"| highest step rolling climbs | 3h (traction-limited) | "
             f"{_highest(allrows, 'rolling', h)} |"
         )
-        for g in ("whole_body", "rear_body"):
+        for g in walking:
             out.append(
-                f"| highest step the {g.replace('_', '-')} gait climbs | at least 3h | "
-                f"{_highest(allrows, g, h)} |"
+                f"| highest step the {g.label} climbs | at least 3h | "
+                f"{_highest(allrows, g.name, h)} |"
             )
-    if tab is not None:
-        wb = tab[(tab.gait == "whole_body") & tab.usable].set_index("step_height_h")
-        top = next((k for k in (3.0, 2.0) if k in wb.index), None)
-        if 1.0 in wb.index and top is not None:
-            e1, e2 = wb.loc[1.0, "energy_mean_j"], wb.loc[top, "energy_mean_j"]
-            out.append(
-                f'| whole-body energy, h to {top:g}h | "minimal discrepancies" (AIM 2016: about '
-                f"+6 % from h to 3h) | {e2 / e1 - 1:+.1%} ({e1:.0f} J to {e2:.0f} J) |"
-            )
+    if tab is not None and walking:
+        out += _walking_energy_growth(tab, walking[0])
     out += ["", "## Thresholds (the lookup table at the paper's heights)", ""]
     if tab is not None:
-        out += ["| height | T_wb (J) | T_rb (J) | rolling (J) |", "|---|---|---|---|"]
+        head = ["height", *(f"{g.threshold} (J)" for g in walking), "rolling (J)"]
+        out += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for k in (1.0, 2.0, 3.0):
 
             def val(g, col, k=k):
                 r = tab[(tab.gait == g) & (tab.step_height_h.round(6) == k) & tab.usable]
                 return float(r[col].iloc[0]) if len(r) else math.nan
 
-            out.append(
-                f"| {k:g}h | {_fmt(val('whole_body', 'energy_mean_j'))} | "
-                f"{_fmt(val('rear_body', 'energy_gait_mean_j'))} | "
-                f"{_fmt(val('rolling', 'energy_mean_j'))} |"
-            )
+            cells = [f"{k:g}h", *(_fmt(val(g.name, g.threshold_source)) for g in walking)]
+            cells.append(_fmt(val("rolling", "energy_mean_j")))
+            out.append("| " + " | ".join(cells) + " |")
     else:
         out.append("(no table: the walking gaits did not run)")
     out += _transition_section(trans, h)
@@ -164,6 +159,20 @@ def results_markdown(results: Path, cfg: Config) -> str:
     return "\n".join(out) + "\n"
 
 
+def _walking_energy_growth(tab: pd.DataFrame, gait) -> list[str]:
+    """How the first walking gait's energy grows from h to 3h (the paper: a few per cent)."""
+    wb = tab[(tab.gait == gait.name) & tab.usable].set_index("step_height_h")
+    top = next((k for k in (3.0, 2.0) if k in wb.index), None)
+    if 1.0 not in wb.index or top is None:
+        return []
+    e1, e2 = wb.loc[1.0, "energy_mean_j"], wb.loc[top, "energy_mean_j"]
+    name = gait.label.removesuffix(" gait")
+    return [
+        f'| {name} energy, h to {top:g}h | "minimal discrepancies" (AIM 2016: about '
+        f"+6 % from h to 3h) | {e2 / e1 - 1:+.1%} ({e1:.0f} J to {e2:.0f} J) |"
+    ]
+
+
 def _paper_grid(study: pd.DataFrame | None, cfg: Config) -> pd.DataFrame | None:
     """The transition rows of the paper's conditions: the config's terrain, 1h-3h."""
     if study is None:
@@ -177,11 +186,11 @@ def _paper_grid(study: pd.DataFrame | None, cfg: Config) -> pd.DataFrame | None:
 def _differences(trans, tab) -> list[str]:
     notes = []
     if tab is not None:
-        for g in ("whole_body", "rear_body"):
-            r = tab[(tab.gait == g) & (tab.step_height_h.round(6) == 3.0)]
+        for g in walking_gaits():
+            r = tab[(tab.gait == g.name) & (tab.step_height_h.round(6) == 3.0)]
             if len(r) and not bool(r.usable.iloc[0]):
                 notes.append(
-                    f"- The {g.replace('_', '-')} gait does not climb 3h in this model, so the "
+                    f"- The {g.label} does not climb 3h in this model, so the "
                     "table has no threshold there: lifting the second rear leg onto a 3h step "
                     "needs the centre of mass 2-4 cm further forward than the legs can sway it "
                     "while keeping the 2 cm stability margin (see the gait notes in "

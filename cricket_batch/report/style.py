@@ -3,6 +3,7 @@ the gaits' colours and labels, and saving as PNG + PDF."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 
 import matplotlib
@@ -13,8 +14,26 @@ import matplotlib.pyplot as plt  # noqa: E402
 from ..control.registry import REGISTRY  # noqa: E402
 
 COL_W_IN = 3.5
-GAIT_LABEL = {name: g.label for name, g in REGISTRY.items()}
-GAIT_COLOR = {"rolling": "#1f77b4", "whole_body": "#d62728", "rear_body": "#2ca02c"}
+
+
+class _ByGait(Mapping):
+    """gait name -> one field of its registry entry, read afresh at each use."""
+
+    def __init__(self, field: str):
+        self.field = field
+
+    def __getitem__(self, name: str):
+        return getattr(REGISTRY[name], self.field)
+
+    def __iter__(self):
+        return iter(list(REGISTRY))
+
+    def __len__(self) -> int:
+        return len(REGISTRY)
+
+
+GAIT_LABEL: Mapping[str, str] = _ByGait("label")
+GAIT_COLOR: Mapping[str, str] = _ByGait("color")
 
 plt.rcParams.update(
     {

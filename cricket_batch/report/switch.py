@@ -7,13 +7,20 @@ import math
 
 import pandas as pd
 
+from ..control.registry import REGISTRY, walking_gaits
 from ..model.config import Config, height_label
 from ..study.decision import COMPETITIVE_RATIO, DECISIONS, some_mode_climbs_share
 
 RATIO_TARGET = 2.5  # the issue's acceptance figure for a climb after a switch
 GAIT_EXCESS = 1.05  # a gait after the switch "cost more than from rest" beyond this factor
 CLIMB_SHARE_TARGET = 0.9
-GAIT_NAME = {"rolling": "rolling", "whole_body": "whole-body", "rear_body": "rear-body"}
+NUMBER_WORDS = {2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
+
+
+def gait_name(gait) -> str:
+    """A gait as the report names it (its registry label without " gait")."""
+    entry = REGISTRY.get(gait) if isinstance(gait, str) else None
+    return entry.label.removesuffix(" gait") if entry is not None else str(gait)
 
 
 def axis_columns(df: pd.DataFrame, cfg: Config) -> list[str]:
@@ -55,7 +62,7 @@ def _ok(v) -> bool:
 
 def _did(r) -> str:
     if _ok(r.get("switched")):
-        s = f"switch to {GAIT_NAME.get(r.switch_gait, r.switch_gait)} at {r.switch_time_s:.1f} s"
+        s = f"switch to {gait_name(r.switch_gait)} at {r.switch_time_s:.1f} s"
     elif r.get("switch_reason") == "no walking alternative":
         s = "rolling only (no walking alternative)"
     else:
@@ -65,9 +72,9 @@ def _did(r) -> str:
 
 
 def _alone(r, gait: str) -> str:
-    from ..study.decision import MODE_COLUMNS
+    from ..study.decision import mode_columns
 
-    sc, ec = MODE_COLUMNS[gait]
+    sc, ec = mode_columns()[gait]
     if (
         sc not in r
         or r.get(sc) is None
@@ -97,14 +104,11 @@ def why_over(r) -> str:
         )
     if after == after and alone_e == alone_e and after > GAIT_EXCESS * alone_e:
         parts.append(
-            f"the {GAIT_NAME.get(gait, gait)} gait after the switch cost {after:.0f} J, more "
+            f"the {gait_name(gait)} gait after the switch cost {after:.0f} J, more "
             f"than from rest ({alone_e:.0f} J)"
         )
     if gait != r.oracle_gait:
-        parts.append(
-            f"it switched to {GAIT_NAME.get(gait, gait)}, the oracle is "
-            f"{GAIT_NAME.get(r.oracle_gait, r.oracle_gait)}"
-        )
+        parts.append(f"it switched to {gait_name(gait)}, the oracle is {gait_name(r.oracle_gait)}")
     if not parts:
         parts.append(
             f"{_f(e0)} J before the negotiation, {_f(rent)} J rolling until the switch, "
@@ -132,10 +136,13 @@ def _where(r, keys, sep: str = ", ") -> str:
 
 def _conditions(t: pd.DataFrame, keys: list[str], h: float) -> list[str]:
     """The definitions and one table row per condition."""
+    walking = walking_gaits()
+    runs = NUMBER_WORDS.get(2 + len(walking), str(2 + len(walking)))
+    modes = ", ".join(["rolling", *(f"the {g.label}" for g in walking)])
     out = [
-        "Every condition (step height x terrain x seed) ran four times from the same start: "
-        "the autonomous transition, and each mode alone (rolling, the whole-body gait, the "
-        "rear-body gait). The **oracle** is the cheapest mode that climbed alone. The "
+        f"Every condition (step height x terrain x seed) ran {runs} times from the same "
+        f"start: the autonomous transition, and each mode alone ({modes}). The **oracle** "
+        "is the cheapest mode that climbed alone. The "
         "**decision** labels (definitions in `cricket_batch/study/decision.py`): `right` "
         "(kept rolling where rolling is the oracle, or switched and climbed where a gait "
         "is), `switched needlessly` (switched where rolling is the oracle), `should have "
@@ -146,18 +153,19 @@ def _conditions(t: pd.DataFrame, keys: list[str], h: float) -> list[str]:
         "",
     ]
     head = [*(f"`{k}`" for k in keys), "height", "seed", "the robot did", "energy (J)"]
-    head += ["rolling alone", "whole-body alone", "rear-body alone", "oracle", "ratio"]
+    head += ["rolling alone", *(f"{gait_name(g.name)} alone" for g in walking), "oracle", "ratio"]
     head += ["decision"]
     out += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for _, r in t.iterrows():
         oracle = (
-            f"{GAIT_NAME.get(r.oracle_gait, r.oracle_gait)} {_f(r.oracle_energy_j)} J"
+            f"{gait_name(r.oracle_gait)} {_f(r.oracle_energy_j)} J"
             if isinstance(r.oracle_gait, str)
             else "none"
         )
         cells = [*(_f(r[k], "g") for k in keys), height_label(r.step_height_m, h), str(r.seed)]
-        cells += [_did(r), _f(r.energy_total_j), _alone(r, "rolling"), _alone(r, "whole_body")]
-        cells += [_alone(r, "rear_body"), oracle, _f(r.energy_ratio_to_oracle, ".2f"), r.decision]
+        cells += [_did(r), _f(r.energy_total_j), _alone(r, "rolling")]
+        cells += [_alone(r, g.name) for g in walking]
+        cells += [oracle, _f(r.energy_ratio_to_oracle, ".2f"), r.decision]
         out.append("| " + " | ".join(cells) + " |")
     counts = t["decision"].value_counts()
     out += ["", "Decisions: " + ", ".join(f"`{d}` {int(counts.get(d, 0))}" for d in DECISIONS)]
@@ -183,7 +191,7 @@ def _climb_share(t: pd.DataFrame, keys: list[str], h: float) -> list[str]:
     for _, r in t[t.oracle_gait.notna() & ~t.success.map(_ok)].iterrows():
         out.append(
             f"- not climbed: {height_label(r.step_height_m, h)}{_where(r, keys)}, seed "
-            f"{r.seed}: {_did(r)}; oracle {GAIT_NAME.get(r.oracle_gait)} ({r.decision})"
+            f"{r.seed}: {_did(r)}; oracle {gait_name(r.oracle_gait)} ({r.decision})"
         )
     return out
 
@@ -255,7 +263,8 @@ def _default_terrain_lines(t: pd.DataFrame, cfg: Config) -> list[str]:
 def _headroom(rows: pd.DataFrame) -> str:
     """How close the rolling energies came to the thresholds (largest share)."""
     parts = []
-    for e, t, name in (("E_Rw_final_j", "T_wb_j", "T_wb"), ("E_Rr_final_j", "T_rb_j", "T_rb")):
+    for g in walking_gaits():
+        e, t, name = f"{g.energy_symbol}_final_j", g.threshold_column, g.threshold
         if e in rows and t in rows:
             share = (rows[e] / rows[t]).replace([float("inf")], float("nan")).dropna()
             if len(share):

@@ -16,10 +16,24 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..control.registry import REGISTRY, walking_gaits
 from .style import COL_W_IN, GAIT_COLOR, _label, _save, plt
 
-MODE_COLOR = {**GAIT_COLOR, None: "#bbbbbb", "none": "#bbbbbb"}
-MODE_SHORT = {"rolling": "R", "whole_body": "W", "rear_body": "B", None: "-"}
+NO_MODE_COLOR = "#bbbbbb"
+
+
+def mode_color(mode) -> str:
+    """A mode's colour (its gait's), grey for none."""
+    return GAIT_COLOR[mode] if mode in REGISTRY else NO_MODE_COLOR
+
+
+def mode_short(mode) -> str:
+    """A mode's letter (its gait's ``short``), '-' for none."""
+    if mode is None:
+        return "-"
+    return REGISTRY[mode].short if mode in REGISTRY else "?"
+
+
 DECISION_SHORT = {  # written in a cell under the ratio ("none works": the grey triangle)
     "switched needlessly": "needless",
     "switched too late": "late",
@@ -124,11 +138,10 @@ def draw_negotiation(ax, r, s: pd.DataFrame, roll: pd.DataFrame | None) -> None:
     if len(t):
         curves.append((float(t.iloc[-1]), float(s.E_Rw_j[m].iloc[-1]), "$E_{Rw}$", "#d62728"))
         curves.append((float(t.iloc[-1]), float(s.E_Rr_j[m].iloc[-1]), "$E_{Rr}$", "#2ca02c"))
-    twb, trb = float(r.get("T_wb_j", math.nan)), float(r.get("T_rb_j", math.nan))
-    if math.isfinite(twb):
-        ax.axhline(twb, color="#d62728", ls="--", lw=0.8)
-    if math.isfinite(trb):
-        ax.axhline(trb, color="#2ca02c", ls="--", lw=0.8)
+    for g in walking_gaits():  # each gait's threshold, in its colour
+        th = float(r.get(g.threshold_column, math.nan))
+        if math.isfinite(th):
+            ax.axhline(th, color=g.color, ls="--", lw=0.8)
     # phases after the switch: the preparation, then the gait
     if _ok(r.get("switched")):
         ts = float(r.switch_time_s) - t0
@@ -147,7 +160,10 @@ def draw_negotiation(ax, r, s: pd.DataFrame, roll: pd.DataFrame | None) -> None:
     ax.set_ylim(0, ax.get_ylim()[1] * 1.1)  # room above the top line for its name
     lo, hi = ax.get_ylim()
     # threshold names at the left, just above their lines (inside, never under a legend)
-    for v, name, c in ((twb, "$T_{wb}$", "#d62728"), (trb, "$T_{rb}$", "#2ca02c")):
+    for g in walking_gaits():
+        v, c = float(r.get(g.threshold_column, math.nan)), g.color
+        sub = g.threshold.split("_", 1)[-1]
+        name = f"$T_{{{sub}}}$" if g.threshold.startswith("T_") else g.threshold
         if math.isfinite(v):
             ax.text(0.3, v + 0.015 * (hi - lo), f"{name} = {v:.0f} J", color=c, fontsize=6.5)
     if _ok(r.get("switched")):
@@ -228,23 +244,23 @@ def _decision_cell(ax, r, x0: float, y0: float) -> None:
     from matplotlib.patches import Polygon, Rectangle
 
     robot = r.switch_gait if _ok(r.switched) else "rolling"
-    robot_c = MODE_COLOR.get(robot) if _ok(r.success) else "#ffffff"
+    robot_c = mode_color(robot) if _ok(r.success) else "#ffffff"
     oracle = r.oracle_gait if isinstance(r.oracle_gait, str) else None
     upper = [(x0, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)]
-    ax.add_patch(Polygon(upper, color=MODE_COLOR.get(oracle), alpha=0.55, lw=0))
+    ax.add_patch(Polygon(upper, color=mode_color(oracle), alpha=0.55, lw=0))
     ax.add_patch(
         Polygon(
             [(x0, y0), (x0 + 1, y0), (x0 + 1, y0 + 1)],
             facecolor=robot_c,
-            edgecolor=MODE_COLOR.get(robot),
+            edgecolor=mode_color(robot),
             alpha=0.9,
             lw=1.2 if not _ok(r.success) else 0,
             hatch=None if _ok(r.success) else "////",
         )
     )
     ax.add_patch(Rectangle((x0, y0), 1, 1, fill=False, edgecolor="white", lw=1.5))
-    ax.text(x0 + 0.06, y0 + 0.9, MODE_SHORT.get(oracle, "?"), fontsize=5, va="top")
-    ax.text(x0 + 0.94, y0 + 0.08, MODE_SHORT.get(robot, "?"), fontsize=5, ha="right", va="bottom")
+    ax.text(x0 + 0.06, y0 + 0.9, mode_short(oracle), fontsize=5, va="top")
+    ax.text(x0 + 0.94, y0 + 0.08, mode_short(robot), fontsize=5, ha="right", va="bottom")
     ratio = r.get("energy_ratio_to_oracle", math.nan)
     txt = f"{ratio:.2f}" if ratio == ratio else "-"
     ax.text(x0 + 0.5, y0 + 0.5, txt, ha="center", va="center", fontsize=6, weight="bold")
@@ -257,11 +273,11 @@ def _decision_legend(ax, n_rows: int) -> None:
     from matplotlib.patches import Patch
 
     handles = [
-        Patch(color=MODE_COLOR[m], alpha=0.8, label=f"{MODE_SHORT[m]} {m.replace('_', '-')}")
+        Patch(color=mode_color(m), alpha=0.8, label=f"{mode_short(m)} {m.replace('_', '-')}")
         for m in GAIT_COLOR
     ]
     handles += [
-        Patch(color=MODE_COLOR[None], alpha=0.6, label="no mode climbs alone"),
+        Patch(color=NO_MODE_COLOR, alpha=0.6, label="no mode climbs alone"),
         Patch(facecolor="white", edgecolor="k", hatch="////", label="robot failed"),
     ]
     ax.legend(

@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
+from ..control.registry import WALKING
 from ..model.config import Config
 from .layout import CROSS_SWEEP, THRESHOLD_TABLE, TRANSITION
 from .sweep import SweepInputError, check_out, make_grid, run_sweep
@@ -50,7 +51,7 @@ def run_cross_engine(cfg: Config, out: Path, gaits, jobs=None, progress=None) ->
     table = build_table(rows, h)
     tpath = write_table(out / THRESHOLD_TABLE, table, chash, h, mcfg)
     tres = None
-    if {"whole_body", "rear_body"} <= set(walk):
+    if set(WALKING) <= set(walk):
         try:  # the transition trials follow the table: if it changed, run them again
             check_out(out / TRANSITION, with_table(mcfg, tpath).hash())
             stale = False

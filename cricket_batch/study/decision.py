@@ -1,13 +1,14 @@
 """The robot's decision judged against an oracle (pure functions, no physics).
 
 For every condition (step height x terrain x seed) the study runs each mode alone from the
-same start - rolling (the baseline), the whole-body gait and the rear-body gait - beside
+same start - rolling (the baseline) and each registered walking gait - beside
 the autonomous transition trial.  In hindsight the best choice is the cheapest mode that
 climbed: the **oracle**.  The autonomous rule "roll until what rolling has spent equals
 what walking would cost, then walk" is the break-even strategy of ski rental (Karlin,
 Manasse, Rudolph, Sleator 1988), which never spends more than twice the hindsight optimum;
 here the robot also pays for the preparation (backing up) before the gait, so the bound a
-condition is held to is ``2 * oracle_energy_j + preparation_energy_j``.
+condition is held to is ``2 * oracle_energy_j + preparation_energy_j`` (another criterion:
+its own ``competitive_ratio``, :mod:`cricket_batch.control.criteria`).
 
 Decision labels (``decision``), in this order of precedence:
 
@@ -40,7 +41,8 @@ import math
 
 import pandas as pd
 
-from ..control.registry import GAITS, WALKING  # noqa: F401 - WALKING: re-exported
+from ..control.criteria import DEFAULT_CRITERION, criterion_entry
+from ..control.registry import GAITS, WALKING
 
 MODES = GAITS  # the registered gaits (control/registry.py)
 DECISIONS = (
@@ -50,25 +52,21 @@ DECISIONS = (
     "should have switched",
     "none works",
 )
-COMPETITIVE_RATIO = 2.0  # deterministic ski rental (break-even), Karlin et al. 1988
-# columns holding each mode alone: (success, energy) in a merged transition table
-MODE_COLUMNS = {
-    "rolling": ("baseline_success", "baseline_energy_j"),
-    "whole_body": ("whole_body_success", "whole_body_energy_j"),
-    "rear_body": ("rear_body_success", "rear_body_energy_j"),
-}
-ORACLE_COLUMNS = [
-    "whole_body_success",
-    "whole_body_energy_j",
-    "rear_body_success",
-    "rear_body_energy_j",
-    "oracle_gait",
-    "oracle_energy_j",
-    "energy_ratio_to_oracle",
-    "decision",
-    "competitive_bound_j",
-    "within_bound",
-]
+# the default criterion's bound (the paper's rule: deterministic ski rental, 2x)
+COMPETITIVE_RATIO = criterion_entry(DEFAULT_CRITERION).competitive_ratio
+CRITERION_COLUMN = "transition.criterion"  # a row's criterion, when criteria were crossed
+BASELINE = "baseline"  # the columns of rolling alone: baseline_success, baseline_energy_j
+
+
+def mode_columns() -> dict[str, tuple[str, str]]:
+    """The columns holding each mode alone in a merged transition table, (success,
+    energy) per registered gait: rolling's are ``baseline_*``, a walking gait's are named
+    after it (``<gait>_success``, ``<gait>_energy_j``)."""
+    out = {}
+    for m in MODES:
+        stem = m if m in WALKING else BASELINE
+        out[m] = (f"{stem}_success", f"{stem}_energy_j")
+    return out
 
 
 def _ok(v) -> bool:
@@ -127,25 +125,31 @@ def energy_ratio(energy_j: float, climbed: bool, oracle_energy_j: float) -> floa
     return e / o
 
 
-def competitive_bound_j(oracle_energy_j: float, preparation_energy_j: float = 0.0) -> float:
-    """``2 x oracle + preparation``: what the break-even rule may spend (NaN, no oracle)."""
+def competitive_bound_j(
+    oracle_energy_j: float, preparation_energy_j: float = 0.0, ratio: float = COMPETITIVE_RATIO
+) -> float:
+    """``ratio x oracle + preparation``: what a criterion of that competitive ratio may
+    spend (the break-even rule: 2x; NaN, no oracle)."""
     o = _num(oracle_energy_j)
     p = _num(preparation_energy_j)
     if not math.isfinite(o):
         return math.nan
-    return COMPETITIVE_RATIO * o + (p if math.isfinite(p) else 0.0)
+    return ratio * o + (p if math.isfinite(p) else 0.0)
 
 
-def judge(row: dict) -> dict:
+def judge(row: dict, criterion: str = DEFAULT_CRITERION) -> dict:
     """The oracle columns of one merged transition row (a dict with ``success``,
     ``energy_total_j``, ``switched``, ``preparation_energy_j`` and the columns of
-    :data:`MODE_COLUMNS`; a missing mode column means that mode was not run)."""
-    modes = {m: (row[s], row[e]) for m, (s, e) in MODE_COLUMNS.items() if s in row and e in row}
+    :func:`mode_columns`; a missing mode column means that mode was not run)."""
+    cols = mode_columns()
+    modes = {m: (row[s], row[e]) for m, (s, e) in cols.items() if s in row and e in row}
     gait, e_or = oracle(modes)
     climbed = _ok(row.get("success"))
     switched = _ok(row.get("switched"))
     ratio = energy_ratio(row.get("energy_total_j"), climbed, e_or)
-    bound = competitive_bound_j(e_or, row.get("preparation_energy_j", 0.0))
+    name = row.get(CRITERION_COLUMN)  # the row's own, when criteria were crossed
+    cr = criterion_entry(name if isinstance(name, str) and name else criterion).competitive_ratio
+    bound = competitive_bound_j(e_or, row.get("preparation_energy_j", 0.0), cr)
     e = _num(row.get("energy_total_j"))
     within = bool(e <= bound) if climbed and math.isfinite(bound) else None
     return {
@@ -158,10 +162,11 @@ def judge(row: dict) -> dict:
     }
 
 
-def add_decisions(merged: pd.DataFrame) -> pd.DataFrame:
-    """``merged`` with the oracle columns of :func:`judge` added (a copy)."""
+def add_decisions(merged: pd.DataFrame, criterion: str = DEFAULT_CRITERION) -> pd.DataFrame:
+    """``merged`` with the oracle columns of :func:`judge` added (a copy); ``criterion``:
+    the config's (a row's own ``transition.criterion`` column wins)."""
     out = merged.copy()
-    judged = [judge(r) for r in out.to_dict("records")]
+    judged = [judge(r, criterion) for r in out.to_dict("records")]
     cols = ["oracle_gait", "oracle_energy_j", "energy_ratio_to_oracle", "decision"]
     cols += ["competitive_bound_j", "within_bound"]
     for c in cols:

@@ -101,7 +101,7 @@ class TrialRow:
         "the trial's id: sha1 of its effective config hash (--set applied), gait, height, "
         "seed (walking and transition trials: the gaits' revision)",
     )
-    gait: str = col("-", "rolling, whole_body, rear_body (control/registry.py) or transition")
+    gait: str = col("-", "a registered gait (control/registry.py) or transition")
     step_height_m: float = col("m", "height of the step")
     step_height_h: float = col("h", "height of the step in track heights h (robot.track_height_m)")
     step_label: str = col("-", "the height as the grid writes it: 2h, 2.25h, or metres")
@@ -269,7 +269,8 @@ SUMMARY_COLUMNS: dict[str, tuple[str, str, str]] = {
     "switch_reason": (
         "-",
         "transition",
-        "E_Rr>T_rb, E_Rw>T_wb, or `no walking alternative` (no threshold at this height)",
+        "the threshold passed (E_Rr>T_rb, E_Rw>T_wb, ...), or `no walking alternative` "
+        "(no threshold at this height)",
     ),
     "negotiation_start_energy_j": (
         "J",
@@ -289,11 +290,28 @@ SUMMARY_COLUMNS: dict[str, tuple[str, str, str]] = {
     "preparation_time_s": ("s", "transition", "duration of that preparation"),
     "switch_time_s": ("s", "transition", "trial time of the switch"),
     "threshold_j": ("J", "transition", "the threshold that fired"),
-    "T_wb_j": ("J", "transition", "whole-body threshold looked up at the perceived height"),
-    "T_rb_j": ("J", "transition", "rear-body threshold looked up at the perceived height"),
     "E_Rw_final_j": ("J", "transition", "whole robot's rolling energy since the negotiation"),
     "E_Rr_final_j": ("J", "transition", "rear legs' rolling energy since the negotiation"),
 }
+
+
+def summary_columns() -> dict[str, tuple[str, str, str]]:
+    """:data:`SUMMARY_COLUMNS` with the transition's threshold column of every registered
+    walking gait (``T_wb_j``, ``T_rb_j``, ...) after ``threshold_j``."""
+    from ..control.registry import walking_gaits
+
+    out: dict[str, tuple[str, str, str]] = {}
+    for name, spec in SUMMARY_COLUMNS.items():
+        out[name] = spec
+        if name == "threshold_j":
+            for g in walking_gaits():
+                out[g.threshold_column] = (
+                    "J",
+                    "transition",
+                    f"{g.threshold} ({g.label}) looked up at the perceived height",
+                )
+    return out
+
 
 # the columns a transition run adds to its trials.parquet (study/transitions.py)
 TRANSITION_COLUMNS: dict[str, tuple[str, str]] = {
@@ -324,7 +342,7 @@ TRANSITION_COLUMNS: dict[str, tuple[str, str]] = {
 
 
 def check_summary(summary: dict) -> dict:
-    unknown = [k for k in summary if k not in SUMMARY_COLUMNS]
+    unknown = [k for k in summary if k not in summary_columns()]
     if unknown:
         raise ValueError(
             f"undeclared result columns {unknown}: declare them in "
@@ -367,7 +385,7 @@ def columns_markdown() -> str:
         "| column | unit | gaits | meaning |",
         "|---|---|---|---|",
     ]
-    for name, (unit, gaits, meaning) in SUMMARY_COLUMNS.items():
+    for name, (unit, gaits, meaning) in summary_columns().items():
         lines.append(f"| `{name}` | {unit} | {gaits} | {cell(meaning)} |")
     lines += [
         "",

@@ -149,7 +149,7 @@ def make_grid(
     sets: list[str] | None = None,
 ) -> Grid:
     """The grid from the command line (``heights="1h,2h"`` or ``"0.5h:3.5h:0.25h"``,
-    ``gaits="rolling,whole_body"``, ``seeds=N`` for seeds 0..N-1), each falling back to
+    ``gaits="rolling,<a walking gait>"``, ``seeds=N`` for seeds 0..N-1), each falling back to
     the config's ``[sweep]`` section.  Duplicates are dropped (first one kept).
 
     With ``check_available``, a gait that is not implemented yet is bad input too.
@@ -216,6 +216,14 @@ def parse_axes(cfg: Config, sets: list[str] | None) -> tuple:
         check_combinations(cfg, axes)
     except ConfigError as exc:
         raise SweepInputError(str(exc)) from None
+    from ..control.criteria import criterion_entry
+    from ..model.overrides import apply_overrides, points
+
+    for p in points(axes):  # a name the criterion registry does not know
+        try:
+            criterion_entry(apply_overrides(cfg, p).transition.criterion)
+        except ValueError as exc:
+            raise SweepInputError(f"--set: {exc}" if p else str(exc)) from None
     return axes
 
 

@@ -1,8 +1,9 @@
 """The height-indexed threshold lookup table (the paper's T_wb and T_rb, made dense).
 
-One row per gait and step height, built from sweep results. ``T_wb(H)`` is the whole-body
-gait's energy at H (the trial total), ``T_rb(H)`` the rear-body gait's energy in its gait
-phase (``energy_gait_j``). :class:`Thresholds` interpolates between rows monotonically
+One row per gait and step height, built from sweep results.  Each registered walking gait
+gives one threshold (``control/registry.py``): ``T_wb(H)`` is the whole-body gait's energy
+at H (the trial total), ``T_rb(H)`` the rear-body gait's energy in its gait phase
+(``energy_gait_j``). :class:`Thresholds` interpolates between rows monotonically
 (PCHIP) and refuses to extrapolate outside the grid.
 """
 
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,6 +21,7 @@ import pyarrow.parquet as pq
 from scipy.interpolate import PchipInterpolator
 
 from .. import __version__
+from ..control.registry import WALKING, walking_gaits
 from ..io import atomic_write_text, read_parquet_meta, write_parquet
 from .layout import TRIALS
 from .row import SchemaError, read_rows
@@ -38,10 +41,26 @@ TABLE_COLUMNS = [
     "duration_mean_s",
     "usable",
 ]
-THRESHOLD_GAIT = {
-    "T_wb": ("whole_body", "energy_mean_j"),
-    "T_rb": ("rear_body", "energy_gait_mean_j"),
-}
+
+
+class _ThresholdGaits(Mapping):
+    """Threshold name -> (its walking gait, the table column it is), read from the gait
+    registry at each use (``T_wb``: the whole-body gait's ``energy_mean_j``, ...)."""
+
+    def _map(self) -> dict[str, tuple[str, str]]:
+        return {g.threshold: (g.name, g.threshold_source) for g in walking_gaits()}
+
+    def __getitem__(self, name: str) -> tuple[str, str]:
+        return self._map()[name]
+
+    def __iter__(self):
+        return iter(self._map())
+
+    def __len__(self) -> int:
+        return len(self._map())
+
+
+THRESHOLD_GAIT: Mapping[str, tuple[str, str]] = _ThresholdGaits()
 
 
 class TableError(ValueError):
@@ -376,8 +395,8 @@ def table_notes(table: pd.DataFrame) -> list[str]:
         if rows.empty:
             notes.append(
                 f"the table has no {gait} rows, so it gives no {name}: `lookup` and "
-                f"`run-transition` will refuse it (sweep with --gaits rolling,whole_body,"
-                f"rear_body and build the table again)"
+                f"`run-transition` will refuse it (sweep with --gaits "
+                f"rolling,{','.join(WALKING)} and build the table again)"
             )
         elif not rows["usable"].astype(bool).any():
             notes.append(

@@ -1,5 +1,5 @@
 """Batch runs of the transition: transition trials beside each mode alone (rolling, and
-with the oracle the whole-body and rear-body gaits) at the same conditions, run like a
+with the oracle every registered walking gait) at the same conditions, run like a
 sweep (parallel, resumable) into one ``trials.parquet``, judged by :mod:`.decision`."""
 
 from __future__ import annotations
@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..control.registry import WALKING
 from ..io import write_parquet
 from ..model.config import Config
 from .decision import add_decisions
@@ -20,7 +21,11 @@ BASELINE_COLUMNS = {
     "energy_total_j": "baseline_energy_j",
     "duration_s": "baseline_duration_s",
 }
-ALONE_GAITS = ("rolling", "whole_body", "rear_body")  # each mode alone, from the same start
+
+
+def alone_gaits() -> tuple[str, ...]:
+    """Each mode alone, from the same start: rolling and every registered walking gait."""
+    return ("rolling", *WALKING)
 
 
 def _mode_columns(gait: str) -> dict[str, str]:
@@ -41,13 +46,13 @@ def _mode_columns(gait: str) -> dict[str, str]:
 
 def merge_baseline(rows, keys=()):
     """Transition rows beside each mode alone at the same condition (height, seed and the
-    swept ``keys``): rolling as ``baseline_*``, the gaits as ``whole_body_*`` and
-    ``rear_body_*`` (when those rows are there), and the saving against rolling alone."""
+    swept ``keys``): rolling as ``baseline_*``, each walking gait as ``<gait>_*`` (when
+    its rows are there), and the saving against rolling alone."""
     keys = [k for k in keys if k in rows]
     tr = rows[rows["gait"] == "transition"].copy()
     tr["h_key"] = tr["step_height_m"].round(6)
     on = ["h_key", "seed", *keys]
-    for gait in ALONE_GAITS:
+    for gait in alone_gaits():
         alone = rows[rows["gait"] == gait]
         cols = _mode_columns(gait)
         if len(alone):
@@ -91,10 +96,10 @@ def run_alone(
     progress=None,
 ):
     """Each mode alone at every condition into ``out`` (a sweep folder of ``cfg``, no
-    table): rolling (the baseline), and with ``oracle`` the whole-body and rear-body
-    gaits.  A trial already finished in a ``reuse`` folder of the same config (the same
-    trial id) is taken from there, not run again."""
-    gaits = ALONE_GAITS if oracle else ("rolling",)
+    table): rolling (the baseline), and with ``oracle`` every walking gait.  A trial
+    already finished in a ``reuse`` folder of the same config (the same trial id) is
+    taken from there, not run again."""
+    gaits = alone_gaits() if oracle else ("rolling",)
     grid = Grid(tuple(heights_m), gaits, seeds, tuple(axes))
     return run_sweep(
         cfg,
@@ -150,11 +155,11 @@ def run_transitions(
     rows = fill_axis_columns(read_table(Path(out)), cfg, keys)
     rows = rows[rows["gait"].isin(gaits)]
     if alone is not None:
-        rows = pd.concat([rows, alone[alone["gait"].isin(ALONE_GAITS)]], ignore_index=True)
+        rows = pd.concat([rows, alone[alone["gait"].isin(alone_gaits())]], ignore_index=True)
     merged = merge_baseline(rows, keys)
-    if alone is not None and {"whole_body", "rear_body"} <= set(alone["gait"]):
-        merged = add_decisions(merged)
-    write_parquet(Path(out) / TRIALS, merged, file_meta(tcfg.hash(), tcfg.sim.engine))
+    if alone is not None and set(WALKING) <= set(alone["gait"]):
+        merged = add_decisions(merged, tcfg.transition.criterion)
+    write_parquet(Path(out) / TRIALS, merged, file_meta(tcfg.hash(), grid.engines(tcfg)))
     return res, merged
 
 
@@ -177,7 +182,7 @@ def table_notes(table, cfg: Config, heights_m, axes=()) -> list[str]:
     one, none = [], []
     for h in heights_m:
         t = th.at(h)
-        have = [k for k in ("T_wb", "T_rb") if t[k] == t[k]]
+        have = [k for k in t if t[k] == t[k]]
         if not have:
             none.append(height_label(h, cfg.h_m))
         elif len(have) == 1:

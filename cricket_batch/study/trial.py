@@ -120,7 +120,9 @@ def run_trial(
     ident = identity(cfg.h_m, who.config_hash, tid, gait, step_height_m, seed)
     sim, robot, world, pert = setup(cfg, step_height_m, seed, gui)
     try:
-        ctx, ctrl, run = _run(cfg, gait, step_height_m, sim, robot, world, controller, observer)
+        ctx, ctrl, run = _run(
+            cfg, gait, step_height_m, sim, robot, world, controller, observer, seed
+        )
         measured = _measurements(ctx, ctrl, run, pert)  # the controller may read the sim
     finally:
         sim.close()
@@ -204,14 +206,14 @@ class _Run:
     min_margin_m: float
 
 
-def _run(cfg, gait, step_height_m, sim, robot, world, controller, observer=None):
+def _run(cfg, gait, step_height_m, sim, robot, world, controller, observer=None, seed=0):
     names = actuator_names()
     mot = cfg.motors
     kt = [mot.leg.kt_joint_nm_per_a] * 16 + [mot.track.kt_joint_nm_per_a] * 4
     ra = [mot.leg.ra_ohm] * 16 + [mot.track.ra_ohm] * 4
     meter = EnergyMeter(names, kt, ra, actuator_groups(), dt_s=cfg.sim.dt_s)
     tracks = make_tracks(robot, world.surface_friction)
-    ctx = TrialContext(cfg, sim, robot, world, meter)
+    ctx = TrialContext(cfg, sim, robot, world, meter, seed=int(seed))
     ctrl = controller if controller is not None else _controller(cfg, gait, step_height_m)
     loop = _Loop(cfg, ctx, ctrl, tracks, observer)
     # blocks of engine steps where nothing is commanded between samples (see _Loop)
