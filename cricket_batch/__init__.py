@@ -25,3 +25,21 @@ def _pin_blas_kernels() -> None:
 
 
 _pin_blas_kernels()
+
+
+# The Python API (docs/API.md), loaded on first use so that `import cricket_batch` stays
+# light and the pin above runs before numpy loads.
+_API = ("config", "trial", "sweep", "rows", "series", "table", "lookup")
+__all__ = ["BLAS_CORETYPE", "__version__", *_API]
+
+
+def __getattr__(name: str):
+    if name in _API:
+        from . import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'cricket_batch' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
