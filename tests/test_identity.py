@@ -19,7 +19,7 @@ from cricket_batch.model import identity
 from cricket_batch.model.config import ConfigError, load_config
 from cricket_batch.model.overrides import apply_overrides
 from cricket_batch.model.urdfcheck import check_robot_urdf
-from cricket_batch.study.executors import Outcome, failed_row
+from cricket_batch.study.executors import Outcome, failure_row
 from cricket_batch.study.row import SCHEMA_VERSION, SchemaError, identify, read_rows, trial_id
 from cricket_batch.study.sweep import Grid, SweepInputError, check_out, run_sweep
 from cricket_batch.study.table import TableError, load_sweep_rows, rows_config
@@ -150,7 +150,7 @@ class _NoPhysics:
 
     def run(self, cfg, config_hash, specs):
         for s in specs:
-            yield Outcome(s, failed_row(cfg, config_hash, s, "error: X: fake"), None, None)
+            yield Outcome(s, failure_row(cfg, config_hash, s, "error: X: fake"), None, None)
 
 
 def test_a_mujoco_sweep_says_mujoco(tmp_path):

@@ -29,7 +29,7 @@ from hypothesis import strategies as st
 import cricket_batch.study.sweep as sw
 from cricket_batch.io import write_parquet
 from cricket_batch.model.config import load_config
-from cricket_batch.study.executors import Outcome, failed_row
+from cricket_batch.study.executors import Outcome, failure_row
 
 ROOT = Path(__file__).resolve().parent.parent
 EXE = Path(sys.executable).parent / "cricket"
@@ -49,7 +49,7 @@ class FakeExecutor:
     def run(self, cfg, config_hash, specs):
         for spec in specs:
             self.ran.append(spec.trial_id)
-            row = failed_row(cfg, config_hash, spec, "")
+            row = failure_row(cfg, config_hash, spec, "")
             row.update(success=True, failure_reason=None, energy_total_j=10.0 + spec.seed)
             row["duration_s"] = 1.0
             t = np.linspace(0, 1, 20)

@@ -20,10 +20,10 @@ from cricket_batch.study.table import (
     TableError,
     Thresholds,
     build_table,
+    built_table_notes,
     check_table,
     read_table,
     table_meta,
-    table_notes,
 )
 
 H = 0.06
@@ -247,7 +247,7 @@ def test_build_table_notes_name_the_missing_walking_gaits(gaits, missing):
             for g in gaits
         ]
     )
-    notes = table_notes(build_table(rows, H))
+    notes = built_table_notes(build_table(rows, H))
     said = {n for n in ("T_wb", "T_rb") if any(n in line for line in notes)}
     assert said == missing
 
@@ -334,7 +334,7 @@ def test_build_table_says_when_a_walking_gait_is_missing(tmp_path, cricket_exe, 
     assert {n for n in ("T_wb", "T_rb") if any(n in ln for ln in notes)} == said
 
 
-@pytest.mark.slow  # the table's notes on it stay fast (table_notes)
+@pytest.mark.slow  # the table's notes on it stay fast (built_table_notes)
 def test_lookup_says_a_threshold_rests_on_fewer_than_all_seeds(tmp_path, cricket_exe):
     import subprocess
 

@@ -58,7 +58,7 @@ def build_table_cmd(
         fail(str(exc))
     table = build_table(rows, eff.h_m)
     write_table(out, table, eff.model_hash(), eff.h_m, eff)
-    from ..study.table import table_notes as built_table_notes
+    from ..study.table import built_table_notes
 
     with __import__("pandas").option_context("display.width", 160, "display.max_columns", 20):
         typer.echo(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))

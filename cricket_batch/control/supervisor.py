@@ -78,7 +78,6 @@ class StepSensor:
         if height < 0.01:
             return None
         dist = float(np.min((pts[top] - origin) @ fwd))
-        self.last_face_x_m = float(origin[0] + dist * fwd[0])
         return height, dist
 
 

@@ -185,9 +185,6 @@ class Sim(NamedParts):
         """Coulomb friction coefficient of one of the robot's links (-1: the base)."""
         p.changeDynamics(self.robot, link, lateralFriction=friction, physicsClientId=self.client)
 
-    def set_body_friction(self, body: int, friction: float) -> None:
-        p.changeDynamics(body, -1, lateralFriction=friction, physicsClientId=self.client)
-
     def link_mass_kg(self, link: int) -> float:
         return float(p.getDynamicsInfo(self.robot, link, physicsClientId=self.client)[0])
 

@@ -241,12 +241,6 @@ class MujocoEngine(NamedParts):
             friction=self._friction3(friction),
         )
 
-    def set_body_friction(self, body: int, friction: float) -> None:
-        m = self.m  # compiles a new world geom first
-        gid = self._world[body]
-        m.geom_friction[gid, 0] = friction * friction
-        self.spec.geom(self.m.geom(gid).name).friction = self._friction3(friction)
-
     # ------------------------------------------------------------------ robot
     def _link_geoms(self, link: int) -> np.ndarray:
         return np.flatnonzero(self.m.geom_bodyid == self._link_body[link])

@@ -126,36 +126,6 @@ def belt_geoms(model: mujoco.MjModel) -> BeltGeoms:
     return BeltGeoms(np.array(ids, int), np.array(pods, int), np.array(unit, float))
 
 
-def add_world(
-    spec: mujoco.MjSpec,
-    cfg: Config,
-    step_height_m: float,
-    step_x_m: float,
-    friction: float,
-) -> None:
-    """Ground plane and the step box (its face at ``step_x_m``), as ``world.build_world``."""
-    w, mj = cfg.world, cfg.mujoco
-    fr = [friction * friction, mj.torsional_friction, mj.rolling_friction]  # squared: fricmix
-    common = dict(
-        contype=WORLD_CONTYPE,
-        conaffinity=WORLD_CONAFFINITY,
-        friction=fr,
-        group=WORLD_GROUP,
-        solref=[mj.contact_timeconst_s, mj.contact_dampratio],
-    )
-    spec.worldbody.add_geom(
-        name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 1], **common
-    )
-    half = (w.step_depth_m / 2, w.step_width_m / 2, step_height_m / 2)
-    spec.worldbody.add_geom(
-        name="step",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=list(half),
-        pos=[step_x_m + half[0], 0.0, half[2]],
-        **common,
-    )
-
-
 def set_robot_friction(
     model: mujoco.MjModel, cfg: Config, link_friction: float = 0.5, spec=None
 ) -> None:

@@ -134,10 +134,6 @@ class Robot:
     def tip_positions(self) -> np.ndarray:
         return np.array(self.sim.link_positions(self.tip_links))
 
-    def pod_extremes_x(self) -> float:
-        """Foremost x of the robot's track pods (tip + cap), world frame."""
-        return float(self.tip_positions()[:2, 0].max() + self.cfg.robot.track_tip_radius_m)
-
 
 class TractionTracks:
     """Rigid track pods plus traction forces applied at their contacts.

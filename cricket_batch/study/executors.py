@@ -28,8 +28,7 @@ from dataclasses import dataclass, field
 import pandas as pd
 
 from ..model.config import Config, parse_height
-from .row import CRASHED, error_reason, identify, identity, is_broken
-from .row import failed_row as row_of_failure
+from .row import CRASHED, error_reason, failed_row, identify, identity, is_broken
 from .trial import run_trial
 
 CRASH_ENV = "CRICKET_CRASH_TRIAL"
@@ -73,7 +72,7 @@ class Outcome:
         return is_broken(self.failure_reason)
 
 
-def failed_row(cfg: Config, config_hash: str, spec: TrialSpec, reason: str) -> dict:
+def failure_row(cfg: Config, config_hash: str, spec: TrialSpec, reason: str) -> dict:
     """The row of a trial that produced no result (:func:`row.failed_row`), with the
     identity of its effective config (``config_hash`` is the sweep's config's)."""
     try:
@@ -82,7 +81,7 @@ def failed_row(cfg: Config, config_hash: str, spec: TrialSpec, reason: str) -> d
     except ValueError:  # a point the config model refuses: named by the sweep's config
         h_m = cfg.h_m
     ident = identity(h_m, config_hash, spec.trial_id, spec.gait, spec.step_height_m, spec.seed)
-    return row_of_failure(ident, reason, spec.overrides)
+    return failed_row(ident, reason, spec.overrides)
 
 
 # --------------------------------------------------------------------------- one trial
@@ -150,7 +149,7 @@ def run_one(cfg: Config, config_hash: str, spec: TrialSpec) -> Outcome:
             )
         row, series, meta = res.row, res.series, res.meta
     except Exception as exc:
-        row = failed_row(cfg, config_hash, spec, error_reason(exc))
+        row = failure_row(cfg, config_hash, spec, error_reason(exc))
         series = meta = None
     stats = {
         "wall_s": time.perf_counter() - t0,
@@ -161,7 +160,7 @@ def run_one(cfg: Config, config_hash: str, spec: TrialSpec) -> Outcome:
 
 
 def crashed(cfg: Config, config_hash: str, spec: TrialSpec, **stats) -> Outcome:
-    return Outcome(spec, failed_row(cfg, config_hash, spec, CRASHED), None, None, stats)
+    return Outcome(spec, failure_row(cfg, config_hash, spec, CRASHED), None, None, stats)
 
 
 # --------------------------------------------------------------------------- local pool
@@ -435,7 +434,7 @@ class RayExecutor:
                         yield ray.get(ref)
                     except rex.RayTaskError as exc:  # raised outside the trial (e.g. import)
                         cause = getattr(exc, "cause", None) or exc
-                        row = failed_row(cfg, config_hash, spec, error_reason(cause))
+                        row = failure_row(cfg, config_hash, spec, error_reason(cause))
                         yield Outcome(spec, row, None, None, {"wall_s": time.perf_counter() - t0})
                     except rex.RayError:  # worker or node died, out of memory
                         yield crashed(cfg, config_hash, spec, wall_s=time.perf_counter() - t0)

@@ -486,9 +486,6 @@ def _now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
-table_meta = file_meta  # the metadata of the sweep's Parquet files
-
-
 def _versions(engines: list[str]) -> dict:
     from importlib import metadata
 
@@ -532,7 +529,8 @@ def fill_axis_columns(table: pd.DataFrame, cfg: Config, keys) -> pd.DataFrame:
     return table
 
 
-def read_table(out: Path) -> pd.DataFrame:
+def read_trials(out: Path) -> pd.DataFrame:
+    """The folder's ``trials.parquet`` (every trial done in it)."""
     return pd.read_parquet(Path(out) / TABLE)
 
 
@@ -632,7 +630,7 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
         ex.jobs = cap_jobs(jobs, len(pending), cores)  # a cluster: only the pending cap
     started = _now()
     t0 = time.perf_counter()
-    meta = table_meta(config_hash, grid.engines(cfg))
+    meta = file_meta(config_hash, grid.engines(cfg))
     manifest = _start_manifest(cfg, config_hash, grid, ex, jobs, previous, started, damaged)
     manifest["counts"] = {"total": grid.size, "resumed": len(rows), "to_run": len(pending)}
     atomic_write_json(out / MANIFEST, manifest)

@@ -377,16 +377,7 @@ def _span(lo: float, hi: float, h_m: float | None) -> str:
     return f"{lo:.4f}-{hi:.4f} m, {lo / h_m:.4g}h-{hi / h_m:.4g}h"
 
 
-def table_h_m(meta: dict[str, str]) -> float | None:
-    """The track height h a table was built with (its metadata), or None."""
-    try:
-        h = float(meta.get("track_height_m", "nan"))
-    except ValueError:
-        return None
-    return h if math.isfinite(h) and h > 0 else None
-
-
-def table_notes(table: pd.DataFrame) -> list[str]:
+def built_table_notes(table: pd.DataFrame) -> list[str]:
     """What a freshly built table cannot do, one line each (empty when it can give both
     thresholds somewhere): a walking gait with no rows, or with no successful row."""
     notes = []

@@ -14,7 +14,7 @@ from ..model.config import Config
 from .decision import add_decisions
 from .layout import TRIALS
 from .row import file_meta
-from .sweep import Grid, fill_axis_columns, read_table, run_sweep
+from .sweep import Grid, fill_axis_columns, read_trials, run_sweep
 
 BASELINE_COLUMNS = {
     "success": "baseline_success",
@@ -152,7 +152,7 @@ def run_transitions(
         progress=progress,
     )
     keys = [k for k, _ in axes]
-    rows = fill_axis_columns(read_table(Path(out)), cfg, keys)
+    rows = fill_axis_columns(read_trials(Path(out)), cfg, keys)
     rows = rows[rows["gait"].isin(gaits)]
     if alone is not None:
         rows = pd.concat([rows, alone[alone["gait"].isin(alone_gaits())]], ignore_index=True)
@@ -169,10 +169,9 @@ def table_notes(table, cfg: Config, heights_m, axes=()) -> list[str]:
     where the table has only one gait or none (rolling only, "no walking alternative")."""
     from ..model.config import height_label
     from ..model.overrides import apply_overrides, points
-    from .table import Thresholds, terrain_note
-    from .table import read_table as read_threshold_table
+    from .table import Thresholds, read_table, terrain_note
 
-    tab, meta = read_threshold_table(table)
+    tab, meta = read_table(table)
     notes = []
     for p in points(axes):
         note = terrain_note(meta, apply_overrides(cfg, p))
