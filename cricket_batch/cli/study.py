@@ -164,6 +164,23 @@ def _transition_columns(axes, baseline: bool, oracle: bool) -> list[str]:
     return cols
 
 
+def _transition_grid(cfg, heights: str, seeds: int, sets, reuse) -> tuple[list, tuple]:
+    """The heights and axes of ``run-transition`` (its bad input: one line, exit 2)."""
+    from ..study.sweep import MAX_SEEDS, SweepInputError, parse_axes
+
+    try:
+        hs = parse_heights(heights, cfg.h_m, cfg.world.max_step_height_m)
+        axes = parse_axes(cfg, sets)
+    except (ValueError, SweepInputError) as exc:
+        fail(str(exc))
+    if not 1 <= seeds <= MAX_SEEDS:
+        fail(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
+    for r in reuse or ():
+        if not r.is_dir():
+            fail(f"--reuse {r} is not a folder")
+    return hs, axes
+
+
 def _with_criterion(cfg, name: str):
     """``cfg`` with ``transition.criterion = name`` (a registered one, else exit 2)."""
     from ..control.criteria import criterion_entry
@@ -217,22 +234,13 @@ def run_transition_cmd(
     --set world.ground_friction=0.5,0.9 --oracle
     """
     from ..study.decision import decision_lines
-    from ..study.sweep import MAX_SEEDS, SweepInputError, parse_axes
+    from ..study.sweep import SweepInputError
     from ..study.transitions import ALONE, run_alone, run_transitions
 
     cfg = _config(config, engine)
     if criterion is not None:
         cfg = _with_criterion(cfg, criterion)
-    try:
-        hs = parse_heights(heights, cfg.h_m, cfg.world.max_step_height_m)
-        axes = parse_axes(cfg, set_)
-    except (ValueError, SweepInputError) as exc:
-        fail(str(exc))
-    if not 1 <= seeds <= MAX_SEEDS:
-        fail(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
-    for r in reuse or ():
-        if not r.is_dir():
-            fail(f"--reuse {r} is not a folder")
+    hs, axes = _transition_grid(cfg, heights, seeds, set_, reuse)
     notes = _table_or_fail(table, cfg, hs, axes)
     _check_out_dir(out)
     if oracle:
