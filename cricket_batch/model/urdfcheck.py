@@ -86,8 +86,10 @@ def _expected(cfg: Config) -> dict[str, tuple[str, tuple[float, ...]]]:
 
 
 def _describe(entry: str, values: tuple[float, ...]) -> str:
-    text = " ".join(f"{v:.6g}" for v in values)
-    return f"{entry} = {text}"
+    """Values as the config speaks of them (a pod's cylinder: its height 2r and width)."""
+    if entry.endswith(".cylinder"):
+        return f"pod height {2 * values[0]:.6g} m, width {values[1]:.6g} m"
+    return " ".join(f"{v:.6g}" for v in values)
 
 
 def check_robot_urdf(cfg: Config) -> None:
@@ -109,8 +111,8 @@ def check_robot_urdf(cfg: Config) -> None:
             for a, b in zip(have, want, strict=True)
         ):
             raise ConfigError(
-                f"{keys} do not match the URDF {path}: the config gives "
-                f"{_describe(entry, want)}, the URDF {' '.join(f'{v:.6g}' for v in have)} "
+                f"{keys}: the config gives {_describe(entry, want)}, the URDF {path} "
+                f"({entry}) {_describe(entry, have)} "
                 "(the URDF defines the simulated body: regenerate it with `make urdf` or "
                 "`python -m cricket_batch.model.urdfgen --config FILE`, or set the config "
                 "to the URDF's numbers)"
