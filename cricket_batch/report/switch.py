@@ -11,7 +11,7 @@ from ..control.registry import REGISTRY, walking_gaits
 from ..model.config import Config, height_label
 from ..study.decision import COMPETITIVE_RATIO, DECISIONS, some_mode_climbs_share
 
-RATIO_TARGET = 2.5  # the issue's acceptance figure for a climb after a switch
+RATIO_TARGET = 2.5  # the study's acceptance figure for a climb after a switch
 GAIT_EXCESS = 1.05  # a gait after the switch "cost more than from rest" beyond this factor
 CLIMB_SHARE_TARGET = 0.9
 NUMBER_WORDS = {2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
@@ -207,7 +207,7 @@ def _bound(t: pd.DataFrame, keys: list[str], h: float) -> list[str]:
         'walk" is the break-even strategy of ski rental (Karlin, Manasse, Rudolph, Sleator '
         f"1988): it never spends more than {COMPETITIVE_RATIO:g} times the best choice in "
         "hindsight, here plus the preparation (backing up) before the gait. The bound a "
-        "condition is held to is 2 x oracle + preparation; the issue's target for a climb "
+        "condition is held to is 2 x oracle + preparation; the study's target for a climb "
         f"after a switch is a ratio of at most {RATIO_TARGET}.",
         "",
     ]
