@@ -20,8 +20,10 @@ from pathlib import Path
 
 import pandas as pd
 
-# columns that name a trial or its config, not what it measured
+# columns that name a trial or its config, not what it measured (and, in a transition
+# study's rows, the ids of the trials each mode alone ran as: baseline_trial_id, ...)
 IDENTITY = {"trial_id", "config_hash", "robot_hash", "model_hash", "package_version"}
+ID_SUFFIX = "_trial_id"
 
 
 def _cli(*args: str) -> None:
@@ -33,7 +35,9 @@ def _cli(*args: str) -> None:
 
 
 def _fingerprint_row(row: pd.Series) -> str:
-    items = sorted((k, repr(v)) for k, v in row.items() if k not in IDENTITY)
+    items = sorted(
+        (k, repr(v)) for k, v in row.items() if k not in IDENTITY and not k.endswith(ID_SUFFIX)
+    )
     return hashlib.sha256(repr(items).encode()).hexdigest()[:16]
 
 
