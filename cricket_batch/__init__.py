@@ -2,7 +2,7 @@
 
 import os as _os
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 # OpenBLAS (numpy's BLAS: the gaits' small matrix products and norms) picks its kernels by
 # CPU, and kernels for different CPUs round differently: the same walking trial gave 136.18

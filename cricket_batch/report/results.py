@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from .. import __version__
+from .._version import __version__
 from ..control.registry import walking_gaits
 from ..io import atomic_write_text
 from ..model.config import Config, height_label

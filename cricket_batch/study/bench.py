@@ -350,7 +350,7 @@ def run(
 ) -> dict:
     from importlib import metadata
 
-    from .. import __version__
+    from .._version import __version__
     from ..model.config import load_config
 
     cfg = load_config(config)

@@ -212,7 +212,7 @@ def file_meta(config_hash: str, engine="pybullet") -> dict:
     """The metadata of every Parquet file the studies write: ``config_hash`` the config
     the file's study ran (a sweep folder's; each row holds its trial's effective one),
     ``engine`` the engine (or engines, a list) its trials ran on, with their versions."""
-    from .. import __version__
+    from .._version import __version__
     from ..engine import engine_version
 
     engines = [engine] if isinstance(engine, str) else list(engine)

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from .. import __version__
+from .._version import __version__
 from ..control.registry import GAITS, choices
 from ..io import atomic_write_json, read_parquet_meta, write_parquet
 from ..model.config import Config, height_label, parse_heights

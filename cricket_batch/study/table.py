@@ -20,7 +20,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 from scipy.interpolate import PchipInterpolator
 
-from .. import __version__
+from .._version import __version__
 from ..control.registry import WALKING, walking_gaits
 from ..io import atomic_write_text, read_parquet_meta, write_parquet
 from .layout import TRIALS
