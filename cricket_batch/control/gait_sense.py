@@ -25,14 +25,21 @@ class PodSense:
         self.r = cfg.robot.track_tip_radius_m
         self.face_x: float | None = None
         self._contact_mem: dict = {}
-        self._slot: dict | None = None  # pod link -> leg
         self._step_cache: dict = {}  # name -> (engine step, value): read once per step
 
     # ------------------------------------------------------------------ raw state
-    @staticmethod
-    def pose(ctx):
+    def pose(self, ctx):
+        """Body position and rotation matrix, read once per simulation step (read-only:
+        shared by every caller within the step)."""
+        hit = self._step_cache.get("pose")
+        if hit is not None and hit[0] == ctx.sim.steps:
+            return hit[1]
         pos, orn = ctx.sim.body_pose()
-        return pos, ctx.sim.rotation(orn)
+        R = ctx.sim.rotation(orn)
+        pos.flags.writeable = False
+        R.flags.writeable = False
+        self._step_cache["pose"] = (ctx.sim.steps, (pos, R))
+        return pos, R
 
     def ends(self, ctx) -> tuple[np.ndarray, np.ndarray]:
         """World centres of each pod's ankle (frame 4) and tip (frame 5) caps (4x3 each).
@@ -47,18 +54,24 @@ class PodSense:
         self._step_cache["ends"] = (ctx.sim.steps, out)
         return out
 
+    def end_pairs(self, ctx) -> np.ndarray:
+        """Each pod's (ankle, tip) cap centres (4x2x3, read-only): :meth:`ends` paired."""
+        hit = self._step_cache.get("pairs")
+        if hit is not None and hit[0] == ctx.sim.steps:
+            return hit[1]
+        ank, tip = self.ends(ctx)
+        pairs = np.stack([ank, tip], axis=1)
+        pairs.flags.writeable = False
+        self._step_cache["pairs"] = (ctx.sim.steps, pairs)
+        return pairs
+
     def pod_contacts(self, ctx) -> dict[str, list[np.ndarray]]:
         """Contact points (world) of each pod with the world, read once per step."""
         hit = self._step_cache.get("contacts")
         if hit is not None and hit[0] == ctx.sim.steps:
             return hit[1]
-        slot = self._slot
-        if slot is None:
-            slot = self._slot = dict(zip(ctx.robot.pod_links, LEGS, strict=True))
-        out: dict[str, list[np.ndarray]] = {leg: [] for leg in LEGS}
-        for c in ctx.sim.contacts():
-            if c.link in slot and c.other_body != ctx.sim.robot:
-                out[slot[c.link]].append(np.asarray(c.position_m))
+        pts = ctx.sim.link_contact_points(ctx.robot.pod_links)
+        out: dict[str, list[np.ndarray]] = dict(zip(LEGS, pts, strict=True))
         self._step_cache["contacts"] = (ctx.sim.steps, out)
         return out
 
@@ -74,23 +87,23 @@ class PodSense:
         cps = self.pod_contacts(ctx)
         if not any(cps.values()):
             return
-        ank, tip = self.ends(ctx)
-        both = np.stack([ank, tip], axis=1)  # pod k's ends: both[k]
+        ends = self.ends(ctx)  # this step's (ank, tip): pod k's ends stacked when read
+        t, mem = ctx.t_s, self._contact_mem
         for leg in LEGS:
             if cps[leg]:
-                self._contact_mem[leg] = (ctx.t_s, cps[leg], both[IDX[leg]])
+                mem[leg] = (t, cps[leg], ends)
 
     def support_points(self, ctx, legs) -> np.ndarray:
         """Ground points of the pods of ``legs`` in contact.  A pod that lost contact
         less than ``gait.contact_memory_s`` ago without moving (its ends by less than
         ``gait.contact_memory_move_m``) still counts with its last contacts: a pod resting
         on an edge chatters in and out of contact."""
-        ank, tip = self.ends(ctx)
+        pairs = self.end_pairs(ctx)
         cps = self.pod_contacts(ctx)
         pts = []
         for leg in legs:
             k = IDX[leg]
-            ends = np.stack([ank[k], tip[k]])
+            ends = pairs[k]
             c = cps[leg]
             if c:
                 self._contact_mem[leg] = (ctx.t_s, c, ends)
@@ -99,7 +112,8 @@ class PodSense:
                 if (
                     mem is not None
                     and ctx.t_s - mem[0] <= self.g.contact_memory_s
-                    and np.max(np.linalg.norm(mem[2] - ends, axis=1)) < self.g.contact_memory_move_m
+                    and np.max(np.linalg.norm(_mem_ends(mem[2], k) - ends, axis=1))
+                    < self.g.contact_memory_move_m
                 ):
                     c = mem[1]
             p = pod_support_points(ends, c, self.r)
@@ -212,3 +226,10 @@ class PodSense:
         height), none of them on the ground below."""
         c = self.pod_contacts(ctx)[leg]
         return bool(c) and min(float(p[2]) for p in c) > self.H - self.g.surface_tol_m
+
+
+def _mem_ends(ends, k: int) -> np.ndarray:
+    """A remembered pod's ends (2x3): stored as such, or as the step's (ankles, tips)."""
+    if isinstance(ends, tuple):
+        return np.stack([ends[0][k], ends[1][k]])
+    return ends

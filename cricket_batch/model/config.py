@@ -84,6 +84,12 @@ class RobotConfig(_Frozen):
     def track_tip_radius_m(self) -> float:
         return self.track_height_m / 2.0
 
+    @property
+    def leg_length_m(self) -> float:
+        """The leg stretched out: the sum of its D-H link lengths (no step above it is in
+        the robot's reach; a bare height number above it is taken for a slip)."""
+        return float(sum(abs(link.a_m) for link in self.dh))
+
 
 class MotorConfig(_Frozen):
     """DC motor + gearbox.  ``kt_nm_per_a`` is the motor's own torque constant; the energy
@@ -193,6 +199,7 @@ class MujocoConfig(_Frozen):
     block_samples: int = Field(
         300,
         ge=0,
+        le=10_000,  # a block's arrays grow with it (10,000 samples: about 0.1 GiB)
         description="samples per block: a controller that commands nothing between samples "
         "(rolling, the settle) runs this many samples of engine steps in one call, exactly "
         "as step by step (0: always step by step)",
@@ -421,6 +428,17 @@ class Config(_Frozen):
             )
         return self
 
+    @model_validator(mode="after")
+    def _sample_within_trial(self):
+        period_s = 1.0 / self.sim.sample_rate_hz
+        if period_s > self.trial.max_duration_s:
+            raise ValueError(
+                f"sim.sample_rate_hz = {self.sim.sample_rate_hz:g} gives one sample every "
+                f"{period_s:.3g} s, more than trial.max_duration_s = "
+                f"{self.trial.max_duration_s:g} s (the time limit is judged at samples)"
+            )
+        return self
+
     @property
     def h_m(self) -> float:
         return self.robot.track_height_m
@@ -517,7 +535,10 @@ def _extends_path(path: Path, parent: str) -> Path:
                 f"(choose {', '.join(PACKAGED_PREFIX + k for k in known)})"
             )
         return (folder / f"{name}.toml").resolve()
-    ppath = (path.parent / parent).resolve()
+    try:
+        ppath = (path.parent / parent).resolve()
+    except (OSError, RuntimeError) as exc:  # a loop of symbolic links
+        raise ConfigError(f"{path}: extends = {parent!r}: {exc}") from None
     if not _is_file(ppath):
         raise ConfigError(
             f"{path}: extends = {parent!r} names {ppath}, which is not a config file (a "
@@ -539,6 +560,8 @@ def _read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
         data = tomllib.loads(path.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(f"malformed config {path}: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"malformed config {path}: nested too deep") from None
     except OSError as exc:
         raise ConfigError(f"cannot read config {path}: {exc.strerror or exc}") from None
     urdf = data.get("robot", {}).get("urdf") if isinstance(data.get("robot"), dict) else None
@@ -554,9 +577,13 @@ def _read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
                 f"{path}: 'extends' must be a file name or {PACKAGED_PREFIX}NAME, got {parent!r}"
             )
         ppath = _extends_path(path, parent)
-        if ppath in seen or ppath == path.resolve():
+        try:
+            here = path.resolve()
+        except (OSError, RuntimeError) as exc:
+            raise ConfigError(f"{path}: {exc}") from None
+        if ppath in seen or ppath == here:
             raise ConfigError(f"{path}: circular 'extends'")
-        data = _deep_merge(_read_toml(ppath, seen + (path.resolve(),)), data)
+        data = _deep_merge(_read_toml(ppath, seen + (here,)), data)
     return data
 
 
@@ -572,12 +599,16 @@ def load_config(path: str | Path | None = None) -> Config:
     URDF's bytes, not its path.
     """
     path = Path(path) if path is not None else default_config_path()
-    data = _read_toml(path)
     try:
+        data = _read_toml(path)
         return Config.model_validate(data)
+    except RecursionError:
+        raise ConfigError(f"malformed config {path}: nested too deep") from None
     except ValidationError as exc:
         err = exc.errors()[0]
         loc = _format_loc(err["loc"])
+        if not loc:  # a rule across keys
+            raise ConfigError(f"{path}: {err['msg'].removeprefix('Value error, ')}") from None
         if err["type"] == "extra_forbidden":
             raise ConfigError(f"{path}: unknown config key '{loc}'") from None
         if err["type"] == "missing":
@@ -593,3 +624,13 @@ from .heights import (  # noqa: E402, F401
     parse_height,
     parse_heights,
 )
+
+
+def parse_height_for(cfg: Config, text: str) -> float:
+    """:func:`parse_height` with ``cfg``'s h, height limit and leg length."""
+    return parse_height(text, cfg.h_m, cfg.world.max_step_height_m, cfg.robot.leg_length_m)
+
+
+def parse_heights_for(cfg: Config, text: str) -> list[float]:
+    """:func:`parse_heights` with ``cfg``'s h, height limit and leg length."""
+    return parse_heights(text, cfg.h_m, cfg.world.max_step_height_m, cfg.robot.leg_length_m)
