@@ -11,6 +11,7 @@ from typing import Annotated
 
 import typer
 
+from ..control.criteria import criteria_help
 from ..model.config import parse_height_for, parse_heights_for
 from ..study.layout import FIGURES, TRIALS
 from .common import (
@@ -45,7 +46,7 @@ def build_table_cmd(
 
     Example: cricket build-table --sweep results/paper --out results/table.parquet
     """
-    from ..study.table import TableError, build_table, load_sweep_rows, write_table
+    from ..study.table import TableError, build_table, load_sweep_rows, rows_config, write_table
 
     cfg = _config(config)
     check_table_out(out)
@@ -53,11 +54,12 @@ def build_table_cmd(
         rows, chash = load_sweep_rows(list(sweep))
         if chash != cfg.model_hash():
             fail(f"sweeps are of config {chash}, not of this config ({cfg.model_hash()})")
-        table = build_table(rows, cfg.h_m)
-        write_table(out, table, chash, cfg.h_m, cfg)
+        eff = rows_config(rows, cfg)  # one robot, one engine, one terrain
+        table = build_table(rows, eff.h_m)
+        write_table(out, table, eff.model_hash(), eff.h_m, eff)
     except TableError as exc:  # e.g. every trial errored: nothing to build a table of
         fail(str(exc))
-    from ..study.table import table_notes as built_table_notes
+    from ..study.table import built_table_notes
 
     with __import__("pandas").option_context("display.width", 160, "display.max_columns", 20):
         typer.echo(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
@@ -162,6 +164,35 @@ def _transition_columns(axes, baseline: bool, oracle: bool) -> list[str]:
     return cols
 
 
+def _transition_grid(cfg, heights: str, seeds: int, sets, reuse) -> tuple[list, tuple]:
+    """The heights and axes of ``run-transition`` (its bad input: one line, exit 2)."""
+    from ..study.sweep import MAX_SEEDS, SweepInputError, parse_axes
+
+    try:
+        hs = parse_heights_for(cfg, heights)
+        axes = parse_axes(cfg, sets, len(hs) * max(1, seeds), f"{len(hs)} heights x {seeds} seeds")
+    except (ValueError, SweepInputError) as exc:
+        fail(str(exc))
+    if not 1 <= seeds <= MAX_SEEDS:
+        fail(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
+    for r in reuse or ():
+        if not r.is_dir():
+            fail(f"--reuse {r} is not a folder")
+    return hs, axes
+
+
+def _with_criterion(cfg, name: str):
+    """``cfg`` with ``transition.criterion = name`` (a registered one, else exit 2)."""
+    from ..control.criteria import criterion_entry
+    from ..model.overrides import apply_overrides
+
+    try:
+        criterion_entry(name)
+    except ValueError as exc:
+        fail(f"--criterion: {exc}")
+    return apply_overrides(cfg, [("transition.criterion", name)])
+
+
 @app.command("run-transition")
 def run_transition_cmd(
     table: Annotated[Path, typer.Option(help="threshold table from build-table")],
@@ -176,7 +207,7 @@ def run_transition_cmd(
     oracle: Annotated[
         bool,
         typer.Option(
-            help="also run whole-body alone and rear-body alone at every condition (in "
+            help="also run each walking gait alone at every condition (in "
             "OUT/alone) and judge the decision against the cheapest mode that climbed"
         ),
     ] = False,
@@ -186,6 +217,13 @@ def run_transition_cmd(
     ] = None,
     fresh: Annotated[bool, typer.Option(help="start over")] = False,
     set_: SetOpt = None,
+    criterion: Annotated[
+        str | None,
+        typer.Option(
+            help="the decision criterion (default: the config's transition.criterion; "
+            "--set transition.criterion=A,B crosses several). Registered: " + criteria_help()
+        ),
+    ] = None,
 ) -> None:
     """Autonomous rolling-to-walking trials against the table, beside rolling-only baselines
     (and, with --oracle, each walking gait alone and the decision judged).
@@ -196,20 +234,13 @@ def run_transition_cmd(
     --set world.ground_friction=0.5,0.9 --oracle
     """
     from ..study.decision import decision_lines
-    from ..study.sweep import MAX_SEEDS, SweepInputError, parse_axes
+    from ..study.sweep import SweepInputError
     from ..study.transitions import ALONE, run_alone, run_transitions
 
     cfg = _config(config, engine)
-    try:
-        hs = parse_heights_for(cfg, heights)
-        axes = parse_axes(cfg, set_, len(hs) * max(1, seeds), f"{len(hs)} heights x {seeds} seeds")
-    except (ValueError, SweepInputError) as exc:
-        fail(str(exc))
-    if not 1 <= seeds <= MAX_SEEDS:
-        fail(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
-    for r in reuse or ():
-        if not r.is_dir():
-            fail(f"--reuse {r} is not a folder")
+    if criterion is not None:
+        cfg = _with_criterion(cfg, criterion)
+    hs, axes = _transition_grid(cfg, heights, seeds, set_, reuse)
     notes = _table_or_fail(table, cfg, hs, axes)
     _check_transition_out(cfg, table, out, fresh, oracle)
     for n in notes:
@@ -496,7 +527,10 @@ def reach(
     def progress(done: int, total: int, lift) -> None:
         typer.echo(f"  searched the {lift.leg} lift ({done}/{total})", err=True)
 
-    lims = reach_limits(cfg, payload_kg=payload_kg, progress=progress, theta1_max_rad=yaw)
+    from ..control.registry import walking_gaits
+
+    gaits = {g.name: g.lifts for g in walking_gaits() if g.lifts}
+    lims = reach_limits(cfg, gaits, payload_kg=payload_kg, progress=progress, theta1_max_rad=yaw)
     for lim in lims:
         typer.echo(
             f"{lim.gait}: kinematic {fmt(lim.kinematic_m)}, limited by the "

@@ -129,9 +129,6 @@ class SweepResult:
         return 1 if self.errors or self.crashed else 0
 
 
-table_meta = file_meta  # the metadata of the sweep's Parquet files
-
-
 def assemble(rows: list[dict]) -> pd.DataFrame:
     """One table from trial rows, sorted by gait, step height and seed.  Column order:
     that of the first complete row (a row from a trial that produced a result), then any
@@ -159,7 +156,8 @@ def fill_axis_columns(table: pd.DataFrame, cfg: Config, keys) -> pd.DataFrame:
     return table
 
 
-def read_table(out: Path) -> pd.DataFrame:
+def read_trials(out: Path) -> pd.DataFrame:
+    """The folder's ``trials.parquet`` (every trial done in it)."""
     return pd.read_parquet(Path(out) / TABLE)
 
 
@@ -259,7 +257,7 @@ def _run_locked(cfg, grid, out, ex, config_hash, fresh, retry_failed, progress, 
         ex.jobs = cap_jobs(jobs, len(pending), cores)  # a cluster: only the pending cap
     started = _now()
     t0 = time.perf_counter()
-    meta = table_meta(config_hash)
+    meta = file_meta(config_hash, grid.engines(cfg))
     manifest = _start_manifest(cfg, config_hash, grid, ex, jobs, previous, started, damaged)
     manifest["counts"] = {"total": grid.size, "resumed": len(rows), "to_run": len(pending)}
     atomic_write_json(out / MANIFEST, manifest)

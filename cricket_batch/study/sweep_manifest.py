@@ -10,7 +10,7 @@ import platform
 from collections import Counter
 from pathlib import Path
 
-from .. import __version__
+from .._version import __version__
 from ..io import atomic_write_json
 from .layout import MANIFEST
 from .row import CRASHED, SCHEMA_VERSION, is_broken, is_error
@@ -21,14 +21,14 @@ def _now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
-def _versions() -> dict:
+def _versions(engines: list[str]) -> dict:
     from importlib import metadata
 
     from ..engine import engine_version
 
     out = {
         "cricket_batch": __version__,
-        "engine": engine_version(),
+        "engine": ", ".join(engine_version(e) for e in engines),
         "python": platform.python_version(),
     }
     for dist in ("pybullet", "numpy", "pandas", "pyarrow", "ray"):
@@ -56,7 +56,8 @@ def _start_manifest(cfg, config_hash, grid, ex, jobs, previous: dict, started: s
         "config_hash": config_hash,
         "config": cfg.model_dump(mode="json"),
         "grid": grid.describe(cfg.h_m),
-        "versions": _versions(),
+        "engines": grid.engines(cfg),
+        "versions": _versions(grid.engines(cfg)),
         "executor": getattr(ex, "name", type(ex).__name__),
         "jobs": getattr(ex, "jobs", jobs),
         "jobs_requested": jobs,
@@ -67,6 +68,8 @@ def _start_manifest(cfg, config_hash, grid, ex, jobs, previous: dict, started: s
         "counts": {},
         "history": list(previous.get("history", [])),
     }
+    if grid.axes:  # each point's effective config: what its trials' rows record
+        manifest["points"] = _points(cfg, grid)
     if damaged:
         manifest["damaged"] = [vars(d) for d in damaged]
     if previous.get("status") == "running":  # we hold the lock: that run was killed
@@ -74,6 +77,16 @@ def _start_manifest(cfg, config_hash, grid, ex, jobs, previous: dict, started: s
             {"started_at": previous.get("started_at"), "finished_at": None, "status": "killed"}
         )
     return manifest
+
+
+def _points(cfg, grid) -> list[dict]:
+    from ..model.overrides import apply_overrides, points
+
+    out = []
+    for p in points(grid.axes):
+        eff = apply_overrides(cfg, p)
+        out.append({"set": dict(p), "config_hash": eff.hash(), "engine": eff.sim.engine})
+    return out
 
 
 def _counts(grid, rows: dict, outcomes, kinds: Counter) -> dict:

@@ -1,8 +1,9 @@
 """The height-indexed threshold lookup table (the paper's T_wb and T_rb, made dense).
 
-One row per gait and step height, built from sweep results. ``T_wb(H)`` is the whole-body
-gait's energy at H (the trial total), ``T_rb(H)`` the rear-body gait's energy in its gait
-phase (``energy_gait_j``). :class:`Thresholds` interpolates between rows monotonically
+One row per gait and step height, built from sweep results.  Each registered walking gait
+gives one threshold (``control/registry.py``): ``T_wb(H)`` is the whole-body gait's energy
+at H (the trial total), ``T_rb(H)`` the rear-body gait's energy in its gait phase
+(``energy_gait_j``). :class:`Thresholds` interpolates between rows monotonically
 (PCHIP) and refuses to extrapolate outside the grid.
 """
 
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,9 +20,11 @@ import pandas as pd
 import pyarrow.parquet as pq
 from scipy.interpolate import PchipInterpolator
 
-from .. import __version__
+from .._version import __version__
+from ..control.registry import WALKING, walking_gaits
 from ..io import atomic_write_text, read_parquet_meta, write_parquet
 from .layout import TRIALS
+from .row import SchemaError, read_rows
 
 TABLE_SCHEMA_VERSION = 1
 TABLE_COLUMNS = [
@@ -37,10 +41,26 @@ TABLE_COLUMNS = [
     "duration_mean_s",
     "usable",
 ]
-THRESHOLD_GAIT = {
-    "T_wb": ("whole_body", "energy_mean_j"),
-    "T_rb": ("rear_body", "energy_gait_mean_j"),
-}
+
+
+class _ThresholdGaits(Mapping):
+    """Threshold name -> (its walking gait, the table column it is), read from the gait
+    registry at each use (``T_wb``: the whole-body gait's ``energy_mean_j``, ...)."""
+
+    def _map(self) -> dict[str, tuple[str, str]]:
+        return {g.threshold: (g.name, g.threshold_source) for g in walking_gaits()}
+
+    def __getitem__(self, name: str) -> tuple[str, str]:
+        return self._map()[name]
+
+    def __iter__(self):
+        return iter(self._map())
+
+    def __len__(self) -> int:
+        return len(self._map())
+
+
+THRESHOLD_GAIT: Mapping[str, tuple[str, str]] = _ThresholdGaits()
 
 
 MAX_ENERGY_J = 1e9  # a gigajoule for one step: a table holding more is damaged or crafted
@@ -63,7 +83,9 @@ def load_sweep_rows(dirs: list[Path]) -> tuple[pd.DataFrame, str]:
             raise TableError(f"no trials.parquet in sweep folder {d}")
         try:
             meta = read_parquet_meta(f)
-            frames.append(pd.read_parquet(f))
+            frames.append(read_rows(f))
+        except SchemaError as exc:
+            raise TableError(str(exc)) from None
         except Exception as exc:  # noqa: BLE001 - any unreadable file is bad input
             raise TableError(f"cannot read {f}: {exc}") from None
         hashes.add(meta.get("config_hash", ""))
@@ -72,6 +94,55 @@ def load_sweep_rows(dirs: list[Path]) -> tuple[pd.DataFrame, str]:
     df = pd.concat(frames, ignore_index=True)
     df = df.drop_duplicates(subset="trial_id", keep="last")
     return df, hashes.pop()
+
+
+def _values(rows: pd.DataFrame, col: str) -> list:
+    return sorted({v for v in rows[col].tolist() if v is not None and v == v}, key=repr)
+
+
+def rows_config(rows: pd.DataFrame, cfg):
+    """The one effective config the trial rows ran (``cfg`` with the swept keys' values
+    the rows hold), or :class:`TableError` (one line) when they ran several: a threshold
+    is of one robot, one engine and one terrain.  Rows of several engines or robots are
+    refused; rows of several terrains (``world.*``) too, naming the key and its values
+    (build one table per terrain)."""
+    from ..model.config import ConfigError
+    from ..model.overrides import apply_overrides
+
+    swept = [c for c in rows.columns if "." in c]
+    many = {c: _values(rows, c) for c in swept if len(_values(rows, c)) > 1}
+    engines = _values(rows, "engine") if "engine" in rows else []
+    if len(engines) > 1 or "sim.engine" in many:
+        found = ", ".join(map(str, many.get("sim.engine", engines)))
+        raise TableError(
+            f"the sweeps hold trials of several engines ({found}): a threshold table is of "
+            "one engine; build one table per engine"
+        )
+    if many:
+        key = next(iter(many))
+        vals = ", ".join(map(repr, many[key]))
+        what = "terrains" if all(k.startswith("world.") for k in many) else "configs"
+        raise TableError(
+            f"the sweeps hold trials of several {what} ({key}: {vals}): a threshold is of one "
+            f"robot on one terrain; build one table per value of {key}"
+        )
+    point = [(c, _values(rows, c)[0]) for c in swept if _values(rows, c)]
+    try:
+        eff = apply_overrides(cfg, point)
+    except ConfigError as exc:
+        raise TableError(str(exc)) from None
+    hashes = _values(rows, "config_hash") if "config_hash" in rows else []
+    if len(hashes) > 1:
+        raise TableError(
+            f"the sweeps hold trials of {len(hashes)} configs (config hashes "
+            f"{', '.join(hashes[:3])}): a threshold is of one config; build one table each"
+        )
+    if hashes and hashes[0] not in (eff.hash(), eff.model_hash()):
+        raise TableError(
+            f"the trials are of config {hashes[0]}, not of this config "
+            f"({eff.model_hash()}{' with ' + str(dict(point)) if point else ''})"
+        )
+    return eff
 
 
 def build_table(rows: pd.DataFrame, h_m: float) -> pd.DataFrame:
@@ -136,6 +207,7 @@ def table_meta(config_hash: str, h_m: float, cfg=None) -> dict[str, str]:
     if cfg is not None:
         meta["robot_hash"] = cfg.robot_hash()
         meta["terrain"] = json.dumps(cfg.terrain(), sort_keys=True)
+        meta["engine"] = cfg.sim.engine
     return meta
 
 
@@ -325,16 +397,7 @@ def _span(lo: float, hi: float, h_m: float | None) -> str:
     return f"{lo:.4f}-{hi:.4f} m, {lo / h_m:.4g}h-{hi / h_m:.4g}h"
 
 
-def table_h_m(meta: dict[str, str]) -> float | None:
-    """The track height h a table was built with (its metadata), or None."""
-    try:
-        h = float(meta.get("track_height_m", "nan"))
-    except ValueError:
-        return None
-    return h if math.isfinite(h) and h > 0 else None
-
-
-def table_notes(table: pd.DataFrame) -> list[str]:
+def built_table_notes(table: pd.DataFrame) -> list[str]:
     """What a freshly built table cannot do, one line each (empty when it can give both
     thresholds somewhere): a walking gait with no rows, or with no successful row."""
     notes = []
@@ -343,8 +406,8 @@ def table_notes(table: pd.DataFrame) -> list[str]:
         if rows.empty:
             notes.append(
                 f"the table has no {gait} rows, so it gives no {name}: `lookup` and "
-                f"`run-transition` will refuse it (sweep with --gaits rolling,whole_body,"
-                f"rear_body and build the table again)"
+                f"`run-transition` will refuse it (sweep with --gaits "
+                f"rolling,{','.join(WALKING)} and build the table again)"
             )
         elif not rows["usable"].astype(bool).any():
             notes.append(
