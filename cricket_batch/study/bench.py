@@ -47,106 +47,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from .bench_timing import _steps, _timed_trial, _TimedPyBullet, _verdict
+
 TARGETS = {
     "python_per_step_frac": ("<=", 0.25),
     "real_time_factor": (">=", 10.0),
     "parallel_speedup_2": (">=", 1.7),
     "peak_rss_mb": ("<=", 300.0),
 }
-
-
-def _steps(cfg, row) -> int:
-    dt = cfg.sim.dt_s
-    return int(round(cfg.sim.settle_s / dt)) + int(round(row["duration_s"] / dt))
-
-
-def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple:
-    """Run one trial, timing the whole of it and, separately, every bare engine step inside
-    it (two clock reads a call, charged to the overhead): PyBullet's ``Sim.step`` (one
-    ``stepSimulation``); MuJoCo's ``mj_step`` (one step; the engine's own Python around
-    it, servo speed rule and belt metering, counts as overhead) and a block's
-    ``BlockRunner.engine_steps`` (its steps in one rollout call, the block's sensors
-    included).
-
-    Returns (wall, engine, cpu, row, loop span, engine steps taken).  A trial that ends
-    inside a block has taken steps past its end: ``engine`` is then scaled to the steps
-    the trial kept (the waste counts as overhead)."""
-    from .trial import run_trial
-
-    timed_calls = []  # (owner, name, steps per call: None = the call's n argument)
-    if cfg.sim.engine == "mujoco":
-        from ..engine.mujoco import MujocoEngine
-        from ..engine.mujoco_block import BlockRunner
-
-        timed_calls = [(MujocoEngine, "mj_step", 1), (BlockRunner, "engine_steps", None)]
-    else:
-        from ..engine.bullet import Sim
-
-        timed_calls = [(Sim, "step", 1)]
-    engine = [0.0, 0]  # seconds, steps
-    span = [None, 0.0]  # first engine step's start, last one's end
-    clock = time.perf_counter
-    saved = []
-    for owner, name, per_call in timed_calls:
-        orig = owner.__dict__[name]
-        static = isinstance(orig, staticmethod)
-        inner = orig.__func__ if static else orig
-
-        def timed(*args, _inner=inner, _per=per_call) -> None:
-            t = clock()
-            _inner(*args)
-            t2 = clock()
-            engine[0] += t2 - t
-            engine[1] += _per if _per is not None else args[1]  # (self, n, ...)
-            if span[0] is None:
-                span[0] = t
-            span[1] = t2
-
-        saved.append((owner, name, orig))
-        setattr(owner, name, staticmethod(timed) if static else timed)
-    try:
-        c0, t0 = time.process_time(), clock()
-        res = run_trial(cfg, gait, height_m, seed)
-        wall, cpu = clock() - t0, time.process_time() - c0
-    finally:
-        for owner, name, orig in saved:
-            setattr(owner, name, orig)
-    kept = _steps(cfg, res.row)
-    engine_s = engine[0] * min(1.0, kept / engine[1]) if engine[1] else engine[0]
-    return wall, engine_s, cpu, res.row, span[1] - span[0], engine[1]
-
-
-class _TimedPyBullet:
-    """Stands in for the ``pybullet`` module inside :mod:`cricket_batch.sim` and adds up
-    the wall time of every call made through it (engine steps apart)."""
-
-    def __init__(self, module):
-        self._module = module
-        self.api_s = 0.0
-        self.engine_s = 0.0
-        self.calls = 0
-        self.stepping = False  # calls count from the first engine step on (not set-up)
-
-    def __getattr__(self, name):
-        attr = getattr(self._module, name)
-        if not callable(attr) or name[0].isupper():
-            return attr
-        clock = time.perf_counter
-
-        def timed(*args, **kwargs):
-            t = clock()
-            try:
-                return attr(*args, **kwargs)
-            finally:
-                d = clock() - t
-                if name == "stepSimulation":
-                    self.engine_s += d
-                    self.stepping = True
-                elif self.stepping and name != "disconnect":
-                    self.api_s += d
-                    self.calls += 1
-
-        return timed
 
 
 def measure_api_floor(cfg, gait: str, height_m: float, seed: int) -> dict:
@@ -339,15 +247,6 @@ def measure_engines(cfg, gait: str, height_m: float, seed: int, repeats: int) ->
     return out
 
 
-def _verdict(figures: dict, targets: dict = TARGETS) -> dict:
-    out = {}
-    for key, (op, target) in targets.items():
-        v = figures[key]
-        ok = v <= target if op == "<=" else v >= target
-        out[key] = {"value": round(v, 3), "target": f"{op} {target:g}", "met": bool(ok)}
-    return out
-
-
 def run(
     config: Path | None,
     repeats: int,
@@ -396,7 +295,7 @@ def run(
         **{k: round(v, 4) for k, v in figures.items()},
         "overhead_ratio_vs_bare_model": round(over["overhead_ratio_vs_bare_model"], 4),
         "real_time_factor_cpu": round(over["real_time_factor_cpu"], 4),
-        "targets": _verdict(figures),
+        "targets": _verdict(figures, TARGETS),
         **engines,
         "overhead": over,
         "api_floor": floor,

@@ -163,7 +163,7 @@ def measure_walking(cfg, repeats: int, gaits=WALKING_GAITS, seed: int = 0) -> di
     ``bench.measure_overhead`` (medians of ``repeats``, engines alternated) and one timed
     breakdown.  Returns ``{engine: {gait: figures}}`` and the targets' verdicts."""
     from ..engine import ENGINES
-    from .bench import _verdict
+    from .bench_timing import _verdict
 
     height_m = WALKING_HEIGHT_H * cfg.h_m
     cfgs = {
@@ -204,7 +204,7 @@ def measure_walking(cfg, repeats: int, gaits=WALKING_GAITS, seed: int = 0) -> di
 
 def _one(cfg, gait: str, height_m: float, seed: int) -> dict:
     """``measure_overhead`` without its bare-model baseline (one run)."""
-    from .bench import _steps, _timed_trial
+    from .bench_timing import _steps, _timed_trial
 
     wall, engine, _cpu, row, loop, _taken = _timed_trial(cfg, gait, height_m, seed)
     n = _steps(cfg, row)
