@@ -39,30 +39,56 @@ def build_table_cmd(
         Path, typer.Option(help="table file (.parquet; a .csv is written beside)")
     ] = Path("results/table.parquet"),
     config: ConfigOpt = None,
+    engine: EngineOpt = None,
 ) -> None:
     """Build the height-indexed threshold lookup table from sweep results.
 
+    T_wb is the whole-body gait's energy over the whole trial (energy_mean_j); T_rb the
+    rear-body gait's energy in its gait phase only, from the back-up on
+    (energy_gait_mean_j), not the whole trial that a sweep's summary shows.
+
     Example: cricket build-table --sweep results/paper --out results/table.parquet
+
+    Example: cricket build-table --engine mujoco --sweep results/mj --out results/mj/table.parquet
     """
     from ..study.table import TableError, build_table, load_sweep_rows, write_table
 
-    cfg = _config(config)
+    cfg = _config(config, engine)
     _check_table_out(out)
     try:
         rows, chash = load_sweep_rows(list(sweep))
     except TableError as exc:
         fail(str(exc))
     if chash != cfg.model_hash():
-        fail(f"sweeps are of config {chash}, not of this config ({cfg.model_hash()})")
+        fail(_sweep_mismatch(sweep[0], cfg))
     table = build_table(rows, cfg.h_m)
     write_table(out, table, chash, cfg.h_m, cfg)
     from ..study.table import table_notes as built_table_notes
 
     with __import__("pandas").option_context("display.width", 160, "display.max_columns", 20):
         typer.echo(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    typer.echo(
+        "energy_mean_j: the whole trial's energy; energy_gait_mean_j: the gait phase's "
+        "(rear-body: from its back-up on). T_wb = whole-body energy_mean_j, "
+        "T_rb = rear-body energy_gait_mean_j"
+    )
     typer.echo(f"-> {out} and {out.with_suffix('.csv')}")
     for note in built_table_notes(table):  # e.g. a sweep without the walking gaits
         typer.echo(f"note: {note}")
+
+
+def _sweep_mismatch(folder: Path, cfg) -> str:
+    """Why a sweep folder's trials are not of ``cfg``, in words (from its manifest)."""
+    import json
+
+    from ..model.confdiff import mismatch
+    from ..study.layout import MANIFEST
+
+    try:
+        theirs = json.loads((folder / MANIFEST).read_text()).get("config")
+    except (OSError, ValueError, AttributeError):
+        theirs = None
+    return mismatch(f"the sweep {folder}", theirs if isinstance(theirs, dict) else None, cfg)
 
 
 def _check_table_out(out: Path) -> None:
@@ -83,29 +109,34 @@ def lookup(
     table: Annotated[Path, typer.Option(help="threshold table from build-table")],
     height: Annotated[str, typer.Option(help="step height: 2.3h or 0.14m")],
     config: ConfigOpt = None,
+    engine: EngineOpt = None,
 ) -> None:
     """Print the thresholds T_wb and T_rb at a step height (shape-preserving PCHIP
-    interpolation between table rows, each gait on its own rows).
+    interpolation between table rows, each gait on its own rows): T_wb is the whole-body
+    gait's whole-trial energy, T_rb the rear-body gait's energy in its gait phase only.
 
     Where the table gives only one of them (the other gait failed there, or has no rows),
     prints that one and names the missing gait; exit status 2 only if it gives neither.
 
     Example: cricket lookup --table results/table.parquet --height 2.3h
     """
-    from ..study.table import THRESHOLD_GAIT, TableError, Thresholds, read_table
+    from ..study.table import THRESHOLD_GAIT, TableError, Thresholds, hash_mismatch, read_table
 
-    cfg = _config(config)
+    cfg = _config(config, engine)
     try:
         h_m = parse_height(height, cfg.h_m, cfg.world.max_step_height_m)
-        tab, _ = read_table(table, cfg.model_hash())
+        tab, meta = read_table(table)
     except (ValueError, TableError) as exc:
         fail(str(exc))
+    if meta.get("config_hash") != cfg.model_hash():
+        fail(hash_mismatch(meta, cfg))
     th = Thresholds(tab, cfg.h_m)
     vals = th.each(h_m)
     found = {k: v for k, v in vals.items() if isinstance(v, float)}
     if not found:
         fail("; ".join(str(v) for v in vals.values()))
-    parts = [f"{k} = {v:.2f} J" for k, v in found.items()]
+    what = {"T_wb": "whole-body, whole trial", "T_rb": "rear-body, gait phase"}
+    parts = [f"{k} = {v:.2f} J ({what.get(k, k)})" for k, v in found.items()]
     typer.echo(f"{height.strip()} ({h_m:.4f} m, {h_m / cfg.h_m:.4g}h): " + ", ".join(parts))
     for k, v in vals.items():
         if k not in found:

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from ..control.registry import GAITS, choices
+from ..control.registry import choices, gait_name
 from ..model.config import parse_height
 from ..study.layout import MANIFEST, ROWS, SERIES_FILE, TRIALS
 from .common import (
@@ -35,10 +35,22 @@ def trial(
     engine: EngineOpt = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/trial"),
     gui: Annotated[bool, typer.Option(help="watch in PyBullet's window")] = False,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            help="a config value KEY=VALUE for this trial (repeatable), e.g. "
+            "world.ground_friction=0.5",
+        ),
+    ] = None,
 ) -> None:
     """Run one trial and write OUT/trials.parquet (one row) and OUT/series.parquet.
 
+    The energy printed is the whole trial's (energy_total_j), from the start to the end.
+
     Example: cricket trial --gait rolling --height 2h --seed 0 --out results/t1
+
+    Example: cricket trial --gait whole-body --height 2h --set world.ground_friction=0.5
     """
     from ..control.base import GaitUnavailable
     from ..control.registry import make_controller
@@ -46,9 +58,11 @@ def trial(
     from ..io import write_parquet
     from ..study.trial import run_trial
 
-    cfg = _config(config, engine)
-    if gait not in GAITS:
-        fail(f"unknown gait '{gait}' (choose {choices()})")
+    cfg = _apply_sets(_config(config, engine), set_)
+    try:
+        gait = gait_name(gait)
+    except ValueError as exc:
+        fail(str(exc))
     try:
         h_m = parse_height(height, cfg.h_m, cfg.world.max_step_height_m)
     except ValueError as exc:
@@ -79,6 +93,39 @@ def trial(
         f"{gait} at {r['step_label']} ({h_m:.3f} m), seed {seed}: {status} in "
         f"{r['duration_s']:.2f} s, {r['energy_total_j']:.1f} J -> {out}/trials.parquet"
     )
+
+
+def _apply_sets(cfg, sets: list[str] | None):
+    """``cfg`` with ``--set KEY=VALUE`` applied (one value per key; bad input: exit 2)."""
+    if not sets:
+        return cfg
+    from ..model.config import ConfigError
+    from ..model.overrides import apply_overrides, parse_set
+
+    try:
+        axes = parse_set(cfg, sets)
+    except ConfigError as exc:
+        fail(str(exc))
+    for key, values in axes:
+        if len(values) != 1:
+            fail(f"--set {key}: a trial takes one value, got {len(values)} (a sweep takes several)")
+    return apply_overrides(cfg, [(k, v[0]) for k, v in axes])
+
+
+def _gait_list(gaits: str | None) -> str | None:
+    """``--gaits`` with each name as the registry spells it (whole-body -> whole_body)."""
+    if gaits is None:
+        return None
+    out = []
+    for g in gaits.split(","):
+        if not g.strip():
+            out.append(g)  # make_grid names the empty item
+            continue
+        try:
+            out.append(gait_name(g))
+        except ValueError as exc:
+            fail(f"--gaits: {exc}")
+    return ",".join(out)
 
 
 @app.command()
@@ -168,7 +215,7 @@ def _sweep_grid(cfg, heights, gaits, seeds, sets, executor: str, out: Path, fres
     from ..study.sweep import SweepInputError, check_out, make_grid
 
     try:
-        grid = make_grid(cfg, heights, gaits, seeds, sets=sets)
+        grid = make_grid(cfg, heights, _gait_list(gaits), seeds, sets=sets)
     except SweepInputError as exc:
         fail(str(exc))
     if executor not in EXECUTORS:
@@ -185,7 +232,10 @@ def _sweep_grid(cfg, heights, gaits, seeds, sets, executor: str, out: Path, fres
 
 
 def _print_summary(res, grid, out: Path) -> None:
-    """The sweep's table: per gait, height (and --set point) the counts and energies."""
+    """The sweep's table: per gait, height (and --set point) the counts and the mean
+    energies of the whole trial.  Every column keeps its cells whole at 80 columns: no
+    borders between columns, a swept key headed by its last part (named in full below)."""
+    from rich import box
     from rich.console import Console
     from rich.table import Table
 
@@ -194,28 +244,43 @@ def _print_summary(res, grid, out: Path) -> None:
     def _j(v: float) -> str:
         return "-" if v != v else f"{v:.1f}"
 
+    keys = [k for k, _ in grid.axes]
+    summ = summarize(res.table, keys)
+    rows = []
+    for r, axv in zip(summ.itertuples(), summ[keys].to_dict("records"), strict=True):
+        rows.append(
+            [
+                r.gait,
+                *(f"{axv[k]:g}" if isinstance(axv[k], float) else str(axv[k]) for k in keys),
+                r.step_label,
+                f"{r.step_height_m:.3f}",
+                str(r.trials),
+                str(r.successes),
+                str(r.broken),
+                _j(r.mean_energy_success_j),
+                _j(r.mean_energy_j),
+            ]
+        )
+    heads = ["gait", *(k.split(".")[-1] for k in keys), "height", "m", "trials", "ok", "err"]
+    heads += ["J ok", "J all"]
+    swept = "".join(f"; {k.split('.')[-1]}: {k}" for k in keys)
     tab = Table(
         title=f"{out}: config {res.manifest['config_hash']}",
-        caption="ok: successes; err: errors + crashes; mean energy (J) of the successes "
-        "and of every trial that ran",
+        caption="ok: successes; err: errors + crashes; J ok, J all: mean energy of the whole "
+        "trial (J) of the successes and of every trial that ran (the threshold table's T_rb "
+        f"is the rear-body gait phase only){swept}",
+        box=box.SIMPLE_HEAD,
+        show_edge=False,
+        padding=(0, 1, 0, 0),
     )
-    tab.add_column("gait", no_wrap=True, min_width=10)
-    keys = [k for k, _ in grid.axes]
-    for col in (*keys, "height", "m", "trials", "ok", "err", "mean J ok", "mean J all"):
-        tab.add_column(col, justify="right", no_wrap=True)
-    summ = summarize(res.table, keys)
-    for r, axv in zip(summ.itertuples(), summ[keys].to_dict("records"), strict=True):
-        tab.add_row(
-            r.gait,
-            *(f"{axv[k]:g}" if isinstance(axv[k], float) else str(axv[k]) for k in keys),
-            r.step_label,
-            f"{r.step_height_m:.3f}",
-            str(r.trials),
-            str(r.successes),
-            str(r.broken),
-            _j(r.mean_energy_success_j),
-            _j(r.mean_energy_j),
-        )
+    for i, head in enumerate(heads):
+        width = max([len(row[i]) for row in rows] + [min(len(head), 4)])
+        tab.add_column(
+            head, justify="left" if i == 0 else "right", min_width=width,
+            overflow="fold",
+        )  # fmt: skip
+    for row in rows:
+        tab.add_row(*row)
     Console().print(tab)
 
 

@@ -90,6 +90,19 @@ def choices(sep: str = ", ") -> str:
     return sep.join(GAITS)
 
 
+def gait_name(text: str) -> str:
+    """A gait as a user may write it (``whole-body``, ``Whole_Body``, ``rear body``) ->
+    its registered name; :class:`ValueError` naming the nearest one when there is none."""
+    key = "_".join(str(text).strip().lower().replace("-", " ").replace("_", " ").split())
+    if key in REGISTRY:
+        return key
+    import difflib
+
+    near = difflib.get_close_matches(key, GAITS, n=1, cutoff=0.5)
+    hint = f"did you mean {near[0]}? " if near else ""
+    raise ValueError(f"unknown gait '{text}' ({hint}choose {choices()})")
+
+
 def make_controller(gait: str, cfg: Config, step_height_m: float | None = None) -> Controller:
     try:
         entry = REGISTRY[gait]

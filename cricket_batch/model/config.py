@@ -627,7 +627,9 @@ MIN_STEP_HEIGHT_M = 1e-3  # below a millimetre a "step" is a typo, not a study
 MAX_RANGE_HEIGHTS = 1000  # heights one range may give
 
 
-_HEIGHT_RE = re.compile(r"^\s*([-+]?[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(h|m)?\s*$")
+_HEIGHT_RE = re.compile(  # 2h, 2H, 0.12, 0.12m, 0.12M
+    r"^\s*([-+]?[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(h|m)?\s*$", re.IGNORECASE
+)
 
 
 def parse_height(text: str, h_m: float, max_m: float | None = None) -> float:
@@ -639,7 +641,7 @@ def parse_height(text: str, h_m: float, max_m: float | None = None) -> float:
     if not m:
         raise ValueError(f"unparsable step height '{text}' (use e.g. 2h, 2.5h, 0.12 or 0.12m)")
     value = float(m.group(1))
-    metres = value * h_m if m.group(2) == "h" else value
+    metres = value * h_m if (m.group(2) or "").lower() == "h" else value
     if not math.isfinite(metres) or metres <= 0:
         raise ValueError(f"step height must be positive, got '{text}'")
     if metres < MIN_STEP_HEIGHT_M:

@@ -256,7 +256,10 @@ TRANSITION_COLUMNS: dict[str, tuple[str, str]] = {
         "-, J, s, -, -",
         "the same of each walking gait alone at the condition (`--oracle`)",
     ),
-    "energy_saving_frac": ("-", "(baseline_energy_j - energy_total_j) / baseline_energy_j"),
+    "energy_saving_frac": (
+        "-",
+        "(baseline_energy_j - energy_total_j) / baseline_energy_j (NaN where the baseline failed)",
+    ),
     "oracle_gait": ("-", "the cheapest mode that climbed alone (None: none did)"),
     "oracle_energy_j": ("J", "its energy"),
     "energy_ratio_to_oracle": ("-", "energy_total_j / oracle_energy_j (NaN: no climb)"),

@@ -133,7 +133,24 @@ def table_meta(config_hash: str, h_m: float, cfg=None) -> dict[str, str]:
     if cfg is not None:
         meta["robot_hash"] = cfg.robot_hash()
         meta["terrain"] = json.dumps(cfg.terrain(), sort_keys=True)
+        meta["config"] = json.dumps(cfg.model_dump(mode="json"), sort_keys=True)
     return meta
+
+
+def table_config(meta: dict[str, str]) -> dict | None:
+    """The config a table was measured with (None: an older table that does not say)."""
+    try:
+        cfg = json.loads(meta.get("config", "null"))
+    except ValueError:
+        return None
+    return cfg if isinstance(cfg, dict) else None
+
+
+def hash_mismatch(meta: dict[str, str], cfg) -> str:
+    """One line saying, in words, how the table's config differs from ``cfg``."""
+    from ..model.confdiff import mismatch
+
+    return mismatch("the table", table_config(meta), cfg)
 
 
 def terrain_note(meta: dict[str, str], cfg) -> str | None:
@@ -144,10 +161,7 @@ def terrain_note(meta: dict[str, str], cfg) -> str | None:
     if meta.get("config_hash") == cfg.model_hash():
         return None
     if meta.get("robot_hash") != cfg.robot_hash():
-        raise TableError(
-            f"table is of config {meta.get('config_hash')}, not of this config "
-            f"({cfg.model_hash()}): another robot, motor, gait or sim setting"
-        )
+        raise TableError(hash_mismatch(meta, cfg))
     try:
         theirs = json.loads(meta.get("terrain", "{}"))
     except ValueError:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from ..io import write_parquet
@@ -61,7 +62,10 @@ def merge_baseline(rows, keys=()):
                 tr[c] = pd.NA
     saving = (tr["baseline_energy_j"] - tr["energy_total_j"]) / tr["baseline_energy_j"]
     # the same energy summed in another order differs in the last bits: that is no saving
-    tr["energy_saving_frac"] = saving.mask(saving.abs() < 1e-12, 0.0)
+    saving = saving.mask(saving.abs() < 1e-12, 0.0)
+    # a saving against a baseline that failed (stuck early, cheap) means nothing: empty
+    climbed = tr["baseline_success"].map(lambda v: isinstance(v, bool | np.bool_) and bool(v))
+    tr["energy_saving_frac"] = saving.where(climbed.astype(bool)).astype(float)
     tr = tr.drop(columns=["h_key"]).sort_values([*keys, "step_height_m", "seed"], ignore_index=True)
     return tr
 
