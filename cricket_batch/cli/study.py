@@ -428,6 +428,13 @@ def figures(
     gallery: Annotated[
         Path | None, typer.Option(help="also write small PNG copies here (the README gallery)")
     ] = None,
+    replay: Annotated[
+        bool,
+        typer.Option(
+            help="also render a replay of a real switch (OUT/replay_switch.gif; runs the "
+            "trial again, about a minute)"
+        ),
+    ] = False,
 ) -> None:
     """Draw the paper's figures 9-13 and more from result files (PNG and PDF): from what
     `cricket reproduce` wrote, or from any sweep folder (every figure its trials allow).
@@ -459,11 +466,25 @@ def figures(
             f"{name}: " + (", ".join(p.name for p in pngs) if pngs else "skipped (no input)")
         )
     typer.echo(f"{n} figures -> {out}")
+    if replay:
+        _replay_switch(results, out)
     if gallery is not None:
         from ..report.figures import write_gallery
 
         g = write_gallery(made, gallery)
         typer.echo(f"{len(g)} gallery images -> {gallery}")
+
+
+def _replay_switch(results: Path, out: Path) -> None:
+    from ..engine import SimError
+    from ..report.replay import ReplayError, replay_switch
+
+    try:
+        made = replay_switch(results, out)
+    except (ReplayError, SimError) as exc:  # e.g. the table moved since: said, not fatal
+        typer.echo(f"replay: skipped ({exc})")
+        return
+    typer.echo(f"replay: {made[0]}" if made else "replay: skipped (no switch that climbed)")
 
 
 @app.command()

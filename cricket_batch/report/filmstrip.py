@@ -1,7 +1,8 @@
 """Filmstrips of a gait climbing a step, rendered headlessly (TinyRenderer).
 
-A three-quarter view from behind on the right, each leg in its own colour (so one sees which
-leg lifts), a scale bar on the ground and the step height marked at the step's face.  The
+A side view from the robot's left from a fixed camera (the start, the step's face and its
+top in every frame), each leg in its own colour (so one sees which leg lifts), a scale bar
+on the step's top and the step height marked at its face.  The
 marks are drawn over the image at the projection of their world points (the camera's own
 pinhole model), so they are as true as the picture.
 """
@@ -59,17 +60,24 @@ class Camera:
         return np.stack([col, row], axis=1)
 
 
-def camera_for(body_x_m: float, body_z_m: float, width: int = 560, height: int = 340) -> Camera:
-    """Three-quarter view from behind on the right (the step's face ahead of the robot,
-    its right legs near), following the body."""
-    z = body_z_m - 0.12
+def camera_for(x_m: float, z_m: float, width: int = 640, height: int = 240) -> Camera:
+    """A side view from the robot's left (its left legs near, the front-left leg in
+    full view; the robot climbs from right to left), looking at ``(x_m, 0, z_m)`` from
+    far away and 8 deg above (little perspective), about 2.1 m of the course wide."""
+    dist = 5.0
     return Camera(
-        eye=(body_x_m - 1.0, -1.7, z + 0.75),
-        target=(body_x_m + 0.3, 0.0, z),
-        fov_deg=30.0,
+        eye=(x_m, dist, z_m + dist * math.tan(math.radians(8.0))),
+        target=(x_m, 0.0, z_m),
+        fov_deg=math.degrees(2 * math.atan(1.05 / dist * height / width)),
         width=width,
         height=height,
     )
+
+
+def course_camera(world, width: int = 640, height: int = 240) -> Camera:
+    """The fixed camera of a trial: centred a little behind the step's face, so the
+    robot's start, the face and the step's top stay in the picture while it climbs."""
+    return camera_for(world.step_x_m - 0.25, 0.12 + world.step_height_m / 3, width, height)
 
 
 @dataclass
@@ -77,6 +85,7 @@ class Frame:
     t_s: float
     image: np.ndarray
     camera: Camera
+    phase: str = ""
 
 
 def _shade(hex_color: str, k: float) -> tuple[float, float, float, float]:
@@ -97,40 +106,44 @@ def render_frames(
     cfg: Config,
     gait: str,
     height_m: float,
-    n_frames: int = 8,
+    n_frames: int | None = 8,
     seed: int = 0,
-    width: int = 560,
-    height: int = 340,
+    width: int = 640,
+    height: int = 240,
+    every_s: float = 0.25,
+    overrides: tuple = (),
 ):
-    """Run the trial once, keeping a frame every 0.25 s; returns (row, frames, world)
-    with ``n_frames`` frames spread over the trial."""
+    """Run the trial once (through the engine's renderer, headless), keeping a frame every
+    ``every_s`` of trial time from a fixed side camera (:func:`course_camera`); returns
+    ``(row, frames, world)``, with ``n_frames`` frames spread over the trial (None: all)."""
     frames: list[Frame] = []
-    state = {"next": 0.0, "world": None}
+    state = {"next": 0.0, "world": None, "camera": None}
 
     def observe(ctx):
         if state["world"] is None:
             state["world"] = ctx.world
+            state["camera"] = course_camera(ctx.world, width, height)
             _colour_legs(ctx.sim)
         if ctx.t_s + 1e-9 >= state["next"]:
-            pos, _ = ctx.sim.body_pose()
-            cam = camera_for(float(pos[0]), float(pos[2]), width, height)
+            cam = state["camera"]
             img = ctx.sim.render_rgb(
                 eye=cam.eye, target=cam.target, width=width, height=height, fov_deg=cam.fov_deg
             )
-            frames.append(Frame(ctx.t_s, img, cam))
-            state["next"] += 0.25
+            frames.append(Frame(ctx.t_s, img, cam, ctx.phase))
+            state["next"] += every_s
 
-    res = run_trial(cfg, gait, height_m, seed, observer=observe)
-    if len(frames) > n_frames:
+    res = run_trial(cfg, gait, height_m, seed, observer=observe, overrides=overrides)
+    if n_frames is not None and len(frames) > n_frames:
         idx = [round(i * (len(frames) - 1) / (n_frames - 1)) for i in range(n_frames)]
         frames = [frames[i] for i in idx]
     return res.row, frames, state["world"]
 
 
 def _marks(ax, frame: Frame, world, h_m: float, label: bool) -> None:
-    """The step height at the face (a dimension line) and a scale bar on the ground."""
+    """The step height at the face (a dimension line) and a scale bar on the ground
+    (near the camera, behind the robot's start)."""
     cam = frame.camera
-    y = -0.4  # the near side, beside the robot's right legs
+    y = 0.55  # between the camera and the robot's left legs
     x0, hh = world.step_x_m, world.step_height_m
     (c0, r0), (c1, r1) = cam.project([(x0, y, 0.0), (x0, y, hh)])
     ax.plot([c0, c1], [r0, r1], color="#c00000", lw=1.6, solid_capstyle="butt")
@@ -145,9 +158,10 @@ def _marks(ax, frame: Frame, world, h_m: float, label: bool) -> None:
             fontsize=6.5,
             va="center",
             ha="right",
+            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
         )
-    xs = x0 + 0.1  # on the step's top, ahead of the face
-    (a0, b0), (a1, b1) = cam.project([(xs, y, hh), (xs + SCALE_BAR_M, y, hh)])
+    xs = x0 - 1.15  # on the ground in the near corner, clear of the robot
+    (a0, b0), (a1, b1) = cam.project([(xs, 0.9, 0.0), (xs + SCALE_BAR_M, 0.9, 0.0)])
     ax.plot([a0, a1], [b0, b1], color="k", lw=2.2, solid_capstyle="butt")
     if label:
         ax.text(
@@ -165,7 +179,7 @@ def filmstrip(cfg: Config, gait: str, height_m: float, out: Path, n_frames: int 
     cols = 2
     rows = (len(frames) + cols - 1) // cols
     w, h = frames[0].camera.width, frames[0].camera.height
-    top, bottom = int(0.1 * h), h  # crop the far floor
+    top, bottom = 0, h
     fig_w = 7.0
     frame_h = fig_w / cols * (bottom - top) / w
     fig, axs = plt.subplots(rows, cols, figsize=(fig_w, frame_h * rows + 0.75), squeeze=False)
