@@ -94,15 +94,17 @@ def test_figures_draw_what_any_sweep_folder_holds(tmp_path, layout):
     if layout == "one":
         assert {
             "rolling_energy.png",
-            "whole_body_energy.png",
-            "rear_body_energy.png",
+            "fig09_whole_body_energy.png",
+            "fig10_rear_body_energy.png",
             "energy_breakdown.png",
             "table_energy_vs_height.png",
         } <= pngs
     else:
-        assert {"a_rolling_energy.png", "b_whole_body_energy.png", "b_energy_breakdown.png"} <= (
-            pngs
-        )
+        assert {
+            "a_rolling_energy.png",
+            "b_fig09_whole_body_energy.png",
+            "b_energy_breakdown.png",
+        } <= pngs
     for p in pngs:
         assert (tmp_path / "figs" / p).stat().st_size > 1000
 

@@ -9,15 +9,7 @@ from cricket_batch.report.switch_figures import (
     fig_decision_map,
     negotiation_start,
     pick_switch,
-    spread_labels,
 )
-
-
-def test_spread_labels_keeps_order_and_gap():
-    ys = [10.0, 10.5, 50.0, 11.0]
-    out = spread_labels(ys, 2.0)
-    assert out[0] == 10.0 and out[1] == 12.0 and out[3] == 14.0 and out[2] == 50.0
-    assert spread_labels([], 1.0) == []
 
 
 def test_negotiation_start_is_the_sample_before_e_rw_counts():

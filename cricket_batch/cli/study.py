@@ -352,7 +352,7 @@ def reproduce(
     write_results(out, report, cfg)
     typer.echo(f"report -> {report}")
     made = make_figures(out, out / FIGURES, config=config)
-    n = sum(1 for paths in made.values() for p in paths if p.suffix == ".png")
+    n = len({p for paths in made.values() for p in paths if p.suffix == ".png"})
     typer.echo(f"figures: {n} PNG (+ PDF) -> {out / FIGURES}")
     typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
 
@@ -458,10 +458,9 @@ def figures(
     if gallery is not None:
         _check_out_dir(gallery)
     made = make_figures(results, out, filmstrips=filmstrips)
-    n = 0
+    n = len({p for paths in made.values() for p in paths if p.suffix == ".png"})
     for name, paths in made.items():
         pngs = [p for p in paths if p.suffix == ".png"]
-        n += len(pngs)
         typer.echo(
             f"{name}: " + (", ".join(p.name for p in pngs) if pngs else "skipped (no input)")
         )

@@ -52,14 +52,15 @@ def _series(folder: Path, trial_id: str) -> pd.DataFrame | None:
 
 
 LINESTYLES = ("-", "--", "-.", (0, (1, 1)))
+MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")  # a line is told apart without colour
 
 
 def fig_gait_energy(
     sweep: Path, gait: str, out: Path, name: str, title: str, gait_phase=False, seed: int = 0
 ):
     """Cumulative energy over time of one gait, one line per height, of one seed (named in
-    the title).  Heights get distinct colours (tab10) and line styles; a failed trial ends
-    in a cross and names its reason."""
+    the title).  Heights get distinct colours (tab10), line styles and markers; a failed
+    trial ends in a cross and names its reason."""
     t = _trials(sweep)
     if t is None:
         return []
@@ -85,15 +86,17 @@ def fig_gait_energy(
         ok = bool(r.success)
         lab = f"{_label(r)}" + ("" if ok else f" (failed: {r.failure_reason})")
         c = cmap(i % 10)
-        ls = LINESTYLES[(i // 10 + i) % len(LINESTYLES)] if len(rows) > 4 else "-"
-        ax.plot(tt, e, linestyle=ls, color=c, label=lab, lw=1.2)
+        ls = LINESTYLES[i % len(LINESTYLES)]
+        mk = MARKERS[i % len(MARKERS)]
+        ax.plot(tt, e, linestyle=ls, color=c, label=lab, lw=1.2, marker=mk, ms=3,
+                markevery=max(1, len(tt) // 8))  # fmt: skip
         if not ok and len(tt):
-            ax.plot(tt[-1], e[-1], "x", color=c, ms=5, mew=1.5)
+            ax.plot(tt[-1], e[-1], "x", color="k", ms=6, mew=1.5)
     if not drawn:  # no series files: no figure (reported as skipped)
         plt.close(fig)
         return []
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("cumulative energy (J)")
+    ax.set_ylabel("cumulative energy (J)" + (", gait phase" if gait_phase else ", whole trial"))
     ax.set_title(f"{title} (seed {seed})")
     if drawn > 5:  # many heights: the legend beside the plot, not over the lines
         ax.legend(
@@ -108,68 +111,71 @@ def fig_gait_energy(
     return _save(fig, out, name)
 
 
-# line styles of the table figure: rolling drawn wide and pale underneath, the gaits on top
+# line styles of the table figure (colour, line style and marker tell the gaits apart)
 TABLE_STYLE = {
-    "rolling": dict(marker="o", ls="-", lw=2.6, ms=4.5, alpha=0.55, zorder=2),
-    "whole_body": dict(marker="s", ls="--", lw=1.2, ms=3.0, alpha=1.0, zorder=3),
-    "rear_body": dict(marker="^", ls="-", lw=1.0, ms=3.0, alpha=1.0, zorder=4),
+    "rolling": dict(marker="o", ls="-"),
+    "whole_body": dict(marker="s", ls="--"),
+    "rear_body": dict(marker="^", ls="-."),
+}
+TABLE_ENERGY = {  # what the table's threshold of a gait is: (label, column, spread)
+    "rolling": ("rolling, whole trial", "energy_mean_j", "energy_std_j"),
+    "whole_body": ("whole-body, whole trial ($T_{wb}$)", "energy_mean_j", "energy_std_j"),
+    "rear_body": ("rear-body, gait phase ($T_{rb}$)", "energy_gait_mean_j", "energy_gait_std_j"),
 }
 
 
-def _table_gait(ax, ax2, gait: str, g: pd.DataFrame):
-    """One gait of the table figure: its energy line, markers and seed band (top panel)
-    and its success rate (bottom panel).  Returns its legend handle and the band's top (J)."""
+def _table_gait(ax, gait: str, g: pd.DataFrame):
+    """One gait's energy line, markers and seed band on ``ax`` (the rear-body gait: its
+    gait phase, what T_rb is, and thin its whole trial).  Returns its legend handles and
+    the band's top (J)."""
     g = g.sort_values("step_height_h")
-    ok = g[g.usable.astype(bool)]
+    usable = g.usable.astype(bool)
+    ok = g[usable]
     c = GAIT_COLOR.get(gait, None)
-    st = TABLE_STYLE.get(gait, dict(marker="o", ls="-", lw=1.0, ms=3, alpha=1, zorder=3))
-    phase = gait == "rear_body" and "energy_gait_mean_j" in g
-    col = "energy_gait_mean_j" if phase else "energy_mean_j"
-    sd = "energy_gait_std_j" if phase else "energy_std_j"
-    lab = GAIT_LABEL.get(gait, gait) + (" (gait phase)" if phase else "")
-    y = g[col].where(g.usable.astype(bool))  # NaN breaks the line where it never succeeded
-    e = g[sd].where(g.usable.astype(bool))
-    ax.plot(
-        g.step_height_h,
-        y,
-        color=c,
-        label=lab,
-        ls=st["ls"],
-        lw=min(st["lw"], 1.4),
-        zorder=st["zorder"],
+    st = TABLE_STYLE.get(gait, dict(marker="o", ls="-"))
+    lab, col, sd = TABLE_ENERGY.get(
+        gait, (GAIT_LABEL.get(gait, gait), "energy_mean_j", "energy_std_j")
     )
+    if col not in g:
+        lab, col, sd = GAIT_LABEL.get(gait, gait), "energy_mean_j", "energy_std_j"
+    y = g[col].where(usable)  # NaN breaks the line where it never succeeded
+    e = g[sd].where(usable)
+    ax.plot(g.step_height_h, y, color=c, ls=st["ls"], lw=1.3, zorder=3)
     full = ok[ok.success_rate >= 1]
     part = ok[ok.success_rate < 1]
-    ax.plot(full.step_height_h, full[col], st["marker"], ms=3, color=c, zorder=st["zorder"])
-    ax.plot(
-        part.step_height_h,
-        part[col],
-        st["marker"],
-        ms=3,
-        mfc="white",
-        color=c,
-        zorder=st["zorder"],
-    )
+    ax.plot(full.step_height_h, full[col], st["marker"], ms=3.5, color=c, zorder=4)
+    ax.plot(part.step_height_h, part[col], st["marker"], ms=3.5, mfc="white", color=c, zorder=4)
     ax.fill_between(g.step_height_h, y - e, y + e, color=c, alpha=0.2, lw=0)
-    ax2.plot(
-        g.step_height_h,
-        100 * g.success_rate,
-        marker=st["marker"],
-        ls=st["ls"],
-        lw=st["lw"],
-        ms=st["ms"],
-        alpha=st["alpha"],
-        zorder=st["zorder"],
-        color=c,
-    )
-    handle = matplotlib.lines.Line2D(
-        [], [], color=c, ls=st["ls"], lw=1.2, marker=st["marker"], ms=3, label=lab
-    )
-    return handle, float(np.nanmax((y + e).to_numpy(float), initial=0.0))
+    Line2D = matplotlib.lines.Line2D
+    handles = [Line2D([], [], color=c, ls=st["ls"], lw=1.3, marker=st["marker"], ms=3.5, label=lab)]
+    if col != "energy_mean_j":  # the same gait's whole trial, for comparison
+        ax.plot(g.step_height_h, g.energy_mean_j.where(usable), color=c, ls=":", lw=0.9,
+                marker=st["marker"], ms=2, mfc="white", zorder=2)  # fmt: skip
+        label = f"{GAIT_LABEL.get(gait, gait).split(' ')[0]}, whole trial"
+        handles.append(Line2D([], [], color=c, ls=":", lw=0.9, marker=st["marker"], ms=2,
+                              mfc="white", label=label))  # fmt: skip
+    return handles, float(np.nanmax((y + e).to_numpy(float), initial=0.0))
+
+
+def _success_bars(ax, tab: pd.DataFrame, gaits: list[str]) -> None:
+    """Success rate per height as bars side by side (one per gait), so that equal rates
+    never hide each other."""
+    hs = np.sort(tab.step_height_h.unique())
+    gap = float(np.min(np.diff(hs))) if len(hs) > 1 else 1.0
+    w = 0.8 * gap / max(len(gaits), 1)
+    for i, gait in enumerate(gaits):
+        g = tab[tab.gait == gait].sort_values("step_height_h")
+        x = g.step_height_h + (i - (len(gaits) - 1) / 2) * w
+        hatch = {"whole_body": "////", "rear_body": "...."}.get(gait)
+        ax.bar(x, 100 * g.success_rate, width=w, color=GAIT_COLOR.get(gait), hatch=hatch,
+               edgecolor="white", lw=0.3)  # fmt: skip
+        zero = (g.success_rate == 0).to_numpy()  # 0 %: a cross, not an empty place
+        ax.plot(x[zero], np.full(zero.sum(), 6.0), "x", color=GAIT_COLOR.get(gait), ms=4)
 
 
 def fig_table(table_path: Path | pd.DataFrame, out: Path, name: str = "table_energy_vs_height"):
-    """Energy against step height for every gait (seed spread as a band) above the success
+    """Energy against step height for every gait (seed spread as a band; each gait's
+    threshold energy: the whole trial, the rear-body gait's phase) above the success
     rate, so a reader sees where each gait stops succeeding.  One legend for both panels."""
     tab = table_path if isinstance(table_path, pd.DataFrame) else _read(Path(table_path))
     need = {"gait", "step_height_h", "usable", "success_rate", "energy_mean_j", "energy_std_j"}
@@ -178,22 +184,24 @@ def fig_table(table_path: Path | pd.DataFrame, out: Path, name: str = "table_ene
     fig, (ax, ax2) = plt.subplots(
         2,
         1,
-        figsize=(COL_W_IN, 3.8),
+        figsize=(COL_W_IN * 1.25, 4.2),
         sharex=True,
         gridspec_kw={"height_ratios": [3, 1.3]},
         layout="constrained",
     )
     top = 0.0
     order = {g: k for k, g in enumerate(GAIT_LABEL)}
+    gaits = sorted(tab.gait.unique(), key=lambda g: order.get(g, 99))
     handles = []
-    for gait, g in sorted(tab.groupby("gait"), key=lambda kv: order.get(kv[0], 99)):
-        handle, g_top = _table_gait(ax, ax2, gait, g)
-        handles.append(handle)
+    for gait in gaits:
+        hs, g_top = _table_gait(ax, gait, tab[tab.gait == gait])
+        handles += hs
         top = max(top, g_top)
+    _success_bars(ax2, tab, gaits)
     ax.set_ylabel("energy (J)")
     ax.set_ylim(0, top * 1.08 if top > 0 else 1.0)
     ax2.set_ylabel("success (%)")
-    ax2.set_ylim(-8, 108)
+    ax2.set_ylim(0, 105)
     ax2.set_xlabel("step height (multiples of track height h)")
     fig.suptitle(
         "Threshold table: energy per gait and step height\n"
@@ -203,10 +211,10 @@ def fig_table(table_path: Path | pd.DataFrame, out: Path, name: str = "table_ene
     fig.legend(
         handles=handles,
         loc="outside lower center",
-        ncol=3,
+        ncol=2,
         frameon=False,
         fontsize=6.5,
-        handlelength=2.2,
+        handlelength=2.6,
         columnspacing=1.0,
     )
     return _save(fig, out, name)
@@ -245,7 +253,7 @@ def fig_breakdown(sweep: Path, out: Path, name: str = "energy_breakdown") -> lis
     # bars grouped by gait, a gap between groups, the gait's name under its group
     group = m.gait.map({g: k for k, g in enumerate(dict.fromkeys(m.gait))}).to_numpy()
     x = np.arange(len(m)) + 0.6 * group
-    fig, axs = plt.subplots(2, 1, figsize=(COL_W_IN * 1.4, 4.2), sharex=True)
+    fig, axs = plt.subplots(2, 1, figsize=(COL_W_IN * 1.8, 4.2), sharex=True)
     bottom = np.zeros(len(m))
     colors = ["#d62728", "#ff9896", "#1f77b4", "#aec7e8"]
     for k, c in zip(
@@ -260,12 +268,13 @@ def fig_breakdown(sweep: Path, out: Path, name: str = "energy_breakdown") -> lis
         "Energy by joint group (mean over successful seeds), whole trial\n"
         "(rear-body too; the table's T_rb is its gait phase only)"
     )
-    axs[0].legend(frameon=False, ncol=2)
+    beside = dict(frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=6.5)
+    axs[0].legend(**beside)  # beside the bars, never over them
     axs[1].bar(x, m.mech, color="#555555", label="mechanical (positive work)", width=0.7)
-    axs[1].bar(x, m.heat, bottom=m.mech, color="#ffbb78", label="copper loss (heat)", width=0.7)
+    axs[1].bar(x, m.heat, bottom=m.mech, color="#bcbd22", label="copper loss (heat)", width=0.7)
     axs[1].set_ylabel("energy (J)")
     axs[1].set_title("Mechanical work vs heat")
-    axs[1].legend(frameon=False)
+    axs[1].legend(**beside)
     axs[1].set_xticks(x, labels)
     under = matplotlib.transforms.blended_transform_factory(axs[1].transData, axs[1].transAxes)
     for g in dict.fromkeys(m.gait):
@@ -330,30 +339,69 @@ def _table_of(sweep: Path) -> pd.DataFrame | None:
         return None
 
 
-def _sweep_figures(sweep: Path, out: Path, prefix: str) -> dict[str, list[Path]]:
+# one file name (and key) per figure, whatever folder it is drawn from
+GAIT_FIGURE = {
+    "whole_body": ("fig09_whole_body", "fig09_whole_body_energy"),
+    "rear_body": ("fig10_rear_body", "fig10_rear_body_energy"),
+    "rolling": ("rolling", "rolling_energy"),
+}
+GAIT_TITLE = {
+    "whole_body": "Whole-body climbing gait: cumulative energy",
+    "rear_body": "Rear-body climbing gait: cumulative energy",
+    "rolling": "Rolling only: cumulative energy",
+}
+# the sub-folders of what `cricket reproduce` writes that are not drawn as plain sweeps
+LAYOUT_DIRS = {PAPER, DENSE, TRANSITION, "mujoco", "figures"}
+
+
+def _gait_figure(sweep: Path, gait: str, out: Path, prefix: str = "") -> tuple[str, list[Path]]:
+    key, name = GAIT_FIGURE.get(gait, (gait, f"{gait}_energy"))
+    title = GAIT_TITLE.get(gait, f"{GAIT_LABEL.get(gait, gait)}: cumulative energy")
+    return f"{prefix}{key}", fig_gait_energy(sweep, gait, out, f"{prefix}{name}", title)
+
+
+def _sweep_figures(
+    sweep: Path, out: Path, prefix: str, table: bool = True
+) -> dict[str, list[Path]]:
     """Every figure a sweep folder's trials allow: the energy of each gait it holds
-    (seed 0), the energy breakdown, a table figure over its heights and, for a folder of
-    transition trials, the transition figures."""
+    (seed 0), the energy breakdown, a table figure over its heights (unless ``table`` is
+    False: a table beside it is drawn instead) and, for a folder of transition trials,
+    the transition figures."""
     made: dict[str, list[Path]] = {}
     t = _trials(sweep)
     if t is None:
         return made
     gaits = [g for g in GAIT_LABEL if g in set(t.gait)]
     for g in gaits:
-        made[f"{prefix}{g}"] = fig_gait_energy(
-            sweep, g, out, f"{prefix}{g}_energy", f"{GAIT_LABEL[g]}: cumulative energy"
-        )
+        key, paths = _gait_figure(sweep, g, out, prefix)
+        made[key] = paths
     if gaits:
         made[f"{prefix}breakdown"] = fig_breakdown(sweep, out, f"{prefix}energy_breakdown")
-        tab = _table_of(sweep)
-        made[f"{prefix}table"] = (
-            fig_table(tab, out, f"{prefix}table_energy_vs_height") if tab is not None else []
-        )
+        tab = _table_of(sweep) if table else None
+        if table:
+            made[f"{prefix}table"] = (
+                fig_table(tab, out, f"{prefix}table_energy_vs_height") if tab is not None else []
+            )
     if "transition" in set(t.gait):
         from .switch_figures import transition_figures
 
-        for key, paths in transition_figures(sweep, out).items():
+        for key, paths in transition_figures(sweep, out, prefix=prefix).items():
             made[f"{prefix}{key}"] = paths
+    return made
+
+
+def _layout_figures(results: Path, out: Path, config: Path | None) -> dict[str, list[Path]]:
+    """The figures of what `cricket reproduce` writes (those whose inputs are there)."""
+    paper = results / PAPER
+    made = {}
+    for g in ("whole_body", "rear_body", "rolling"):
+        key, paths = _gait_figure(paper, g, out)
+        made[key] = paths
+    made["table"] = fig_table(results / THRESHOLD_TABLE, out)
+    made["breakdown"] = fig_breakdown(paper, out)
+    from .switch_figures import transition_figures
+
+    made.update(transition_figures(results / TRANSITION, out, config))
     return made
 
 
@@ -361,54 +409,34 @@ def make_figures(
     results: Path, out: Path, filmstrips: bool = True, config: Path | None = None
 ) -> dict[str, list[Path]]:
     """The figures of a results folder: the layout `cricket reproduce` writes (paper/,
-    dense/, table.parquet, transition/), or any sweep folder (or a folder of them), for
-    which every figure its trials allow is drawn (names prefixed by the sweep's folder
-    when there are several)."""
+    dense/, table.parquet, transition/), any sweep folder, or a folder of them (also
+    beside that layout), each figure under one name whatever the folder: the sweeps'
+    figures are prefixed by their folder's name when there are several, or beside a
+    reproduce layout's paper/ sweep."""
     results, out = Path(results), Path(out)
-    if not any((results / f).exists() for f in REPRODUCE_INPUTS):
-        sweeps = sweep_folders(results)
-        made: dict[str, list[Path]] = {}
-        for sw in sweeps:
-            prefix = "" if len(sweeps) == 1 else f"{sw.name}_"
-            made.update(_sweep_figures(sw, out, prefix))
-        return made
-    paper = results / PAPER
-    made = {
-        "fig09_whole_body": fig_gait_energy(
-            paper,
-            "whole_body",
-            out,
-            "fig09_whole_body_energy",
-            "Whole-body climbing gait: cumulative energy",
-        ),
-        "fig10_rear_body": fig_gait_energy(
-            paper,
-            "rear_body",
-            out,
-            "fig10_rear_body_energy",
-            "Rear-body climbing gait: cumulative energy",
-        ),
-        "rolling": fig_gait_energy(
-            paper, "rolling", out, "rolling_energy", "Rolling only: cumulative energy"
-        ),
-        "table": fig_table(results / THRESHOLD_TABLE, out),
-        "breakdown": fig_breakdown(paper, out),
-    }
-    from .switch_figures import transition_figures
-
-    made.update(transition_figures(results / TRANSITION, out, config))
-    if filmstrips:
+    layout = any((results / f).exists() for f in REPRODUCE_INPUTS)
+    made: dict[str, list[Path]] = _layout_figures(results, out, config) if layout else {}
+    sweeps = sweep_folders(results)
+    if layout:
+        sweeps = [sw for sw in sweeps if sw != results and sw.name not in LAYOUT_DIRS]
+    has_paper = _trials(results / PAPER) is not None
+    for sw in sweeps:
+        prefix = "" if len(sweeps) == 1 and not has_paper else f"{sw.name}_"
+        # beside a table file its own table figure is that one's
+        own_table = not (layout and not prefix and (results / THRESHOLD_TABLE).is_file())
+        made.update(_sweep_figures(sw, out, prefix, table=own_table))
+    if layout and filmstrips:
         from .filmstrip import filmstrips_for
 
         made["filmstrips"] = filmstrips_for(results, out, config)
     return made
 
 
-GALLERY = (
+GALLERY = (  # the transition figures where the robot switched, not where nothing happens
     "fig09_whole_body",
     "fig10_rear_body",
     "table",
-    "transition",
+    "transition_switched",
     "switch",
     "decision_map",
     "filmstrips",

@@ -1,11 +1,11 @@
 """Transition figures: the energy over time of a negotiation (like the paper's Figs. 11-13)
 and the decision map of the transition study.
 
-Every curve of an energy-over-time figure is the same quantity: energy since the start of
-the step negotiation (the moment the range sensor saw the face close enough).  Rolling
-alone is drawn as that quantity too (its meter minus the energy at the same instant: the
-two runs are the same simulation until the switch), and every curve is named at its end,
-the labels spread so that none hides another.
+Every curve of an energy-over-time figure is the same quantity on the same clock: energy
+and time since the start of the step negotiation (the moment the range sensor saw the face
+close enough).  Rolling alone is drawn as that quantity too, from the switch on (its meter
+minus the energy at the same instant: until the switch the two runs are the same
+simulation, so it is E_Rw there).  Curves differ in colour, line style and marker.
 """
 
 from __future__ import annotations
@@ -52,116 +52,93 @@ def negotiation_start(s: pd.DataFrame) -> float:
     return float(s.t_s.iloc[max(nz[0] - 1, 0)])
 
 
-def spread_labels(ys: list[float], min_gap: float) -> list[float]:
-    """Label heights for curve ends at ``ys``: each at its curve, pushed up just enough to
-    stay ``min_gap`` above the label below it (the order of the curves is kept)."""
-    out = list(map(float, ys))
-    last = -math.inf
-    for i in np.argsort(ys, kind="stable"):
-        out[i] = max(out[i], last + min_gap)
-        last = out[i]
-    return out
+E_RW_STYLE = dict(color="#d62728", ls="-", lw=1.1, marker="o", ms=2.5)
+E_RR_STYLE = dict(color="#2ca02c", ls="--", lw=1.1, marker="s", ms=2.5)
+ALONE_STYLE = dict(color=GAIT_COLOR["rolling"], ls="-.", lw=1.2, marker="^", ms=3)
+MARKS = 12  # markers per curve
 
 
-def _end_labels(ax, curves: list[tuple[float, float, str, str]], x_pad: float) -> None:
-    """Name each curve ``(x_end, y_end, text, colour)`` at its end, spread apart."""
-    if not curves:
-        return
-    lo, hi = ax.get_ylim()
-    gap = 0.07 * (hi - lo)
-    ys = spread_labels([c[1] for c in curves], gap)
-    for (x, y, text, color), yl in zip(curves, ys, strict=True):
-        ax.annotate(
-            text,
-            (x, y),
-            xytext=(x + x_pad, yl),
-            textcoords="data",
-            fontsize=6.5,
-            color=color,
-            va="center",
-            ha="left",
-            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85},
-            arrowprops={"arrowstyle": "-", "color": color, "lw": 0.5, "alpha": 0.7},
-        )
+def _every(n: int) -> int:
+    return max(1, n // MARKS)
+
+
+def _rolling_alone(ax, r, roll: pd.DataFrame | None, t0: float, ts: float | None):
+    """Rolling alone, as energy since the negotiation started, from the switch on (until
+    then it is E_Rw itself: the same simulation).  Returns its end (t, J) or None."""
+    if roll is None or not len(roll) or ts is None:
+        return None
+    e0 = float(r.get("negotiation_start_energy_j", math.nan))
+    if not math.isfinite(e0):
+        e0 = float(np.interp(t0, roll.t_s, roll.energy_total_j))
+    rm = roll.t_s >= t0 + ts
+    tr, er = roll.t_s[rm] - t0, roll.energy_total_j[rm] - e0
+    if not len(tr):
+        return None
+    ax.plot(tr, er, markevery=max(1, len(tr) // 4), **ALONE_STYLE)
+    return float(tr.iloc[-1]), float(er.iloc[-1])
+
+
+def _alone_outcome(r) -> str:
+    fr = r.get("baseline_failure_reason")
+    if _ok(r.get("baseline_success")):
+        return "climbed"
+    return fr if isinstance(fr, str) else "failed"
 
 
 def draw_negotiation(ax, r, s: pd.DataFrame, roll: pd.DataFrame | None) -> None:
     """E_Rw, E_Rr, the thresholds, the switch, the preparation and the gait (shaded), and
-    rolling alone, all as energy since the start of the negotiation, on ``ax``."""
+    rolling alone after the switch, all as energy since the negotiation started, on
+    ``ax``; one clock (time since the negotiation started) for the axis and the words."""
     t0 = negotiation_start(s)
     if not math.isfinite(t0):
         t0 = 0.0
     m = s.t_s >= t0
     t = s.t_s[m] - t0
-    curves = []
-    # rolling alone first (underneath, wide and light: it coincides with E_Rw until the
-    # switch, because both runs are the same simulation until then)
-    if roll is not None and len(roll):
-        e0 = float(r.get("negotiation_start_energy_j", math.nan))
-        if not math.isfinite(e0):
-            e0 = float(np.interp(t0, roll.t_s, roll.energy_total_j))
-        rm = roll.t_s >= t0
-        tr, er = roll.t_s[rm] - t0, roll.energy_total_j[rm] - e0
-        ax.plot(tr, er, color=GAIT_COLOR["rolling"], lw=3.2, alpha=0.35, solid_capstyle="butt")
-        fr = r.get("baseline_failure_reason")
-        outcome = (
-            "climbed"
-            if _ok(r.get("baseline_success"))
-            else (fr if isinstance(fr, str) else "failed")
-        )
-        if len(tr):
-            ax.plot(tr.iloc[-1], er.iloc[-1], "o", color=GAIT_COLOR["rolling"], ms=3)
-            curves.append(
-                (
-                    float(tr.iloc[-1]),
-                    float(er.iloc[-1]),
-                    f"rolling alone ({outcome}) {er.iloc[-1]:.0f} J",
-                    GAIT_COLOR["rolling"],
-                )
-            )
-    ax.plot(t, s.E_Rw_j[m], color="#d62728", lw=1.0)
-    ax.plot(t, s.E_Rr_j[m], color="#2ca02c", lw=1.0)
-    if len(t):
-        curves.append((float(t.iloc[-1]), float(s.E_Rw_j[m].iloc[-1]), "$E_{Rw}$", "#d62728"))
-        curves.append((float(t.iloc[-1]), float(s.E_Rr_j[m].iloc[-1]), "$E_{Rr}$", "#2ca02c"))
+    switched = _ok(r.get("switched"))
+    ts = float(r.switch_time_s) - t0 if switched else None
+    ax.plot(t, s.E_Rw_j[m], markevery=_every(len(t)), **E_RW_STYLE)
+    ax.plot(t, s.E_Rr_j[m], markevery=_every(len(t)), **E_RR_STYLE)
+    alone_end = _rolling_alone(ax, r, roll, t0, ts)
+    if alone_end is not None:
+        ax.plot(*alone_end, "X", color=ALONE_STYLE["color"], ms=5)
     twb, trb = float(r.get("T_wb_j", math.nan)), float(r.get("T_rb_j", math.nan))
-    if math.isfinite(twb):
-        ax.axhline(twb, color="#d62728", ls="--", lw=0.8)
-    if math.isfinite(trb):
-        ax.axhline(trb, color="#2ca02c", ls="--", lw=0.8)
-    # phases after the switch: the preparation, then the gait
-    if _ok(r.get("switched")):
-        ts = float(r.switch_time_s) - t0
+    for v, c in ((twb, "#d62728"), (trb, "#2ca02c")):
+        if math.isfinite(v):
+            ax.axhline(v, color=c, ls=":", lw=1.0)
+    x_end = max([float(t.iloc[-1]) if len(t) else 1.0] + ([alone_end[0]] if alone_end else []))
+    if switched:
         ax.axvline(ts, color="k", lw=0.8)
         prep = s[m & (s.phase == "prepare")]
         after = s[m & (s.t_s - t0 > ts)]
+        g0 = ts
         if len(prep):
-            p0, p1 = float(prep.t_s.iloc[0]) - t0, float(prep.t_s.iloc[-1]) - t0
-            ax.axvspan(p0, p1, color=PREP_COLOR, alpha=0.25, lw=0)
+            p0, g0 = float(prep.t_s.iloc[0]) - t0, float(prep.t_s.iloc[-1]) - t0
+            ax.axvspan(p0, g0, color=PREP_COLOR, alpha=0.45, lw=0)
         if len(after):
-            g0 = p1 if len(prep) else ts
-            ax.axvspan(g0, float(after.t_s.iloc[-1]) - t0, color=GAIT_SPAN_COLOR, alpha=0.08, lw=0)
-    ax.set_xlabel("time since the negotiation started (s)")
-    ax.set_ylabel("energy since the negotiation started (J)")
-    ax.set_xlim(left=0)
-    ax.set_ylim(0, ax.get_ylim()[1] * 1.1)  # room above the top line for its name
-    lo, hi = ax.get_ylim()
-    # threshold names at the left, just above their lines (inside, never under a legend)
+            ax.axvspan(g0, float(after.t_s.iloc[-1]) - t0, color=GAIT_SPAN_COLOR, alpha=0.18, lw=0)
+    ax.set_xlabel(f"time since the negotiation started (s; it started {t0:.1f} s into the trial)")
+    ax.set_ylabel("energy since the negotiation\nstarted (J)")
+    ax.set_xlim(0, x_end * 1.02)
+    tops = [v for v in (twb, trb) if math.isfinite(v)]
+    hi = max([ax.get_ylim()[1], *(1.12 * v for v in tops)]) * 1.12
+    ax.set_ylim(0, hi)
+    box = {"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85}
     for v, name, c in ((twb, "$T_{wb}$", "#d62728"), (trb, "$T_{rb}$", "#2ca02c")):
         if math.isfinite(v):
-            ax.text(0.3, v + 0.015 * (hi - lo), f"{name} = {v:.0f} J", color=c, fontsize=6.5)
-    if _ok(r.get("switched")):
+            ax.text(0.01 * x_end, v, f"{name} = {v:.0f} J", color=c, fontsize=6.5,
+                    va="bottom", bbox=box)  # fmt: skip
+    if switched:
         gait = str(r.switch_gait).replace("_", "-")
-        ax.text(
-            ts,
-            hi * 0.97,
-            f" switch to {gait}\n ({r.switch_time_s:.1f} s into the trial)",
-            fontsize=6.5,
-            va="top",
-        )
-    x_end = max(c[0] for c in curves) if curves else 1.0
-    ax.set_xlim(0, x_end * 1.32 + 0.5)
-    _end_labels(ax, curves, x_pad=0.03 * x_end + 0.1)
+        right = ts > 0.6 * x_end
+        ax.text(ts + (-0.01 if right else 0.01) * x_end, hi * 0.97,
+                f"switch to {gait} at {ts:.1f} s", fontsize=6.5, va="top",
+                ha="right" if right else "left", bbox=box)  # fmt: skip
+    if alone_end is not None:
+        ax.annotate(
+            f"rolling alone: {_alone_outcome(r)}, {alone_end[1]:.0f} J",
+            alone_end, xytext=(0, 8), textcoords="offset points", fontsize=6.5,
+            color=ALONE_STYLE["color"], ha="center", va="bottom", bbox=box,
+        )  # fmt: skip
 
 
 def _legend_below(ax, switched: bool) -> None:
@@ -169,22 +146,22 @@ def _legend_below(ax, switched: bool) -> None:
     from matplotlib.patches import Patch
 
     handles = [
-        Line2D([], [], color="#d62728", lw=1.0, label="$E_{Rw}$ whole robot (online)"),
-        Line2D([], [], color="#2ca02c", lw=1.0, label="$E_{Rr}$ rear legs (online)"),
-        Line2D([], [], color="k", ls="--", lw=0.8, label="thresholds from the table"),
-        Line2D([], [], color=GAIT_COLOR["rolling"], lw=3.2, alpha=0.35, label="rolling alone"),
+        Line2D([], [], label="$E_{Rw}$ whole robot (online)", **E_RW_STYLE),
+        Line2D([], [], label="$E_{Rr}$ rear legs (online)", **E_RR_STYLE),
+        Line2D([], [], color="k", ls=":", lw=1.0, label="thresholds from the table"),
     ]
     if switched:
         handles += [
-            Patch(color=PREP_COLOR, alpha=0.25, label="preparation (backing up)"),
-            Patch(color=GAIT_SPAN_COLOR, alpha=0.15, label="walking gait"),
+            Line2D([], [], label="rolling alone (= $E_{Rw}$ until the switch)", **ALONE_STYLE),
+            Patch(color=PREP_COLOR, alpha=0.45, label="preparation (backing up)"),
+            Patch(color=GAIT_SPAN_COLOR, alpha=0.25, label="walking gait"),
         ]
     ax.legend(
         handles=handles,
         frameon=False,
         loc="upper center",
-        bbox_to_anchor=(0.5, -0.2),
-        ncol=2,
+        bbox_to_anchor=(0.5, -0.22),
+        ncol=2 if switched else 3,
         fontsize=6.5,
     )
 
@@ -194,8 +171,8 @@ def fig_negotiation(folder: Path, r, out: Path, name: str, wide: bool = False) -
     if s is None or "E_Rw_j" not in s:
         return []
     roll = _series(folder, r.get("baseline_trial_id"))
-    w = 2 * COL_W_IN if wide else COL_W_IN
-    fig, ax = plt.subplots(figsize=(w, 2.9 if wide else 2.6))
+    w = 2 * COL_W_IN if wide else COL_W_IN * 1.3
+    fig, ax = plt.subplots(figsize=(w, 3.0 if wide else 3.1))
     draw_negotiation(ax, r, s, roll)
     _legend_below(ax, _ok(r.get("switched")))
     status = "climbed" if _ok(r.success) else f"failed ({r.failure_reason})"
@@ -205,9 +182,12 @@ def fig_negotiation(folder: Path, r, out: Path, name: str, wide: bool = False) -
         for k in r.index
         if k.startswith("world.") and r[k] == r[k]
     )
+    e0 = float(r.get("negotiation_start_energy_j", math.nan))
+    since = f"; {r.energy_total_j - e0:.0f} J since the negotiation" if math.isfinite(e0) else ""
+    did = "kept rolling" if not _ok(r.get("switched")) else "switched"
     ax.set_title(
-        f"Transition at {_label(r)}{terrain}, seed {r.seed}: {status}, "
-        f"{r.energy_total_j:.0f} J, {r.duration_s:.1f} s"
+        f"Transition at {_label(r)}{terrain}, seed {r.seed}: {did}, {status}\n"
+        f"whole trial {r.energy_total_j:.0f} J, {r.duration_s:.1f} s{since}"
     )
     return _save(fig, out, name)
 
@@ -222,61 +202,79 @@ def pick_switch(t: pd.DataFrame) -> pd.Series | None:
     return key.sort_values(["_s", "_r", "step_height_m"]).iloc[0]
 
 
+AXIS_NAME = {
+    "world.ground_friction": "floor friction $\\mu$",
+    "world.step_friction": "step friction $\\mu$",
+}
+
+
+def axis_name(key: str | None) -> str:
+    """A swept config key in words for an axis label (the key itself when unknown)."""
+    if key is None:
+        return ""
+    return AXIS_NAME.get(key, key.split(".")[-1].replace("_", " "))
+
+
 def _decision_cell(ax, r, x0: float, y0: float) -> None:
-    """One condition's cell: the oracle's mode (upper-left triangle), the robot's (lower
-    right, hatched when it failed), their letters, the ratio and a decision code."""
+    """One condition's cell, filled with the colour of what the robot did (hatched white
+    when it failed), its letter and the ratio; where the oracle's mode differs from the
+    robot's, a corner in the oracle's colour with its letter."""
     from matplotlib.patches import Polygon, Rectangle
 
     robot = r.switch_gait if _ok(r.switched) else "rolling"
-    robot_c = MODE_COLOR.get(robot) if _ok(r.success) else "#ffffff"
+    ok = _ok(r.success)
     oracle = r.oracle_gait if isinstance(r.oracle_gait, str) else None
-    upper = [(x0, y0), (x0, y0 + 1), (x0 + 1, y0 + 1)]
-    ax.add_patch(Polygon(upper, color=MODE_COLOR.get(oracle), alpha=0.55, lw=0))
     ax.add_patch(
-        Polygon(
-            [(x0, y0), (x0 + 1, y0), (x0 + 1, y0 + 1)],
-            facecolor=robot_c,
-            edgecolor=MODE_COLOR.get(robot),
-            alpha=0.9,
-            lw=1.2 if not _ok(r.success) else 0,
-            hatch=None if _ok(r.success) else "////",
+        Rectangle(
+            (x0, y0), 1, 1,
+            facecolor=MODE_COLOR.get(robot) if ok else "#ffffff",
+            edgecolor=MODE_COLOR.get(robot), hatch=None if ok else "////", lw=0 if ok else 1.2,
         )
-    )
+    )  # fmt: skip
+    box = {"boxstyle": "round,pad=0.12", "fc": "white", "ec": "none", "alpha": 0.9}
+    if oracle != robot or not ok:
+        corner = [(x0, y0 + 1), (x0 + 0.45, y0 + 1), (x0, y0 + 0.55)]
+        ax.add_patch(Polygon(corner, facecolor=MODE_COLOR.get(oracle), edgecolor="k", lw=0.6))
+        ax.text(x0 + 0.04, y0 + 0.96, MODE_SHORT.get(oracle, "?"), fontsize=6, va="top")
     ax.add_patch(Rectangle((x0, y0), 1, 1, fill=False, edgecolor="white", lw=1.5))
-    ax.text(x0 + 0.06, y0 + 0.9, MODE_SHORT.get(oracle, "?"), fontsize=5, va="top")
-    ax.text(x0 + 0.94, y0 + 0.08, MODE_SHORT.get(robot, "?"), fontsize=5, ha="right", va="bottom")
+    ax.text(x0 + 0.95, y0 + 0.06, MODE_SHORT.get(robot, "?"), fontsize=6.5, ha="right",
+            va="bottom", bbox=box)  # fmt: skip
     ratio = r.get("energy_ratio_to_oracle", math.nan)
     txt = f"{ratio:.2f}" if ratio == ratio else "-"
-    ax.text(x0 + 0.5, y0 + 0.5, txt, ha="center", va="center", fontsize=6, weight="bold")
+    ax.text(x0 + 0.5, y0 + 0.55, txt, ha="center", va="center", fontsize=7.5, weight="bold",
+            bbox=box)  # fmt: skip
     if r.decision in DECISION_SHORT:
         code = DECISION_SHORT[r.decision]
-        ax.text(x0 + 0.5, y0 + 0.3, code, ha="center", va="center", fontsize=4.5)
+        ax.text(x0 + 0.5, y0 + 0.22, code, ha="center", va="center", fontsize=6, bbox=box)
 
 
 def _decision_legend(ax, n_rows: int) -> None:
     from matplotlib.patches import Patch
 
     handles = [
-        Patch(color=MODE_COLOR[m], alpha=0.8, label=f"{MODE_SHORT[m]} {m.replace('_', '-')}")
+        Patch(color=MODE_COLOR[m], label=f"{MODE_SHORT[m]} {m.replace('_', '-')}")
         for m in GAIT_COLOR
     ]
     handles += [
-        Patch(color=MODE_COLOR[None], alpha=0.6, label="no mode climbs alone"),
+        Patch(color=MODE_COLOR[None], label="- no mode climbs alone"),
         Patch(facecolor="white", edgecolor="k", hatch="////", label="robot failed"),
     ]
     ax.legend(
         handles=handles,
         frameon=False,
         loc="upper center",
-        bbox_to_anchor=(0.5, -0.3 if n_rows > 2 else -0.5),
+        bbox_to_anchor=(0.5, -0.14 if n_rows > 2 else -0.24),
         ncol=5,
-        fontsize=6.5,
+        fontsize=7,
     )
 
 
-def fig_decision_map(t: pd.DataFrame, out: Path, axis: str | None) -> list[Path]:
-    """Height x terrain value, one cell per condition (seeds side by side): the upper-left
-    triangle is the oracle's mode, the lower-right the robot's, the ratio written in."""
+def fig_decision_map(
+    t: pd.DataFrame, out: Path, axis: str | None, name: str = "decision_map"
+) -> list[Path]:
+    """Height x terrain value, one cell per condition (seeds side by side): the cell is
+    what the robot did, its corner the oracle's mode where that differs, the ratio
+    written in."""
     if t is None or not len(t) or "decision" not in t:
         return []
     t = t.copy()
@@ -289,54 +287,72 @@ def fig_decision_map(t: pd.DataFrame, out: Path, axis: str | None) -> list[Path]
     ys = sorted(t["_y"].dropna().unique())
     seeds = sorted(t.seed.unique())
     ns = len(seeds)
-    fig, ax = plt.subplots(figsize=(2 * COL_W_IN, 0.75 + 0.62 * len(ys)))
+    fig, ax = plt.subplots(figsize=(2 * COL_W_IN, 1.3 + 0.75 * len(ys)))
     for _, r in t.iterrows():
+        if r._y != r._y:
+            continue
         x0 = hs.index(round(r.step_height_h, 4)) * (ns + 0.4) + seeds.index(r.seed)
         _decision_cell(ax, r, x0, ys.index(r._y))
     ax.set_xlim(-0.2, len(hs) * (ns + 0.4))
     ax.set_ylim(0, len(ys))
     ax.set_xticks([i * (ns + 0.4) + ns / 2 for i in range(len(hs))])
-    ax.set_xticklabels([f"{h:g}h" for h in hs])
+    ax.set_xticklabels([f"{h:g}h" for h in hs], fontsize=8)
     ax.set_yticks([i + 0.5 for i in range(len(ys))])
-    ax.set_yticklabels([f"{y:g}" for y in ys] if axis else [""])
-    ax.set_ylabel(axis or "")
+    ax.set_yticklabels([f"{y:g}" for y in ys] if axis else [""], fontsize=8)
+    ax.set_ylabel(axis_name(axis), fontsize=8)
+    seeds_txt = f"each cell a seed: {', '.join(str(s) for s in seeds)}, left to right; "
     ax.set_xlabel(
-        f"step height (each cell: seeds {', '.join(str(s) for s in seeds)}, left to right)\n"
-        "under the number, a decision other than right: late = switched too late, "
-        "should = should have switched, needless = switched needlessly",
+        f"step height ({seeds_txt if ns > 1 else ''}late = switched too late, should = "
+        "should have switched, needless = switched needlessly)",
         fontsize=7,
     )
     ax.grid(False)
     ax.set_title(
-        "Decision map. Upper-left triangle: the oracle (cheapest mode that climbed alone);\n"
-        "lower-right: what the robot did (R rolling, W whole-body, B rear-body); "
-        "number: the robot's energy / the oracle's",
-        fontsize=7,
+        "Decision map: colour and letter = what the robot did; corner = the oracle (the\n"
+        "cheapest mode that climbed alone) where it differs; number = robot's energy / "
+        "oracle's",
+        fontsize=8,
     )
     _decision_legend(ax, len(ys))
-    return _save(fig, out, "decision_map")
+    return _save(fig, out, name)
 
 
-def transition_figures(trans: Path, out: Path, config=None) -> dict[str, list[Path]]:
-    """The transition figures of a study folder: one per paper height (seed 0, the
-    config's terrain), the real switch (Fig. 12-like) and the decision map."""
+def transition_figures(trans: Path, out: Path, config=None, prefix: str = "") -> dict:
+    """The transition figures of a study folder: one per paper height (1h-3h) and per
+    height where the robot switched (seed 0, the config's terrain), the real switch
+    (Fig. 12-like) and the decision map.  ``transition_switched`` lists the per-height
+    figures where the robot switched (the gallery's)."""
     from ..model.config import load_config
     from .switch import axis_columns, default_terrain
 
     f = trans / "trials.parquet"
+    none = {"transition": [], "transition_switched": [], "switch": [], "decision_map": []}
     if not f.is_file():
-        return {"transition": [], "switch": [], "decision_map": []}
+        return none
     t = pd.read_parquet(f)
+    if not {"seed", "step_height_h", "switched", "trial_id"} <= set(t.columns):
+        return none
     cfg = load_config(config)
     axes = axis_columns(t, cfg)
     base = default_terrain(t, cfg)
-    made = []
-    rows = base[(base.seed == 0) & base.step_height_h.round(6).isin([1.0, 2.0, 3.0])]
+    made, switched = [], []
+    paper = base.step_height_h.round(6).isin([1.0, 2.0, 3.0])
+    rows = base[(base.seed == 0) & (paper | base.switched.map(_ok))]
     for _, r in rows.sort_values("step_height_m").iterrows():
-        made += fig_negotiation(trans, r, out, f"transition_{_label(r)}")
+        paths = fig_negotiation(trans, r, out, f"{prefix}transition_{_label(r)}")
+        made += paths
+        if _ok(r.switched):
+            switched += paths
     sw = pick_switch(t)
     switch = (
-        fig_negotiation(trans, sw, out, "transition_switch", wide=True) if sw is not None else []
+        fig_negotiation(trans, sw, out, f"{prefix}transition_switch", wide=True)
+        if sw is not None
+        else []
     )
-    dmap = fig_decision_map(t, out, axes[0] if axes else None)
-    return {"transition": made, "switch": switch, "decision_map": dmap}
+    dmap = fig_decision_map(t, out, axes[0] if axes else None, f"{prefix}decision_map")
+    return {
+        "transition": made,
+        "transition_switched": switched,
+        "switch": switch,
+        "decision_map": dmap,
+    }
