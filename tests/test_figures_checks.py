@@ -195,10 +195,16 @@ def test_table_figure_one_legend_fitted_axis_and_plus_minus(tmp_path, figs):
     ax, ax2 = fig.axes
     assert len(fig.legends) == 1 and ax.get_legend() is None and ax2.get_legend() is None
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert labels == ["rolling", "whole-body gait", "rear-body gait (gait phase)"]
+    assert labels == [
+        "rolling, whole trial",
+        "whole-body, whole trial ($T_{wb}$)",
+        "rear-body, gait phase ($T_{rb}$)",
+        "rear-body, whole trial",
+    ]  # each line says which energy it is, and which threshold
     peak = max(
         (tab.energy_gait_mean_j + tab.energy_gait_std_j)[tab.gait == "rear_body"].max(),
         (tab.energy_mean_j + tab.energy_std_j)[tab.gait != "rear_body"].max(),
+        tab.energy_mean_j[tab.gait == "rear_body"].max(),
     )
     lo, hi = ax.get_ylim()
     assert lo == 0 and peak <= hi <= 1.15 * peak
@@ -206,15 +212,19 @@ def test_table_figure_one_legend_fitted_axis_and_plus_minus(tmp_path, figs):
     assert "±" in title and "+-" not in title
 
 
-def test_table_figure_success_lines_stay_visible_on_top_of_each_other(tmp_path, figs):
-    F.fig_table(_table(), tmp_path)
+def test_table_figure_success_bars_never_hide_each_other(tmp_path, figs):
+    tab = _table()
+    F.fig_table(tab, tmp_path)
     ax2 = figs["table_energy_vs_height"].axes[1]
-    lines = {ln.get_color(): ln for ln in ax2.get_lines()}
-    roll, rear = lines[F.GAIT_COLOR["rolling"]], lines[F.GAIT_COLOR["rear_body"]]
-    # the same success rates: rolling wide and underneath, rear-body thin on top
-    assert roll.get_linewidth() > 2 * rear.get_linewidth()
-    assert roll.get_zorder() < rear.get_zorder()
-    assert roll.get_marker() != rear.get_marker()
+    bars = [(p.get_x(), p.get_x() + p.get_width(), p.get_height()) for p in ax2.patches]
+    assert len(bars) == len(tab)  # one bar per gait and height
+    bars.sort()
+    for (a0, a1, _), (b0, _, _) in zip(bars, bars[1:], strict=False):
+        assert a1 <= b0 + 1e-9  # side by side, not on top of each other
+    heights = sorted(100 * tab.success_rate)
+    assert sorted(h for _, _, h in bars) == pytest.approx(heights)
+    zero = (tab.success_rate == 0).sum()
+    assert sum(len(ln.get_xdata()) for ln in ax2.get_lines() if ln.get_marker() == "x") == zero
 
 
 @given(st.floats(1, 5000), st.floats(0, 0.5))
@@ -252,9 +262,12 @@ def test_gait_energy_names_the_seed_and_tells_heights_apart(tmp_path, figs, n_he
     F.fig_gait_energy(tmp_path, "whole_body", tmp_path, "wb", "Whole-body")
     ax = figs["wb"].axes[0]
     assert "seed 0" in ax.get_title()
-    curves = [ln for ln in ax.get_lines() if ln.get_marker() in ("None", None, "")]
+    curves = [ln for ln in ax.get_lines() if ln.get_linestyle() not in ("None", "")]
     assert len(curves) == n_heights
     assert len({ln.get_color() for ln in curves}) == n_heights  # no two alike
+    # ... and apart without colour too (grey print, colour blindness): marker and dashes
+    assert len({(ln.get_marker(), str(ln.get_linestyle())) for ln in curves}) == n_heights
+    assert all(ln.get_marker() not in ("None", None, "") for ln in curves)
     legend = ax.get_legend()
     assert legend is not None and len(legend.get_texts()) == n_heights
 

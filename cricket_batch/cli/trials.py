@@ -91,7 +91,8 @@ def trial(
     status = "success" if r["success"] else f"failed ({r['failure_reason']})"
     typer.echo(
         f"{gait} at {r['step_label']} ({h_m:.3f} m), seed {seed}: {status} in "
-        f"{r['duration_s']:.2f} s, {r['energy_total_j']:.1f} J -> {out}/trials.parquet"
+        f"{r['duration_s']:.2f} s, {r['energy_total_j']:.1f} J (whole trial) -> "
+        f"{out}/trials.parquet"
     )
 
 

@@ -86,8 +86,8 @@ def fig_gait_energy(
         ok = bool(r.success)
         lab = f"{_label(r)}" + ("" if ok else f" (failed: {r.failure_reason})")
         c = cmap(i % 10)
-        ls = LINESTYLES[i % len(LINESTYLES)]
-        mk = MARKERS[i % len(MARKERS)]
+        ls = LINESTYLES[(i // len(MARKERS) + i) % len(LINESTYLES)]
+        mk = MARKERS[i % len(MARKERS)]  # (marker, line style) differ for any two heights
         ax.plot(tt, e, linestyle=ls, color=c, label=lab, lw=1.2, marker=mk, ms=3,
                 markevery=max(1, len(tt) // 8))  # fmt: skip
         if not ok and len(tt):
@@ -154,7 +154,8 @@ def _table_gait(ax, gait: str, g: pd.DataFrame):
         label = f"{GAIT_LABEL.get(gait, gait).split(' ')[0]}, whole trial"
         handles.append(Line2D([], [], color=c, ls=":", lw=0.9, marker=st["marker"], ms=2,
                               mfc="white", label=label))  # fmt: skip
-    return handles, float(np.nanmax((y + e).to_numpy(float), initial=0.0))
+    whole = g.energy_mean_j.where(usable).to_numpy(float)
+    return handles, float(np.nanmax(np.r_[(y + e).to_numpy(float), whole], initial=0.0))
 
 
 def _success_bars(ax, tab: pd.DataFrame, gaits: list[str]) -> None:

@@ -205,10 +205,11 @@ def replay(
     return Replay(video, len(images), fps, ran)
 
 
-def expected_frames(duration_s: float, fps: float, speed: float) -> int:
+def expected_frames(duration_s: float, fps: float, speed: float, dt_s: float) -> int:
     """Frames of a replay of a trial of ``duration_s``: one at 0 s and one every
-    ``speed / fps`` s of trial time up to the last sample."""
-    return math.floor(duration_s / (speed / fps) + 1e-9) + 1
+    ``speed / fps`` s of trial time, up to the last sample (whose clock reads the last
+    engine step's start, ``duration_s - dt_s``)."""
+    return math.floor((duration_s - dt_s) / (speed / fps) + 1e-9) + 1
 
 
 def replay_switch(results: Path, out_dir: Path, fps: float = 8.0, speed: float = 2.0) -> list[Path]:
