@@ -219,7 +219,7 @@ def test_table_figure_success_bars_never_hide_each_other(tmp_path, figs):
     bars = [(p.get_x(), p.get_x() + p.get_width(), p.get_height()) for p in ax2.patches]
     assert len(bars) == len(tab)  # one bar per gait and height
     bars.sort()
-    for (a0, a1, _), (b0, _, _) in zip(bars, bars[1:], strict=False):
+    for (_a0, a1, _), (b0, _, _) in zip(bars, bars[1:], strict=False):
         assert a1 <= b0 + 1e-9  # side by side, not on top of each other
     heights = sorted(100 * tab.success_rate)
     assert sorted(h for _, _, h in bars) == pytest.approx(heights)

@@ -133,11 +133,18 @@ def draw_negotiation(ax, r, s: pd.DataFrame, roll: pd.DataFrame | None) -> None:
         ax.text(ts + (-0.01 if right else 0.01) * x_end, hi * 0.97,
                 f"switch to {gait} at {ts:.1f} s", fontsize=6.5, va="top",
                 ha="right" if right else "left", bbox=box)  # fmt: skip
-    if alone_end is not None:
+    if alone_end is not None:  # its name above its end, kept inside the frame
+        side = (
+            "right"
+            if alone_end[0] > 0.6 * x_end
+            else "left"
+            if alone_end[0] < 0.3 * x_end
+            else "center"
+        )
         ax.annotate(
             f"rolling alone: {_alone_outcome(r)}, {alone_end[1]:.0f} J",
             alone_end, xytext=(0, 8), textcoords="offset points", fontsize=6.5,
-            color=ALONE_STYLE["color"], ha="center", va="bottom", bbox=box,
+            color=ALONE_STYLE["color"], ha=side, va="bottom", bbox=box,
         )  # fmt: skip
 
 
