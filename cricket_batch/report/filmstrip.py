@@ -160,7 +160,7 @@ def _marks(ax, frame: Frame, world, h_m: float, label: bool) -> None:
             ha="right",
             bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
         )
-    xs = x0 - 1.15  # on the ground in the near corner, clear of the robot
+    xs = x0 - 1.0  # on the ground in the near corner, clear of the robot
     (a0, b0), (a1, b1) = cam.project([(xs, 0.9, 0.0), (xs + SCALE_BAR_M, 0.9, 0.0)])
     ax.plot([a0, a1], [b0, b1], color="k", lw=2.2, solid_capstyle="butt")
     if label:

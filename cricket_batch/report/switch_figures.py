@@ -328,7 +328,7 @@ def transition_figures(trans: Path, out: Path, config=None, prefix: str = "") ->
     """The transition figures of a study folder: one per paper height (1h-3h) and per
     height where the robot switched (seed 0, the config's terrain), the real switch
     (Fig. 12-like) and the decision map.  ``transition_switched`` lists the per-height
-    figures where the robot switched (the gallery's)."""
+    figures where the robot switched, but for the real switch's own (the gallery's)."""
     from ..model.config import load_config
     from .switch import axis_columns, default_terrain
 
@@ -345,12 +345,12 @@ def transition_figures(trans: Path, out: Path, config=None, prefix: str = "") ->
     made, switched = [], []
     paper = base.step_height_h.round(6).isin([1.0, 2.0, 3.0])
     rows = base[(base.seed == 0) & (paper | base.switched.map(_ok))]
+    sw = pick_switch(t)
     for _, r in rows.sort_values("step_height_m").iterrows():
         paths = fig_negotiation(trans, r, out, f"{prefix}transition_{_label(r)}")
         made += paths
-        if _ok(r.switched):
-            switched += paths
-    sw = pick_switch(t)
+        if _ok(r.switched) and (sw is None or r.trial_id != sw.trial_id):
+            switched += paths  # (the switch figure shows that one wide)
     switch = (
         fig_negotiation(trans, sw, out, f"{prefix}transition_switch", wide=True)
         if sw is not None
