@@ -46,7 +46,7 @@ def config_diff(theirs: dict, ours: dict) -> list[tuple[str, object, object]]:
     return out
 
 
-def mismatch(what: str, theirs: dict | None, cfg) -> str:
+def mismatch(what: str, theirs: dict | None, cfg, verb: str = "was run") -> str:
     """Why results of the config ``theirs`` (a ``model_dump``; None: not recorded) do not
     go with ``cfg``, in words: the engine first (with the option that fixes it), else the
     first differing settings, else the URDF file's contents."""
@@ -61,7 +61,7 @@ def mismatch(what: str, theirs: dict | None, cfg) -> str:
         return f"{what} was run on {e_theirs}, this config is {e_ours}; pass --engine {e_theirs}"
     diff = config_diff(theirs, ours)
     if not diff:
-        return f"{what} was run with another URDF file (its contents differ from {cfg.robot.urdf})"
+        return f"{what} {verb} with another URDF file (its contents differ from {cfg.robot.urdf})"
     parts = [f"{k} = {va!r} there, {vb!r} here" for k, va, vb in diff[:SHOWN]]
     more = f" and {len(diff) - SHOWN} more" if len(diff) > SHOWN else ""
-    return f"{what} was run with another config: " + "; ".join(parts) + more
+    return f"{what} {verb} with another config: " + "; ".join(parts) + more

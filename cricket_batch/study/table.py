@@ -150,7 +150,7 @@ def hash_mismatch(meta: dict[str, str], cfg) -> str:
     """One line saying, in words, how the table's config differs from ``cfg``."""
     from ..model.confdiff import mismatch
 
-    return mismatch("the table", table_config(meta), cfg)
+    return mismatch("the table", table_config(meta), cfg, verb="was measured")
 
 
 def terrain_note(meta: dict[str, str], cfg) -> str | None:
