@@ -134,9 +134,22 @@ def render_rgb(eng, eye, target, up=(0, 0, 1), width=480, height=320, fov_deg=40
     cam.distance = float(np.linalg.norm(dv))
     cam.azimuth = math.degrees(math.atan2(dv[1], dv[0])) + 180.0
     cam.elevation = -math.degrees(math.asin(dv[2] / cam.distance))
-    renderer.update_scene(eng.d, cam)
-    img = renderer.render()
-    renderer.close()
+    # drawing only, restored after: the view's vertical angle, a headlight (the model has
+    # no light), every geom group (the robot's geoms are in group 3, hidden by default)
+    vis = eng.m.vis
+    kept = (vis.global_.fovy, vis.headlight.active, *map(np.copy, (vis.headlight.ambient,
+            vis.headlight.diffuse)))  # fmt: skip
+    vis.global_.fovy, vis.headlight.active = float(fov_deg), 1
+    vis.headlight.ambient[:], vis.headlight.diffuse[:] = 0.4, 0.6
+    opt = mujoco.MjvOption()
+    opt.geomgroup[:] = 1
+    try:
+        renderer.update_scene(eng.d, cam, opt)
+        img = renderer.render()
+    finally:
+        vis.global_.fovy, vis.headlight.active = kept[0], kept[1]
+        vis.headlight.ambient[:], vis.headlight.diffuse[:] = kept[2], kept[3]
+        renderer.close()
     return img
 
 
