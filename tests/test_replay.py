@@ -5,6 +5,7 @@ One sweep of one 1-s rolling trial (module fixture), tiny frames."""
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pandas as pd
@@ -186,3 +187,26 @@ def test_figures_replay_renders_the_switch_the_figures_show(tmp_path, monkeypatc
     assert asked["trial_id"] == "b" and made == [tmp_path / "figs" / "replay_switch.gif"]
     t.assign(switched=False).to_parquet(tmp_path / "transition" / "trials.parquet")
     assert R.replay_switch(tmp_path, tmp_path / "figs2") == []
+
+
+def test_mujoco_renders_the_robot_in_the_asked_view(cfg, monkeypatch):
+    monkeypatch.setenv("MUJOCO_GL", os.environ.get("MUJOCO_GL", "egl"))
+    from cricket_batch.engine import SimError
+    from cricket_batch.report.filmstrip import course_camera
+    from cricket_batch.study.trial import setup
+
+    mj = cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"engine": "mujoco"})})
+    sim, _, world, _ = setup(mj, 0.12, 0, False)
+    try:
+        cam = course_camera(world, 160, 60)
+        try:
+            img = sim.render_rgb(cam.eye, cam.target, width=160, height=60, fov_deg=cam.fov_deg)
+        except SimError as exc:
+            pytest.skip(f"no OpenGL context here: {exc}")
+        fovy = float(sim.m.vis.global_.fovy)
+    finally:
+        sim.close()
+    assert img.shape == (60, 160, 3)
+    orange = (img[:, :, 0] > 150) & (img[:, :, 1] > 70) & (img[:, :, 2] < 90)  # the links
+    assert orange.sum() > 30  # the robot is drawn, at the size of the asked view
+    assert fovy == 45.0  # the model's own view angle is restored
