@@ -172,11 +172,19 @@ def test_the_mujoco_workflow_goes_through_build_table_and_lookup(fake_sweep, cap
     assert "(whole-body, whole trial)" in out and "(rear-body, gait phase)" in out
 
 
+# a table keeps its bytes (its transition trials their ids): what its metadata tells
+TABLE_SAYS = {
+    "engine": "the table was measured on mujoco, this config is pybullet; pass --engine mujoco",
+    "terrain": "measured on another terrain (world.ground_friction 0.5 -> 0.9)",
+    "motor": "measured with another robot, motor, gait or sim setting",
+}
+
+
 @pytest.mark.parametrize("how", sorted(DIFFERENT))
 def test_lookup_says_in_words_what_differs(how, fake_sweep, capsys, tmp_path):
     from cricket_batch.study.table import build_table, load_sweep_rows, write_table
 
-    change, says = DIFFERENT[how]
+    change, says = DIFFERENT[how][0], TABLE_SAYS[how]
     theirs = change(load_config())
     _sweep_of(tmp_path / "sw", theirs, fake_sweep)
     table = tmp_path / "t.parquet"

@@ -201,7 +201,7 @@ def test_a_table_is_of_the_robot_not_of_the_floor():
     assert note.count("\n") == 0 and "world.ground_friction 0.9 -> 0.5" in note
     assert "world.step_friction None -> 0.3" in note
     for key, value in (("motors.leg.ra_ohm", 2.0), ("gait.sway_m", 0.05), ("sim.dt_s", 0.001)):
-        with pytest.raises(TableError, match=f"measured with another config: {key} = "):
+        with pytest.raises(TableError, match="robot, motor, gait or sim"):
             terrain_note(meta, apply_overrides(cfg, [(key, value)]))
     old = table_meta(cfg.model_hash(), cfg.h_m)  # a table written before robot hashes
     with pytest.raises(TableError):

@@ -133,24 +133,45 @@ def table_meta(config_hash: str, h_m: float, cfg=None) -> dict[str, str]:
     if cfg is not None:
         meta["robot_hash"] = cfg.robot_hash()
         meta["terrain"] = json.dumps(cfg.terrain(), sort_keys=True)
-        meta["config"] = json.dumps(cfg.model_dump(mode="json"), sort_keys=True)
     return meta
 
 
-def table_config(meta: dict[str, str]) -> dict | None:
-    """The config a table was measured with (None: an older table that does not say)."""
+def _terrain_diff(meta: dict[str, str], cfg) -> str:
     try:
-        cfg = json.loads(meta.get("config", "null"))
+        theirs = json.loads(meta.get("terrain", "{}"))
     except ValueError:
-        return None
-    return cfg if isinstance(cfg, dict) else None
+        theirs = {}
+    ours = cfg.terrain()
+    return ", ".join(
+        f"world.{k} {theirs.get(k)} -> {ours.get(k)}"
+        for k in sorted(set(theirs) | set(ours))
+        if theirs.get(k) != ours.get(k)
+    )
 
 
 def hash_mismatch(meta: dict[str, str], cfg) -> str:
-    """One line saying, in words, how the table's config differs from ``cfg``."""
-    from ..model.confdiff import mismatch
+    """One line saying, in words, how the config a table was measured with differs from
+    ``cfg``, from what its metadata holds (the table's bytes stay what they were, so that
+    the transition trials that use it keep their ids): the engine (the config under
+    another engine gives the table's hash), else the terrain (same robot hash), else the
+    robot, its motors, gaits or sim as a whole."""
+    from ..engine import ENGINES
 
-    return mismatch("the table", table_config(meta), cfg, verb="was measured")
+    for engine in ENGINES:
+        if engine == cfg.sim.engine:
+            continue
+        other = cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"engine": engine})})
+        if other.model_hash() == meta.get("config_hash"):
+            return (
+                f"the table was measured on {engine}, this config is {cfg.sim.engine}; "
+                f"pass --engine {engine}"
+            )
+    if meta.get("robot_hash") == cfg.robot_hash():
+        return f"the table was measured on another terrain ({_terrain_diff(meta, cfg)})"
+    return (
+        "the table was measured with another robot, motor, gait or sim setting than this "
+        f"config (table config {meta.get('config_hash')}, this one {cfg.model_hash()})"
+    )
 
 
 def terrain_note(meta: dict[str, str], cfg) -> str | None:
@@ -162,17 +183,7 @@ def terrain_note(meta: dict[str, str], cfg) -> str | None:
         return None
     if meta.get("robot_hash") != cfg.robot_hash():
         raise TableError(hash_mismatch(meta, cfg))
-    try:
-        theirs = json.loads(meta.get("terrain", "{}"))
-    except ValueError:
-        theirs = {}
-    ours = cfg.terrain()
-    diff = [
-        f"world.{k} {theirs.get(k)} -> {ours.get(k)}"
-        for k in sorted(set(theirs) | set(ours))
-        if theirs.get(k) != ours.get(k)
-    ]
-    return "table measured on another terrain of this robot (" + ", ".join(diff) + ")"
+    return f"table measured on another terrain of this robot ({_terrain_diff(meta, cfg)})"
 
 
 def write_table(path: Path, table: pd.DataFrame, config_hash: str, h_m: float, cfg=None) -> Path:
