@@ -268,7 +268,7 @@ def run_transition_cmd(
     cols = _transition_columns(axes, baseline, oracle)
     with __import__("pandas").option_context("display.width", 250, "display.max_columns", 40):
         _echo_columns(merged, cols, "{:.3g}")
-    typer.echo("energy columns (J): each trial's whole trial, from its start to its end")
+    typer.echo("energy columns (J): the energy of each whole trial, from its start to its end")
     for line in decision_lines(merged):
         typer.echo(line)
     typer.echo(f"{_counts(res)} -> {out}/{TRIALS}")
