@@ -189,6 +189,7 @@ def test_figures_replay_renders_the_switch_the_figures_show(tmp_path, monkeypatc
     assert R.replay_switch(tmp_path, tmp_path / "figs2") == []
 
 
+@pytest.mark.filterwarnings("ignore::Warning")  # glfw's, where no display and no EGL
 def test_mujoco_renders_the_robot_in_the_asked_view(cfg, monkeypatch):
     monkeypatch.setenv("MUJOCO_GL", os.environ.get("MUJOCO_GL", "egl"))
     from cricket_batch.engine import SimError
