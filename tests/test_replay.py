@@ -95,7 +95,20 @@ def _bad(case: str, sweep, tmp_path) -> list:
         "results_missing": [tmp_path / "nope", "--trial", tid, "--out", tmp_path / "v.gif"],
         "fps_zero": [sweep, "--trial", tid, "--out", tmp_path / "v.gif", "--fps", "0"],
         "tiny_frame": [sweep, "--trial", tid, "--out", tmp_path / "v.gif", "--width", "4"],
+        "foreign_video": [sweep, "--trial", tid, "--out", _foreign(tmp_path / "mine.mp4")],
+        "symlink": [sweep, "--trial", tid, "--out", _link(tmp_path)],
     }[case]
+
+
+def _foreign(path):
+    path.write_bytes(b"someone's own video")
+    return path
+
+
+def _link(tmp_path):
+    (tmp_path / "target.gif").write_bytes(b"GIF89a")
+    (tmp_path / "link.gif").symlink_to(tmp_path / "target.gif")
+    return tmp_path / "link.gif"
 
 
 BAD = [
@@ -109,18 +122,20 @@ BAD = [
     "results_missing",
     "fps_zero",
     "tiny_frame",
+    "foreign_video",
+    "symlink",
 ]
 
 
 @pytest.mark.parametrize("case", BAD)
 def test_bad_input_is_one_line_and_writes_nothing(case, sweep, capsys, tmp_path):
     args = _bad(case, sweep, tmp_path)
-    before = {p.name for p in tmp_path.iterdir()}
+    before = {(p.name, p.read_bytes() if p.is_file() else b"") for p in tmp_path.iterdir()}
     code, _, err = run(["replay", *args], capsys)
     assert code == 2, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and "Traceback" not in err
-    assert {p.name for p in tmp_path.iterdir()} == before
+    assert {(p.name, p.read_bytes() if p.is_file() else b"") for p in tmp_path.iterdir()} == before
 
 
 @pytest.mark.parametrize("change", ["config", "urdf_path"])
@@ -211,3 +226,15 @@ def test_mujoco_renders_the_robot_in_the_asked_view(cfg, monkeypatch):
     orange = (img[:, :, 0] > 150) & (img[:, :, 1] > 70) & (img[:, :, 2] < 90)  # the links
     assert orange.sum() > 30  # the robot is drawn, at the size of the asked view
     assert fovy == 45.0  # the model's own view angle is restored
+
+
+@pytest.mark.parametrize("ext", [".gif", ".mp4"])
+def test_a_replay_replaces_only_a_replay(ext, tmp_path):
+    frames = [np.full((16, 16, 3), v, np.uint8) for v in (0, 128, 255)]
+    video = R.write_video(frames, tmp_path / f"v{ext}", fps=2)
+    assert R.is_replay_file(video)  # ours: may be written again
+    R.write_video(frames, video, fps=2)
+    assert R.is_replay_file(video) and len(_frames(video)) == 3
+    other = tmp_path / f"other{ext}"
+    other.write_bytes(video.read_bytes().replace(R.MARK.encode(), b"x" * len(R.MARK)))
+    assert not R.is_replay_file(other)

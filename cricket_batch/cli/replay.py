@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from .common import ConfigOpt, _check_out_dir, _config, app, fail
+from .guards import _kind_of, _not_a_file
 
 
 def _positive(value: float) -> float:
@@ -45,13 +46,16 @@ def replay(
     """
     os.environ.setdefault("MUJOCO_GL", "egl")  # MuJoCo's renderer without a display
     from ..engine import SimError
-    from ..report.replay import VIDEO_EXTS, ReplayError
+    from ..report.replay import VIDEO_EXTS, ReplayError, is_replay_file
     from ..report.replay import replay as run_replay
 
     if out.suffix.lower() not in VIDEO_EXTS:
         fail(f"--out {out}: a video is .mp4 or .gif, not '{out.suffix or 'no extension'}'")
-    if out.is_dir():
-        fail(f"--out {out} is a folder, not a video file")
+    kind = _kind_of(out)
+    if kind not in (None, "file"):
+        _not_a_file("--out", out, kind)
+    if kind == "file" and not is_replay_file(out):
+        fail(f"{out} exists and is not a replay this tool wrote: remove it or choose another --out")
     if not 16 <= width <= 4096 or not 16 <= height <= 4096:
         fail(f"--width and --height must be 16-4096 pixels, got {width} x {height}")
     if not results.is_dir():

@@ -13,13 +13,21 @@ import math
 import numpy as np
 
 from ..model.config import LEGS, Config
-from ..model.kinematics import IKError, ik_tip_body, joint_limits, leg_base_transform, leg_frames
+from ..model.kinematics import (
+    IKError,
+    Memo,
+    _base_transform,
+    ik_tip_body,
+    joint_limits,
+    leg_frames_shared,
+)
 from ..model.stability import com_body_model, support_margin
 
 FRONT = ("fl", "fr")
 REAR = ("rl", "rr")
 LIFT_OVERHANG_FRACS = (1.0, 0.75, 0.5)  # a lift's overhang, shortened if out of reach
 IDX = {leg: k for k, leg in enumerate(LEGS)}
+_LEG_BODY = Memo()  # LegModel.leg_body's results
 FWD = {"fl": 1.0, "fr": 1.0, "rl": -1.0, "rr": -1.0}  # which way a pod's tip points
 
 
@@ -202,23 +210,31 @@ class LegModel:
         self.rb = cfg.robot
         self.max_yaw_step_rad = cfg.gait.max_yaw_step_rad
         self.limits = {leg: joint_limits(self.rb, leg) for leg in LEGS}
+        self._limits_tol = {leg: (lo - 1e-9, hi + 1e-9) for leg, (lo, hi) in self.limits.items()}
         self.payload_kg = payload_kg
         self.ik_error_max_m = 0.0
+        self._plans: dict = {}  # plan()'s results (or IKError) per exact input
 
     def leg_body(self, leg: str, q4) -> tuple[np.ndarray, float]:
         """Body-frame tip position and pod pitch (tip end raised) of a leg at ``q4``."""
-        T = leg_base_transform(self.rb, leg)
-        fr = leg_frames(self.rb, q4)
+        qa = np.asarray(q4, dtype=float)
+        key = (id(self.rb), leg, qa.tobytes())
+        hit = _LEG_BODY.get(key, self.rb)
+        if hit is not None:
+            return hit
+        T = _base_transform(self.rb, leg)
+        fr = leg_frames_shared(self.rb, qa)
         ank = (T @ fr[3])[:3, 3]
         tip = (T @ fr[4])[:3, 3]
         d = tip - ank
-        return tip, math.atan2(d[2], FWD[leg] * d[0])
+        tip.flags.writeable = False
+        return _LEG_BODY.put(key, self.rb, (tip, math.atan2(d[2], FWD[leg] * d[0])))
 
     def pod_ends_world(self, leg: str, q4, pos, R) -> tuple[np.ndarray, np.ndarray]:
         """World centres of a leg's ankle (frame 4) and tip (frame 5) caps at ``q4``, the
         body at (``pos``, ``R``)."""
-        T = leg_base_transform(self.rb, leg)
-        fr = leg_frames(self.rb, q4)
+        T = _base_transform(self.rb, leg)
+        fr = leg_frames_shared(self.rb, q4)
         return pos + R @ (T @ fr[3])[:3, 3], pos + R @ (T @ fr[4])[:3, 3]
 
     def path_clearance(self, leg, q0, q1, pos, R, step, n: int = 9) -> float:
@@ -238,8 +254,8 @@ class LegModel:
         jump by more than ``max_yaw_step_rad``."""
         q = ik_tip_body(self.rb, leg, p_body, pitch_body)
         q = wrap_near(q, q_ref)
-        lo, hi = self.limits[leg]
-        if np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9):
+        lo, hi = self._limits_tol[leg]
+        if (q < lo).any() or (q > hi).any():
             raise IKError(f"{leg}: joint angles {np.round(q, 3)} outside the joint limits")
         dj1 = abs(float(q[0] - q_ref[0]))
         if dj1 > self.max_yaw_step_rad:
@@ -247,7 +263,8 @@ class LegModel:
             # swing round (sliding its standing end sideways), treat as out of reach
             raise IKError(f"{leg}: theta1 would jump by {dj1:.2f} rad")
         tip, _ = self.leg_body(leg, q)
-        self.ik_error_max_m = max(self.ik_error_max_m, float(np.linalg.norm(tip - p_body)))
+        e = tip - p_body
+        self.ik_error_max_m = max(self.ik_error_max_m, math.sqrt(e.dot(e)))  # |e|, as norm
         return q
 
     def lowered(self, leg: str, qk, R, dz_m: float):
@@ -283,7 +300,25 @@ class LegModel:
         ``tilt_rad``: a nose-up rotation of the body about its lateral axis (through its
         origin, after the shift), the other legs' pods staying put; ``carried``: legs
         whose joint angles are kept (their pods move with the body: rolling on free
-        belts)."""
+        belts).
+
+        Remembered per exact input (the sway search plans the same keyframes from the
+        same pose many times over); the results are copies."""
+        key = _plan_key(q_base, pos, R, targets, shift, tilt_rad, carried, self.payload_kg)
+        hit = self._plans.get(key)
+        if hit is None:
+            try:
+                hit = self._plan(q_base, pos, R, targets, shift, tilt_rad, carried)
+            except IKError as exc:
+                hit = exc
+            if len(self._plans) >= 4096:
+                self._plans.pop(next(iter(self._plans)))
+            self._plans[key] = hit
+        if isinstance(hit, IKError):
+            raise IKError(*hit.args)
+        return hit[0].copy(), hit[1].copy()
+
+    def _plan(self, q_base, pos, R, targets, shift, tilt_rad, carried):
         targets = targets or {}
         shift = np.asarray(shift, dtype=float)
         pos_new = pos + shift
@@ -368,6 +403,28 @@ class LegModel:
             lo, hi = (mid, hi) if gap(mid) < 0 else (lo, mid)
         Rt = tilted(R0, 0.5 * (lo + hi))
         return -low(REAR, Rt), Rt
+
+
+def _bytes(x) -> bytes:
+    return np.asarray(x, dtype=float).tobytes()
+
+
+def _plan_key(q_base, pos, R, targets, shift, tilt_rad, carried, payload_kg) -> tuple:
+    """An exact key of a plan's input (bytes of the arrays, floats by their hex: -0.0 and
+    0.0 apart)."""
+    tg = tuple(
+        (leg, _bytes(p_w), float(elev).hex()) for leg, (p_w, elev) in (targets or {}).items()
+    )
+    return (
+        _bytes(q_base),
+        _bytes(pos),
+        _bytes(R),
+        tg,
+        _bytes(shift),
+        float(tilt_rad).hex(),
+        tuple(carried),
+        float(payload_kg).hex(),
+    )
 
 
 def level_rotation(R) -> np.ndarray:

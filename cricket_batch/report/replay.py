@@ -25,6 +25,8 @@ from ..model.config import Config, ConfigError, height_label, load_config
 from ..study.layout import MANIFEST, ROWS, TRIALS
 
 VIDEO_EXTS = (".mp4", ".gif")
+MARK = "cricket-batch replay"  # in every video written (a GIF comment, MP4 metadata)
+MARK_SCAN_BYTES = 64 * 2**20  # a file larger than this is no replay of ours
 MIN_ID_PREFIX = 4  # characters of a trial id that may name it, when unique
 
 
@@ -156,15 +158,28 @@ def write_video(images: list[np.ndarray], path: Path, fps: float) -> Path:
     tmp = path.with_name(f".{path.stem}.partial{ext}")
     try:
         if ext == ".gif":
-            imageio.mimsave(tmp, images, duration=1000.0 / fps, loop=0)
+            imageio.mimsave(tmp, images, duration=1000.0 / fps, loop=0, comment=MARK.encode())
         else:
-            with imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=2) as w:
+            params = ["-metadata", f"comment={MARK}"]
+            with imageio.get_writer(
+                tmp, fps=fps, codec="libx264", macro_block_size=2, output_params=params
+            ) as w:
                 for im in images:
                     w.append_data(im)
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
     return path
+
+
+def is_replay_file(path: Path) -> bool:
+    """Was ``path`` written by :func:`write_video` (its mark), so it may be replaced?"""
+    try:
+        if path.stat().st_size > MARK_SCAN_BYTES:
+            return False
+        return MARK.encode() in path.read_bytes()
+    except OSError:
+        return False
 
 
 def replay(
