@@ -10,7 +10,9 @@ MIN_STEP_HEIGHT_M = 1e-3  # below a millimetre a "step" is a typo, not a study
 MAX_RANGE_HEIGHTS = 1000  # heights one range may give
 
 
-_HEIGHT_RE = re.compile(r"^\s*([-+]?[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(h|m)?\s*$")
+_HEIGHT_RE = re.compile(  # 2h, 2H, 0.12, 0.12m, 0.12M
+    r"^\s*([-+]?[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(h|m)?\s*$", re.IGNORECASE
+)
 
 
 def parse_height(
@@ -27,8 +29,9 @@ def parse_height(
     if not m:
         raise ValueError(f"unparsable step height '{text}' (use e.g. 2h, 2.5h, 0.12 or 0.12m)")
     value = float(m.group(1))
-    metres = value * h_m if m.group(2) == "h" else value
-    if m.group(2) is None and bare_max_m is not None and value > bare_max_m:
+    unit = (m.group(2) or "").lower() or None
+    metres = value * h_m if unit == "h" else value
+    if unit is None and bare_max_m is not None and value > bare_max_m:
         raise ValueError(
             f"step height '{text.strip()}' has no unit, and {value:g} m is above the "
             f"robot's reach (its leg is {bare_max_m:.3g} m long): write {value:g}h for "

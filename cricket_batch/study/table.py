@@ -211,6 +211,44 @@ def table_meta(config_hash: str, h_m: float, cfg=None) -> dict[str, str]:
     return meta
 
 
+def _terrain_diff(meta: dict[str, str], cfg) -> str:
+    try:
+        theirs = json.loads(meta.get("terrain", "{}"))
+    except ValueError:
+        theirs = {}
+    ours = cfg.terrain()
+    return ", ".join(
+        f"world.{k} {theirs.get(k)} -> {ours.get(k)}"
+        for k in sorted(set(theirs) | set(ours))
+        if theirs.get(k) != ours.get(k)
+    )
+
+
+def hash_mismatch(meta: dict[str, str], cfg) -> str:
+    """One line saying, in words, how the config a table was measured with differs from
+    ``cfg``, from what its metadata holds (the table's bytes stay what they were, so that
+    the transition trials that use it keep their ids): the engine (the config under
+    another engine gives the table's hash), else the terrain (same robot hash), else the
+    robot, its motors, gaits or sim as a whole."""
+    from ..engine import ENGINES
+
+    for engine in ENGINES:
+        if engine == cfg.sim.engine:
+            continue
+        other = cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"engine": engine})})
+        if other.model_hash() == meta.get("config_hash"):
+            return (
+                f"the table was measured on {engine}, this config is {cfg.sim.engine}; "
+                f"pass --engine {engine}"
+            )
+    if meta.get("robot_hash") == cfg.robot_hash():
+        return f"the table was measured on another terrain ({_terrain_diff(meta, cfg)})"
+    return (
+        "the table was measured with another robot, motor, gait or sim setting than this "
+        f"config (table config {meta.get('config_hash')}, this one {cfg.model_hash()})"
+    )
+
+
 def terrain_note(meta: dict[str, str], cfg) -> str | None:
     """Can a table of ``meta`` be used with ``cfg``?  ``None``: it was measured with this
     very config.  A one-line note when it was measured on another terrain of the same
@@ -219,21 +257,8 @@ def terrain_note(meta: dict[str, str], cfg) -> str | None:
     if meta.get("config_hash") == cfg.model_hash():
         return None
     if meta.get("robot_hash") != cfg.robot_hash():
-        raise TableError(
-            f"table is of config {meta.get('config_hash')}, not of this config "
-            f"({cfg.model_hash()}): another robot, motor, gait or sim setting"
-        )
-    try:
-        theirs = json.loads(meta.get("terrain", "{}"))
-    except ValueError:
-        theirs = {}
-    ours = cfg.terrain()
-    diff = [
-        f"world.{k} {theirs.get(k)} -> {ours.get(k)}"
-        for k in sorted(set(theirs) | set(ours))
-        if theirs.get(k) != ours.get(k)
-    ]
-    return "table measured on another terrain of this robot (" + ", ".join(diff) + ")"
+        raise TableError(hash_mismatch(meta, cfg))
+    return f"table measured on another terrain of this robot ({_terrain_diff(meta, cfg)})"
 
 
 def write_table(path: Path, table: pd.DataFrame, config_hash: str, h_m: float, cfg=None) -> Path:
