@@ -170,8 +170,8 @@ def test_one_name_per_figure_whatever_the_folder(source, tmp_path):
 
 
 def test_the_gallery_shows_a_switch_not_a_height_where_nothing_happens():
-    assert "transition_switched" in F.GALLERY and "transition" not in F.GALLERY
-    assert "switch" in F.GALLERY
+    assert "transition_switched" in F.gallery_keys() and "transition" not in F.gallery_keys()
+    assert "switch" in F.gallery_keys()
 
 
 def test_filmstrips_look_from_the_left_side():

@@ -8,7 +8,7 @@ grid, the URDF's path, the threshold table's path or the MuJoCo speed knobs; the
 
 from __future__ import annotations
 
-from .config import HASH_AS_BEFORE, SPEED_ONLY
+from .identity import _NO_DEFAULT, SPEED_ONLY, _default
 
 NOT_HASHED = ("sweep", "robot.urdf", "transition.table") + tuple(
     f"{section}.{key}" for section, keys in SPEED_ONLY.items() for key in keys
@@ -31,15 +31,26 @@ def _engine(dump: dict) -> str:
     return str(dump.get("sim", {}).get("engine", "pybullet"))
 
 
-def config_diff(theirs: dict, ours: dict) -> list[tuple[str, object, object]]:
-    """The hashed settings that differ: ``(dotted key, their value, our value)``, sorted."""
+def _declared(cfg, key: str):
+    """``key``'s declared default (what a dump from before the key existed means by it)."""
+    section, _, name = key.partition(".")
+    try:
+        value = _default(cfg, section, name)
+    except (AttributeError, KeyError):
+        return None
+    return None if value is _NO_DEFAULT else value
+
+
+def config_diff(theirs: dict, ours: dict, cfg=None) -> list[tuple[str, object, object]]:
+    """The hashed settings that differ: ``(dotted key, their value, our value)``, sorted; a
+    key one dump lacks counts at its declared default in ``cfg``'s schema."""
     a, b = _flat(theirs), _flat(ours)
     mujoco = "mujoco" in (_engine(theirs), _engine(ours))
     out = []
     for key in sorted(set(a) | set(b)):
         if key.startswith(NOT_HASHED) or (not mujoco and key.startswith("mujoco.")):
             continue
-        before = HASH_AS_BEFORE.get(tuple(key.split(".", 1)))
+        before = _declared(cfg, key) if cfg is not None and (key not in a or key not in b) else None
         va, vb = a.get(key, before), b.get(key, before)
         if va != vb:
             out.append((key, va, vb))
@@ -59,7 +70,7 @@ def mismatch(what: str, theirs: dict | None, cfg, verb: str = "was run") -> str:
     e_theirs, e_ours = _engine(theirs), _engine(ours)
     if e_theirs != e_ours:
         return f"{what} was run on {e_theirs}, this config is {e_ours}; pass --engine {e_theirs}"
-    diff = config_diff(theirs, ours)
+    diff = config_diff(theirs, ours, cfg)
     if not diff:
         return f"{what} {verb} with another URDF file (its contents differ from {cfg.robot.urdf})"
     parts = [f"{k} = {va!r} there, {vb!r} here" for k, va, vb in diff[:SHOWN]]
