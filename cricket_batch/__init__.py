@@ -2,7 +2,7 @@
 
 import os as _os
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 # OpenBLAS (numpy's BLAS: the gaits' small matrix products and norms) picks its kernels by
 # CPU, and kernels for different CPUs round differently: the same walking trial gave 136.18
@@ -25,3 +25,21 @@ def _pin_blas_kernels() -> None:
 
 
 _pin_blas_kernels()
+
+
+# The Python API (docs/API.md), loaded on first use so that `import cricket_batch` stays
+# light and the pin above runs before numpy loads.
+_API = ("config", "trial", "sweep", "rows", "series", "table", "lookup")
+__all__ = ["BLAS_CORETYPE", "__version__", *_API]
+
+
+def __getattr__(name: str):
+    if name in _API:
+        from . import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'cricket_batch' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

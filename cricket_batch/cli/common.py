@@ -21,8 +21,23 @@ app = typer.Typer(
 )
 
 
+def _version(value: bool) -> None:
+    if value:
+        from .. import __version__
+
+        typer.echo(f"cricket-batch {__version__}")
+        raise typer.Exit(0)
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", help="print the version and exit", callback=_version, is_eager=True
+        ),
+    ] = False,
+) -> None:
     """cricket: batch studies of rolling-to-walking transition (see `cricket COMMAND --help`)."""
 
 
@@ -67,6 +82,12 @@ def _config(path: Path | None, engine: str | None = None):
         if engine not in ENGINES:
             fail(f"unknown engine '{engine}' (choose {', '.join(ENGINES)})")
         cfg = cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"engine": engine})})
+    from ..model.urdfcheck import check_robot_urdf
+
+    try:
+        check_robot_urdf(cfg)
+    except ConfigError as exc:
+        fail(str(exc))
     return cfg
 
 

@@ -16,7 +16,8 @@ try:  # typer >= 0.20 vendors click
 except ImportError:  # pragma: no cover
     import click
 
-from . import study, trials, tune  # noqa: F401 - register their commands on the app
+from ..study.row import SchemaError
+from . import replay, study, trials, tune  # noqa: F401 - register their commands on the app
 from .common import BadInput, app, check_path_args
 
 # errors of a path's form or place: bad input (2), when they reach main at all
@@ -33,7 +34,7 @@ def main(argv: list[str] | None = None) -> None:
     try:
         check_path_args(args)
         rv = app(args=args, standalone_mode=False)
-    except BadInput as exc:
+    except (BadInput, SchemaError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         sys.exit(2)
     except OSError as exc:  # the last guard: the system refused a file operation

@@ -17,7 +17,7 @@ import pandas as pd
 from ..io import read_parquet_meta
 from .layout import DAMAGED, MANIFEST, ROWS, SERIES
 from .layout import TRIALS as TABLE
-from .row import is_broken
+from .row import SCHEMA_VERSION, is_broken
 from .sweep_grid import SweepInputError
 
 LOCK = ".sweep.lock"
@@ -153,6 +153,12 @@ def check_out(out: Path, config_hash: str, fresh: bool = False, what: str = "con
                 "sweep): nothing was deleted; use another --out"
             )
         return
+    man = _read_manifest(out, damaged_ok=True)
+    if man is not None and str(man.get("schema_version")) != str(SCHEMA_VERSION):
+        raise SweepInputError(
+            f"{out} holds rows of schema version {man.get('schema_version')}, this version "
+            f"writes version {SCHEMA_VERSION}: use another --out, or --fresh to discard them"
+        )
     found = _folder_hash(out)
     if found is not None and found != config_hash:
         raise SweepInputError(
@@ -230,6 +236,8 @@ def check_row_file(path: Path, tid: str, config_hash: str) -> dict:
         raise ValueError(f"unreadable ({_problem(exc)})") from None
     if meta.get("config_hash") != config_hash:
         raise ValueError(f"of another config ({meta.get('config_hash')})")
+    if meta.get("schema_version") != str(SCHEMA_VERSION):
+        raise ValueError(f"of row schema version {meta.get('schema_version')}")
     if len(df) != 1:
         raise ValueError(f"{len(df)} rows, not 1")
     missing = [k for k in ROW_KEYS if k not in df.columns]

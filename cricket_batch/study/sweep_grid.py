@@ -33,20 +33,28 @@ class Grid:
         return len(self.heights_m) * len(self.gaits) * self.seeds * n
 
     def specs(self, config_hash: str, cfg: Config | None = None) -> list[TrialSpec]:
-        """One spec per trial; with axes, ``cfg`` tells which values change the config
-        (a value equal to the config's own gives the same trial id as no value)."""
-        from ..model.overrides import effective, points
+        """One spec per trial, named by :func:`row.identify` (its effective config: a
+        value equal to the config's own gives the same trial id as no value).  Without
+        axes, ``config_hash`` (the config's) names them; with axes ``cfg`` is needed."""
+        from ..model.overrides import points
 
         pts = points(self.axes)
         if self.axes and cfg is None:
             raise ValueError("a grid with axes needs the config to name its trials")
+        hashes = {p: effective_hash(cfg, p) if p else config_hash for p in pts}
         return [
-            TrialSpec(trial_id(config_hash, g, h, s, effective(cfg, p) if p else ()), g, h, s, p)
+            TrialSpec(trial_id(hashes[p], g, h, s), g, h, s, p)
             for g in self.gaits
             for p in pts
             for h in self.heights_m
             for s in range(self.seeds)
         ]
+
+    def engines(self, cfg: Config) -> list[str]:
+        """The engines the grid's trials run on (sorted)."""
+        from ..model.overrides import apply_overrides, points
+
+        return sorted({apply_overrides(cfg, p).sim.engine for p in points(self.axes)})
 
     def describe(self, h_m: float) -> dict:
         from ..model.overrides import describe
@@ -59,6 +67,13 @@ class Grid:
             "axes": describe(self.axes),
             "n_trials": self.size,
         }
+
+
+def effective_hash(cfg: Config, point) -> str:
+    """The config hash of ``cfg`` with a point of the axes applied."""
+    from ..model.overrides import apply_overrides
+
+    return apply_overrides(cfg, point).hash()
 
 
 def _split(text: str) -> list[str]:
@@ -74,7 +89,7 @@ def make_grid(
     sets: list[str] | None = None,
 ) -> Grid:
     """The grid from the command line (``heights="1h,2h"`` or ``"0.5h:3.5h:0.25h"``,
-    ``gaits="rolling,whole_body"``, ``seeds=N`` for seeds 0..N-1), each falling back to
+    ``gaits="rolling,<a walking gait>"``, ``seeds=N`` for seeds 0..N-1), each falling back to
     the config's ``[sweep]`` section.  Duplicates are dropped (first one kept).
 
     With ``check_available``, a gait that is not implemented yet is bad input too.
@@ -149,4 +164,12 @@ def parse_axes(cfg: Config, sets: list[str] | None, times: int = 1, what: str = 
         check_combinations(cfg, axes)
     except ConfigError as exc:
         raise SweepInputError(str(exc)) from None
+    from ..control.criteria import criterion_entry
+    from ..model.overrides import apply_overrides, points
+
+    for p in points(axes):  # a name the criterion registry does not know
+        try:
+            criterion_entry(apply_overrides(cfg, p).transition.criterion)
+        except ValueError as exc:
+            raise SweepInputError(f"--set: {exc}" if p else str(exc)) from None
     return axes
