@@ -35,9 +35,8 @@ import pandas as pd
 
 from ..io import atomic_write_json, atomic_write_text, write_parquet
 from ..model.config import Config, default_config_path, height_label
-from ..model.overrides import effective
 from .executors import TrialSpec, make_executor
-from .row import file_meta, is_broken, trial_id
+from .row import file_meta, identify, is_broken
 from .tune_params import Space
 
 TRIALS_FILE = "trials.parquet"
@@ -235,7 +234,7 @@ class _Run:
         out = []
         for h in self.s.heights_m:
             for seed in range(self.s.seeds):
-                tid = trial_id(self.hash, self.s.gait, h, seed, effective(self.cfg, ov))
+                tid = identify(self.cfg, self.s.gait, h, seed, ov).trial_id
                 out.append(TrialSpec(tid, self.s.gait, h, seed, ov))
         return out
 
