@@ -120,14 +120,12 @@ def trial_overrides(row: pd.Series, cfg: Config) -> tuple:
 def check_same_trial(cfg: Config, row: pd.Series, overrides: tuple) -> None:
     """Refuse (:class:`ReplayError`) when ``cfg`` would not run the recorded trial: its id
     computed again differs (another config, URDF file or threshold table since)."""
-    from ..model.overrides import effective
-    from ..study.row import trial_id
+    from ..study.row import identify
 
     try:
-        tid = trial_id(
-            cfg.hash(), str(row.gait), float(row.step_height_m), int(row.seed),
-            effective(cfg, overrides),
-        )  # fmt: skip
+        tid = identify(
+            cfg, str(row.gait), float(row.step_height_m), int(row.seed), overrides
+        ).trial_id
     except (AttributeError, ConfigError) as exc:
         raise ReplayError(f"trial {row.trial_id}: {exc}") from None
     if tid != str(row.trial_id):
