@@ -35,9 +35,10 @@ def main(argv: list[str] | None = None):
     _sigterm_as_interrupt()
     try:
         entry = importlib.import_module(".entry", __name__)
-    except (KeyboardInterrupt, ImportError) as exc:
-        # an interrupt inside a lazy import (scipy's) may surface as an ImportError
-        if isinstance(exc, ImportError) and not STOPPED:
+    except (KeyboardInterrupt, Exception) as exc:  # noqa: BLE001
+        # an interrupt inside an import may surface as another error (scipy's lazy import:
+        # ImportError; pydantic building a schema: SchemaError)
+        if not isinstance(exc, KeyboardInterrupt) and not STOPPED:
             raise
         print("interrupted before the command started: nothing was written", file=sys.stderr)
         sys.stderr.flush()

@@ -53,15 +53,16 @@ def main(argv: list[str] | None = None) -> None:
     except (typer.Abort, KeyboardInterrupt):
         print("aborted", file=sys.stderr)
         sys.exit(130)
-    except ImportError:  # an interrupt inside a lazy import (scipy's) surfaces so
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except Exception:  # noqa: BLE001 - an interrupt inside an import may surface as anything
+        # (scipy's lazy import: ImportError; pydantic building a schema: SchemaError)
         if not STOPPED:
             raise
         print(
             "interrupted: finished work is kept; run the command again to resume", file=sys.stderr
         )
         sys.exit(130)
-    except typer.Exit as exc:
-        sys.exit(exc.exit_code)
     if rv == 130:  # click turns Ctrl-C into Exit(130) and, not standalone, returns it
         print(
             "interrupted: finished work is kept; run the command again to resume", file=sys.stderr
