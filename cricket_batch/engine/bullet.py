@@ -112,6 +112,11 @@ class Sim(NamedParts):
         p.stepSimulation(physicsClientId=self.client)
         self.steps += 1
 
+    def set_physics_substeps(self, n: int) -> None:
+        """Physics steps of ``dt_s / n``: a caller then makes ``n`` :meth:`step` calls per
+        step of ``dt_s`` (the track traction, evaluated at each; see ``TractionTracks``)."""
+        p.setPhysicsEngineParameter(fixedTimeStep=self.dt_s / n, physicsClientId=self.client)
+
     # ----------------------------------------------------------------- world
     def add_ground(self, friction: float) -> int:
         shape = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=self.client)

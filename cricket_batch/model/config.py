@@ -205,6 +205,20 @@ class MujocoConfig(_Frozen):
     rolling_friction: float = Field(0.0001, ge=0, description="MuJoCo's default, m")
 
 
+class PybulletConfig(_Frozen):
+    """PyBullet-only choices (see urdf/cricket/README.md, "Time step")."""
+
+    traction_substeps: int = Field(
+        2,
+        ge=1,
+        le=16,
+        description="physics steps of sim.dt_s / n per trial step (the control period "
+        "sim.dt_s: servo torques and belt commands held): the track traction, a stiff "
+        "slip law applied from Python, is evaluated at every physics step (1: one physics "
+        "step per control step, the traction explicit at dt_s)",
+    )
+
+
 class SimConfig(_Frozen):
     engine: Literal["pybullet", "mujoco"] = "pybullet"
     dt_s: float = Field(gt=0, le=0.02)
@@ -408,6 +422,7 @@ class Config(_Frozen):
     world: WorldConfig
     sim: SimConfig
     mujoco: MujocoConfig = MujocoConfig()
+    pybullet: PybulletConfig = PybulletConfig()
     trial: TrialConfig
     seeds: SeedConfig
     gait: GaitConfig = GaitConfig()
@@ -440,6 +455,8 @@ class Config(_Frozen):
         if self.sim.engine == "pybullet":
             # the PyBullet hash predates the engine choice: it stays what it was
             exclude.update({"sim": {"engine"}, "mujoco": True})
+        else:  # the MuJoCo hash predates the PyBullet-only section
+            exclude["pybullet"] = True
         payload = self.model_dump(mode="json", exclude=exclude)
         for (section, key), before in HASH_AS_BEFORE.items():
             if payload[section].get(key, before) == before:
@@ -463,6 +480,7 @@ class Config(_Frozen):
                 "transition": {"table"},
                 "world": True,
                 **SPEED_ONLY,
+                **({"pybullet": True} if self.sim.engine != "pybullet" else {}),
             },
         )
         digest = hashlib.sha256(json.dumps(payload, sort_keys=True).encode())

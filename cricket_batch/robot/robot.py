@@ -118,7 +118,16 @@ class Robot:
             tau.append(t)
             qds.append(qd)
         self.sim.torque_control(self.leg_joints, tau)
+        self._servo_report = (tau, qds)
         return tau, qds
+
+    def hold_servo_torques(self) -> list[float]:
+        """Command the last :meth:`servo_step` torques again, for one more physics step
+        (torque commands last one step): the servo's zero-order hold over a control step
+        of several physics steps (``TractionTracks``).  Returns the joint speeds (rad/s)."""
+        states = self.sim.joint_states_raw(self.leg_joints)
+        self.sim.torque_control(self.leg_joints, self._servo_report[0])
+        return [s[1] for s in states]
 
     def reset_pose(self, q_rad) -> None:
         self.sim.reset_joints(self.leg_joints, q_rad)
@@ -174,9 +183,59 @@ class TractionTracks:
         self.slot = {link: k for k, link in enumerate(robot.pod_links)}
         self.links = robot.pod_links
         self.sign = robot.lateral_sign
+        self.substeps = cfg.pybullet.traction_substeps
+        if self.substeps > 1:
+            self.sim.set_physics_substeps(self.substeps)
 
     def apply(self, belt_speed_m_s) -> tuple[list[float], list[float]]:
-        """Apply this step's traction; returns drive torques (N m) and speeds (rad/s).
+        """This control step's traction: drive torques (N m) and speeds (rad/s) for the
+        meter.  With ``n = pybullet.traction_substeps > 1`` the engine's physics step is
+        ``dt_s / n``: the traction is applied before each of the ``n`` physics steps (the
+        caller makes the last, this makes the ``n - 1`` before it, holding the servo
+        torques).  The traction is a stiff slip law (``mu N / slip_velocity``, about
+        1,700 N s/m per pod against a pod's 1-2 kg along its belt) evaluated from the slip at
+        the start of a physics step: at 2 ms it overshoots and chatters between +-mu N,
+        at 1 ms it follows the continuous law (urdf/cricket/README.md, "Time step").
+
+        The report over the ``n`` physics steps, for a meter that sums one value per
+        control step: the RMS torque and the speed that gives the mean positive power,
+        so ``max(tau w, 0)`` and ``tau^2`` are the means of the physics steps' exactly.
+        The leg joints likewise: the speeds in the list this control step's
+        :meth:`Robot.servo_step` returned are replaced, in place, by the speeds that give
+        the mean positive power of the held torques over the physics steps."""
+        if self.substeps == 1:
+            return self.traction(belt_speed_m_s)
+        n, robot = self.substeps, self.robot
+        j_tau, j_qd = robot._servo_report
+        j_pos = [0.0] * len(j_tau)
+        sq = [0.0, 0.0, 0.0, 0.0]
+        pos = [0.0, 0.0, 0.0, 0.0]
+        om0: list[float] = []
+        for i in range(n):
+            qd = j_qd
+            if i:
+                self.sim.step()
+                qd = robot.hold_servo_torques()
+            for j, (t, w) in enumerate(zip(j_tau, qd, strict=True)):
+                if t * w > 0.0:
+                    j_pos[j] += t * w
+            tau, om = self.traction(belt_speed_m_s)
+            if not i:
+                om0 = om
+            for k in range(4):
+                t = tau[k]
+                sq[k] += t * t
+                pw = t * om[k]
+                if pw > 0.0:
+                    pos[k] += pw
+        for j, t in enumerate(j_tau):
+            if t != 0.0:
+                j_qd[j] = j_pos[j] / n / t
+        rms = [math.sqrt(x / n) for x in sq]
+        return rms, [pos[k] / n / rms[k] if rms[k] > 0.0 else om0[k] for k in range(4)]
+
+    def traction(self, belt_speed_m_s) -> tuple[list[float], list[float]]:
+        """Apply one physics step's traction; returns drive torques (N m), speeds (rad/s).
 
         The hot path of every trial, in plain Python on a handful of contacts: one contact
         query, one kinematics query (only when a pod touches), one force per contact."""
