@@ -16,7 +16,7 @@ try:  # typer >= 0.20 vendors click
 except ImportError:  # pragma: no cover
     import click
 
-from . import study, trials  # noqa: F401 - register their commands on the app
+from . import study, timestep, trials  # noqa: F401 - register their commands on the app
 from .common import BadInput, app, check_path_args
 
 # errors of a path's form or place: bad input (2), when they reach main at all

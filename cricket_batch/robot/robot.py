@@ -148,6 +148,47 @@ class Robot:
         return float(self.tip_positions()[:2, 0].max() + self.cfg.robot.track_tip_radius_m)
 
 
+def substep_report(tau_rows, omega_rows) -> tuple[list[float], list[float]]:
+    """One report (torques N m, speeds rad/s) for the physics steps of a control step
+    (rows: physics steps), for a meter that integrates one value per control step: the RMS
+    torque, and the speed that gives the mean positive power with it, so that the meter's
+    ``max(tau w, 0)`` and ``tau^2`` are the means over the rows exactly (where the RMS
+    torque is 0, the first row's speed)."""
+    n = len(tau_rows)
+    taus, speeds = [], []
+    for k in range(len(tau_rows[0])):
+        sq = pos = 0.0
+        for tau, om in zip(tau_rows, omega_rows, strict=True):
+            t = tau[k]
+            sq += t * t
+            pw = t * om[k]
+            if pw > 0.0:
+                pos += pw
+        rms = math.sqrt(sq / n)
+        taus.append(rms)
+        speeds.append(pos / n / rms if rms > 0.0 else omega_rows[0][k])
+    return taus, speeds
+
+
+def held_torque_speeds(tau, speed_rows) -> list[float]:
+    """The speeds that give, with the held torques ``tau``, the mean positive power over
+    the rows of speeds (physics steps): ``max(tau w, 0)`` is that mean exactly (where
+    ``tau`` is 0, the first row's speed)."""
+    n = len(speed_rows)
+    out = []
+    for j, t in enumerate(tau):
+        if t == 0.0:
+            out.append(speed_rows[0][j])
+            continue
+        pos = 0.0
+        for row in speed_rows:
+            pw = t * row[j]
+            if pw > 0.0:
+                pos += pw
+        out.append(pos / n / t)
+    return out
+
+
 class TractionTracks:
     """Rigid track pods plus traction forces applied at their contacts.
 
@@ -205,34 +246,18 @@ class TractionTracks:
         the mean positive power of the held torques over the physics steps."""
         if self.substeps == 1:
             return self.traction(belt_speed_m_s)
-        n, robot = self.substeps, self.robot
+        robot = self.robot
         j_tau, j_qd = robot._servo_report
-        j_pos = [0.0] * len(j_tau)
-        sq = [0.0, 0.0, 0.0, 0.0]
-        pos = [0.0, 0.0, 0.0, 0.0]
-        om0: list[float] = []
-        for i in range(n):
-            qd = j_qd
+        qd_rows, tau_rows, om_rows = [j_qd], [], []
+        for i in range(self.substeps):
             if i:
                 self.sim.step()
-                qd = robot.hold_servo_torques()
-            for j, (t, w) in enumerate(zip(j_tau, qd, strict=True)):
-                if t * w > 0.0:
-                    j_pos[j] += t * w
+                qd_rows.append(robot.hold_servo_torques())
             tau, om = self.traction(belt_speed_m_s)
-            if not i:
-                om0 = om
-            for k in range(4):
-                t = tau[k]
-                sq[k] += t * t
-                pw = t * om[k]
-                if pw > 0.0:
-                    pos[k] += pw
-        for j, t in enumerate(j_tau):
-            if t != 0.0:
-                j_qd[j] = j_pos[j] / n / t
-        rms = [math.sqrt(x / n) for x in sq]
-        return rms, [pos[k] / n / rms[k] if rms[k] > 0.0 else om0[k] for k in range(4)]
+            tau_rows.append(tau)
+            om_rows.append(om)
+        j_qd[:] = held_torque_speeds(j_tau, qd_rows)
+        return substep_report(tau_rows, om_rows)
 
     def traction(self, belt_speed_m_s) -> tuple[list[float], list[float]]:
         """Apply one physics step's traction; returns drive torques (N m), speeds (rad/s).
