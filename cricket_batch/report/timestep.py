@@ -57,8 +57,11 @@ def markdown(rows: pd.DataFrame, h_m: float) -> str:
         )
     dts = sorted(rows["dt_s"].unique(), reverse=True)
     head = " | ".join(f"E at {d * 1000:g} ms" for d in dts)
-    lines += ["", f"| engine | gait | height | seed | outcome | {head} | change per halving |",
-              "|---|---|---|---|---|" + "---|" * len(dts) + "---|"]
+    lines += [
+        "",
+        f"| engine | gait | height | seed | outcome | {head} | change per halving |",
+        "|---|---|---|---|---|" + "---|" * len(dts) + "---|",
+    ]
     keys = ["engine", "gait", "step_height_m", "seed"]
     c = compare(rows).set_index(keys + ["dt_s"])
     for k, g in rows.groupby(keys, sort=True):
@@ -67,9 +70,7 @@ def markdown(rows: pd.DataFrame, h_m: float) -> str:
         outcome = "climbs" if bool(top["success"]) else str(top["failure_reason"])
         if top["gait"] == "transition" and bool(top["switched"]):
             outcome += f", to {top['switch_gait']}"
-        es = " | ".join(
-            f"{by.loc[d, 'energy_total_j']:.2f}" if d in by.index else "-" for d in dts
-        )
+        es = " | ".join(f"{by.loc[d, 'energy_total_j']:.2f}" if d in by.index else "-" for d in dts)
         ch = []
         for d in dts[:-1]:
             if (*k, d) in c.index:
@@ -86,8 +87,9 @@ def figure(rows: pd.DataFrame, out: Path, name: str = "timestep") -> list[Path]:
     band is the 1 % tolerance."""
     c = compare(rows)
     engines = list(dict.fromkeys(c["engine"]))
-    fig, axes = plt.subplots(1, len(engines), figsize=(COL_W_IN * 2, 2.4), sharey=True,
-                             squeeze=False)
+    fig, axes = plt.subplots(
+        1, len(engines), figsize=(COL_W_IN * 2, 2.4), sharey=True, squeeze=False
+    )
     rng = np.random.default_rng(0)
     pairs = sorted({(d, f) for d, f in zip(c["dt_s"], c["fine_dt_s"], strict=True)}, reverse=True)
     pos = {p: i for i, p in enumerate(pairs)}
@@ -101,8 +103,14 @@ def figure(rows: pd.DataFrame, out: Path, name: str = "timestep") -> list[Path]:
                 continue
             x = [pos[(d, f)] + offset[gait] for d, f in zip(s["dt_s"], s["fine_dt_s"], strict=True)]
             x = np.asarray(x) + 0.03 * rng.standard_normal(len(s))
-            ax.scatter(x, 100 * s["energy_change_frac"], s=10, marker=GAIT_MARK[gait],
-                       label=gait, alpha=0.8)
+            ax.scatter(
+                x,
+                100 * s["energy_change_frac"],
+                s=10,
+                marker=GAIT_MARK[gait],
+                label=gait,
+                alpha=0.8,
+            )
         ax.set_xticks(range(len(pairs)))
         ax.set_xticklabels([f"{d * 1000:g} -> {f * 1000:g} ms" for d, f in pairs])
         ax.set_xlim(-0.6, len(pairs) - 0.4)

@@ -118,16 +118,14 @@ class Robot:
             tau.append(t)
             qds.append(qd)
         self.sim.torque_control(self.leg_joints, tau)
-        self._servo_report = (tau, qds)
+        self._servo_tau = tau
         return tau, qds
 
-    def hold_servo_torques(self) -> list[float]:
+    def hold_servo_torques(self) -> None:
         """Command the last :meth:`servo_step` torques again, for one more physics step
         (torque commands last one step): the servo's zero-order hold over a control step
-        of several physics steps (``TractionTracks``).  Returns the joint speeds (rad/s)."""
-        states = self.sim.joint_states_raw(self.leg_joints)
-        self.sim.torque_control(self.leg_joints, self._servo_report[0])
-        return [s[1] for s in states]
+        of several physics steps (``TractionTracks``)."""
+        self.sim.torque_control(self.leg_joints, self._servo_tau)
 
     def reset_pose(self, q_rad) -> None:
         self.sim.reset_joints(self.leg_joints, q_rad)
@@ -168,25 +166,6 @@ def substep_report(tau_rows, omega_rows) -> tuple[list[float], list[float]]:
         taus.append(rms)
         speeds.append(pos / n / rms if rms > 0.0 else omega_rows[0][k])
     return taus, speeds
-
-
-def held_torque_speeds(tau, speed_rows) -> list[float]:
-    """The speeds that give, with the held torques ``tau``, the mean positive power over
-    the rows of speeds (physics steps): ``max(tau w, 0)`` is that mean exactly (where
-    ``tau`` is 0, the first row's speed)."""
-    n = len(speed_rows)
-    out = []
-    for j, t in enumerate(tau):
-        if t == 0.0:
-            out.append(speed_rows[0][j])
-            continue
-        pos = 0.0
-        for row in speed_rows:
-            pw = t * row[j]
-            if pw > 0.0:
-                pos += pw
-        out.append(pos / n / t)
-    return out
 
 
 class TractionTracks:
@@ -241,22 +220,20 @@ class TractionTracks:
         The report over the ``n`` physics steps, for a meter that sums one value per
         control step: the RMS torque and the speed that gives the mean positive power,
         so ``max(tau w, 0)`` and ``tau^2`` are the means of the physics steps' exactly.
-        The leg joints likewise: the speeds in the list this control step's
-        :meth:`Robot.servo_step` returned are replaced, in place, by the speeds that give
-        the mean positive power of the held torques over the physics steps."""
+        The leg joints' report stays :meth:`Robot.servo_step`'s (the held torque and the
+        speed at the start of the control step: resolving their speeds per physics step
+        moved whole-body 2h by 0.04 %, for one more state read per physics step)."""
         if self.substeps == 1:
             return self.traction(belt_speed_m_s)
-        robot = self.robot
-        j_tau, j_qd = robot._servo_report
-        qd_rows, tau_rows, om_rows = [j_qd], [], []
+        hold, step, traction = self.robot.hold_servo_torques, self.sim.step, self.traction
+        tau_rows, om_rows = [], []
         for i in range(self.substeps):
             if i:
-                self.sim.step()
-                qd_rows.append(robot.hold_servo_torques())
-            tau, om = self.traction(belt_speed_m_s)
+                step()
+                hold()
+            tau, om = traction(belt_speed_m_s)
             tau_rows.append(tau)
             om_rows.append(om)
-        j_qd[:] = held_torque_speeds(j_tau, qd_rows)
         return substep_report(tau_rows, om_rows)
 
     def traction(self, belt_speed_m_s) -> tuple[list[float], list[float]]:

@@ -96,16 +96,26 @@ def _one_step(cfg: Config, out: Path, heights_h, seeds, transition, jobs, progre
     engine, dt = cfg.sim.engine, cfg.sim.dt_s
     folder = step_folder(out, engine, dt)
     heights = tuple(round(k * cfg.h_m, 9) for k in heights_h)
-    res = run_sweep(cfg, Grid(heights, GAITS, seeds, ()), folder / "sweep", jobs=jobs,
-                    progress=progress)
+    res = run_sweep(
+        cfg, Grid(heights, GAITS, seeds, ()), folder / "sweep", jobs=jobs, progress=progress
+    )
     say(f"{engine} dt {dt * 1000:g} ms: {res.manifest['counts']['total']} trials -> {folder}")
     frames = [read_table(folder / "sweep")]
     if transition:
         rows, chash = load_sweep_rows([folder / "sweep"])
-        tpath = write_table(folder / "table.parquet", build_table(rows, cfg.h_m), chash,
-                            cfg.h_m, cfg)
-        run_transitions(cfg, tpath, heights, seeds, folder / "transition", baseline=False,
-                        jobs=jobs, progress=progress)
+        tpath = write_table(
+            folder / "table.parquet", build_table(rows, cfg.h_m), chash, cfg.h_m, cfg
+        )
+        run_transitions(
+            cfg,
+            tpath,
+            heights,
+            seeds,
+            folder / "transition",
+            baseline=False,
+            jobs=jobs,
+            progress=progress,
+        )
         t = read_table(folder / "transition")
         frames.append(t[t["gait"] == TRANSITION])
     df = pd.concat(frames, ignore_index=True)
