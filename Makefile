@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 BASE := $(VENV)/.installed-base
 DEV := $(VENV)/.installed-dev
 
-.PHONY: install install-dev test test-all reproduce figures gallery bench lint format urdf clean
+.PHONY: install install-dev test test-all reproduce timestep figures gallery bench lint format urdf clean
 
 install: $(BASE)
 
@@ -41,6 +41,9 @@ figures: install
 
 gallery: install
 	$(BIN)/cricket figures --results results --out results/figures --gallery docs/gallery
+
+timestep: install
+	$(BIN)/cricket timestep --config configs/paper.toml --out results/timestep
 
 bench: install
 	$(BIN)/python -m cricket_batch.study.bench --out results/bench.json

@@ -236,8 +236,11 @@ def test_tilted_pitches_the_body_about_its_lateral_axis():
 # The pins are numbers of one BLAS kernel set (``cricket_batch.BLAS_CORETYPE``, set on
 # import): with a machine's own kernels they moved (revision 9 on an earlier machine gave
 # 214.59634679010293 and 137.9020766983705, the same code).  Revision 10 changes neither
-# trial (its push acts only where a rear lift could not be made).
-WALKING_PINS = {("whole_body", 1.0): 214.52067225418202, ("rear_body", 3.0): 136.17986771121775}
+# trial (its push acts only where a rear lift could not be made).  The pins moved, the
+# gaits did not, with PyBullet's track traction at every 1 ms physics step
+# (``pybullet.traction_substeps = 2``; was 214.52067225418202 and 136.17986771121775 with
+# the traction once per 2 ms step): a physics change, carried by the config hash.
+WALKING_PINS = {("whole_body", 1.0): 168.8833987069239, ("rear_body", 3.0): 122.59070751621968}
 PINNED_REVISION = 10
 
 

@@ -19,6 +19,10 @@ def timestep(
     heights: Annotated[str, typer.Option(help="step heights in h")] = "1,2,3,3.5",
     seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1")] = 3,
     transition: Annotated[bool, typer.Option(help="run the transition trials too")] = True,
+    pybullet_substeps: Annotated[
+        str,
+        typer.Option(help="more pybullet.traction_substeps at the first step (physics halved): 4"),
+    ] = "",
     jobs: JobsOpt = None,
 ) -> None:
     """The time-step study: rolling, both gaits and the transition (each step with its own
@@ -26,6 +30,8 @@ def timestep(
     OUT/timestep.md (each step beside half of it) and OUT/figures/timestep.png.
 
     Example: cricket timestep --out results/timestep --dts 2,1,0.5 --seeds 3
+
+    Example: cricket timestep --out results/ts --dts 2,1 --heights 2 --seeds 1 --pybullet-substeps 4
     """
     from ..report.timestep import figure, markdown
     from ..study.sweep import SweepInputError
@@ -36,14 +42,15 @@ def timestep(
         eng = tuple(e.strip() for e in engines.split(",") if e.strip())
         dts_s = tuple(float(x) / 1000 for x in dts.split(","))
         hs = tuple(float(x.strip().rstrip("h")) for x in heights.split(","))
+        ks = tuple(int(x) for x in pybullet_substeps.split(",") if x.strip())
     except ValueError as exc:
-        fail(f"--dts/--heights: {exc}")
+        fail(f"--dts/--heights/--pybullet-substeps: {exc}")
     _check_out_dir(out)
     try:
         with SweepBar("time-step study") as bar:
             rows = run_timestep(
                 cfg, out, engines=eng, dts_s=dts_s, heights_h=hs, seeds=seeds,
-                transition=transition, jobs=jobs, progress=bar.update,
+                transition=transition, pybullet_substeps=ks, jobs=jobs, progress=bar.update,
                 say=lambda text, err=False: typer.echo(text, err=err),
             )  # fmt: skip
     except SweepInputError as exc:

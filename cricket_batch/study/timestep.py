@@ -36,6 +36,8 @@ PARQUET = "timestep.parquet"
 COLUMNS = [
     "engine",
     "dt_s",
+    "traction_substeps",
+    "physics_dt_s",
     "gait",
     "step_height_m",
     "seed",
@@ -48,8 +50,9 @@ COLUMNS = [
 ]
 
 
-def step_folder(out: Path, engine: str, dt_s: float) -> Path:
-    return Path(out) / engine / f"dt_{dt_s * 1000:g}ms"
+def step_folder(out: Path, engine: str, dt_s: float, substeps: int | None = None) -> Path:
+    tail = f"_substeps{substeps}" if substeps is not None else ""
+    return Path(out) / engine / f"dt_{dt_s * 1000:g}ms{tail}"
 
 
 def check_inputs(engines, dts_s, heights_h, seeds: int) -> None:
@@ -74,27 +77,39 @@ def run_timestep(
     heights_h=HEIGHTS_H,
     seeds: int = SEEDS,
     transition: bool = True,
+    pybullet_substeps: tuple = (),
     jobs: int | None = None,
     progress=None,
     say=lambda text, err=False: None,
 ) -> pd.DataFrame:
     """Run the study into ``out`` (resumable like its sweeps); returns its rows (also
-    written to ``out/timestep.parquet``)."""
+    written to ``out/timestep.parquet``).  ``pybullet_substeps``: more values of
+    ``pybullet.traction_substeps`` run on PyBullet at the first (coarsest) step: its
+    physics step halved under the same control period."""
     check_inputs(engines, dts_s, heights_h, seeds)
+    if any(int(k) < 1 for k in pybullet_substeps):
+        raise SweepInputError("--pybullet-substeps: positive integers")
     out = Path(out)
     frames = []
     for engine in engines:
-        for dt in dts_s:
-            scfg = apply_overrides(cfg, (("sim.engine", engine), ("sim.dt_s", float(dt))))
-            frames.append(_one_step(scfg, out, heights_h, seeds, transition, jobs, progress, say))
+        extra = [int(k) for k in pybullet_substeps] if engine == "pybullet" else []
+        for k in [None, *(k for k in extra if k != cfg.pybullet.traction_substeps)]:
+            for dt in dts_s if k is None else dts_s[:1]:
+                sets = [("sim.engine", engine), ("sim.dt_s", float(dt))]
+                if k is not None:
+                    sets.append(("pybullet.traction_substeps", k))
+                scfg = apply_overrides(cfg, tuple(sets))
+                frames.append(
+                    _one_step(scfg, k, out, heights_h, seeds, transition, jobs, progress, say)
+                )
     rows = pd.concat(frames, ignore_index=True)
     write_parquet(out / PARQUET, rows, file_meta(cfg.hash(), cfg.sim.engine))
     return rows
 
 
-def _one_step(cfg: Config, out: Path, heights_h, seeds, transition, jobs, progress, say):
+def _one_step(cfg: Config, k, out: Path, heights_h, seeds, transition, jobs, progress, say):
     engine, dt = cfg.sim.engine, cfg.sim.dt_s
-    folder = step_folder(out, engine, dt)
+    folder = step_folder(out, engine, dt, k)
     heights = tuple(round(k * cfg.h_m, 9) for k in heights_h)
     res = run_sweep(
         cfg, Grid(heights, GAITS, seeds, ()), folder / "sweep", jobs=jobs, progress=progress
@@ -121,6 +136,8 @@ def _one_step(cfg: Config, out: Path, heights_h, seeds, transition, jobs, progre
     df = pd.concat(frames, ignore_index=True)
     df["engine"] = engine
     df["dt_s"] = dt
+    df["traction_substeps"] = cfg.pybullet.traction_substeps if engine == "pybullet" else 1
+    df["physics_dt_s"] = dt / df["traction_substeps"]
     for c in COLUMNS:
         if c not in df:
             df[c] = None
@@ -128,41 +145,78 @@ def _one_step(cfg: Config, out: Path, heights_h, seeds, transition, jobs, progre
 
 
 def compare(rows: pd.DataFrame) -> pd.DataFrame:
-    """Each step beside the next finer one (``dt_s`` and ``fine_dt_s``) for every engine,
-    gait, height and seed: the energies and durations of both, the relative energy change
-    ``energy_change_frac = E(fine) / E(dt) - 1``, and whether the outcome (success,
-    failure reason, the switch and its gait) is the same."""
+    """Each run beside the one with half its step, for every engine, gait, height and
+    seed: ``halving = "step"`` (``dt_s`` halved, the control period and the physics step
+    together) or ``"physics"`` (the same ``dt_s``, twice the PyBullet traction substeps).
+    Columns: the energies and durations of both, ``energy_change_frac = E(half) / E - 1``,
+    and whether the outcome (success, failure reason, the switch and its gait) is the
+    same; ``label`` names the pair."""
     keys = ["engine", "gait", "step_height_m", "seed"]
-    dts = sorted(rows["dt_s"].unique(), reverse=True)
+    runs = rows[["engine", "dt_s", "traction_substeps"]].drop_duplicates()
+    runs = runs.sort_values(["engine", "traction_substeps", "dt_s"], ascending=[True, True, False])
     out = []
-    for coarse, fine in zip(dts[:-1], dts[1:], strict=True):
-        a = rows[rows["dt_s"] == coarse].set_index(keys)
-        b = rows[rows["dt_s"] == fine].set_index(keys)
-        j = a.join(b, how="inner", lsuffix="", rsuffix="_fine")
-        for k, r in j.iterrows():
-            same = (
-                bool(r["success"]) == bool(r["success_fine"])
-                and _same(r["failure_reason"], r["failure_reason_fine"])
-                and _same(r["switched"], r["switched_fine"])
-                and _same(r["switch_gait"], r["switch_gait_fine"])
-            )
-            e0, e1 = float(r["energy_total_j"]), float(r["energy_total_j_fine"])
-            out.append(
-                dict(
-                    zip(keys, k, strict=True),
-                    dt_s=coarse,
-                    fine_dt_s=fine,
-                    energy_j=e0,
-                    fine_energy_j=e1,
-                    energy_change_frac=e1 / e0 - 1.0 if e0 > 0 else float("nan"),
-                    duration_s=float(r["duration_s"]),
-                    fine_duration_s=float(r["duration_s_fine"]),
-                    success=bool(r["success"]),
-                    failure_reason=r["failure_reason"],
-                    same_outcome=same,
-                )
+    for r in runs.itertuples():
+        for halving, fine_dt, fine_k in (
+            ("step", r.dt_s / 2, r.traction_substeps),
+            ("physics", r.dt_s, 2 * r.traction_substeps),
+        ):
+            sel = runs[(runs.engine == r.engine) & (runs.traction_substeps == fine_k)]
+            sel = sel[(sel.dt_s - fine_dt).abs() < 1e-12]
+            if sel.empty:
+                continue
+            a = _run_rows(rows, r.engine, r.dt_s, r.traction_substeps).set_index(keys)
+            b = _run_rows(rows, r.engine, fine_dt, fine_k).set_index(keys)
+            ms = f"{r.dt_s * 1000:g}"
+            if halving == "step":
+                label = f"{ms} -> {fine_dt * 1000:g} ms"
+            else:
+                label = f"{ms} ms, physics {r.dt_s / r.traction_substeps * 1000:g} -> "
+                label += f"{fine_dt / fine_k * 1000:g} ms"
+            out += _pairs(
+                a.join(b, how="inner", rsuffix="_fine"),
+                keys,
+                halving,
+                label,
+                r.dt_s,
+                r.traction_substeps,
             )
     return pd.DataFrame(out)
+
+
+def _run_rows(rows, engine, dt_s, k):
+    return rows[
+        (rows.engine == engine) & ((rows.dt_s - dt_s).abs() < 1e-12) & (rows.traction_substeps == k)
+    ]
+
+
+def _pairs(j: pd.DataFrame, keys, halving, label, dt_s, k) -> list[dict]:
+    out = []
+    for key, r in j.iterrows():
+        same = (
+            bool(r["success"]) == bool(r["success_fine"])
+            and _same(r["failure_reason"], r["failure_reason_fine"])
+            and _same(r["switched"], r["switched_fine"])
+            and _same(r["switch_gait"], r["switch_gait_fine"])
+        )
+        e0, e1 = float(r["energy_total_j"]), float(r["energy_total_j_fine"])
+        out.append(
+            dict(
+                zip(keys, key, strict=True),
+                halving=halving,
+                label=label,
+                dt_s=dt_s,
+                traction_substeps=k,
+                energy_j=e0,
+                fine_energy_j=e1,
+                energy_change_frac=e1 / e0 - 1.0 if e0 > 0 else float("nan"),
+                duration_s=float(r["duration_s"]),
+                fine_duration_s=float(r["duration_s_fine"]),
+                success=bool(r["success"]),
+                failure_reason=r["failure_reason"],
+                same_outcome=same,
+            )
+        )
+    return out
 
 
 def _same(a, b) -> bool:
