@@ -51,4 +51,6 @@ def test_energy_parts_sum_to_total(results, k):
 
 def test_rolling_gait_energy_equals_total(results):
     r = results[1.0]
-    assert r["energy_gait_j"] == r["energy_total_j"]
+    # the meter's total (mechanical sum + heat sum) and the row's (sum of the per-joint
+    # totals) are the same sums in another order: equal to the last bits, not bit-equal
+    assert r["energy_gait_j"] == pytest.approx(r["energy_total_j"], rel=1e-12, abs=0.0)

@@ -29,9 +29,9 @@ def timestep(
     threshold table) at every time step on each engine; writes OUT/timestep.parquet,
     OUT/timestep.md (each step beside half of it) and OUT/figures/timestep.png.
 
-    Example: cricket timestep --out results/timestep --dts 2,1,0.5 --seeds 3
+    Example: cricket timestep --out results/try/timestep --dts 2,1,0.5 --seeds 3
 
-    Example: cricket timestep --out results/ts --dts 2,1 --heights 2 --seeds 1 --pybullet-substeps 4
+    Example: cricket timestep --out results/try/ts --dts 2,1 --seeds 1 --pybullet-substeps 4
     """
     from ..report.timestep import figure, markdown
     from ..study.sweep import SweepInputError

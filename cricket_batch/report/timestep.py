@@ -57,13 +57,12 @@ def markdown(rows: pd.DataFrame, h_m: float) -> str:
             f"| {r.engine} | {r.halving} | {r.trials} | {r.max_abs_energy_change_frac:.2%} | "
             f"{r.worst} | {r.within_tolerance} | {r.outcome_changes} |"
         )
-    base_k = int(rows.loc[rows["dt_s"] == rows["dt_s"].max(), "traction_substeps"].min())
-    runs = rows[["dt_s", "traction_substeps"]].drop_duplicates()
+    base = rows.groupby("engine")["traction_substeps"].min().to_dict()  # the config's
+    runs = rows[["engine", "dt_s", "traction_substeps"]].drop_duplicates()
     runs = runs.sort_values(["traction_substeps", "dt_s"], ascending=[True, False])
-    runs = [(float(d), int(k)) for d, k in runs.itertuples(index=False)]
     heads = []
-    for d, k in runs:
-        h = _run_label(d, k, base_k)
+    for e, d, k in runs.itertuples(index=False):
+        h = _run_label(float(d), int(k), int(base[e]))
         if h not in heads:
             heads.append(h)
     lines += [
@@ -76,8 +75,7 @@ def markdown(rows: pd.DataFrame, h_m: float) -> str:
     for k, g in rows.groupby(keys, sort=True):
         cells = {}
         for r in g.itertuples():
-            base = base_k if r.engine == "pybullet" else int(r.traction_substeps)
-            cells[_run_label(r.dt_s, int(r.traction_substeps), base)] = r
+            cells[_run_label(r.dt_s, int(r.traction_substeps), int(base[r.engine]))] = r
         top = g.sort_values("dt_s", ascending=False).iloc[0]
         outcome = "climbs" if bool(top["success"]) else str(top["failure_reason"])
         if top["gait"] == "transition" and bool(top["switched"]):
