@@ -5,7 +5,8 @@ compare a JSON of fingerprints.
     python tools/golden.py record  --out /tmp/golden --json tools/golden_ref.json
     python tools/golden.py compare --out /tmp/golden2 --json tools/golden_ref.json
 
-``--quick`` runs a smaller grid (1h, 3.5h; seed 0-1).  Both engines, rolling, both
+``--quick`` runs a smaller grid (1h, 3.5h; seed 0-1) and compares its rolling and gait
+trials only (its table, and so its transitions, come from that smaller grid).  Both engines, rolling, both
 walking gaits and the transition (against a table built from the same grid).
 """
 
@@ -20,8 +21,10 @@ from pathlib import Path
 
 import pandas as pd
 
-# columns that name a trial or its config, not what it measured
+# columns that name a trial or its config, not what it measured (and, in a transition
+# study's rows, the ids of the trials each mode alone ran as: baseline_trial_id, ...)
 IDENTITY = {"trial_id", "config_hash", "robot_hash", "model_hash", "package_version"}
+ID_SUFFIX = "_trial_id"
 
 
 def _cli(*args: str) -> None:
@@ -33,7 +36,9 @@ def _cli(*args: str) -> None:
 
 
 def _fingerprint_row(row: pd.Series) -> str:
-    items = sorted((k, repr(v)) for k, v in row.items() if k not in IDENTITY)
+    items = sorted(
+        (k, repr(v)) for k, v in row.items() if k not in IDENTITY and not k.endswith(ID_SUFFIX)
+    )
     return hashlib.sha256(repr(items).encode()).hexdigest()[:16]
 
 
@@ -97,6 +102,8 @@ def main() -> None:
         return
     ref = json.loads(a.json.read_text())
     bad = []
+    if a.quick:  # its table comes from a smaller grid: the transitions cannot match
+        found = {k: v for k, v in found.items() if "|transition|" not in k}
     for k, v in sorted(found.items()):
         r = ref.get(k)
         if r is None:

@@ -11,8 +11,9 @@ from typing import Annotated
 
 import typer
 
-from ..model.config import parse_height, parse_heights
-from ..study.layout import FIGURES, RESULTS_MD, TRIALS
+from ..control.criteria import criteria_help
+from ..model.config import parse_height_for, parse_heights_for
+from ..study.layout import FIGURES, TRIALS
 from .common import (
     ConfigOpt,
     EngineOpt,
@@ -25,6 +26,7 @@ from .common import (
     app,
     fail,
 )
+from .guards import check_report, check_table_apart, check_table_out
 
 
 def _echo_columns(df, cols: list[str], fmt: str) -> None:
@@ -37,45 +39,59 @@ def build_table_cmd(
     sweep: Annotated[list[Path], typer.Option("--sweep", help="sweep folder (repeatable)")],
     out: Annotated[
         Path, typer.Option(help="table file (.parquet; a .csv is written beside)")
-    ] = Path("results/table.parquet"),
+    ] = Path("results/try/table.parquet"),
     config: ConfigOpt = None,
+    engine: EngineOpt = None,
 ) -> None:
     """Build the height-indexed threshold lookup table from sweep results.
 
-    Example: cricket build-table --sweep results/paper --out results/table.parquet
-    """
-    from ..study.table import TableError, build_table, load_sweep_rows, write_table
+    T_wb is the whole-body gait's energy over the whole trial (energy_mean_j); T_rb the
+    rear-body gait's energy in its gait phase only, from the back-up on
+    (energy_gait_mean_j), not the whole trial that a sweep's summary shows.
 
-    cfg = _config(config)
-    _check_table_out(out)
+    Example: cricket build-table --sweep results/paper --out results/table.parquet
+
+    Example: cricket build-table --engine mujoco --sweep results/mj --out results/mj/table.parquet
+    """
+    from ..study.table import TableError, build_table, load_sweep_rows, rows_config, write_table
+
+    cfg = _config(config, engine)
+    check_table_out(out)
     try:
         rows, chash = load_sweep_rows(list(sweep))
-    except TableError as exc:
+        if chash != cfg.model_hash():
+            fail(_sweep_mismatch(sweep[0], cfg))
+        eff = rows_config(rows, cfg)  # one robot, one engine, one terrain
+        table = build_table(rows, eff.h_m)
+        write_table(out, table, eff.model_hash(), eff.h_m, eff)
+    except TableError as exc:  # e.g. every trial errored: nothing to build a table of
         fail(str(exc))
-    if chash != cfg.model_hash():
-        fail(f"sweeps are of config {chash}, not of this config ({cfg.model_hash()})")
-    table = build_table(rows, cfg.h_m)
-    write_table(out, table, chash, cfg.h_m, cfg)
-    from ..study.table import table_notes as built_table_notes
+    from ..study.table import built_table_notes
 
     with __import__("pandas").option_context("display.width", 160, "display.max_columns", 20):
         typer.echo(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    typer.echo(
+        "energy_mean_j: the whole trial's energy; energy_gait_mean_j: the gait phase's "
+        "(rear-body: from its back-up on). T_wb = whole-body energy_mean_j, "
+        "T_rb = rear-body energy_gait_mean_j"
+    )
     typer.echo(f"-> {out} and {out.with_suffix('.csv')}")
     for note in built_table_notes(table):  # e.g. a sweep without the walking gaits
         typer.echo(f"note: {note}")
 
 
-def _check_table_out(out: Path) -> None:
-    """A table goes to a .parquet file (its .csv beside it) that is new or a table."""
-    from ..study.table import is_table_file
+def _sweep_mismatch(folder: Path, cfg) -> str:
+    """Why a sweep folder's trials are not of ``cfg``, in words (from its manifest)."""
+    import json
 
-    if out.suffix != ".parquet":
-        fail(f"--out {out} must be a .parquet file (the .csv is written beside it)")
-    if out.is_dir():
-        fail(f"--out {out} is a folder, not a table file")
-    if out.exists() and not is_table_file(out):
-        fail(f"--out {out} exists and is not a threshold table: remove it or choose another")
-    _check_out_dir(out.parent)
+    from ..model.confdiff import mismatch
+    from ..study.layout import MANIFEST
+
+    try:
+        theirs = json.loads((folder / MANIFEST).read_text()).get("config")
+    except (OSError, ValueError, AttributeError):
+        theirs = None
+    return mismatch(f"the sweep {folder}", theirs if isinstance(theirs, dict) else None, cfg)
 
 
 @app.command()
@@ -83,29 +99,34 @@ def lookup(
     table: Annotated[Path, typer.Option(help="threshold table from build-table")],
     height: Annotated[str, typer.Option(help="step height: 2.3h or 0.14m")],
     config: ConfigOpt = None,
+    engine: EngineOpt = None,
 ) -> None:
     """Print the thresholds T_wb and T_rb at a step height (shape-preserving PCHIP
-    interpolation between table rows, each gait on its own rows).
+    interpolation between table rows, each gait on its own rows): T_wb is the whole-body
+    gait's whole-trial energy, T_rb the rear-body gait's energy in its gait phase only.
 
     Where the table gives only one of them (the other gait failed there, or has no rows),
     prints that one and names the missing gait; exit status 2 only if it gives neither.
 
     Example: cricket lookup --table results/table.parquet --height 2.3h
     """
-    from ..study.table import THRESHOLD_GAIT, TableError, Thresholds, read_table
+    from ..study.table import THRESHOLD_GAIT, TableError, Thresholds, hash_mismatch, read_table
 
-    cfg = _config(config)
+    cfg = _config(config, engine)
     try:
-        h_m = parse_height(height, cfg.h_m, cfg.world.max_step_height_m)
-        tab, _ = read_table(table, cfg.model_hash())
+        h_m = parse_height_for(cfg, height)
+        tab, meta = read_table(table)
     except (ValueError, TableError) as exc:
         fail(str(exc))
+    if meta.get("config_hash") != cfg.model_hash():
+        fail(hash_mismatch(meta, cfg))
     th = Thresholds(tab, cfg.h_m)
     vals = th.each(h_m)
     found = {k: v for k, v in vals.items() if isinstance(v, float)}
     if not found:
         fail("; ".join(str(v) for v in vals.values()))
-    parts = [f"{k} = {v:.2f} J" for k, v in found.items()]
+    what = {"T_wb": "whole-body, whole trial", "T_rb": "rear-body, gait phase"}
+    parts = [f"{k} = {v:.2f} J ({what.get(k, k)})" for k, v in found.items()]
     typer.echo(f"{height.strip()} ({h_m:.4f} m, {h_m / cfg.h_m:.4g}h): " + ", ".join(parts))
     for k, v in vals.items():
         if k not in found:
@@ -138,6 +159,18 @@ def _check_sweep_out(folder: Path, config_hash: str, fresh: bool) -> None:
         fail(str(exc))
 
 
+def _check_transition_out(cfg, table: Path, out: Path, fresh: bool, oracle: bool) -> None:
+    """run-transition's folders, checked before any trial: writable, of this config and
+    table (or --fresh on a sweep folder), of a sweep's shape; the table outside them."""
+    from ..study.transitions import ALONE, with_table
+
+    check_table_apart(table, out)
+    _check_out_dir(out)
+    _check_sweep_out(out, with_table(cfg, table).hash(), fresh)
+    if oracle:
+        _check_sweep_out(out / ALONE, cfg.hash(), fresh)
+
+
 def _transition_columns(axes, baseline: bool, oracle: bool) -> list[str]:
     cols = [k for k, _ in axes] + [
         "step_height_h",
@@ -162,6 +195,35 @@ def _transition_columns(axes, baseline: bool, oracle: bool) -> list[str]:
     return cols
 
 
+def _transition_grid(cfg, heights: str, seeds: int, sets, reuse) -> tuple[list, tuple]:
+    """The heights and axes of ``run-transition`` (its bad input: one line, exit 2)."""
+    from ..study.sweep import MAX_SEEDS, SweepInputError, parse_axes
+
+    try:
+        hs = parse_heights_for(cfg, heights)
+        axes = parse_axes(cfg, sets, len(hs) * max(1, seeds), f"{len(hs)} heights x {seeds} seeds")
+    except (ValueError, SweepInputError) as exc:
+        fail(str(exc))
+    if not 1 <= seeds <= MAX_SEEDS:
+        fail(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
+    for r in reuse or ():
+        if not r.is_dir():
+            fail(f"--reuse {r} is not a folder")
+    return hs, axes
+
+
+def _with_criterion(cfg, name: str):
+    """``cfg`` with ``transition.criterion = name`` (a registered one, else exit 2)."""
+    from ..control.criteria import criterion_entry
+    from ..model.overrides import apply_overrides
+
+    try:
+        criterion_entry(name)
+    except ValueError as exc:
+        fail(f"--criterion: {exc}")
+    return apply_overrides(cfg, [("transition.criterion", name)])
+
+
 @app.command("run-transition")
 def run_transition_cmd(
     table: Annotated[Path, typer.Option(help="threshold table from build-table")],
@@ -169,14 +231,14 @@ def run_transition_cmd(
     seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1")] = 1,
     config: ConfigOpt = None,
     engine: EngineOpt = None,
-    out: Annotated[Path, typer.Option(help="output folder")] = Path("results/transition"),
+    out: Annotated[Path, typer.Option(help="output folder")] = Path("results/try/transition"),
     jobs: JobsOpt = None,
     executor: Annotated[str, typer.Option(help="local or ray")] = "local",
     baseline: Annotated[bool, typer.Option(help="run the rolling-only baseline too")] = True,
     oracle: Annotated[
         bool,
         typer.Option(
-            help="also run whole-body alone and rear-body alone at every condition (in "
+            help="also run each walking gait alone at every condition (in "
             "OUT/alone) and judge the decision against the cheapest mode that climbed"
         ),
     ] = False,
@@ -186,6 +248,13 @@ def run_transition_cmd(
     ] = None,
     fresh: Annotated[bool, typer.Option(help="start over")] = False,
     set_: SetOpt = None,
+    criterion: Annotated[
+        str | None,
+        typer.Option(
+            help="the decision criterion (default: the config's transition.criterion; "
+            "--set transition.criterion=A,B crosses several). Registered: " + criteria_help()
+        ),
+    ] = None,
 ) -> None:
     """Autonomous rolling-to-walking trials against the table, beside rolling-only baselines
     (and, with --oracle, each walking gait alone and the decision judged).
@@ -196,24 +265,15 @@ def run_transition_cmd(
     --set world.ground_friction=0.5,0.9 --oracle
     """
     from ..study.decision import decision_lines
-    from ..study.sweep import MAX_SEEDS, SweepInputError, parse_axes
+    from ..study.sweep import SweepInputError
     from ..study.transitions import ALONE, run_alone, run_transitions
 
     cfg = _config(config, engine)
-    try:
-        hs = parse_heights(heights, cfg.h_m, cfg.world.max_step_height_m)
-        axes = parse_axes(cfg, set_)
-    except (ValueError, SweepInputError) as exc:
-        fail(str(exc))
-    if not 1 <= seeds <= MAX_SEEDS:
-        fail(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
-    for r in reuse or ():
-        if not r.is_dir():
-            fail(f"--reuse {r} is not a folder")
+    if criterion is not None:
+        cfg = _with_criterion(cfg, criterion)
+    hs, axes = _transition_grid(cfg, heights, seeds, set_, reuse)
     notes = _table_or_fail(table, cfg, hs, axes)
-    _check_out_dir(out)
-    if oracle:
-        _check_sweep_out(out / ALONE, cfg.hash(), fresh)
+    _check_transition_out(cfg, table, out, fresh, oracle)
     for n in notes:
         typer.echo(f"note: {n}", err=True)
     alone = ares = None
@@ -237,6 +297,7 @@ def run_transition_cmd(
     cols = _transition_columns(axes, baseline, oracle)
     with __import__("pandas").option_context("display.width", 250, "display.max_columns", 40):
         _echo_columns(merged, cols, "{:.3g}")
+    typer.echo("energy columns (J): the energy of each whole trial, from its start to its end")
     for line in decision_lines(merged):
         typer.echo(line)
     typer.echo(f"{_counts(res)} -> {out}/{TRIALS}")
@@ -296,7 +357,6 @@ def reproduce(
     Example: cricket reproduce --config configs/paper.toml --out results
     """
     from ..model.config import ConfigError
-    from ..report.figures import make_figures
     from ..report.results import write_results
     from ..study.reproduce import check_outputs, reproduce
     from ..study.sweep import SweepInputError
@@ -311,7 +371,8 @@ def reproduce(
         cfg, dense, study_heights, terrain_heights, set_, study_seeds, oracle
     )
     _check_urdf(cfg)
-    report = _check_report(out, report)
+    report = check_report(out, report)
+    _check_study_gaits(cfg, config)
     t0 = time.perf_counter()
     try:
         check_outputs(cfg, out)
@@ -320,34 +381,35 @@ def reproduce(
         fail(str(exc))
     write_results(out, report, cfg)
     typer.echo(f"report -> {report}")
-    made = make_figures(out, out / FIGURES, config=config)
-    n = sum(1 for paths in made.values() for p in paths if p.suffix == ".png")
-    typer.echo(f"figures: {n} PNG (+ PDF) -> {out / FIGURES}")
+    _reproduce_figures(out, config)
     typer.echo(f"reproduce done in {time.perf_counter() - t0:.0f} s")
 
 
-def _check_report(out: Path, report: Path | None) -> Path:
-    """The report path (default OUT/RESULTS.md), refused in one line unless it can be
-    written: not a folder, and not a file that some other tool wrote."""
-    report = out / RESULTS_MD if report is None else report
-    if report.is_dir():
-        fail(f"--report {report} is a folder, not a file")
-    if report.is_file() and not _is_results_report(report):
-        fail(f"--report {report} exists and is not a results report: remove it or choose another")
-    _check_out_dir(out)
-    _check_out_dir(report.parent)
-    return report
-
-
-def _is_results_report(path: Path) -> bool:
-    """Was ``path`` written by `cricket reproduce` (its first line), so it may be replaced?"""
-    from ..report.results import REPORT_TITLE
+def _reproduce_figures(out: Path, config: Path) -> None:
+    from ..io import UnsafeName
+    from ..report.figures import make_figures
 
     try:
-        with open(path, encoding="utf-8", errors="replace") as fh:
-            return fh.readline().strip() == REPORT_TITLE
-    except OSError:
-        return False
+        made = make_figures(out, out / FIGURES, config=config)
+    except UnsafeName as exc:
+        fail(f"{out}: a figure's name {exc}")
+    n = len({p for paths in made.values() for p in paths if p.suffix == ".png"})
+    typer.echo(f"figures: {n} PNG (+ PDF) -> {out / FIGURES}")
+
+
+def _check_study_gaits(cfg, config: Path) -> None:
+    """reproduce builds its table from the walking gaits of the config's [sweep]: a
+    config whose grid lacks them would run a rolling-only study, so it is refused."""
+    from ..study.table import THRESHOLD_GAIT
+
+    need = [g for g, _ in THRESHOLD_GAIT.values()]
+    lacking = [g for g in need if g not in cfg.sweep.gaits]
+    if lacking:
+        fail(
+            f"{config}: its [sweep] gaits ({', '.join(cfg.sweep.gaits)}) lack "
+            f"{', '.join(lacking)}, so reproduce would run a rolling-only study with no "
+            "threshold table: use configs/paper.toml or add the walking gaits to [sweep]"
+        )
 
 
 def _path_exists(path: Path) -> bool:
@@ -362,12 +424,11 @@ def _study_inputs(cfg, dense, study_heights, terrain_heights, sets, seeds, oracl
     from ..study.reproduce import Study
     from ..study.sweep import MAX_SEEDS, SweepInputError, make_grid, parse_axes
 
-    top = cfg.world.max_step_height_m
     try:
-        dense_m = parse_heights(dense, cfg.h_m, top) if dense else []
+        dense_m = parse_heights_for(cfg, dense) if dense else []
         make_grid(cfg, None, None, None, check_available=False)  # the config's [sweep]
-        study_m = parse_heights(study_heights, cfg.h_m, top)
-        terrain_m = parse_heights(terrain_heights, cfg.h_m, top)
+        study_m = parse_heights_for(cfg, study_heights)
+        terrain_m = parse_heights_for(cfg, terrain_heights)
         axes = parse_axes(cfg, sets if sets is not None else ["world.ground_friction=0.5,0.7,0.9"])
     except (ValueError, SweepInputError) as exc:
         fail(str(exc))
@@ -397,6 +458,13 @@ def figures(
     gallery: Annotated[
         Path | None, typer.Option(help="also write small PNG copies here (the README gallery)")
     ] = None,
+    replay: Annotated[
+        bool,
+        typer.Option(
+            help="also render a replay of a real switch (OUT/replay_switch.gif; runs the "
+            "trial again, about a minute)"
+        ),
+    ] = False,
 ) -> None:
     """Draw the paper's figures 9-13 and more from result files (PNG and PDF): from what
     `cricket reproduce` wrote, or from any sweep folder (every figure its trials allow).
@@ -419,20 +487,38 @@ def figures(
     _check_out_dir(out)
     if gallery is not None:
         _check_out_dir(gallery)
-    made = make_figures(results, out, filmstrips=filmstrips)
-    n = 0
+    from ..io import UnsafeName
+
+    try:
+        made = make_figures(results, out, filmstrips=filmstrips)
+    except UnsafeName as exc:
+        fail(f"{results}: a figure's name {exc}")
+    n = len({p for paths in made.values() for p in paths if p.suffix == ".png"})
     for name, paths in made.items():
         pngs = [p for p in paths if p.suffix == ".png"]
-        n += len(pngs)
         typer.echo(
             f"{name}: " + (", ".join(p.name for p in pngs) if pngs else "skipped (no input)")
         )
     typer.echo(f"{n} figures -> {out}")
+    if replay:
+        _replay_switch(results, out)
     if gallery is not None:
         from ..report.figures import write_gallery
 
         g = write_gallery(made, gallery)
         typer.echo(f"{len(g)} gallery images -> {gallery}")
+
+
+def _replay_switch(results: Path, out: Path) -> None:
+    from ..engine import SimError
+    from ..report.replay import ReplayError, replay_switch
+
+    try:
+        made = replay_switch(results, out)
+    except (ReplayError, SimError) as exc:  # e.g. the table moved since: said, not fatal
+        typer.echo(f"replay: skipped ({exc})")
+        return
+    typer.echo(f"replay: {made[0]}" if made else "replay: skipped (no switch that climbed)")
 
 
 @app.command()
@@ -483,7 +569,7 @@ def reach(
     yaw = None if theta1_max_deg is None else math.radians(theta1_max_deg)
     if pose_at is not None:
         try:
-            at_m = parse_height(pose_at, h, cfg.world.max_step_height_m)
+            at_m = parse_height_for(cfg, pose_at)
         except ValueError as exc:
             fail(str(exc))
 
@@ -493,7 +579,10 @@ def reach(
     def progress(done: int, total: int, lift) -> None:
         typer.echo(f"  searched the {lift.leg} lift ({done}/{total})", err=True)
 
-    lims = reach_limits(cfg, payload_kg=payload_kg, progress=progress, theta1_max_rad=yaw)
+    from ..control.registry import walking_gaits
+
+    gaits = {g.name: g.lifts for g in walking_gaits() if g.lifts}
+    lims = reach_limits(cfg, gaits, payload_kg=payload_kg, progress=progress, theta1_max_rad=yaw)
     for lim in lims:
         typer.echo(
             f"{lim.gait}: kinematic {fmt(lim.kinematic_m)}, limited by the "

@@ -34,6 +34,7 @@ from .mujoco_model import (
     WORLD_GROUP,
     robot_spec,
     set_robot_friction,
+    urdf_problem,
 )
 from .mujoco_query import xyzw as _xyzw
 
@@ -105,7 +106,10 @@ class MujocoEngine(NamedParts):
         if cfg.sim.dt_s != self.dt_s:
             raise SimError("the engine's step differs from the config's")
         urdf = Path(cfg.urdf_path)
-        spec, entry = _SPECS.copy(cfg, urdf)  # the robot's own friction is in the spec
+        try:
+            spec, entry = _SPECS.copy(cfg, urdf)  # the robot's own friction is in the spec
+        except (ValueError, KeyError, IndexError, AttributeError, TypeError) as exc:
+            raise SimError(urdf_problem(urdf, exc)) from None
         pos = tuple(float(v) for v in position_m)
         spec.body("body").pos = list(pos)
         self.spec = spec
@@ -240,12 +244,6 @@ class MujocoEngine(NamedParts):
             pos=[float(v) for v in position_m],
             friction=self._friction3(friction),
         )
-
-    def set_body_friction(self, body: int, friction: float) -> None:
-        m = self.m  # compiles a new world geom first
-        gid = self._world[body]
-        m.geom_friction[gid, 0] = friction * friction
-        self.spec.geom(self.m.geom(gid).name).friction = self._friction3(friction)
 
     # ------------------------------------------------------------------ robot
     def _link_geoms(self, link: int) -> np.ndarray:
@@ -416,9 +414,13 @@ class MujocoEngine(NamedParts):
     def link_kinematics(self, links):
         return _q.link_kinematics(self, links)
 
+    link_com_positions = _q.link_com_positions
+
     def contacts(self, other: int | None = None) -> list[Contact]:
         """The robot's contacts with the world (MuJoCo filters robot-robot pairs out)."""
         return _q.contacts(self, other)
+
+    link_contact_points = _q.link_contact_points
 
     def ray_test(self, starts, ends):
         """(hit body id or -1, hit fraction, hit point) per ray; see ``mujoco_query``."""

@@ -18,6 +18,7 @@ contact physics) and joint limits.  To it this module adds what a URDF cannot sa
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -126,36 +127,6 @@ def belt_geoms(model: mujoco.MjModel) -> BeltGeoms:
     return BeltGeoms(np.array(ids, int), np.array(pods, int), np.array(unit, float))
 
 
-def add_world(
-    spec: mujoco.MjSpec,
-    cfg: Config,
-    step_height_m: float,
-    step_x_m: float,
-    friction: float,
-) -> None:
-    """Ground plane and the step box (its face at ``step_x_m``), as ``world.build_world``."""
-    w, mj = cfg.world, cfg.mujoco
-    fr = [friction * friction, mj.torsional_friction, mj.rolling_friction]  # squared: fricmix
-    common = dict(
-        contype=WORLD_CONTYPE,
-        conaffinity=WORLD_CONAFFINITY,
-        friction=fr,
-        group=WORLD_GROUP,
-        solref=[mj.contact_timeconst_s, mj.contact_dampratio],
-    )
-    spec.worldbody.add_geom(
-        name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 1], **common
-    )
-    half = (w.step_depth_m / 2, w.step_width_m / 2, step_height_m / 2)
-    spec.worldbody.add_geom(
-        name="step",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        size=list(half),
-        pos=[step_x_m + half[0], 0.0, half[2]],
-        **common,
-    )
-
-
 def set_robot_friction(
     model: mujoco.MjModel, cfg: Config, link_friction: float = 0.5, spec=None
 ) -> None:
@@ -171,3 +142,18 @@ def set_robot_friction(
         for g in robot:
             sg = spec.geom(model.geom(g).name)
             sg.friction = [float(model.geom_friction[g, 0]), *sg.friction[1:]]
+
+
+def urdf_problem(urdf: Path, exc: BaseException) -> str:
+    """One line on a URDF MuJoCo cannot build the robot from: unreadable, without the
+    Cricket's named links, or of the roller track model (pods of rollers, not one box)."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    text = text.removeprefix(f"MuJoCo cannot read the URDF {urdf}: ")
+    if isinstance(exc, AttributeError | KeyError):
+        text = (
+            "it lacks the links and joints of the naming convention (legs fl fr rl rr, "
+            f"joints {{leg}}_j1..j4, the pod {{leg}}_l4) ({text})"
+        )
+    if "rollers" in Path(urdf).name or "box geom" in text:
+        text += " (MuJoCo takes the traction track model: a URDF whose pods are one box each)"
+    return f"MuJoCo cannot build the robot from {urdf}: {text[:300]}"

@@ -7,10 +7,7 @@ wrong type is a :class:`ConfigError` that names the key and the file.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
-import re
 import tomllib
 from pathlib import Path
 from typing import Literal
@@ -71,7 +68,9 @@ class RobotConfig(_Frozen):
         description="half range of each joint about its home (central) position"
     )
     link_friction: float = Field(
-        gt=0, description="engine friction coefficient of the body and the leg links (not pods)"
+        gt=0,
+        default=0.5,
+        description="engine friction coefficient of the body and the leg links (not pods)",
     )
 
     @model_validator(mode="after")
@@ -84,6 +83,12 @@ class RobotConfig(_Frozen):
     @property
     def track_tip_radius_m(self) -> float:
         return self.track_height_m / 2.0
+
+    @property
+    def leg_length_m(self) -> float:
+        """The leg stretched out: the sum of its D-H link lengths (no step above it is in
+        the robot's reach; a bare height number above it is taken for a slip)."""
+        return float(sum(abs(link.a_m) for link in self.dh))
 
 
 class MotorConfig(_Frozen):
@@ -194,6 +199,7 @@ class MujocoConfig(_Frozen):
     block_samples: int = Field(
         300,
         ge=0,
+        le=10_000,  # a block's arrays grow with it (10,000 samples: about 0.1 GiB)
         description="samples per block: a controller that commands nothing between samples "
         "(rolling, the settle) runs this many samples of engine steps in one call, exactly "
         "as step by step (0: always step by step)",
@@ -261,7 +267,9 @@ class GaitConfig(_Frozen):
         ge=0, default=0.01, description="a pod is set down this far into the surface"
     )
     stride_m: float = Field(
-        gt=0, default=0.08, description="whole_body: a front pod's tip lands this far past the face"
+        gt=0,
+        default=0.08,
+        description="the whole-body gait: a front pod's tip lands this far past the face",
     )
     contact_memory_s: float = Field(
         ge=0, default=0.2, description="a pod that lost contact this recently still supports"
@@ -359,11 +367,13 @@ class GaitConfig(_Frozen):
     front_shoulder_over_step_m: float = Field(
         ge=0,
         default=0.12,
-        description="whole_body: before a front lift the body tilts nose-up about its rear "
-        "shoulders until the front shoulders are this far above the step top",
+        description="the whole-body gait: before a front lift the body tilts nose-up about "
+        "its rear shoulders until the front shoulders are this far above the step top",
     )
     approach_gap_m: float = Field(
-        ge=0, default=0.03, description="whole_body: front pods stop this short of the face"
+        ge=0,
+        default=0.03,
+        description="the whole-body gait: front pods stop this short of the face",
     )
     phase_timeout_s: float = Field(
         gt=0, default=12.0, description="a rolling phase fails stuck after this"
@@ -402,17 +412,12 @@ class TransitionConfig(_Frozen):
         "past the point where no pod touches the step any more",
     )
     table: str | None = Field(default=None, description="threshold table (set by the CLI)")
-
-
-# Keys added after results were published, each with the value that gives the physics of
-# before it existed: at that value a key is left out of the hash, so those results keep
-# their config hash and trial ids.
-HASH_AS_BEFORE: dict[tuple[str, str], object] = {
-    ("world", "step_friction"): None,  # the ground's friction
-    ("robot", "link_friction"): 0.5,  # was written in robot.py
-    # transition trials only: their ids change anyway with the table's bytes
-    ("transition", "prepare_clearance_m"): 0.05,
-}
+    criterion: str = Field(
+        default="energy",
+        min_length=1,
+        description="the decision criterion (control/criteria.py; `cricket run-transition "
+        "--help` lists them): energy is the paper's rule",
+    )
 
 
 class Config(_Frozen):
@@ -438,6 +443,17 @@ class Config(_Frozen):
             )
         return self
 
+    @model_validator(mode="after")
+    def _sample_within_trial(self):
+        period_s = 1.0 / self.sim.sample_rate_hz
+        if period_s > self.trial.max_duration_s:
+            raise ValueError(
+                f"sim.sample_rate_hz = {self.sim.sample_rate_hz:g} gives one sample every "
+                f"{period_s:.3g} s, more than trial.max_duration_s = "
+                f"{self.trial.max_duration_s:g} s (the time limit is judged at samples)"
+            )
+        return self
+
     @property
     def h_m(self) -> float:
         return self.robot.track_height_m
@@ -447,48 +463,19 @@ class Config(_Frozen):
         return Path(self.robot.urdf)
 
     def model_hash(self) -> str:
-        """Stable hash of the physics-relevant config and of the URDF file's bytes (not of
-        its path, not of the sweep grid, not of a threshold table).  The engine is part of
-        it: a MuJoCo config hashes ``sim.engine`` and ``[mujoco]``; a PyBullet one hashes
-        neither, so its hash is the one it had before MuJoCo existed."""
-        exclude: dict = {"sweep": True, "robot": {"urdf"}, "transition": {"table"}, **SPEED_ONLY}
-        if self.sim.engine == "pybullet":
-            # the PyBullet hash predates the engine choice: it stays what it was
-            exclude.update({"sim": {"engine"}, "mujoco": True})
-        else:  # the MuJoCo hash predates the PyBullet-only section
-            exclude["pybullet"] = True
-        payload = self.model_dump(mode="json", exclude=exclude)
-        for (section, key), before in HASH_AS_BEFORE.items():
-            if payload[section].get(key, before) == before:
-                payload[section].pop(key, None)
-        blob = json.dumps(payload, sort_keys=True).encode()
-        digest = hashlib.sha256(blob)
-        try:
-            digest.update(self.urdf_path.read_bytes())
-        except OSError:
-            pass
-        return digest.hexdigest()[:16]
+        """Hash of what acts on a trial: the physics config and the bytes of the files it
+        reads (the URDF and its meshes), not of paths, the sweep grid or a threshold table
+        (the rule: :mod:`.identity`)."""
+        from . import identity
+
+        return identity.digest(self)
 
     def robot_hash(self) -> str:
         """:meth:`model_hash` without the terrain (``[world]``): what a threshold table is
         a property of (the robot, its motors, its gaits, the sim), wherever measured."""
-        payload = self.model_dump(
-            mode="json",
-            exclude={
-                "sweep": True,
-                "robot": {"urdf"},
-                "transition": {"table"},
-                "world": True,
-                **SPEED_ONLY,
-                **({"pybullet": True} if self.sim.engine != "pybullet" else {}),
-            },
-        )
-        digest = hashlib.sha256(json.dumps(payload, sort_keys=True).encode())
-        try:
-            digest.update(self.urdf_path.read_bytes())
-        except OSError:
-            pass
-        return digest.hexdigest()[:16]
+        from . import identity
+
+        return identity.digest(self, with_terrain=False)
 
     def terrain(self) -> dict:
         """The terrain a result was measured on (the ``[world]`` section)."""
@@ -508,14 +495,9 @@ class Config(_Frozen):
         return out
 
     def _hash(self) -> str:
-        if self.transition.table is None:
-            return self.model_hash()
-        digest = hashlib.sha256(self.model_hash().encode())
-        try:
-            digest.update(Path(self.transition.table).read_bytes())
-        except OSError:
-            pass
-        return digest.hexdigest()[:16]
+        from . import identity
+
+        return identity.with_file(self.model_hash(), self.transition.table)
 
 
 _HASH_MEMO: dict[str, tuple] = {}  # "last": (config, its files' versions, hash)
@@ -529,11 +511,6 @@ def _file_version(path) -> tuple | None:
     except OSError:
         return ()
     return (str(path), st.st_mtime_ns, st.st_size)
-
-
-# settings that change how fast a trial runs, never what it gives (blocks are exact:
-# tests/test_mujoco_blocks.py): not in the hashes, so trial ids and tables do not move
-SPEED_ONLY: dict = {"mujoco": {"block_samples", "belt_contact_slots"}}
 
 
 def _format_loc(loc: tuple) -> str:
@@ -573,7 +550,10 @@ def _extends_path(path: Path, parent: str) -> Path:
                 f"(choose {', '.join(PACKAGED_PREFIX + k for k in known)})"
             )
         return (folder / f"{name}.toml").resolve()
-    ppath = (path.parent / parent).resolve()
+    try:
+        ppath = (path.parent / parent).resolve()
+    except (OSError, RuntimeError) as exc:  # a loop of symbolic links
+        raise ConfigError(f"{path}: extends = {parent!r}: {exc}") from None
     if not _is_file(ppath):
         raise ConfigError(
             f"{path}: extends = {parent!r} names {ppath}, which is not a config file (a "
@@ -595,6 +575,8 @@ def _read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
         data = tomllib.loads(path.read_text())
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(f"malformed config {path}: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"malformed config {path}: nested too deep") from None
     except OSError as exc:
         raise ConfigError(f"cannot read config {path}: {exc.strerror or exc}") from None
     urdf = data.get("robot", {}).get("urdf") if isinstance(data.get("robot"), dict) else None
@@ -610,9 +592,13 @@ def _read_toml(path: Path, seen: tuple[Path, ...] = ()) -> dict:
                 f"{path}: 'extends' must be a file name or {PACKAGED_PREFIX}NAME, got {parent!r}"
             )
         ppath = _extends_path(path, parent)
-        if ppath in seen or ppath == path.resolve():
+        try:
+            here = path.resolve()
+        except (OSError, RuntimeError) as exc:
+            raise ConfigError(f"{path}: {exc}") from None
+        if ppath in seen or ppath == here:
             raise ConfigError(f"{path}: circular 'extends'")
-        data = _deep_merge(_read_toml(ppath, seen + (path.resolve(),)), data)
+        data = _deep_merge(_read_toml(ppath, seen + (here,)), data)
     return data
 
 
@@ -628,12 +614,16 @@ def load_config(path: str | Path | None = None) -> Config:
     URDF's bytes, not its path.
     """
     path = Path(path) if path is not None else default_config_path()
-    data = _read_toml(path)
     try:
+        data = _read_toml(path)
         return Config.model_validate(data)
+    except RecursionError:
+        raise ConfigError(f"malformed config {path}: nested too deep") from None
     except ValidationError as exc:
         err = exc.errors()[0]
         loc = _format_loc(err["loc"])
+        if not loc:  # a rule across keys
+            raise ConfigError(f"{path}: {err['msg'].removeprefix('Value error, ')}") from None
         if err["type"] == "extra_forbidden":
             raise ConfigError(f"{path}: unknown config key '{loc}'") from None
         if err["type"] == "missing":
@@ -641,80 +631,21 @@ def load_config(path: str | Path | None = None) -> Config:
         raise ConfigError(f"{path}: invalid value for '{loc}': {err['msg']}") from None
 
 
-MIN_STEP_HEIGHT_M = 1e-3  # below a millimetre a "step" is a typo, not a study
-MAX_RANGE_HEIGHTS = 1000  # heights one range may give
+# the heights of the grid: parsed and labelled in .heights (kept importable from here)
+from .heights import (  # noqa: E402, F401
+    MAX_RANGE_HEIGHTS,
+    MIN_STEP_HEIGHT_M,
+    height_label,
+    parse_height,
+    parse_heights,
+)
 
 
-_HEIGHT_RE = re.compile(r"^\s*([-+]?[0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(h|m)?\s*$")
+def parse_height_for(cfg: Config, text: str) -> float:
+    """:func:`parse_height` with ``cfg``'s h, height limit and leg length."""
+    return parse_height(text, cfg.h_m, cfg.world.max_step_height_m, cfg.robot.leg_length_m)
 
 
-def parse_height(text: str, h_m: float, max_m: float | None = None) -> float:
-    """Parse a step height: ``2h``, ``2.5h`` (multiples of the track height) or metres
-    (``0.12``, ``0.12m``).  Returns metres; raises ValueError naming the problem."""
-    if not isinstance(text, str):
-        text = str(text)
-    m = _HEIGHT_RE.match(text)
-    if not m:
-        raise ValueError(f"unparsable step height '{text}' (use e.g. 2h, 2.5h, 0.12 or 0.12m)")
-    value = float(m.group(1))
-    metres = value * h_m if m.group(2) == "h" else value
-    if not math.isfinite(metres) or metres <= 0:
-        raise ValueError(f"step height must be positive, got '{text}'")
-    if metres < MIN_STEP_HEIGHT_M:
-        raise ValueError(
-            f"step height '{text}' = {metres:.3g} m is below {MIN_STEP_HEIGHT_M * 1000:g} mm"
-        )
-    if max_m is not None and metres > max_m:
-        raise ValueError(
-            f"step height '{text}' = {metres:.3f} m ({metres / h_m:.4g}h) is absurd "
-            f"(limit {max_m} m, {max_m / h_m:.4g}h: world.max_step_height_m)"
-        )
-    return metres
-
-
-def parse_heights(text: str, h_m: float, max_m: float | None = None) -> list[float]:
-    """A comma list (``1h,2h,3h``) or a range ``start:stop:step`` (inclusive of stop)."""
-    text = text.strip()
-    if not text:
-        raise ValueError("empty list of step heights")
-    out: list[float] = []
-    for part in text.split(","):
-        part = part.strip()
-        if ":" in part:
-            pieces = part.split(":")
-            if len(pieces) != 3:
-                raise ValueError(f"height range '{part}' must be start:stop:step")
-            start, stop = (parse_height(p, h_m, None) for p in pieces[:2])
-            try:
-                step = parse_height(pieces[2], h_m, None)
-            except ValueError:
-                raise ValueError(
-                    f"height range '{part}': the step '{pieces[2].strip()}' must be a "
-                    f"height of at least {MIN_STEP_HEIGHT_M * 1000:g} mm (e.g. 0.25h)"
-                ) from None
-            if stop < start:
-                raise ValueError(f"height range '{part}' has stop below start")
-            n = int(math.floor((stop - start) / step + 1e-9)) + 1
-            if n > MAX_RANGE_HEIGHTS:
-                raise ValueError(
-                    f"height range '{part}' gives {n} heights (limit {MAX_RANGE_HEIGHTS})"
-                )
-            vals = [start + i * step for i in range(n)]
-            for v in vals:
-                if max_m is not None and v > max_m:
-                    raise ValueError(
-                        f"step height {v:.3f} m ({v / h_m:.4g}h) in '{part}' is absurd "
-                        f"(limit {max_m} m, {max_m / h_m:.4g}h)"
-                    )
-            out.extend(vals)
-        else:
-            out.append(parse_height(part, h_m, max_m))
-    return [round(v, 9) for v in out]
-
-
-def height_label(height_m: float, h_m: float) -> str:
-    """``2h``-style label when the height is a tidy multiple of h, else metres."""
-    k = height_m / h_m
-    if abs(k * 4 - round(k * 4)) < 1e-6:
-        return f"{round(k * 4) / 4:g}h"
-    return f"{height_m:.4g}m"
+def parse_heights_for(cfg: Config, text: str) -> list[float]:
+    """:func:`parse_heights` with ``cfg``'s h, height limit and leg length."""
+    return parse_heights(text, cfg.h_m, cfg.world.max_step_height_m, cfg.robot.leg_length_m)

@@ -27,6 +27,9 @@ Measures, on the default config unless ``--config`` says otherwise:
   engine after one unmeasured run, as a sweep's worker runs its trials (not a target);
   ``mujoco_speedup`` = PyBullet's trial wall time over MuJoCo's (targets in
   ``engine_targets``).
+- ``engines.<name>.walking.<gait>``: both walking gaits at 2h on each engine, in the same
+  run: the same figures, each with a breakdown of where its time goes (see
+  :mod:`.bench_walking`); ``walking_targets`` their targets.
 - ``peak_rss_mb``: the largest peak resident set of a worker process (MB).
 - ``series_bytes_per_sim_s``: bytes of series Parquet per simulated (sampled) second.
 
@@ -44,106 +47,14 @@ import tempfile
 import time
 from pathlib import Path
 
+from .bench_timing import _steps, _timed_trial, _TimedPyBullet, _verdict
+
 TARGETS = {
     "python_per_step_frac": ("<=", 0.25),
     "real_time_factor": (">=", 10.0),
     "parallel_speedup_2": (">=", 1.7),
     "peak_rss_mb": ("<=", 300.0),
 }
-
-
-def _steps(cfg, row) -> int:
-    dt = cfg.sim.dt_s
-    return int(round(cfg.sim.settle_s / dt)) + int(round(row["duration_s"] / dt))
-
-
-def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple:
-    """Run one trial, timing the whole of it and, separately, every bare engine step inside
-    it (two clock reads a call, charged to the overhead): PyBullet's ``Sim.step`` (one
-    ``stepSimulation``); MuJoCo's ``mj_step`` (one step; the engine's own Python around
-    it, servo speed rule and belt metering, counts as overhead) and a block's
-    ``BlockRunner.engine_steps`` (its steps in one rollout call, the block's sensors
-    included).
-
-    Returns (wall, engine, cpu, row, loop span, engine steps taken).  A trial that ends
-    inside a block has taken steps past its end: ``engine`` is then scaled to the steps
-    the trial kept (the waste counts as overhead)."""
-    from .trial import run_trial
-
-    timed_calls = []  # (owner, name, steps per call: None = the call's n argument)
-    if cfg.sim.engine == "mujoco":
-        from ..engine.mujoco import MujocoEngine
-        from ..engine.mujoco_block import BlockRunner
-
-        timed_calls = [(MujocoEngine, "mj_step", 1), (BlockRunner, "engine_steps", None)]
-    else:
-        from ..engine.bullet import Sim
-
-        timed_calls = [(Sim, "step", 1)]
-    engine = [0.0, 0]  # seconds, steps
-    span = [None, 0.0]  # first engine step's start, last one's end
-    clock = time.perf_counter
-    saved = []
-    for owner, name, per_call in timed_calls:
-        orig = owner.__dict__[name]
-        static = isinstance(orig, staticmethod)
-        inner = orig.__func__ if static else orig
-
-        def timed(*args, _inner=inner, _per=per_call) -> None:
-            t = clock()
-            _inner(*args)
-            t2 = clock()
-            engine[0] += t2 - t
-            engine[1] += _per if _per is not None else args[1]  # (self, n, ...)
-            if span[0] is None:
-                span[0] = t
-            span[1] = t2
-
-        saved.append((owner, name, orig))
-        setattr(owner, name, staticmethod(timed) if static else timed)
-    try:
-        c0, t0 = time.process_time(), clock()
-        res = run_trial(cfg, gait, height_m, seed)
-        wall, cpu = clock() - t0, time.process_time() - c0
-    finally:
-        for owner, name, orig in saved:
-            setattr(owner, name, orig)
-    kept = _steps(cfg, res.row)
-    engine_s = engine[0] * min(1.0, kept / engine[1]) if engine[1] else engine[0]
-    return wall, engine_s, cpu, res.row, span[1] - span[0], engine[1]
-
-
-class _TimedPyBullet:
-    """Stands in for the ``pybullet`` module inside :mod:`cricket_batch.sim` and adds up
-    the wall time of every call made through it (engine steps apart)."""
-
-    def __init__(self, module):
-        self._module = module
-        self.api_s = 0.0
-        self.engine_s = 0.0
-        self.calls = 0
-        self.stepping = False  # calls count from the first engine step on (not set-up)
-
-    def __getattr__(self, name):
-        attr = getattr(self._module, name)
-        if not callable(attr) or name[0].isupper():
-            return attr
-        clock = time.perf_counter
-
-        def timed(*args, **kwargs):
-            t = clock()
-            try:
-                return attr(*args, **kwargs)
-            finally:
-                d = clock() - t
-                if name == "stepSimulation":
-                    self.engine_s += d
-                    self.stepping = True
-                elif self.stepping and name != "disconnect":
-                    self.api_s += d
-                    self.calls += 1
-
-        return timed
 
 
 def measure_api_floor(cfg, gait: str, height_m: float, seed: int) -> dict:
@@ -336,21 +247,18 @@ def measure_engines(cfg, gait: str, height_m: float, seed: int, repeats: int) ->
     return out
 
 
-def _verdict(figures: dict, targets: dict = TARGETS) -> dict:
-    out = {}
-    for key, (op, target) in targets.items():
-        v = figures[key]
-        ok = v <= target if op == "<=" else v >= target
-        out[key] = {"value": round(v, 3), "target": f"{op} {target:g}", "met": bool(ok)}
-    return out
-
-
 def run(
-    config: Path | None, repeats: int, trials: int, workdir: Path | None, sweep_repeats: int = 2
+    config: Path | None,
+    repeats: int,
+    trials: int,
+    workdir: Path | None,
+    sweep_repeats: int = 2,
+    walking_repeats: int = 3,
+    sweeps: bool = True,
 ) -> dict:
     from importlib import metadata
 
-    from .. import __version__
+    from .._version import __version__
     from ..model.config import load_config
 
     cfg = load_config(config)
@@ -360,9 +268,20 @@ def run(
     over = measure_overhead(cfg, "rolling", h_m, 0, repeats)
     floor = measure_api_floor(cfg, "rolling", h_m, 0)
     engines = measure_engines(cfg, "rolling", h_m, 0, repeats)
+    if walking_repeats:
+        from .bench_walking import measure_walking
+
+        walk = measure_walking(cfg, walking_repeats)
+        for name, gaits in walk["walking"].items():
+            engines["engines"][name]["walking"] = gaits
+        engines["walking_targets"] = walk["walking_targets"]
     seeds = max(1, -(-trials // 2))  # two heights
-    with tempfile.TemporaryDirectory(prefix="cricket-bench-", dir=workdir) as tmp:
-        sw = measure_sweeps(cfg, "1h,2h", seeds, Path(tmp), sweep_repeats)
+    if sweeps:
+        with tempfile.TemporaryDirectory(prefix="cricket-bench-", dir=workdir) as tmp:
+            sw = measure_sweeps(cfg, "1h,2h", seeds, Path(tmp), sweep_repeats)
+    else:
+        nan = float("nan")
+        sw = {"parallel_speedup_2": nan, "peak_rss_mb": nan, "series_bytes_per_sim_s": nan}
     figures = {
         "python_per_step_frac": over["python_per_step_frac"],
         "api_floor_frac": floor["api_floor_frac"],
@@ -376,7 +295,7 @@ def run(
         **{k: round(v, 4) for k, v in figures.items()},
         "overhead_ratio_vs_bare_model": round(over["overhead_ratio_vs_bare_model"], 4),
         "real_time_factor_cpu": round(over["real_time_factor_cpu"], 4),
-        "targets": _verdict(figures),
+        "targets": _verdict(figures, TARGETS),
         **engines,
         "overhead": over,
         "api_floor": floor,
@@ -410,7 +329,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--sweep-repeats", type=int, default=2, help="alternated jobs-1/jobs-2 sweep pairs"
     )
+    ap.add_argument(
+        "--walking-repeats",
+        type=int,
+        default=3,
+        help="runs of each walking timing (both gaits at 2h, both engines; 0: none)",
+    )
+    ap.add_argument(
+        "--no-sweeps", action="store_true", help="skip the timed sweeps (single trials only)"
+    )
     args = ap.parse_args(argv)
+    if args.walking_repeats < 0:
+        print("error: --walking-repeats must be >= 0", file=sys.stderr)
+        return 2
     if min(args.repeats, args.trials, args.sweep_repeats) < 1:
         print("error: --repeats, --trials and --sweep-repeats must be >= 1", file=sys.stderr)
         return 2
@@ -418,7 +349,15 @@ def main(argv: list[str] | None = None) -> int:
     from ..model.config import ConfigError
 
     try:
-        report = run(args.config, args.repeats, args.trials, None, args.sweep_repeats)
+        report = run(
+            args.config,
+            args.repeats,
+            args.trials,
+            None,
+            args.sweep_repeats,
+            args.walking_repeats,
+            not args.no_sweeps,
+        )
     except ConfigError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -428,6 +367,12 @@ def main(argv: list[str] | None = None) -> int:
             f"{key:24s} {v['value']:>10.3f}  (target {v['target']}: "
             f"{'met' if v['met'] else 'NOT met'})"
         )
+    for gait, verdicts in report.get("walking_targets", {}).items():
+        for key, v in verdicts.items():
+            print(
+                f"walking {gait} {key:24s} {v['value']:>8.3f}  (target {v['target']}: "
+                f"{'met' if v['met'] else 'NOT met'})"
+            )
     b2b = report["engines"]["mujoco"]["overhead_ratio_back_to_back"]
     print(f"{'mujoco_overhead_ratio, trials back to back':24s} {b2b:>10.3f}  (not a target)")
     print(f"{'series_bytes_per_sim_s':24s} {report['series_bytes_per_sim_s']:>10.0f}")

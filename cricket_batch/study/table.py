@@ -1,8 +1,9 @@
 """The height-indexed threshold lookup table (the paper's T_wb and T_rb, made dense).
 
-One row per gait and step height, built from sweep results. ``T_wb(H)`` is the whole-body
-gait's energy at H (the trial total), ``T_rb(H)`` the rear-body gait's energy in its gait
-phase (``energy_gait_j``). :class:`Thresholds` interpolates between rows monotonically
+One row per gait and step height, built from sweep results.  Each registered walking gait
+gives one threshold (``control/registry.py``): ``T_wb(H)`` is the whole-body gait's energy
+at H (the trial total), ``T_rb(H)`` the rear-body gait's energy in its gait phase
+(``energy_gait_j``). :class:`Thresholds` interpolates between rows monotonically
 (PCHIP) and refuses to extrapolate outside the grid.
 """
 
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,9 +20,11 @@ import pandas as pd
 import pyarrow.parquet as pq
 from scipy.interpolate import PchipInterpolator
 
-from .. import __version__
+from .._version import __version__
+from ..control.registry import WALKING, walking_gaits
 from ..io import atomic_write_text, read_parquet_meta, write_parquet
 from .layout import TRIALS
+from .row import SchemaError, read_rows
 
 TABLE_SCHEMA_VERSION = 1
 TABLE_COLUMNS = [
@@ -37,10 +41,29 @@ TABLE_COLUMNS = [
     "duration_mean_s",
     "usable",
 ]
-THRESHOLD_GAIT = {
-    "T_wb": ("whole_body", "energy_mean_j"),
-    "T_rb": ("rear_body", "energy_gait_mean_j"),
-}
+
+
+class _ThresholdGaits(Mapping):
+    """Threshold name -> (its walking gait, the table column it is), read from the gait
+    registry at each use (``T_wb``: the whole-body gait's ``energy_mean_j``, ...)."""
+
+    def _map(self) -> dict[str, tuple[str, str]]:
+        return {g.threshold: (g.name, g.threshold_source) for g in walking_gaits()}
+
+    def __getitem__(self, name: str) -> tuple[str, str]:
+        return self._map()[name]
+
+    def __iter__(self):
+        return iter(self._map())
+
+    def __len__(self) -> int:
+        return len(self._map())
+
+
+THRESHOLD_GAIT: Mapping[str, tuple[str, str]] = _ThresholdGaits()
+
+
+MAX_ENERGY_J = 1e9  # a gigajoule for one step: a table holding more is damaged or crafted
 
 
 class TableError(ValueError):
@@ -60,7 +83,9 @@ def load_sweep_rows(dirs: list[Path]) -> tuple[pd.DataFrame, str]:
             raise TableError(f"no trials.parquet in sweep folder {d}")
         try:
             meta = read_parquet_meta(f)
-            frames.append(pd.read_parquet(f))
+            frames.append(read_rows(f))
+        except SchemaError as exc:
+            raise TableError(str(exc)) from None
         except Exception as exc:  # noqa: BLE001 - any unreadable file is bad input
             raise TableError(f"cannot read {f}: {exc}") from None
         hashes.add(meta.get("config_hash", ""))
@@ -69,6 +94,55 @@ def load_sweep_rows(dirs: list[Path]) -> tuple[pd.DataFrame, str]:
     df = pd.concat(frames, ignore_index=True)
     df = df.drop_duplicates(subset="trial_id", keep="last")
     return df, hashes.pop()
+
+
+def _values(rows: pd.DataFrame, col: str) -> list:
+    return sorted({v for v in rows[col].tolist() if v is not None and v == v}, key=repr)
+
+
+def rows_config(rows: pd.DataFrame, cfg):
+    """The one effective config the trial rows ran (``cfg`` with the swept keys' values
+    the rows hold), or :class:`TableError` (one line) when they ran several: a threshold
+    is of one robot, one engine and one terrain.  Rows of several engines or robots are
+    refused; rows of several terrains (``world.*``) too, naming the key and its values
+    (build one table per terrain)."""
+    from ..model.config import ConfigError
+    from ..model.overrides import apply_overrides
+
+    swept = [c for c in rows.columns if "." in c]
+    many = {c: _values(rows, c) for c in swept if len(_values(rows, c)) > 1}
+    engines = _values(rows, "engine") if "engine" in rows else []
+    if len(engines) > 1 or "sim.engine" in many:
+        found = ", ".join(map(str, many.get("sim.engine", engines)))
+        raise TableError(
+            f"the sweeps hold trials of several engines ({found}): a threshold table is of "
+            "one engine; build one table per engine"
+        )
+    if many:
+        key = next(iter(many))
+        vals = ", ".join(map(repr, many[key]))
+        what = "terrains" if all(k.startswith("world.") for k in many) else "configs"
+        raise TableError(
+            f"the sweeps hold trials of several {what} ({key}: {vals}): a threshold is of one "
+            f"robot on one terrain; build one table per value of {key}"
+        )
+    point = [(c, _values(rows, c)[0]) for c in swept if _values(rows, c)]
+    try:
+        eff = apply_overrides(cfg, point)
+    except ConfigError as exc:
+        raise TableError(str(exc)) from None
+    hashes = _values(rows, "config_hash") if "config_hash" in rows else []
+    if len(hashes) > 1:
+        raise TableError(
+            f"the sweeps hold trials of {len(hashes)} configs (config hashes "
+            f"{', '.join(hashes[:3])}): a threshold is of one config; build one table each"
+        )
+    if hashes and hashes[0] not in (eff.hash(), eff.model_hash()):
+        raise TableError(
+            f"the trials are of config {hashes[0]}, not of this config "
+            f"({eff.model_hash()}{' with ' + str(dict(point)) if point else ''})"
+        )
+    return eff
 
 
 def build_table(rows: pd.DataFrame, h_m: float) -> pd.DataFrame:
@@ -133,7 +207,46 @@ def table_meta(config_hash: str, h_m: float, cfg=None) -> dict[str, str]:
     if cfg is not None:
         meta["robot_hash"] = cfg.robot_hash()
         meta["terrain"] = json.dumps(cfg.terrain(), sort_keys=True)
+        meta["engine"] = cfg.sim.engine
     return meta
+
+
+def _terrain_diff(meta: dict[str, str], cfg) -> str:
+    try:
+        theirs = json.loads(meta.get("terrain", "{}"))
+    except ValueError:
+        theirs = {}
+    ours = cfg.terrain()
+    return ", ".join(
+        f"world.{k} {theirs.get(k)} -> {ours.get(k)}"
+        for k in sorted(set(theirs) | set(ours))
+        if theirs.get(k) != ours.get(k)
+    )
+
+
+def hash_mismatch(meta: dict[str, str], cfg) -> str:
+    """One line saying, in words, how the config a table was measured with differs from
+    ``cfg``, from what its metadata holds (the table's bytes stay what they were, so that
+    the transition trials that use it keep their ids): the engine (the config under
+    another engine gives the table's hash), else the terrain (same robot hash), else the
+    robot, its motors, gaits or sim as a whole."""
+    from ..engine import ENGINES
+
+    for engine in ENGINES:
+        if engine == cfg.sim.engine:
+            continue
+        other = cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"engine": engine})})
+        if other.model_hash() == meta.get("config_hash"):
+            return (
+                f"the table was measured on {engine}, this config is {cfg.sim.engine}; "
+                f"pass --engine {engine}"
+            )
+    if meta.get("robot_hash") == cfg.robot_hash():
+        return f"the table was measured on another terrain ({_terrain_diff(meta, cfg)})"
+    return (
+        "the table was measured with another robot, motor, gait or sim setting than this "
+        f"config (table config {meta.get('config_hash')}, this one {cfg.model_hash()})"
+    )
 
 
 def terrain_note(meta: dict[str, str], cfg) -> str | None:
@@ -144,21 +257,8 @@ def terrain_note(meta: dict[str, str], cfg) -> str | None:
     if meta.get("config_hash") == cfg.model_hash():
         return None
     if meta.get("robot_hash") != cfg.robot_hash():
-        raise TableError(
-            f"table is of config {meta.get('config_hash')}, not of this config "
-            f"({cfg.model_hash()}): another robot, motor, gait or sim setting"
-        )
-    try:
-        theirs = json.loads(meta.get("terrain", "{}"))
-    except ValueError:
-        theirs = {}
-    ours = cfg.terrain()
-    diff = [
-        f"world.{k} {theirs.get(k)} -> {ours.get(k)}"
-        for k in sorted(set(theirs) | set(ours))
-        if theirs.get(k) != ours.get(k)
-    ]
-    return "table measured on another terrain of this robot (" + ", ".join(diff) + ")"
+        raise TableError(hash_mismatch(meta, cfg))
+    return f"table measured on another terrain of this robot ({_terrain_diff(meta, cfg)})"
 
 
 def write_table(path: Path, table: pd.DataFrame, config_hash: str, h_m: float, cfg=None) -> Path:
@@ -225,9 +325,7 @@ def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | No
     if len(table) == 0:
         raise TableError("table has no rows")
     table = table.reset_index(drop=True)
-    for i, g in enumerate(table["gait"].to_numpy(dtype=object)):
-        if not isinstance(g, str) or not g.strip():
-            raise TableError(f"table row {i}: gait is {g!r}, not a gait name")
+    _check_gaits(table)
     num = {c: _numeric(table, c) for c in TABLE_COLUMNS if c not in ("gait", "usable")}
     usable = table["usable"].to_numpy(dtype=object)
     for i, u in enumerate(usable):
@@ -262,8 +360,9 @@ def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | No
         if not usable[i]:
             continue
         for col in ("energy_mean_j", "energy_gait_mean_j", "energy_std_j", "energy_gait_std_j"):
-            if not (math.isfinite(num[col][i]) and num[col][i] >= 0):
-                raise bad(i, col, "must be finite and >= 0")
+            if not (math.isfinite(num[col][i]) and 0 <= num[col][i] <= MAX_ENERGY_J):
+                raise bad(i, col, f"must be finite and within 0-{MAX_ENERGY_J:g} J")
+        _check_threshold(table["gait"].iloc[i], num, i, bad)
         if not (math.isfinite(num["duration_mean_s"][i]) and num["duration_mean_s"][i] > 0):
             raise bad(i, "duration_mean_s", "must be finite and > 0")
     key = pd.DataFrame({"gait": table["gait"], "step_height_m": num["step_height_m"]})
@@ -271,6 +370,24 @@ def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | No
         raise TableError("table has duplicate gait/height rows")
     if not key.equals(key.sort_values(["gait", "step_height_m"], ignore_index=True)):
         raise TableError("table rows are not sorted by gait and height")
+
+
+def _check_gaits(table: pd.DataFrame) -> None:
+    """Every row's gait is a registered gait's name."""
+    from ..control.registry import GAITS
+
+    for i, g in enumerate(table["gait"].to_numpy(dtype=object)):
+        if not isinstance(g, str) or not g.strip():
+            raise TableError(f"table row {i}: gait is {g!r}, not a gait name")
+        if g not in GAITS:
+            raise TableError(f"table row {i}: unknown gait {g!r} (known: {', '.join(GAITS)})")
+
+
+def _check_threshold(gait: str, num: dict, i: int, bad) -> None:
+    """A usable row of a threshold's gait holds a threshold > 0 (0 J switches at once)."""
+    for g, col in THRESHOLD_GAIT.values():
+        if gait == g and not num[col][i] > 0:
+            raise bad(i, col, "must be > 0 (a threshold of a gait that climbed)")
 
 
 def read_table(path: Path, config_hash: str | None = None) -> tuple[pd.DataFrame, dict]:
@@ -305,16 +422,7 @@ def _span(lo: float, hi: float, h_m: float | None) -> str:
     return f"{lo:.4f}-{hi:.4f} m, {lo / h_m:.4g}h-{hi / h_m:.4g}h"
 
 
-def table_h_m(meta: dict[str, str]) -> float | None:
-    """The track height h a table was built with (its metadata), or None."""
-    try:
-        h = float(meta.get("track_height_m", "nan"))
-    except ValueError:
-        return None
-    return h if math.isfinite(h) and h > 0 else None
-
-
-def table_notes(table: pd.DataFrame) -> list[str]:
+def built_table_notes(table: pd.DataFrame) -> list[str]:
     """What a freshly built table cannot do, one line each (empty when it can give both
     thresholds somewhere): a walking gait with no rows, or with no successful row."""
     notes = []
@@ -323,8 +431,8 @@ def table_notes(table: pd.DataFrame) -> list[str]:
         if rows.empty:
             notes.append(
                 f"the table has no {gait} rows, so it gives no {name}: `lookup` and "
-                f"`run-transition` will refuse it (sweep with --gaits rolling,whole_body,"
-                f"rear_body and build the table again)"
+                f"`run-transition` will refuse it (sweep with --gaits "
+                f"rolling,{','.join(WALKING)} and build the table again)"
             )
         elif not rows["usable"].astype(bool).any():
             notes.append(
