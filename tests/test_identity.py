@@ -40,12 +40,22 @@ def own_urdf(tmp_path) -> tuple[Path, Path]:
 
 # ------------------------------------------------------------------ the hash rule
 def test_default_ids_are_those_of_before():
-    """The rule keeps today's hashes: the default config's, on both engines (the trial
-    ids of default-config trials stay; change these only with a new hash version)."""
+    """The rule keeps the hashes it had: the default config's on MuJoCo since hash
+    version 1, on PyBullet since its physics revision 2 (rule 3: the track traction per
+    physics step; abafadbf91fb935d before).  Change these only with a new hash version
+    or an engine's revision."""
     cfg = load_config(None)
     mj = apply_overrides(cfg, [("sim.engine", "mujoco")])
-    assert cfg.model_hash() == "abafadbf91fb935d"
+    assert cfg.model_hash() == "c5cdcdd6a394ad53"
     assert mj.model_hash() == "794840cbefe43d62"
+
+
+def test_an_engine_revision_is_hashed_on_its_engine_only():
+    cfg = load_config(None)
+    assert identity.hash_payload(cfg)["engine_revision"] == identity.ENGINE_REVISIONS["pybullet"]
+    mj = apply_overrides(cfg, [("sim.engine", "mujoco")])
+    assert "engine_revision" not in identity.hash_payload(mj)
+    assert "pybullet" not in identity.hash_payload(mj)
 
 
 def test_a_key_added_later_is_hashed_only_away_from_its_default():

@@ -211,6 +211,20 @@ class MujocoConfig(_Frozen):
     rolling_friction: float = Field(0.0001, ge=0, description="MuJoCo's default, m")
 
 
+class PybulletConfig(_Frozen):
+    """PyBullet-only choices (see urdf/cricket/README.md, "Time step")."""
+
+    traction_substeps: int = Field(
+        2,
+        ge=1,
+        le=16,
+        description="physics steps of sim.dt_s / n per trial step (the control period "
+        "sim.dt_s: servo torques and belt commands held): the track traction, a stiff "
+        "slip law applied from Python, is evaluated at every physics step (1: one physics "
+        "step per control step, the traction explicit at dt_s)",
+    )
+
+
 class SimConfig(_Frozen):
     engine: Literal["pybullet", "mujoco"] = "pybullet"
     dt_s: float = Field(gt=0, le=0.02)
@@ -413,6 +427,7 @@ class Config(_Frozen):
     world: WorldConfig
     sim: SimConfig
     mujoco: MujocoConfig = MujocoConfig()
+    pybullet: PybulletConfig = PybulletConfig()
     trial: TrialConfig
     seeds: SeedConfig
     gait: GaitConfig = GaitConfig()

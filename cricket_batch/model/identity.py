@@ -11,6 +11,10 @@ The rule (docs/GUIDE.md, "Identity"):
    any value.  A key added since is hashed only when its value differs from its declared
    default: so a new key needs no edit here, and its default must be the behaviour from
    before it existed (then every earlier result keeps its hash and its trial ids).
+3. Where the code changes what the same config gives on an engine (its physics, not a
+   gait: gaits carry their own revision in the trial id), that engine's revision
+   (:data:`ENGINE_REVISIONS`) is raised; a revision above 1 is hashed, so no earlier result
+   of that engine is taken for a new one.
 
 A config's effective value is what counts: ``--set`` overrides are applied first (see
 :func:`cricket_batch.study.row.identify`), so two trials of one config hash ran the same
@@ -33,7 +37,12 @@ SPEED_ONLY: dict[str, set[str]] = {"mujoco": {"block_samples", "belt_contact_slo
 NOT_HASHED: dict = {"sweep": True, "robot": {"urdf"}, "transition": {"table"}}
 
 # a config section that only one engine reads: hashed only when that engine runs
-ENGINE_SECTIONS = {"mujoco": "mujoco"}
+ENGINE_SECTIONS = {"mujoco": "mujoco", "pybullet": "pybullet"}
+
+# rule 3: the physics revision of each engine's code.  PyBullet 2: the track traction at
+# every physics step of dt_s / pybullet.traction_substeps (urdf/cricket/README.md, "Time
+# step"); the same config gave other energies before.
+ENGINE_REVISIONS = {"pybullet": 2, "mujoco": 1}
 
 # The keys of hash version 1, frozen (rule 2).  Do not edit: a new key needs no entry.
 HASH_V1_KEYS = frozenset(
@@ -103,6 +112,9 @@ def hash_payload(cfg, with_terrain: bool = True) -> dict:
                 continue
             if values[key] == _default(cfg, section, key):
                 del values[key]
+    rev = ENGINE_REVISIONS.get(cfg.sim.engine, 1)
+    if rev > 1:
+        payload["engine_revision"] = rev
     return payload
 
 

@@ -122,7 +122,14 @@ class Robot:
             tau.append(t)
             qds.append(qd)
         self.sim.torque_control(self.leg_joints, tau)
+        self._servo_tau = tau
         return tau, qds
+
+    def hold_servo_torques(self) -> None:
+        """Command the last :meth:`servo_step` torques again, for one more physics step
+        (torque commands last one step): the servo's zero-order hold over a control step
+        of several physics steps (``TractionTracks``)."""
+        self.sim.torque_control(self.leg_joints, self._servo_tau)
 
     def reset_pose(self, q_rad) -> None:
         self.sim.reset_joints(self.leg_joints, q_rad)
@@ -137,6 +144,28 @@ class Robot:
 
     def tip_positions(self) -> np.ndarray:
         return np.array(self.sim.link_positions(self.tip_links))
+
+
+def substep_report(tau_rows, omega_rows) -> tuple[list[float], list[float]]:
+    """One report (torques N m, speeds rad/s) for the physics steps of a control step
+    (rows: physics steps), for a meter that integrates one value per control step: the RMS
+    torque, and the speed that gives the mean positive power with it, so that the meter's
+    ``max(tau w, 0)`` and ``tau^2`` are the means over the rows exactly (where the RMS
+    torque is 0, the first row's speed)."""
+    n = len(tau_rows)
+    taus, speeds = [], []
+    for k in range(len(tau_rows[0])):
+        sq = pos = 0.0
+        for tau, om in zip(tau_rows, omega_rows, strict=True):
+            t = tau[k]
+            sq += t * t
+            pw = t * om[k]
+            if pw > 0.0:
+                pos += pw
+        rms = math.sqrt(sq / n)
+        taus.append(rms)
+        speeds.append(pos / n / rms if rms > 0.0 else omega_rows[0][k])
+    return taus, speeds
 
 
 class TractionTracks:
@@ -174,9 +203,41 @@ class TractionTracks:
         self.slot = {link: k for k, link in enumerate(robot.pod_links)}
         self.links = robot.pod_links
         self.sign = robot.lateral_sign
+        self.substeps = cfg.pybullet.traction_substeps
+        if self.substeps > 1:
+            self.sim.set_physics_substeps(self.substeps)
 
     def apply(self, belt_speed_m_s) -> tuple[list[float], list[float]]:
-        """Apply this step's traction; returns drive torques (N m) and speeds (rad/s).
+        """This control step's traction: drive torques (N m) and speeds (rad/s) for the
+        meter.  With ``n = pybullet.traction_substeps > 1`` the engine's physics step is
+        ``dt_s / n``: the traction is applied before each of the ``n`` physics steps (the
+        caller makes the last, this makes the ``n - 1`` before it, holding the servo
+        torques).  The traction is a stiff slip law (``mu N / slip_velocity``, about
+        1,700 N s/m per pod against a pod's 1-2 kg along its belt) evaluated from the slip at
+        the start of a physics step: at 2 ms it overshoots and chatters between +-mu N,
+        at 1 ms it follows the continuous law (urdf/cricket/README.md, "Time step").
+
+        The report over the ``n`` physics steps, for a meter that sums one value per
+        control step: the RMS torque and the speed that gives the mean positive power,
+        so ``max(tau w, 0)`` and ``tau^2`` are the means of the physics steps' exactly.
+        The leg joints' report stays :meth:`Robot.servo_step`'s (the held torque and the
+        speed at the start of the control step: resolving their speeds per physics step
+        moved whole-body 2h by 0.04 %, for one more state read per physics step)."""
+        if self.substeps == 1:
+            return self.traction(belt_speed_m_s)
+        hold, step, traction = self.robot.hold_servo_torques, self.sim.step, self.traction
+        tau_rows, om_rows = [], []
+        for i in range(self.substeps):
+            if i:
+                step()
+                hold()
+            tau, om = traction(belt_speed_m_s)
+            tau_rows.append(tau)
+            om_rows.append(om)
+        return substep_report(tau_rows, om_rows)
+
+    def traction(self, belt_speed_m_s) -> tuple[list[float], list[float]]:
+        """Apply one physics step's traction; returns drive torques (N m), speeds (rad/s).
 
         The hot path of every trial, in plain Python on a handful of contacts: one contact
         query, one kinematics query (only when a pod touches), one force per contact."""
