@@ -128,7 +128,12 @@ def test_params_of_another_gait_or_unknown_are_refused():
 
 
 def test_finds_a_cheaper_feasible_set_and_writes_a_usable_config(tmp_path):
-    res = tune(CFG, settings(budget=25), tmp_path / "t", executor=FakeExecutor())
+    from cricket_batch.report.tune_figure import energy_per_evaluation
+
+    res = tune(
+        CFG, settings(budget=25), tmp_path / "t", executor=FakeExecutor(),
+        draw=energy_per_evaluation,
+    )  # fmt: skip
     ev = pd.read_parquet(tmp_path / "t" / EVALS_FILE)
     assert list(ev["evaluation"]) == list(range(25))
     assert ev.loc[0, "generation"] == -1 and bool(ev.loc[0, "feasible"])

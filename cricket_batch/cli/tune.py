@@ -122,12 +122,15 @@ def tune(
         check_out(out, cfg, settings, fresh)
     except (TuneInputError, ParamError, ValueError) as exc:
         fail(str(exc))
+    from ..report.tune_figure import energy_per_evaluation
+
     command = "cricket " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     try:
         with TuneBar(gait) as bar:
             res = run_tune(
                 cfg, settings, out, executor=executor, jobs=jobs, fresh=fresh,
                 progress=bar.update, config_path=config, command=command,
+                draw=energy_per_evaluation,
             )  # fmt: skip
     except KeyboardInterrupt:
         raise typer.Exit(130) from None  # the entry point says how to resume

@@ -227,6 +227,7 @@ class _Run:
         self.evals: list[dict] = []
         self.trials_run = 0
         self.figure_t = self.trials_t = time.monotonic()
+        self.draw = None  # the figure's drawer (see :func:`tune`)
         self.threshold, self.col = energy_column(s.gait)
 
     def specs(self, x) -> list[TrialSpec]:
@@ -350,9 +351,12 @@ def tune(
     progress: Callable[[TuneProgress], None] | None = None,
     config_path: Path | None = None,
     command: str = "",
+    draw: Callable[[pd.DataFrame, Path, str], object] | None = None,
 ) -> TuneResult:
     """Tune ``s.keys`` of ``cfg``'s ``[gait]`` for ``s.gait`` (see the module docstring).
-    ``executor`` is ``local``, ``ray`` or an object with the executors' ``run``."""
+    ``executor`` is ``local``, ``ray`` or an object with the executors' ``run``; ``draw``
+    (evaluations, path, threshold name) draws the figure of energy per evaluation (the
+    caller's: :func:`cricket_batch.report.tune_figure.energy_per_evaluation`)."""
     s.check()
     space = Space.of(cfg, s.keys)
     space.check(cfg)
@@ -360,6 +364,7 @@ def tune(
     done = _prepare(out, cfg, s, fresh)
     ex = make_executor(executor, jobs) if isinstance(executor, str) else executor
     run = _Run(cfg, s, space, out, ex, progress, done)
+    run.draw = draw
     es = _make_es(space, cfg, s)
     try:
         run.generation(-1, [space.start(cfg)])  # the config's own parameters
@@ -424,10 +429,8 @@ def write_outputs(run: _Run, config_path: Path | None, command: str, last: bool 
     if not last and now - run.figure_t < FIGURE_EVERY_S:
         return
     run.figure_t = now
-    if run.evals:
-        from ..report.tune_figure import energy_per_evaluation
-
-        energy_per_evaluation(pd.DataFrame(run.evals), run.out / FIGURE_FILE, run.threshold)
+    if run.evals and run.draw is not None:
+        run.draw(pd.DataFrame(run.evals), run.out / FIGURE_FILE, run.threshold)
 
 
 def clear(out: Path) -> None:
