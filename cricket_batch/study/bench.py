@@ -47,7 +47,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from .bench_timing import _steps, _timed_trial, _TimedPyBullet, _verdict
+from .bench_timing import _physics_steps, _steps, _timed_trial, _TimedPyBullet, _verdict
 
 TARGETS = {
     "python_per_step_frac": ("<=", 0.25),
@@ -105,9 +105,12 @@ def measure_overhead(cfg, gait: str, height_m: float, seed: int, repeats: int) -
     for _ in range(repeats):
         t0 = time.perf_counter()
         sim, _robot, _world, _pert = setup(cfg, height_m, seed)
+        physics = _physics_steps(cfg, row)
+        if physics > n:  # the trial's physics steps, of dt_s / substeps each
+            sim.set_physics_substeps(physics // n)
         t1 = time.perf_counter()
         step = sim.step
-        for _ in range(n):
+        for _ in range(physics):
             step()
         t2 = time.perf_counter()
         sim.close()

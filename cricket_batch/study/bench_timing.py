@@ -7,8 +7,18 @@ import time
 
 
 def _steps(cfg, row) -> int:
+    """The trial's control steps (settle + trial), of ``sim.dt_s`` each."""
     dt = cfg.sim.dt_s
     return int(round(cfg.sim.settle_s / dt)) + int(round(row["duration_s"] / dt))
+
+
+def _physics_steps(cfg, row) -> int:
+    """The engine steps the trial kept: on PyBullet with the traction track model,
+    ``pybullet.traction_substeps`` physics steps per control step."""
+    per = 1
+    if cfg.sim.engine == "pybullet" and cfg.track.model == "traction":
+        per = cfg.pybullet.traction_substeps
+    return _steps(cfg, row) * per
 
 
 def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple:
@@ -62,7 +72,7 @@ def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple:
     finally:
         for owner, name, orig in saved:
             setattr(owner, name, orig)
-    kept = _steps(cfg, res.row)
+    kept = _physics_steps(cfg, res.row)
     engine_s = engine[0] * min(1.0, kept / engine[1]) if engine[1] else engine[0]
     return wall, engine_s, cpu, res.row, span[1] - span[0], engine[1]
 
