@@ -47,7 +47,14 @@ import tempfile
 import time
 from pathlib import Path
 
-from .bench_timing import _physics_steps, _steps, _timed_trial, _TimedPyBullet, _verdict
+from .bench_timing import (
+    _physics_steps,
+    _steps,
+    _timed_trial,
+    _TimedPyBullet,
+    _verdict,
+    trial_info,
+)
 
 TARGETS = {
     "python_per_step_frac": ("<=", 0.25),
@@ -120,14 +127,7 @@ def measure_overhead(cfg, gait: str, height_m: float, seed: int, repeats: int) -
     su, bare = statistics.median(setup_s), statistics.median(bare_s)
     sim_s = n * cfg.sim.dt_s
     return {
-        "trial": {
-            "gait": gait,
-            "step_height_m": height_m,
-            "seed": seed,
-            "success": bool(row["success"]),
-            "failure_reason": row["failure_reason"],
-            "duration_s": row["duration_s"],
-        },
+        "trial": trial_info(row, gait, height_m, seed),
         "steps": n,
         "engine_steps_taken": max(taken),  # more than steps: a block ran past the end
         "simulated_s": sim_s,

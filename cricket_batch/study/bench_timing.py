@@ -12,6 +12,18 @@ def _steps(cfg, row) -> int:
     return int(round(cfg.sim.settle_s / dt)) + int(round(row["duration_s"] / dt))
 
 
+def trial_info(row, gait: str, height_m: float, seed: int) -> dict:
+    """What the bench reports of the trial it timed."""
+    return {
+        "gait": gait,
+        "step_height_m": height_m,
+        "seed": seed,
+        "success": bool(row["success"]),
+        "failure_reason": row["failure_reason"],
+        "duration_s": row["duration_s"],
+    }
+
+
 def _physics_steps(cfg, row) -> int:
     """The engine steps the trial kept: on PyBullet with the traction track model,
     ``pybullet.traction_substeps`` physics steps per control step."""

@@ -204,20 +204,13 @@ def measure_walking(cfg, repeats: int, gaits=WALKING_GAITS, seed: int = 0) -> di
 
 def _one(cfg, gait: str, height_m: float, seed: int) -> dict:
     """``measure_overhead`` without its bare-model baseline (one run)."""
-    from .bench_timing import _steps, _timed_trial
+    from .bench_timing import _steps, _timed_trial, trial_info
 
     wall, engine, _cpu, row, loop, _taken = _timed_trial(cfg, gait, height_m, seed)
     n = _steps(cfg, row)
     sim_s = n * cfg.sim.dt_s
     return {
-        "trial": {
-            "gait": gait,
-            "step_height_m": height_m,
-            "seed": seed,
-            "success": bool(row["success"]),
-            "failure_reason": row["failure_reason"],
-            "duration_s": row["duration_s"],
-        },
+        "trial": trial_info(row, gait, height_m, seed),
         "steps": n,
         "trial_wall_s": wall,
         "engine_steps_in_trial_s": engine,
