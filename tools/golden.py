@@ -6,8 +6,9 @@ compare a JSON of fingerprints.
     python tools/golden.py compare --out /tmp/golden2 --json tools/golden_ref.json
 
 ``--quick`` runs a smaller grid (1h, 3.5h; seed 0-1) and compares its rolling and gait
-trials only (its table, and so its transitions, come from that smaller grid).  Both engines, rolling, both
-walking gaits and the transition (against a table built from the same grid).
+trials only (its table, and so its transitions, come from that smaller grid).  Both
+engines, rolling, both walking gaits and the transition (against a table built from the
+same grid).
 """
 
 from __future__ import annotations
@@ -50,8 +51,8 @@ def _fingerprint_series(path: Path) -> str:
     return h.hexdigest()[:16]
 
 
-def _key(row: pd.Series) -> str:
-    return f"{row['engine_name'] if 'engine_name' in row else ''}|{row['gait']}|{row['step_height_h']:g}h|s{row['seed']}"
+def _number(v) -> float | None:
+    return None if pd.isna(v) else float(v)
 
 
 def collect(out: Path, engine: str, heights: str, seeds: int) -> dict[str, dict]:
@@ -61,12 +62,32 @@ def collect(out: Path, engine: str, heights: str, seeds: int) -> dict[str, dict]
     sweep = out / f"{engine}_sweep"
     gaits = "rolling,whole_body,rear_body"
     c = ("--config", str(cfg))
-    _cli("sweep", "--heights", heights, "--gaits", gaits, "--seeds", str(seeds), *c,
-         "--out", str(sweep))
+    _cli(
+        "sweep",
+        "--heights",
+        heights,
+        "--gaits",
+        gaits,
+        "--seeds",
+        str(seeds),
+        *c,
+        "--out",
+        str(sweep),
+    )
     _cli("build-table", "--sweep", str(sweep), *c, "--out", str(out / f"{engine}_table.parquet"))
     trans = out / f"{engine}_transition"
-    _cli("run-transition", "--table", str(out / f"{engine}_table.parquet"), "--heights",
-         heights, "--seeds", str(seeds), *c, "--out", str(trans))
+    _cli(
+        "run-transition",
+        "--table",
+        str(out / f"{engine}_table.parquet"),
+        "--heights",
+        heights,
+        "--seeds",
+        str(seeds),
+        *c,
+        "--out",
+        str(trans),
+    )
     found: dict[str, dict] = {}
     for folder in (sweep, trans):
         table = pd.read_parquet(folder / "trials.parquet")
@@ -78,7 +99,7 @@ def collect(out: Path, engine: str, heights: str, seeds: int) -> dict[str, dict]
             found[key] = {
                 "row": _fingerprint_row(row),
                 "series": _fingerprint_series(series) if series.exists() else None,
-                "energy_total_j": None if pd.isna(row.get("energy_total_j")) else float(row["energy_total_j"]),
+                "energy_total_j": _number(row.get("energy_total_j")),
                 "success": bool(row["success"]) if not pd.isna(row.get("success")) else None,
             }
     return found
@@ -110,7 +131,8 @@ def main() -> None:
             bad.append(f"{k}: not in the reference")
         elif (r["row"], r["series"]) != (v["row"], v["series"]):
             what = [n for n in ("row", "series") if r[n] != v[n]]
-            bad.append(f"{k}: {'+'.join(what)} differ (energy {r['energy_total_j']} -> {v['energy_total_j']})")
+            moved = f"energy {r['energy_total_j']} -> {v['energy_total_j']}"
+            bad.append(f"{k}: {'+'.join(what)} differ ({moved})")
     print(f"{len(found) - len(bad)} of {len(found)} trials bit-identical")
     for b in bad:
         print("  " + b)

@@ -183,7 +183,22 @@ JobsOpt = Annotated[
 ]
 
 
-class SweepBar:
+class _RichBar:
+    """A context that starts and stops ``self.bar`` (a rich ``Progress``, or None)."""
+
+    bar = None
+
+    def __enter__(self):
+        if self.bar is not None:
+            self.bar.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+
+class SweepBar(_RichBar):
     """A rich progress bar (done / total, failures, ETA) on a terminal's stderr; when
     stderr is not a terminal (a log file, CI), one plain line per tenth of the work.
     Silent when disabled.  ``update`` is a sweep's progress callback."""
@@ -216,15 +231,6 @@ class SweepBar:
                 console=Console(stderr=True),
                 transient=False,
             )
-
-    def __enter__(self):
-        if self.bar is not None:
-            self.bar.start()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if self.bar is not None:
-            self.bar.stop()
 
     def update(self, p) -> None:
         note = f"{p.successes} ok, {p.failures} failed, {p.broken} errors/crashes"

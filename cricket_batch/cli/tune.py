@@ -11,10 +11,20 @@ from typing import Annotated
 import typer
 
 from ..model.config import parse_heights
-from .common import ConfigOpt, EngineOpt, JobsOpt, _check_out_dir, _check_urdf, _config, app, fail
+from .common import (
+    ConfigOpt,
+    EngineOpt,
+    JobsOpt,
+    _check_out_dir,
+    _check_urdf,
+    _config,
+    _RichBar,
+    app,
+    fail,
+)
 
 
-class TuneBar:
+class TuneBar(_RichBar):
     """Evaluations done / budget and the best so far: a rich bar on a terminal's stderr,
     one plain line per generation otherwise.  ``update`` is the tuning's callback."""
 
@@ -37,15 +47,6 @@ class TuneBar:
                 TextColumn("{task.fields[note]}"), TimeElapsedColumn(),
                 console=Console(stderr=True),
             )  # fmt: skip
-
-    def __enter__(self):
-        if self.bar is not None:
-            self.bar.start()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if self.bar is not None:
-            self.bar.stop()
 
     @staticmethod
     def note(p) -> str:
