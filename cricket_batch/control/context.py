@@ -31,6 +31,9 @@ class TrialContext:
     sample_due: bool = True  # will the runner sample after this step? (set every step)
     extra: dict = field(default_factory=dict)  # per-sample scalars a controller records
     seed: int = 0  # the trial's seed (a randomized controller draws from it)
+    # every actuator's torque (N m: 16 leg joints, then 4 belt drives) of the step before
+    # the last sample: what the motor currents show (the runner sets it at each sample)
+    torques_nm: list | None = None
 
     def set_belts(self, speed_m_s: float | list[float]) -> None:
         if isinstance(speed_m_s, int | float):

@@ -21,6 +21,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
+import numpy as np
+
 from .registry import walking_gaits
 
 
@@ -30,6 +32,7 @@ class Decision:
     reason: str  # the threshold passed, e.g. "E_Rr>T_rb"
     t_s: float
     threshold_j: float
+    from_scratch: bool = False  # back up off the step first, then the gait from its start
 
 
 class Criterion(Protocol):
@@ -48,8 +51,25 @@ class Criterion(Protocol):
     def needs_front(self, energies: Mapping[str, float]) -> bool:
         """Does its next answer depend on where the front is (worth sensing it)?"""
 
-    def update(self, t_s: float, energies: Mapping[str, float], front_up: bool) -> Decision | None:
-        """The decision, once it fires (and from then on), else None."""
+    def update(
+        self, t_s: float, energies: Mapping[str, float], front_up: bool, signals=None
+    ) -> Decision | None:
+        """The decision, once it fires (and from then on), else None.  ``signals``
+        (:class:`Signals`): what rolling shows besides energy, for criteria that read it."""
+
+
+@dataclass(frozen=True)
+class Signals:
+    """What rolling shows besides its energy, each from the robot's own sensors: no
+    progress over the stall window (odometry) with the belts driving; the body's pitch
+    (IMU); the floor's friction once estimated (:mod:`.estimate`), else None."""
+
+    stalled: bool = False
+    pitch_deg: float = 0.0
+    friction: float | None = None
+
+
+STOP = "stop"  # the decision that no mode will climb: the robot stops where it is
 
 
 @dataclass(frozen=True)
@@ -126,6 +146,7 @@ class EnergyCriterion:
     threshold never fires.  The break-even rule of ski rental: at most twice the oracle."""
 
     reads = ("total", "rear")
+    uses_terrain = False  # its thresholds are the table's own terrain's, always
 
     def __init__(self, thresholds: Mapping[str, float], persistence_s: float = 0.0, gaits=None):
         gaits = list(walking_gaits() if gaits is None else gaits)
@@ -161,7 +182,10 @@ class EnergyCriterion:
     def needs_front(self, energies: Mapping[str, float]) -> bool:
         return any(bool(energies[g.reads] > self.t[g.name]) for g in self.gaits)
 
-    def update(self, t_s: float, energies: Mapping[str, float], front_up: bool):
+    def retable(self, thresholds: Mapping[str, float], whole=None, rolling_ok=None) -> None:
+        """New thresholds (e.g. at an estimated terrain); the paper's rule keeps its own."""
+
+    def update(self, t_s: float, energies: Mapping[str, float], front_up: bool, signals=None):
         if self.decision is not None:
             return self.decision
         has_up, has_below = self._has(True), self._has(False)
@@ -188,4 +212,173 @@ register_criterion(
     "switch when the rolling energy passes a walking gait's energy at the sensed height "
     "(the paper's rule)",
     competitive_ratio=2.0,  # deterministic ski rental (break-even), Karlin et al. 1988
+)
+
+
+class TerrainEnergyCriterion(EnergyCriterion):
+    """The paper's rule with its thresholds at the terrain the robot estimates it is on
+    (:mod:`.estimate`): until the estimate is made, the table's own terrain's; from then on
+    the table's values at the estimated floor friction.  Break-even: at most 2x."""
+
+    uses_terrain = True
+
+    def retable(self, thresholds: Mapping[str, float], whole=None, rolling_ok=None) -> None:
+        if self.decision is None:
+            self.t = {g.name: float(thresholds.get(g.threshold, math.nan)) for g in self.gaits}
+
+
+def randomized_fraction(seed: int) -> float:
+    """The fraction of the break-even threshold at which randomized ski rental buys,
+    drawn from the trial's seed: density ``e^a / (e - 1)`` on [0, 1] (Karlin et al. 1988),
+    by its inverse distribution function ``a = ln(1 + u (e - 1))``."""
+    u = float(np.random.default_rng([int(seed), 1988]).random())
+    return math.log1p(u * (math.e - 1.0))
+
+
+class RandomizedCriterion(TerrainEnergyCriterion):
+    """The break-even rule (at the estimated terrain) with every threshold scaled by one
+    fraction drawn from the trial's seed (:func:`randomized_fraction`): e/(e-1) = 1.58x
+    the oracle in expectation against any step."""
+
+    def __init__(self, thresholds, persistence_s: float, seed: int, gaits=None):
+        self.fraction = randomized_fraction(seed)
+        super().__init__(self._scaled(thresholds), persistence_s, gaits)
+
+    def _scaled(self, thresholds: Mapping[str, float]) -> dict[str, float]:
+        return {k: float(v) * self.fraction for k, v in thresholds.items()}
+
+    def retable(self, thresholds: Mapping[str, float], whole=None, rolling_ok=None) -> None:
+        super().retable(self._scaled(thresholds), whole, rolling_ok)
+
+
+# the stall rule's trust in its prediction, and the nose-up pitch it reads as tipping;
+# part of the rule (its name is its identity: other values are another criterion).  The
+# pitch: rolling climbs (1h-3.25h) reach 24 degrees, the one that tipped passed 40 on its
+# way to 76 (docs/RESULTS.md, urdf/cricket/README.md)
+STALL_LAMBDA = 0.25
+PITCH_GUARD_DEG = 40.0
+
+
+class StallCriterion:
+    """A learning-augmented break-even rule that trusts what rolling shows.
+
+    A prediction that rolling will fail: the table's (rolling failed in most of its trials
+    at this height on the estimated terrain), or rolling's own signals: no progress over
+    the stall window with the belts driving (a stall), or the body pitched past
+    ``pitch_guard_deg`` (about to tip).  Without that prediction it is the break-even rule at the estimated terrain
+    (:class:`TerrainEnergyCriterion`).  With it, it buys early: the cheapest gait from
+    here at the estimated terrain (a front-up-first gait with the front up costs its
+    threshold, any other gait its whole trial, started after backing up) once rolling has
+    spent ``lam`` times that cost; where the table gives no gait at that terrain, it stops
+    (:data:`STOP`).  Purohit, Svitkina and Kumar (NeurIPS 2018): ``1 + lam`` times the
+    oracle when the prediction is right, ``1 + 1/lam`` when it is wrong (its bound)."""
+
+    reads = ("total", "rear")
+    uses_terrain = True
+
+    def __init__(
+        self,
+        thresholds: Mapping[str, float],
+        whole: Mapping[str, float] | None,
+        lam: float,
+        pitch_guard_deg: float,
+        persistence_s: float = 0.0,
+        gaits=None,
+    ):
+        self.fallback = TerrainEnergyCriterion(thresholds, persistence_s, gaits)
+        self.gaits = self.fallback.gaits
+        self.lam = float(lam)
+        self.pitch_guard_deg = float(pitch_guard_deg)
+        self._tables(thresholds, whole)
+        self.predicted = False
+        self.decision: Decision | None = None
+
+    def _tables(self, thresholds, whole, rolling_ok=None) -> None:
+        self.t = {g.name: float(thresholds.get(g.threshold, math.nan)) for g in self.gaits}
+        whole = whole or {}
+        self.whole = {g.name: float(whole.get(g.name, math.nan)) for g in self.gaits}
+        # the table's prediction: the share of rolling trials that climbed here (NaN: none)
+        self.rolling_ok = math.nan if rolling_ok is None else float(rolling_ok)
+
+    def retable(self, thresholds: Mapping[str, float], whole=None, rolling_ok=None) -> None:
+        if self.decision is None:
+            self.fallback.retable(thresholds)
+            self._tables(thresholds, whole, rolling_ok)
+
+    @property
+    def table_predicts_failure(self) -> bool:
+        """Did rolling fail in most of the table's trials at this height and terrain?"""
+        return self.rolling_ok < 0.5  # NaN (no rolling rows) predicts nothing
+
+    @property
+    def alternatives(self) -> bool:
+        return True  # it can always decide: a gait, or to stop
+
+    def can_fire(self, energies: Mapping[str, float]) -> bool:
+        return self.decision is None
+
+    def needs_front(self, energies: Mapping[str, float]) -> bool:
+        return self.predicted or self.fallback.needs_front(energies)
+
+    def costs(self, front_up: bool) -> dict[str, float]:
+        """What each gait would cost from here (NaN: the table gives none)."""
+        return {
+            g.name: (self.t[g.name] if g.front_up_first and front_up else self.whole[g.name])
+            for g in self.gaits
+        }
+
+    def update(self, t_s: float, energies: Mapping[str, float], front_up: bool, signals=None):
+        if self.decision is not None:
+            return self.decision
+        s = signals or Signals()
+        tipping = -s.pitch_deg > self.pitch_guard_deg  # nose up is a negative pitch
+        if not self.predicted:
+            if s.stalled or tipping or self.table_predicts_failure:
+                self.predicted = True  # decided from the next step, with the front sensed
+                return None
+            self.decision = self.fallback.update(t_s, energies, front_up, s)
+            return self.decision
+        front_first = {g.name: g.front_up_first for g in self.gaits}
+        costs = {k: v for k, v in self.costs(front_up).items() if math.isfinite(v)}
+        if not costs:
+            why = "tipping" if tipping else ("stalled" if s.stalled else "table")
+            self.decision = Decision(STOP, f"{why}, no gait here", t_s, math.nan)
+            return self.decision
+        best = min(costs, key=costs.get)
+        rent = self.lam * costs[best]
+        if tipping or energies["total"] >= rent:
+            why = "tipping" if tipping else ("stalled" if s.stalled else "table")
+            scratch = not (front_up and front_first[best])
+            self.decision = Decision(
+                best, f"{why}: E_Rw>{self.lam:g}x{best}", t_s, rent, from_scratch=scratch
+            )
+        return self.decision
+
+
+register_criterion(
+    "energy-terrain",
+    lambda thresholds, cfg, seed: TerrainEnergyCriterion(
+        thresholds, cfg.transition.persistence_s
+    ),
+    "the paper's rule with the thresholds at the floor friction the robot estimates "
+    "while rolling",
+    competitive_ratio=2.0,
+)
+register_criterion(
+    "randomized",
+    lambda thresholds, cfg, seed: RandomizedCriterion(
+        thresholds, cfg.transition.persistence_s, seed
+    ),
+    "energy-terrain with the thresholds scaled by a fraction drawn from the trial's seed "
+    "(randomized ski rental)",
+    competitive_ratio=math.e / (math.e - 1.0),  # in expectation, Karlin et al. 1988
+)
+register_criterion(
+    "stall",
+    lambda thresholds, cfg, seed: StallCriterion(
+        thresholds, None, STALL_LAMBDA, PITCH_GUARD_DEG, cfg.transition.persistence_s
+    ),
+    "energy-terrain until rolling stalls or pitches toward tipping, then the cheapest gait "
+    "from here once rolling has spent lambda x its cost, or stop where no gait climbs",
+    competitive_ratio=1.0 + 1.0 / STALL_LAMBDA,  # when the prediction is wrong
 )

@@ -25,8 +25,9 @@ import numpy as np
 
 from ..model.config import Config
 from .base import Controller, Rolling
-from .criteria import Criterion, Decision, EnergyCriterion, make_criterion
+from .criteria import STOP, Criterion, Decision, EnergyCriterion, make_criterion
 from .registry import REGISTRY, make_controller, walking_gaits
+from .rolling_signals import RollingSignals
 
 __all__ = ["Decision", "EnergyCriterion", "StepSensor", "TransitionSupervisor"]
 
@@ -92,14 +93,22 @@ class TransitionSupervisor(Controller):
     to walking when the criterion (``transition.criterion``) fires; else rolling finishes
     the step.
 
-    ``lookup(height_m) -> {"T_wb": J, "T_rb": J, ...}`` (one threshold per registered
-    walking gait) comes from the threshold table."""
+    ``lookup(height_m, terrain=None) -> {"T_wb": J, "T_rb": J, ...}`` (one threshold per
+    registered walking gait) comes from the threshold table, at the table's own terrain or
+    at ``terrain`` (``{"ground_friction": mu}``, the robot's estimate); ``whole(height_m,
+    terrain=None) -> {gait: J}`` gives each walking gait's whole-trial energy (for
+    criteria that weigh a gait started from scratch)."""
 
     name = "transition"
 
-    def __init__(self, cfg: Config, lookup):
+    def __init__(self, cfg: Config, lookup, whole=None, rolling_ok=None):
         super().__init__(cfg)
         self.lookup = lookup
+        self.whole = whole
+        self.rolling_ok = rolling_ok
+        self.signals = RollingSignals(cfg)
+        self.friction_estimate: float | None = None
+        self.friction_estimate_time_s = math.nan
         self.sensor = StepSensor(cfg)
         self.rolling = Rolling(cfg)
         self.active: Controller = self.rolling
@@ -130,7 +139,9 @@ class TransitionSupervisor(Controller):
     def update(self, ctx) -> None:
         self._n += 1
         if self.decision is not None:
-            if self.preparing:
+            if self.decision.gait == STOP:
+                pass  # stopped where it stands (the runner ends the trial)
+            elif self.preparing:
                 self._prepare(ctx)
             else:
                 self.active.update(ctx)
@@ -149,6 +160,7 @@ class TransitionSupervisor(Controller):
                     self.criterion = make_criterion(
                         self.cfg.transition.criterion, self.thresholds, self.cfg, ctx.seed
                     )
+                    self._retable(h, None)
                     self.e0_total = ctx.meter.total_j
                     self.e0_rear = ctx.meter.group_j("rear")
                     ctx.phase = "rolling"
@@ -156,21 +168,49 @@ class TransitionSupervisor(Controller):
         if self.criterion is not None:
             e_rw, e_rr = self._energies(ctx)
             energies = {"total": e_rw, "rear": e_rr}
+            if ctx.sample_due:
+                self._sense_rolling(ctx)
             # where is the front? only asked when it matters (a threshold passed)
             front_up = self.criterion.needs_front(energies) and self._front_up(ctx)
-            d = self.criterion.update(ctx.t_s, energies, front_up)
-            if d is not None:
+            d = self.criterion.update(ctx.t_s, energies, front_up, self.signals.last)
+            if d is not None and d.gait == STOP:
+                self.decision = d
+                self.prep_start_j = ctx.meter.total_j
+                self._prep_t0 = ctx.t_s
+                ctx.set_belts(0.0)
+                ctx.phase = "stopped"
+                self.done, self.failure = True, "stopped"
+            elif d is not None:
                 self.decision = d
                 self.gait = make_controller(d.gait, self.cfg, self.perceived_height_m)
                 self.prep_start_j = ctx.meter.total_j
                 self._prep_t0 = ctx.t_s
-                if not REGISTRY[d.gait].front_up_first and not front_up:
+                if not front_up and (not REGISTRY[d.gait].front_up_first or d.from_scratch):
                     self.preparing = True
                     ctx.phase = "prepare"
                     ctx.set_belts(-self.cfg.gait.backup_speed_m_s)
                 else:
                     self._start_gait(ctx)
         self._record(ctx, e_rw, e_rr)
+
+    def _sense_rolling(self, ctx) -> None:
+        """The rolling signals at this sample; once the floor's friction is estimated, a
+        criterion that uses the terrain gets the table's values there."""
+        sig = self.signals.sample(ctx, ctx.t_s)
+        if sig.friction is None or self.friction_estimate is not None:
+            return
+        self.friction_estimate = sig.friction
+        self.friction_estimate_time_s = ctx.t_s
+        if self.criterion.uses_terrain:
+            terrain = {"ground_friction": sig.friction}
+            self.thresholds = self.lookup(self.perceived_height_m, terrain)
+            self._retable(self.perceived_height_m, terrain)
+
+    def _retable(self, h: float, terrain) -> None:
+        """Hand the criterion the table's outlook at ``h`` (and ``terrain``)."""
+        whole = self.whole(h, terrain) if self.whole is not None else None
+        ok = self.rolling_ok(h, terrain) if self.rolling_ok is not None else None
+        self.criterion.retable(self.thresholds, whole, ok)
 
     def _start_gait(self, ctx) -> None:
         self.preparing = False
@@ -276,6 +316,11 @@ class TransitionSupervisor(Controller):
                 g.threshold_column: float(self.thresholds.get(g.threshold, math.nan))
                 for g in walking_gaits()
             },
+            "friction_estimate": (
+                float(self.friction_estimate) if self.friction_estimate is not None else math.nan
+            ),
+            "friction_estimate_time_s": float(self.friction_estimate_time_s),
+            "stall_time_s": float(self.signals.stall_time_s),
             "E_Rw_final_j": float(ctx.extra.get("E_Rw_j", math.nan)),
             "E_Rr_final_j": float(ctx.extra.get("E_Rr_j", math.nan)),
         }

@@ -411,6 +411,19 @@ class TransitionConfig(_Frozen):
         description="before the whole-body gait from a stalled front, back up this far "
         "past the point where no pod touches the step any more",
     )
+    stall_window_s: float = Field(
+        gt=0,
+        default=0.5,
+        description="rolling that makes no progress (trial.stuck_progress_m) for this long "
+        "is stalled (a signal the stall criterion reads)",
+    )
+    estimate_samples: int = Field(
+        ge=1,
+        le=100000,
+        default=20,
+        description="friction samples (rear pods x sample times) the floor's estimate is "
+        "the median of",
+    )
     table: str | None = Field(default=None, description="threshold table (set by the CLI)")
     criterion: str = Field(
         default="energy",

@@ -9,7 +9,7 @@ import pandas as pd
 
 from ..control.registry import REGISTRY, walking_gaits
 from ..model.config import Config, height_label
-from ..study.decision import COMPETITIVE_RATIO, DECISIONS, some_mode_climbs_share
+from ..study.decision import COMPETITIVE_RATIO, DECISIONS, STOP_MODE, some_mode_climbs_share
 
 RATIO_TARGET = 2.5  # the study's acceptance figure for a climb after a switch
 GAIT_EXCESS = 1.05  # a gait after the switch "cost more than from rest" beyond this factor
@@ -50,6 +50,11 @@ def default_terrain(df: pd.DataFrame, cfg: Config) -> pd.DataFrame:
     return df[keep]
 
 
+def _climbs(t: pd.DataFrame) -> pd.Series:
+    """The conditions where some mode climbed alone (an oracle that is not ``stop``)."""
+    return t.oracle_gait.notna() & (t.oracle_gait != STOP_MODE)
+
+
 def _f(v, spec=".0f") -> str:
     if v is None or v is pd.NA or (isinstance(v, float) and math.isnan(v)):
         return "-"
@@ -61,6 +66,8 @@ def _ok(v) -> bool:
 
 
 def _did(r) -> str:
+    if r.get("switch_gait") == STOP_MODE:
+        return f"stopped at {r.switch_time_s:.1f} s ({r.switch_reason})"
     if _ok(r.get("switched")):
         s = f"switch to {gait_name(r.switch_gait)} at {r.switch_time_s:.1f} s"
     elif r.get("switch_reason") == "no walking alternative":
@@ -188,7 +195,7 @@ def _climb_share(t: pd.DataFrame, keys: list[str], h: float) -> list[str]:
             f"- climbed where no mode climbs alone: {height_label(r.step_height_m, h)}"
             f"{_where(r, keys)}, seed {r.seed}: {_did(r)} ({r.energy_total_j:.0f} J)"
         )
-    for _, r in t[t.oracle_gait.notna() & ~t.success.map(_ok)].iterrows():
+    for _, r in t[_climbs(t) & ~t.success.map(_ok)].iterrows():
         out.append(
             f"- not climbed: {height_label(r.step_height_m, h)}{_where(r, keys)}, seed "
             f"{r.seed}: {_did(r)}; oracle {gait_name(r.oracle_gait)} ({r.decision})"
@@ -198,7 +205,7 @@ def _climb_share(t: pd.DataFrame, keys: list[str], h: float) -> list[str]:
 
 def _bound(t: pd.DataFrame, keys: list[str], h: float) -> list[str]:
     """The climbs after a switch against 2 x oracle + preparation and the 2.5 target."""
-    sw = t[t.switched.map(_ok) & t.success.map(_ok) & t.oracle_gait.notna()]
+    sw = t[t.switched.map(_ok) & t.success.map(_ok) & _climbs(t)]
     out = [
         "",
         "### Against the ski-rental bound",

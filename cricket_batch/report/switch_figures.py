@@ -22,8 +22,13 @@ from .style import COL_W_IN, GAIT_COLOR, _label, _save, plt
 NO_MODE_COLOR = "#bbbbbb"
 
 
+STOP_COLOR = "#222222"  # the stop mode (no mode climbs: stop where rolling stalled)
+
+
 def mode_color(mode) -> str:
     """A mode's colour (its gait's), grey for none."""
+    if mode == "stop":
+        return STOP_COLOR
     return GAIT_COLOR[mode] if mode in REGISTRY else NO_MODE_COLOR
 
 
@@ -37,6 +42,8 @@ def mode_short(mode) -> str:
     """A mode's letter (its gait's ``short``), '-' for none."""
     if mode is None:
         return "-"
+    if mode == "stop":
+        return "S"
     return REGISTRY[mode].short if mode in REGISTRY else "?"
 
 
@@ -44,6 +51,8 @@ DECISION_SHORT = {  # written in a cell under the ratio ("none works": the grey 
     "switched needlessly": "needless",
     "switched too late": "late",
     "should have switched": "should",
+    "stopped needlessly": "stopped",
+    "should have stopped": "stop!",
 }
 PREP_COLOR = "#ffbf00"
 GAIT_SPAN_COLOR = "#9467bd"
@@ -252,7 +261,8 @@ def _decision_cell(ax, r, x0: float, y0: float) -> None:
     from matplotlib.patches import Polygon, Rectangle
 
     robot = r.switch_gait if _ok(r.switched) else "rolling"
-    ok = _ok(r.success)
+    # stopping is not a failed climb: the cell shows the decision, filled
+    ok = _ok(r.success) or robot == "stop"
     oracle = r.oracle_gait if isinstance(r.oracle_gait, str) else None
     ax.add_patch(
         Rectangle(

@@ -12,10 +12,15 @@ its own ``competitive_ratio``, :mod:`cricket_batch.control.criteria`).
 
 Decision labels (``decision``), in this order of precedence:
 
+``should have stopped``
+    No mode climbed alone: the oracle is ``stop`` (stopping where rolling alone stalled
+    costs what rolling had spent by then, ``baseline_stall_energy_j``), and the robot
+    neither stopped nor climbed (it kept rolling, or switched to a gait that failed).
 ``none works``
-    No mode climbed alone (there is no oracle).  The robot may still have climbed, e.g.
-    after switching from a mid-climb pose; the label judges the choice, ``success`` the
-    outcome.
+    No mode climbed alone and there is no stop cost either (rolling alone was not run).
+``stopped needlessly``
+    Some mode climbed alone and the robot stopped (a criterion that decides no mode will
+    climb, and was wrong).
 ``switched needlessly``
     The oracle is rolling (rolling alone climbed and no gait was cheaper) and the robot
     switched to a gait.
@@ -27,12 +32,14 @@ Decision labels (``decision``), in this order of precedence:
     criterion fired, the gait could no longer finish from where rolling had left the robot
     (or the trial ran out of time).
 ``right``
-    Otherwise: the oracle is rolling and the robot kept rolling, or the oracle is a
-    walking gait and the robot switched and climbed.  Whether it switched to the oracle's
+    Otherwise: the oracle is rolling and the robot kept rolling, the oracle is a
+    walking gait and the robot switched and climbed, or the oracle is ``stop`` and the
+    robot stopped (or climbed after all).  Whether it switched to the oracle's
     gait and how much it paid for the delay is in ``energy_ratio_to_oracle``.
 
 ``energy_ratio_to_oracle`` is the robot's energy over the oracle's (both whole trials from
-the same start); it is NaN when the robot did not climb or there is no oracle.
+the same start); it is NaN when the robot did not climb or there is no oracle.  Where the
+oracle is ``stop`` it is the robot's energy over the stop cost, whatever the robot did.
 """
 
 from __future__ import annotations
@@ -50,8 +57,12 @@ DECISIONS = (
     "switched needlessly",
     "switched too late",
     "should have switched",
+    "stopped needlessly",
+    "should have stopped",
     "none works",
 )
+STOP_MODE = "stop"  # the oracle where no mode climbs: stop where rolling stalled
+STOP_COLUMN = "baseline_stall_energy_j"  # what stopping costs (rolling alone's stall)
 # the default criterion's bound (the paper's rule: deterministic ski rental, 2x)
 COMPETITIVE_RATIO = criterion_entry(DEFAULT_CRITERION).competitive_ratio
 CRITERION_COLUMN = "transition.criterion"  # a row's criterion, when criteria were crossed
@@ -103,12 +114,18 @@ def oracle(modes: dict[str, tuple[object, object]]) -> tuple[str | None, float]:
     return (best, best_e) if best is not None else (None, math.nan)
 
 
-def decision(switched: bool, climbed: bool, oracle_gait: str | None) -> str:
+def decision(
+    switched: bool, climbed: bool, oracle_gait: str | None, stopped: bool = False
+) -> str:
     """The label of one condition (see the module docstring for the definitions)."""
     if oracle_gait is None:
         return "none works"
+    if oracle_gait == STOP_MODE:
+        return "right" if (stopped or climbed) else "should have stopped"
     if oracle_gait not in MODES:
         raise ValueError(f"unknown oracle mode {oracle_gait!r}")
+    if stopped:
+        return "stopped needlessly"
     if oracle_gait == "rolling":
         return "switched needlessly" if switched else "right"
     if not switched:
@@ -146,17 +163,22 @@ def judge(row: dict, criterion: str = DEFAULT_CRITERION) -> dict:
     gait, e_or = oracle(modes)
     climbed = _ok(row.get("success"))
     switched = _ok(row.get("switched"))
-    ratio = energy_ratio(row.get("energy_total_j"), climbed, e_or)
+    stopped = row.get("switch_gait") == STOP_MODE
+    stop_j = _num(row.get(STOP_COLUMN))
+    if gait is None and math.isfinite(stop_j) and stop_j > 0:
+        gait, e_or = STOP_MODE, stop_j
+    ratio = energy_ratio(row.get("energy_total_j"), climbed or gait == STOP_MODE, e_or)
     name = row.get(CRITERION_COLUMN)  # the row's own, when criteria were crossed
     cr = criterion_entry(name if isinstance(name, str) and name else criterion).competitive_ratio
     bound = competitive_bound_j(e_or, row.get("preparation_energy_j", 0.0), cr)
     e = _num(row.get("energy_total_j"))
-    within = bool(e <= bound) if climbed and math.isfinite(bound) else None
+    judged = climbed or gait == STOP_MODE
+    within = bool(e <= bound) if judged and math.isfinite(bound) else None
     return {
         "oracle_gait": gait,
         "oracle_energy_j": e_or,
         "energy_ratio_to_oracle": ratio,
-        "decision": decision(switched, climbed, gait),
+        "decision": decision(switched, climbed, gait, stopped),
         "competitive_bound_j": bound,
         "within_bound": within,
     }
@@ -177,7 +199,7 @@ def add_decisions(merged: pd.DataFrame, criterion: str = DEFAULT_CRITERION) -> p
 
 def some_mode_climbs_share(judged: pd.DataFrame) -> tuple[int, int]:
     """Of the conditions where some mode climbed alone: ``(robot climbed too, all)``."""
-    has = judged["oracle_gait"].notna()
+    has = judged["oracle_gait"].notna() & (judged["oracle_gait"] != STOP_MODE)
     ok = judged.loc[has, "success"].map(_ok)
     return int(ok.sum()), int(has.sum())
 

@@ -128,6 +128,13 @@ class TrialRow:
     energy_gait_j: float | None = col(
         "J", "the gait's own energy: see the table per gait below", _MEASURED
     )
+    stall_energy_j: float | None = col(
+        "J",
+        "a trial that failed: the energy spent when it stalled (stuck: at the start of the "
+        "stuck window, when it last made progress; any other failure: at the end); NaN on "
+        "success.  Rolling alone's is what stopping costs (the oracle's stop mode)",
+        _MEASURED,
+    )
     stability_margin_min_m: float | None = col(
         "m", "smallest static stability margin the controller recorded (NaN: none)", _MEASURED
     )
@@ -290,6 +297,19 @@ SUMMARY_COLUMNS: dict[str, tuple[str, str, str]] = {
     "preparation_time_s": ("s", "transition", "duration of that preparation"),
     "switch_time_s": ("s", "transition", "trial time of the switch"),
     "threshold_j": ("J", "transition", "the threshold that fired"),
+    "friction_estimate": (
+        "-",
+        "transition",
+        "the floor's friction the robot estimated while rolling stalled (belt-drive "
+        "currents over the rear legs' loads from their joint torques; NaN: none made); the "
+        "true value is ground_friction",
+    ),
+    "friction_estimate_time_s": ("s", "transition", "trial time the estimate was made"),
+    "stall_time_s": (
+        "s",
+        "transition",
+        "trial time rolling was first seen stalled (no progress for transition.stall_window_s)",
+    ),
     "E_Rw_final_j": ("J", "transition", "whole robot's rolling energy since the negotiation"),
     "E_Rr_final_j": ("J", "transition", "rear legs' rolling energy since the negotiation"),
 }

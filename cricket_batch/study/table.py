@@ -232,6 +232,7 @@ def hash_mismatch(meta: dict[str, str], cfg) -> str:
     robot, its motors, gaits or sim as a whole."""
     from ..engine import ENGINES
 
+    cfg = as_measured(cfg)
     for engine in ENGINES:
         if engine == cfg.sim.engine:
             continue
@@ -249,11 +250,23 @@ def hash_mismatch(meta: dict[str, str], cfg) -> str:
     )
 
 
+def as_measured(cfg):
+    """``cfg`` as a table is measured with: the decision criterion does not act on the
+    walking and rolling trials a table is built from."""
+    default = type(cfg.transition).model_fields["criterion"].default
+    if cfg.transition.criterion == default:
+        return cfg
+    return cfg.model_copy(
+        update={"transition": cfg.transition.model_copy(update={"criterion": default})}
+    )
+
+
 def terrain_note(meta: dict[str, str], cfg) -> str | None:
     """Can a table of ``meta`` be used with ``cfg``?  ``None``: it was measured with this
     very config.  A one-line note when it was measured on another terrain of the same
     robot (which keys differ, from what to what).  :class:`TableError` when the robot,
     its motors, its gaits or the sim differ."""
+    cfg = as_measured(cfg)
     if meta.get("config_hash") == cfg.model_hash():
         return None
     if meta.get("robot_hash") != cfg.robot_hash():

@@ -21,6 +21,7 @@ BASELINE_COLUMNS = {
     "success": "baseline_success",
     "energy_total_j": "baseline_energy_j",
     "duration_s": "baseline_duration_s",
+    "stall_energy_j": "baseline_stall_energy_j",  # what stopping costs (decision.STOP_MODE)
 }
 
 
@@ -51,6 +52,7 @@ def merge_baseline(rows, keys=()):
     its rows are there), and the saving against rolling alone."""
     keys = [k for k in keys if k in rows]
     tr = rows[rows["gait"] == "transition"].copy()
+    keys = [k for k in keys if k not in DECISION_KEYS]  # the modes alone are shared
     tr["h_key"] = tr["step_height_m"].round(6)
     on = ["h_key", "seed", *keys]
     for gait in alone_gaits():
@@ -77,7 +79,9 @@ def merge_baseline(rows, keys=()):
     # a saving against a baseline that failed (stuck early, cheap) means nothing: empty
     climbed = tr["baseline_success"].map(lambda v: isinstance(v, bool | np.bool_) and bool(v))
     tr["energy_saving_frac"] = saving.where(climbed.astype(bool)).astype(float)
-    tr = tr.drop(columns=["h_key"]).sort_values([*keys, "step_height_m", "seed"], ignore_index=True)
+    first = [k for k in DECISION_KEYS if k in tr]
+    tr = tr.drop(columns=["h_key"])
+    tr = tr.sort_values([*first, *keys, "step_height_m", "seed"], ignore_index=True)
     return tr
 
 
@@ -88,6 +92,7 @@ def with_table(cfg: Config, table_path) -> Config:
 
 
 ALONE = "alone"  # OUT/alone: the sweep folder of each mode alone (no table in its hash)
+DECISION_KEYS = ("transition.criterion",)  # axes that act on the transition trials only
 
 
 def run_alone(
@@ -109,10 +114,14 @@ def run_alone(
     table): rolling (the baseline), and with ``oracle`` every walking gait.  A trial
     already finished in a ``reuse`` folder of the same config (the same trial id) is
     taken from there, not run again."""
+    from .table import as_measured
+
     gaits = alone_gaits() if oracle else ("rolling",)
-    grid = Grid(tuple(heights_m), gaits, seeds, tuple(axes))
+    # the modes alone do not decide: one run of each, shared by every criterion
+    axes = tuple((k, v) for k, v in axes if k not in DECISION_KEYS)
+    grid = Grid(tuple(heights_m), gaits, seeds, axes)
     return run_sweep(
-        cfg,
+        as_measured(cfg),
         grid,
         out,
         executor=executor,

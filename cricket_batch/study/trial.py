@@ -144,6 +144,8 @@ def run_trial(
         measured = _measurements(ctx, ctrl, run, pert)  # the controller may read the sim
     finally:
         sim.close()
+    series = _series_frame(run.samples, actuator_names(), tid, seed)
+    measured["stall_energy_j"] = stall_energy_j(series, run.verdict, cfg.trial.stuck_window_s)
     check_finite(measured)
     row = TrialRow(
         **ident,
@@ -153,8 +155,20 @@ def run_trial(
         **measured,
         axes=dict(overrides),
     )
-    series = _series_frame(run.samples, actuator_names(), tid, seed)
     return TrialResult(row.as_dict(), series, file_meta(base_hash, cfg.sim.engine))
+
+
+def stall_energy_j(series: pd.DataFrame, verdict, stuck_window_s: float) -> float:
+    """What a failed trial had spent when it stalled: stuck, the energy at the start of
+    the stuck window (its last progress); any other failure, at the end; NaN on success."""
+    if verdict.success or not len(series):
+        return math.nan
+    e = series["energy_total_j"].to_numpy(float)
+    if verdict.failure != "stuck":
+        return float(e[-1])
+    t = series["t_s"].to_numpy(float)
+    k = int(np.searchsorted(t, t[-1] - stuck_window_s + 1e-9, side="right")) - 1
+    return float(e[max(k, 0)])
 
 
 def _controller(cfg: Config, gait: str, step_height_m: float) -> Controller:
@@ -167,7 +181,55 @@ def _controller(cfg: Config, gait: str, step_height_m: float) -> Controller:
         raise ValueError("a transition trial needs transition.table")
     table, meta = read_table(Path(cfg.transition.table))
     terrain_note(meta, cfg)  # refuses a table of another robot
-    return TransitionSupervisor(cfg, Thresholds(table).at)
+    th = Thresholds(table)
+    return TransitionSupervisor(
+        cfg, _terrain_lookup(th.at), _whole_lookup(th, table), _rolling_lookup(table)
+    )
+
+
+def _rolling_lookup(table):  # TEMPORARY until the table over terrain lands
+    r = table[table["gait"] == "rolling"].sort_values("step_height_m")
+    x, y = r["step_height_m"].to_numpy(float), r["success_rate"].to_numpy(float)
+
+    def rolling_ok(h, terrain=None):
+        if len(x) == 0:
+            return math.nan
+        return float(np.interp(h, x, y))
+
+    return rolling_ok
+
+
+def _terrain_lookup(at):  # TEMPORARY until the table over terrain lands
+    def lookup(h, terrain=None):
+        try:
+            return at(h, terrain)
+        except TypeError:
+            return at(h)
+
+    return lookup
+
+
+def _whole_lookup(th, table):  # TEMPORARY until the table over terrain lands
+    if hasattr(th, "whole"):
+        return th.whole
+    from scipy.interpolate import PchipInterpolator
+
+    from ..control.registry import walking_gaits
+
+    def whole(h, terrain=None):
+        out = {}
+        for g in walking_gaits():
+            r = table[(table["gait"] == g.name) & table["usable"].astype(bool)]
+            x, y = r["step_height_m"].to_numpy(float), r["energy_mean_j"].to_numpy(float)
+            if len(x) == 0 or h < x.min() - 1e-9 or h > x.max() + 1e-9:
+                out[g.name] = math.nan
+            elif len(x) == 1:
+                out[g.name] = float(y[0])
+            else:
+                out[g.name] = float(PchipInterpolator(x, y)(h))
+        return out
+
+    return whole
 
 
 class _Samples:
@@ -321,6 +383,7 @@ class _Loop:
             run.samples.add(
                 (n * dt, ctx.phase, *pos, *sim.euler(orn)), meter.joint_j.copy(), dict(ctx.extra)
             )
+            ctx.torques_nm = tau + tau_d
             if observer is not None:
                 observer(ctx)
             margin = ctx.extra.get("stability_margin_m", math.inf)

@@ -1,0 +1,91 @@
+"""What rolling shows the transition supervisor besides energy, from the robot's own
+sensors at the sample rate: a stall (odometry), the body's pitch (IMU), and the floor's
+friction (:mod:`.estimate`: belt-drive currents over the rear legs' loads from their
+joint torques)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model.config import Config
+from .criteria import Signals
+from .estimate import FrictionEstimator, gravity_moments, pitch_chain_force
+
+REAR = (2, 3)  # the rear legs' places in LEGS (fl, fr, rl, rr)
+
+
+class RollingSignals:
+    """Fed once per sample while the robot rolls into the step (:meth:`sample`)."""
+
+    def __init__(self, cfg: Config):
+        self.cfg = cfg
+        tr = cfg.transition
+        self.window_s = tr.stall_window_s
+        self.progress_m = cfg.trial.stuck_progress_m
+        self.radius_m = cfg.motors.track.sprocket_radius_m
+        self.estimator = FrictionEstimator(cfg.track.friction, tr.estimate_samples)
+        self._anchor: tuple[float, float] | None = None  # (t, x) of the last progress
+        self._links: dict[int, list[int]] | None = None
+        self._masses: dict[int, list[float]] = {}
+        self.stall_time_s = math.nan  # when the first stall was seen
+        self.last = Signals()
+
+    def _leg_links(self, robot, sim) -> dict[int, list[int]]:
+        if self._links is None:
+            # a leg's pitch joints j2-j4: each moves the link of its own index; its pod
+            # (j4's link) carries the track tip
+            self._links = {k: list(robot.leg_joints[4 * k + 1 : 4 * k + 4]) for k in REAR}
+            for k, links in self._links.items():
+                tip = robot.tip_links[k]
+                self._masses[k] = [sim.link_mass_kg(j) for j in links] + [sim.link_mass_kg(tip)]
+        return self._links
+
+    def leg_force(self, ctx, k: int) -> np.ndarray:
+        """The ground's force on rear leg ``k``'s pod from its joint torques (statics)."""
+        sim, robot = ctx.sim, ctx.robot
+        links = self._leg_links(robot, sim)[k]
+        frames = sim.link_frames(links)
+        axes = [sim.rotation(q)[:, 2] for _, q in frames]
+        origins = [np.asarray(p, float) for p, _ in frames]
+        coms = [np.asarray(s.com_position_m, float) for s in sim.link_kinematics(links)]
+        tip = np.asarray(sim.link_positions([robot.tip_links[k]])[0], float)
+        # the tip link rides on the pod (j4's link): its weight counts for every joint
+        g = gravity_moments(axes, origins, [*coms[:2], coms[2]], self._masses[k][:3])
+        g_tip = gravity_moments(axes, origins, [tip, tip, tip], [0.0, 0.0, self._masses[k][3]])
+        torques = [ctx.torques_nm[4 * k + j] for j in (1, 2, 3)]
+        return pitch_chain_force(axes, origins, torques, [a + b for a, b in zip(g, g_tip)])
+
+    def sample(self, ctx, t_s: float) -> Signals:
+        sim = ctx.sim
+        pos, orn = sim.body_pose_raw()
+        x = float(pos[0])
+        if self._anchor is None or abs(x - self._anchor[1]) >= self.progress_m:
+            self._anchor = (t_s, x)
+        stalled = t_s - self._anchor[0] >= self.window_s
+        if stalled and math.isnan(self.stall_time_s):
+            self.stall_time_s = t_s
+        pitch_deg = math.degrees(float(sim.euler(orn)[1]))
+        friction = self._friction(ctx, t_s, orn)
+        self.last = Signals(stalled=stalled, pitch_deg=pitch_deg, friction=friction)
+        return self.last
+
+    def _friction(self, ctx, t_s: float, orn) -> float | None:
+        est = self.estimator
+        if est.estimate is not None or ctx.torques_nm is None:
+            return est.estimate
+        v, _ = ctx.sim.body_velocity_raw()
+        R = ctx.sim.rotation(orn)
+        fwd = np.array([R[0, 0], R[1, 0], 0.0])
+        fwd /= max(float(np.linalg.norm(fwd)), 1e-9)
+        speed = float(np.asarray(v, float) @ fwd)
+        belt = float(np.mean([ctx.belt_speed_m_s[k] for k in REAR]))
+        if abs(speed) > est.max_speed_m_s or abs(belt) - abs(speed) < est.min_slip_m_s:
+            return None
+        pods = []
+        for k in REAR:
+            f = self.leg_force(ctx, k)
+            drive_n = ctx.torques_nm[16 + k] / self.radius_m
+            pods.append((drive_n, float(f[2]), float(f @ fwd)))
+        return est.observe(t_s, speed, belt, pods)
