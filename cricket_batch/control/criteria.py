@@ -51,11 +51,14 @@ class Criterion(Protocol):
     def needs_front(self, energies: Mapping[str, float]) -> bool:
         """Does its next answer depend on where the front is (worth sensing it)?"""
 
-    def update(
-        self, t_s: float, energies: Mapping[str, float], front_up: bool, signals=None
-    ) -> Decision | None:
-        """The decision, once it fires (and from then on), else None.  ``signals``
-        (:class:`Signals`): what rolling shows besides energy, for criteria that read it."""
+    # optional: ``uses_terrain = True`` and ``retable(thresholds, whole, rolling_ok)``, the
+    # table's outlook again once the floor's friction is estimated (and at the start):
+    # ``whole`` each walking gait's whole-trial energy, ``rolling_ok`` the share of the
+    # table's rolling trials that climbed there; ``sense(signals)`` (:class:`Signals`),
+    # what rolling shows besides energy, at every sample before ``update``
+
+    def update(self, t_s: float, energies: Mapping[str, float], front_up: bool) -> Decision | None:
+        """The decision, once it fires (and from then on), else None."""
 
 
 @dataclass(frozen=True)
@@ -185,7 +188,7 @@ class EnergyCriterion:
     def retable(self, thresholds: Mapping[str, float], whole=None, rolling_ok=None) -> None:
         """New thresholds (e.g. at an estimated terrain); the paper's rule keeps its own."""
 
-    def update(self, t_s: float, energies: Mapping[str, float], front_up: bool, signals=None):
+    def update(self, t_s: float, energies: Mapping[str, float], front_up: bool):
         if self.decision is not None:
             return self.decision
         has_up, has_below = self._has(True), self._has(False)
@@ -291,7 +294,11 @@ class StallCriterion:
         self.pitch_guard_deg = float(pitch_guard_deg)
         self._tables(thresholds, whole)
         self.predicted = False
+        self.signals = Signals()
         self.decision: Decision | None = None
+
+    def sense(self, signals: Signals) -> None:
+        self.signals = signals
 
     def _tables(self, thresholds, whole, rolling_ok=None) -> None:
         self.t = {g.name: float(thresholds.get(g.threshold, math.nan)) for g in self.gaits}
@@ -327,16 +334,16 @@ class StallCriterion:
             for g in self.gaits
         }
 
-    def update(self, t_s: float, energies: Mapping[str, float], front_up: bool, signals=None):
+    def update(self, t_s: float, energies: Mapping[str, float], front_up: bool):
         if self.decision is not None:
             return self.decision
-        s = signals or Signals()
+        s = self.signals
         tipping = -s.pitch_deg > self.pitch_guard_deg  # nose up is a negative pitch
         if not self.predicted:
             if s.stalled or tipping or self.table_predicts_failure:
                 self.predicted = True  # decided from the next step, with the front sensed
                 return None
-            self.decision = self.fallback.update(t_s, energies, front_up, s)
+            self.decision = self.fallback.update(t_s, energies, front_up)
             return self.decision
         front_first = {g.name: g.front_up_first for g in self.gaits}
         costs = {k: v for k, v in self.costs(front_up).items() if math.isfinite(v)}

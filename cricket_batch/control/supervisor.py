@@ -172,7 +172,7 @@ class TransitionSupervisor(Controller):
                 self._sense_rolling(ctx)
             # where is the front? only asked when it matters (a threshold passed)
             front_up = self.criterion.needs_front(energies) and self._front_up(ctx)
-            d = self.criterion.update(ctx.t_s, energies, front_up, self.signals.last)
+            d = self.criterion.update(ctx.t_s, energies, front_up)
             if d is not None and d.gait == STOP:
                 self.decision = d
                 self.prep_start_j = ctx.meter.total_j
@@ -197,11 +197,14 @@ class TransitionSupervisor(Controller):
         """The rolling signals at this sample; once the floor's friction is estimated, a
         criterion that uses the terrain gets the table's values there."""
         sig = self.signals.sample(ctx, ctx.t_s)
+        sense = getattr(self.criterion, "sense", None)  # optional (see Criterion)
+        if sense is not None:
+            sense(sig)
         if sig.friction is None or self.friction_estimate is not None:
             return
         self.friction_estimate = sig.friction
         self.friction_estimate_time_s = ctx.t_s
-        if self.criterion.uses_terrain:
+        if getattr(self.criterion, "uses_terrain", False):  # optional (see Criterion)
             terrain = {"ground_friction": sig.friction}
             self.thresholds = self.lookup(self.perceived_height_m, terrain)
             self._retable(self.perceived_height_m, terrain)
@@ -210,7 +213,9 @@ class TransitionSupervisor(Controller):
         """Hand the criterion the table's outlook at ``h`` (and ``terrain``)."""
         whole = self.whole(h, terrain) if self.whole is not None else None
         ok = self.rolling_ok(h, terrain) if self.rolling_ok is not None else None
-        self.criterion.retable(self.thresholds, whole, ok)
+        retable = getattr(self.criterion, "retable", None)  # optional (see Criterion)
+        if retable is not None:
+            retable(self.thresholds, whole, ok)
 
     def _start_gait(self, ctx) -> None:
         self.preparing = False

@@ -266,9 +266,9 @@ def terrain_note(meta: dict[str, str], cfg) -> str | None:
     very config.  A one-line note when it was measured on another terrain of the same
     robot (which keys differ, from what to what).  :class:`TableError` when the robot,
     its motors, its gaits or the sim differ."""
-    cfg = as_measured(cfg)
-    if meta.get("config_hash") == cfg.model_hash():
+    if meta.get("config_hash") in (cfg.model_hash(), as_measured(cfg).model_hash()):
         return None
+    cfg = as_measured(cfg)
     if meta.get("robot_hash") != cfg.robot_hash():
         raise TableError(hash_mismatch(meta, cfg))
     return f"table measured on another terrain of this robot ({_terrain_diff(meta, cfg)})"
