@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from cricket_batch.control.registry import REGISTRY
+from cricket_batch.model import reach_problem as rp
 from cricket_batch.model import reach_stable as rs
 from cricket_batch.model.config import LEGS
 from cricket_batch.model.kinematics import home_angles, leg_base_transform, leg_frames
@@ -54,11 +55,11 @@ def test_pod_step_clearance_by_hand():
 
 def test_edge_distances_by_hand():
     tri = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])  # counter-clockwise
-    d = rs._edge_distances(np.array([0.2, 0.2]), tri)
+    d = rp._edge_distances(np.array([0.2, 0.2]), tri)
     assert d[:3] == pytest.approx([0.2, 0.6 / math.sqrt(2.0), 0.2])
     assert d[3:] == pytest.approx([0.6 / math.sqrt(2.0)] * 3)  # padded with the largest
     assert min(d) == pytest.approx(support_margin((0.2, 0.2), tri))
-    assert min(rs._edge_distances(np.array([1.0, 1.0]), tri)) < 0  # outside
+    assert min(rp._edge_distances(np.array([1.0, 1.0]), tri)) < 0  # outside
 
 
 def _home_u(cfg, prob, z, pitch=0.0, face=1.0):
