@@ -116,7 +116,8 @@ def _apply_sets(cfg, sets: list[str] | None):
 
 
 def _gait_list(gaits: str | None) -> str | None:
-    """``--gaits`` with each name as the registry spells it (whole-body -> whole_body)."""
+    """``--gaits`` with each name as the registry spells it (a dash for an underscore,
+    capitals: :func:`~cricket_batch.control.registry.gait_name`)."""
     if gaits is None:
         return None
     out = []

@@ -10,6 +10,7 @@ from typing import Annotated
 
 import typer
 
+from ..control.registry import WALKING
 from ..model.config import parse_heights
 from .common import (
     ConfigOpt,
@@ -22,6 +23,8 @@ from .common import (
     app,
     fail,
 )
+
+_WALKING = sorted(WALKING)  # the walking gaits, for the help text
 
 
 class TuneBar(_RichBar):
@@ -71,7 +74,7 @@ class TuneBar(_RichBar):
 
 @app.command()
 def tune(
-    gait: Annotated[str, typer.Option(help="walking gait to tune: rear_body or whole_body")],
+    gait: Annotated[str, typer.Option(help=f"walking gait to tune: {' or '.join(_WALKING)}")],
     heights: Annotated[str, typer.Option(help="step heights, one set for all")] = "1h,2h,3h",
     seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1 at every height")] = 3,
     budget: Annotated[int, typer.Option(help="evaluations (the config's own included)")] = 400,
@@ -97,8 +100,8 @@ def tune(
     Writes OUT/evaluations.parquet, OUT/trials.parquet, OUT/tuned.toml (a config that
     extends the one tuned) and OUT/energy_per_evaluation.png.
 
-    Example: cricket tune --gait rear_body --heights 1h,2h,3h --seeds 3 --budget 400
-    --out results/tune/rear_body
+    Example: cricket tune --gait {gait} --heights 1h,2h,3h --seeds 3 --budget 400
+    --out results/tune/{gait}
     """
     from ..study.sweep import MAX_SEEDS
     from ..study.tune import TuneInputError, TuneSettings, check_out, energy_column
@@ -136,6 +139,10 @@ def tune(
     except KeyboardInterrupt:
         raise typer.Exit(130) from None  # the entry point says how to resume
     _report(res, out)
+
+
+if tune.__doc__:  # the example with a registered walking gait
+    tune.__doc__ = tune.__doc__.format(gait=_WALKING[0])
 
 
 def _report(res, out: Path) -> None:

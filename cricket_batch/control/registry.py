@@ -40,6 +40,8 @@ class Gait:
     figure: str | None = None  # the report's figure of its energy (fig09_whole_body, ...)
     title: str | None = None  # that figure's title
     lifts: tuple = ()  # its leg lifts, in order: ((leg, legs standing on the top), ...)
+    tune: tuple = ()  # the [gait] keys `cricket tune` searches by default (study.tune_params)
+    tune_own: tuple = ()  # the [gait] keys that only this gait uses: tunable for it alone
 
     @property
     def threshold_column(self) -> str:
@@ -122,6 +124,7 @@ WALKING: Sequence[str] = _Names(lambda g: g.walking)
 # the autonomous transition (control.supervisor): built by the trial with its threshold
 # table, so it is not a registered gait; energy_gait_j = energy_total_j
 TRANSITION = "transition"
+TRANSITION_MARKER = "D"  # its marker in figures that set it beside the gaits
 
 # The walking gaits' behaviour revision, part of their trials' ids (study.row.trial_id):
 # raise it whenever a change to the gait code changes walking trials, so that a resumed
@@ -176,6 +179,26 @@ register(
         figure="fig09_whole_body",
         title="Whole-body climbing gait",
         lifts=(("fr", ()), ("fl", ("fr",)), ("rl", ("fl", "fr")), ("rr", ("fl", "fr", "rl"))),
+        tune=(
+            "move_time_s",
+            "joint_accel_rad_s2",
+            "settle_time_s",
+            "track_speed_m_s",
+            "sway_m",
+            "body_raise_m",
+            "sway_target_margin_m",
+            "lift_clearance_m",
+            "stride_m",
+            "rear_on_step_m",
+            "land_pitch_deg",
+            "front_shoulder_over_step_m",
+        ),
+        tune_own=(
+            "stride_m",
+            "approach_gap_m",
+            "front_shoulder_over_step_m",
+            "raise_pitch_max_deg",
+        ),
     )
 )
 register(
@@ -196,6 +219,19 @@ register(
         figure="fig10_rear_body",
         title="Rear-body climbing gait",
         lifts=(("rl", ("fl", "fr")), ("rr", ("fl", "fr", "rl"))),
+        tune=(
+            "move_time_s",
+            "joint_accel_rad_s2",
+            "settle_time_s",
+            "backup_speed_m_s",
+            "sway_m",
+            "body_raise_m",
+            "sway_target_margin_m",
+            "lift_clearance_m",
+            "backup_clearance_m",
+            "rear_on_step_m",
+            "land_pitch_deg",
+        ),
     )
 )
 

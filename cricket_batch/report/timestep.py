@@ -11,11 +11,21 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..control.registry import GAITS, REGISTRY, TRANSITION, TRANSITION_MARKER
 from ..study.timestep import TOLERANCE_FRAC, compare
 from .style import COL_W_IN, _save, plt
 
-GAIT_ORDER = ("rolling", "whole_body", "rear_body", "transition")
-GAIT_MARK = {"rolling": "o", "whole_body": "s", "rear_body": "^", "transition": "D"}
+
+def gait_order() -> tuple[str, ...]:
+    """The registered gaits in registration order, then the transition."""
+    return (*GAITS, TRANSITION)
+
+
+def gait_marker(gait: str) -> str:
+    """A gait's marker: its registry entry's (its ``plot`` style), the transition's."""
+    if gait == TRANSITION:
+        return TRANSITION_MARKER
+    return dict(REGISTRY[gait].plot).get("marker", "o")
 
 
 def summary(rows: pd.DataFrame) -> pd.DataFrame:
@@ -101,20 +111,21 @@ def figure(rows: pd.DataFrame, out: Path, name: str = "timestep") -> list[Path]:
         1, len(engines), figsize=(COL_W_IN * 2, 2.6), sharey=True, squeeze=False
     )
     rng = np.random.default_rng(0)
-    offset = {g: 0.2 * (i - 1.5) for i, g in enumerate(GAIT_ORDER)}
+    order = gait_order()
+    offset = {g: 0.2 * (i - (len(order) - 1) / 2) for i, g in enumerate(order)}
     for ax, eng in zip(axes[0], engines, strict=True):
         g = c[c["engine"] == eng]
         labels = list(dict.fromkeys(g["label"]))
         pos = {lab: i for i, lab in enumerate(labels)}
         ax.axhspan(-100 * TOLERANCE_FRAC, 100 * TOLERANCE_FRAC, color="0.88", zorder=0)
-        for gait in GAIT_ORDER:
+        for gait in order:
             s = g[g["gait"] == gait]
             if s.empty:
                 continue
             x = np.array([pos[lab] + offset[gait] for lab in s["label"]])
             x = x + 0.03 * rng.standard_normal(len(s))
             ax.scatter(
-                x, 100 * s["energy_change_frac"], s=10, marker=GAIT_MARK[gait], label=gait,
+                x, 100 * s["energy_change_frac"], s=10, marker=gait_marker(gait), label=gait,
                 alpha=0.8,
             )  # fmt: skip
         ax.set_xticks(range(len(labels)))

@@ -26,7 +26,9 @@ from __future__ import annotations
 import statistics
 import time
 
-WALKING_GAITS = ("whole_body", "rear_body")
+from ..control.registry import WALKING
+
+WALKING_GAITS = WALKING  # the registered walking gaits, in registration order
 WALKING_HEIGHT_H = 2.0  # step height of the walking trials, in h
 
 WALKING_TARGETS = {

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..control.registry import TRANSITION
+from ..control.registry import GAITS, TRANSITION
 from ..io import write_parquet
 from ..model.config import Config
 from ..model.overrides import apply_overrides
@@ -29,7 +29,6 @@ from .transitions import run_transitions
 ENGINES = ("pybullet", "mujoco")
 DTS_S = (0.002, 0.001, 0.0005)
 HEIGHTS_H = (1.0, 2.0, 3.0, 3.5)
-GAITS = ("rolling", "whole_body", "rear_body")
 SEEDS = 3
 TOLERANCE_FRAC = 0.01  # the convergence criterion: at most 1 % energy per halving
 PARQUET = "timestep.parquet"
@@ -112,7 +111,7 @@ def _one_step(cfg: Config, k, out: Path, heights_h, seeds, transition, jobs, pro
     folder = step_folder(out, engine, dt, k)
     heights = tuple(round(k * cfg.h_m, 9) for k in heights_h)
     res = run_sweep(
-        cfg, Grid(heights, GAITS, seeds, ()), folder / "sweep", jobs=jobs, progress=progress
+        cfg, Grid(heights, tuple(GAITS), seeds, ()), folder / "sweep", jobs=jobs, progress=progress
     )
     say(f"{engine} dt {dt * 1000:g} ms: {res.manifest['counts']['total']} trials -> {folder}")
     frames = [read_table(folder / "sweep")]

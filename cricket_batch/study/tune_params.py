@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..control.registry import REGISTRY
 from ..model.config import Config
 
 # unit of a bound: "h" (track heights), "m", "s", "deg", "-", "rad/s2", "belt" (fraction of
@@ -27,7 +28,15 @@ class ParamSpec:
     lo: float
     hi: float
     unit: str  # of lo and hi (see _UNITS)
-    gaits: tuple[str, ...] = ("rear_body", "whole_body")
+
+    def tunable(self, gait: str) -> bool:
+        """A walking gait's parameter: shared by the walking gaits, or one of the gait's
+        own (its registry entry's ``tune_own``)."""
+        entry = REGISTRY.get(gait)
+        if entry is None or not entry.walking:
+            return False
+        own = {k for g in REGISTRY.values() for k in g.tune_own}
+        return self.key not in own or self.key in entry.tune_own
 
     def bounds(self, cfg: Config) -> tuple[float, float]:
         """(lo, hi) in the key's own unit (metres, seconds, degrees, ...)."""
@@ -43,8 +52,6 @@ class ParamSpec:
         return self.lo, self.hi
 
 
-BOTH = ("rear_body", "whole_body")
-WB = ("whole_body",)
 PARAMS: dict[str, ParamSpec] = {
     p.key: p
     for p in (
@@ -74,42 +81,12 @@ PARAMS: dict[str, ParamSpec] = {
         ParamSpec("rear_push_m", 0.0, 5.0, "h"),
         ParamSpec("rear_push_raise_m", 0.0, 3.0, "h"),
         ParamSpec("retract_below_extra_m", 0.0, 1.0, "h"),
-        # the whole-body gait's front lifts
-        ParamSpec("stride_m", 0.5, 3.0, "h", WB),
-        ParamSpec("approach_gap_m", 0.0, 2.0, "h", WB),
-        ParamSpec("front_shoulder_over_step_m", 0.0, 4.0, "h", WB),
-        ParamSpec("raise_pitch_max_deg", 30.0, 85.0, "deg", WB),
+        # front lifts (a gait's own: see its registry entry's tune_own)
+        ParamSpec("stride_m", 0.5, 3.0, "h"),
+        ParamSpec("approach_gap_m", 0.0, 2.0, "h"),
+        ParamSpec("front_shoulder_over_step_m", 0.0, 4.0, "h"),
+        ParamSpec("raise_pitch_max_deg", 30.0, 85.0, "deg"),
     )
-}
-
-DEFAULT_PARAMS: dict[str, tuple[str, ...]] = {
-    "rear_body": (
-        "move_time_s",
-        "joint_accel_rad_s2",
-        "settle_time_s",
-        "backup_speed_m_s",
-        "sway_m",
-        "body_raise_m",
-        "sway_target_margin_m",
-        "lift_clearance_m",
-        "backup_clearance_m",
-        "rear_on_step_m",
-        "land_pitch_deg",
-    ),
-    "whole_body": (
-        "move_time_s",
-        "joint_accel_rad_s2",
-        "settle_time_s",
-        "track_speed_m_s",
-        "sway_m",
-        "body_raise_m",
-        "sway_target_margin_m",
-        "lift_clearance_m",
-        "stride_m",
-        "rear_on_step_m",
-        "land_pitch_deg",
-        "front_shoulder_over_step_m",
-    ),
 }
 
 
@@ -119,17 +96,21 @@ class ParamError(ValueError):
 
 def parse_params(gait: str, text: str | None) -> tuple[str, ...]:
     """The parameter keys of ``--params`` (comma list; ``gait.`` prefix allowed), or the
-    gait's default set.  A key that is not a tunable parameter of ``gait`` is refused."""
+    gait's default set (its registry entry's ``tune``).  A key that is not a tunable
+    parameter of ``gait`` is refused."""
     if text is None or not text.strip():
-        return DEFAULT_PARAMS[gait]
+        entry = REGISTRY.get(gait)
+        if entry is None or not entry.tune:
+            raise ParamError(f"--params: gait '{gait}' has no default parameter set: name them")
+        return entry.tune
     keys: list[str] = []
     for part in text.split(","):
         key = part.strip().removeprefix("gait.")
         if not key:
             raise ParamError(f"--params: empty name in '{text}'")
         spec = PARAMS.get(key)
-        if spec is None or gait not in spec.gaits:
-            have = ", ".join(k for k, p in PARAMS.items() if gait in p.gaits)
+        if spec is None or not spec.tunable(gait):
+            have = ", ".join(k for k, p in PARAMS.items() if p.tunable(gait))
             raise ParamError(f"--params: gait '{gait}' has no parameter '{key}' (it has {have})")
         if key in keys:
             raise ParamError(f"--params: '{key}' is given twice")
