@@ -93,6 +93,11 @@ def _sweep_mismatch(folder: Path, cfg) -> str:
     return mismatch(f"the sweep {folder}", theirs if isinstance(theirs, dict) else None, cfg)
 
 
+
+# the study's terrains (each a group of its own) and the table's (besides the config's)
+TERRAINS = ("world.ground_friction=0.4,0.5,0.7,1.0", "world.step_friction=0.3")
+TABLE_TERRAINS = "world.ground_friction=0.4,0.6,0.8,1.0"
+
 @app.command()
 def lookup(
     table: Annotated[Path, typer.Option(help="threshold table from build-table")],
@@ -336,9 +341,21 @@ def reproduce(
         list[str] | None,
         typer.Option(
             "--set",
-            help="terrain axis of the transition study, KEY=V1,V2 (repeatable; default "
-            "world.ground_friction=0.5,0.7,0.9)",
+            help="a terrain of the transition study, KEY=V1,V2 (repeatable: each one more "
+            f"terrain group, not crossed with the others; default {' and '.join(TERRAINS)})",
         ),
+    ] = None,
+    table_set: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--table-set",
+            help="the threshold table's terrains besides the config's, KEY=V1,V2 "
+            f"(crossed; default {TABLE_TERRAINS}; '' for none: a table of one terrain)",
+        ),
+    ] = None,
+    criteria: Annotated[
+        str | None,
+        typer.Option(help="the criteria the study compares, A,B,... (default: every registered)"),
     ] = None,
     study_seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1 of the transition study")] = 3,
     oracle: Annotated[
@@ -369,6 +386,7 @@ def reproduce(
     dense_m, study = _study_inputs(
         cfg, dense, study_heights, terrain_heights, set_, study_seeds, oracle
     )
+    study = _study_extras(cfg, study, table_set, criteria)
     _check_urdf(cfg)
     report = check_report(out, report)
     _check_study_gaits(cfg, config)
@@ -421,12 +439,39 @@ def _study_inputs(cfg, dense, study_heights, terrain_heights, sets, seeds, oracl
         make_grid(cfg, None, None, None, check_available=False)  # the config's [sweep]
         study_m = parse_heights_for(cfg, study_heights)
         terrain_m = parse_heights_for(cfg, terrain_heights)
-        axes = parse_axes(cfg, sets if sets is not None else ["world.ground_friction=0.5,0.7,0.9"])
+        groups = tuple(
+            tuple(parse_axes(cfg, [one])) for one in (sets if sets is not None else TERRAINS)
+        )
     except (ValueError, SweepInputError) as exc:
         fail(str(exc))
     if not 1 <= seeds <= MAX_SEEDS:
         fail(f"--study-seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
-    return dense_m, Study(study_m, terrain_m, tuple(axes), seeds, oracle)
+    return dense_m, Study(study_m, terrain_m, groups, seeds, oracle)
+
+
+def _study_extras(cfg, study, table_set, criteria):
+    """The study's table terrains and criteria, checked (bad input: exit 2)."""
+    from dataclasses import replace
+
+    from ..control.criteria import criterion_entry, registered_criteria
+    from ..study.sweep import SweepInputError, parse_axes
+
+    sets = [TABLE_TERRAINS] if table_set is None else [t for t in table_set if t]
+    try:
+        table_axes = tuple(parse_axes(cfg, sets)) if sets else ()
+        names = registered_criteria() if criteria is None else _names(criteria)
+        for n in names:
+            criterion_entry(n)
+    except (ValueError, SweepInputError) as exc:
+        fail(str(exc))
+    return replace(study, table_axes=table_axes, criteria=tuple(names))
+
+
+def _names(text: str) -> list[str]:
+    names = [t.strip() for t in text.split(",") if t.strip()]
+    if not names:
+        raise ValueError("--criteria is empty: give one or more criteria, e.g. energy,stall")
+    return names
 
 
 def _counts(res) -> str:

@@ -112,6 +112,11 @@ def unregister_criterion(name: str) -> None:
     CRITERIA.pop(name, None)
 
 
+def registered_criteria() -> list[str]:
+    """Every registered criterion's name, in the order registered (the paper's first)."""
+    return list(CRITERIA)
+
+
 def criterion_choices() -> str:
     return ", ".join(CRITERIA)
 

@@ -10,8 +10,8 @@ friction times its normal load).  The robot measures both sides of that ratio it
   positions and axes come from the encoders and the IMU through the kinematics, the legs'
   own weights from the model.
 
-A sample counts only where it means friction: the body stands (no progress, low speed),
-the belt runs (slip), the pod carries load, and the leg's horizontal force agrees with
+A sample counts only where it means friction: the body has stood for ``settle_s`` (no
+progress, low speed: past the stall's transient), the belt runs (slip), the pod carries load, and the leg's horizontal force agrees with
 the belt's traction (then the floor is the pod's only contact: a pod that also touches
 the step face feels the face's push, and the two disagree).  The estimate is the median of
 the first ``estimate_samples`` samples, over the belt's own friction (the traction law
@@ -94,6 +94,7 @@ class FrictionEstimator:
         agree_frac: float = 0.15,
         max_speed_m_s: float = 0.02,
         min_slip_m_s: float = 0.05,
+        settle_s: float = 0.1,
     ):
         self.belt_friction = float(belt_friction)
         self.samples = int(samples)
@@ -101,6 +102,8 @@ class FrictionEstimator:
         self.agree_frac = float(agree_frac)
         self.max_speed_m_s = float(max_speed_m_s)
         self.min_slip_m_s = float(min_slip_m_s)
+        self.settle_s = float(settle_s)
+        self._still_since: float | None = None  # the body has stood since (a stall)
         self.values: list[float] = []
         self.estimate: float | None = None  # the floor's friction, once made
         self.t_s = math.nan  # when it was made
@@ -122,9 +125,14 @@ class FrictionEstimator:
         once made (and from then on)."""
         if self.estimate is not None:
             return self.estimate
-        if abs(body_speed_m_s) > self.max_speed_m_s:
+        still = abs(body_speed_m_s) <= self.max_speed_m_s
+        slipping = abs(belt_speed_m_s) - abs(body_speed_m_s) >= self.min_slip_m_s
+        if not (still and slipping):
+            self._still_since = None
             return None
-        if abs(belt_speed_m_s) - abs(body_speed_m_s) < self.min_slip_m_s:
+        if self._still_since is None:
+            self._still_since = float(t_s)
+        if t_s - self._still_since < self.settle_s - 1e-9:  # the stall's transient
             return None
         for drive, load, fwd in pods:
             if load < self.min_load_n:

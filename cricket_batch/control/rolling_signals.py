@@ -82,7 +82,7 @@ class RollingSignals:
         speed = float(np.asarray(v, float) @ fwd)
         belt = float(np.mean([ctx.belt_speed_m_s[k] for k in REAR]))
         if abs(speed) > est.max_speed_m_s or abs(belt) - abs(speed) < est.min_slip_m_s:
-            return None
+            return est.observe(t_s, speed, belt, ())  # not standing, or not slipping
         pods = []
         for k in REAR:
             f = self.leg_force(ctx, k)

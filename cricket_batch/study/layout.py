@@ -15,6 +15,7 @@ SERIES_FILE = "series.parquet"
 # a results folder (`cricket reproduce`)
 PAPER = "paper"  # the sweep of the config's grid
 DENSE = "dense"  # the dense height sweep for the table
+TERRAIN = "terrain"  # the sweep of the table's other terrains (a table over terrain)
 TRANSITION = "transition"  # the transition trials beside their rolling baselines
 THRESHOLD_TABLE = "table.parquet"  # the height-indexed threshold table
 MUJOCO = "mujoco"  # the MuJoCo cross-check of a PyBullet study (study/crossengine.py):

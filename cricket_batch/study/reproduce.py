@@ -19,7 +19,7 @@ from ..control.base import GaitUnavailable
 from ..control.registry import WALKING, make_controller
 from ..model.config import Config
 from .decision import decision_lines
-from .layout import CROSS_SWEEP, DENSE, MUJOCO, PAPER, THRESHOLD_TABLE, TRANSITION
+from .layout import CROSS_SWEEP, DENSE, MUJOCO, PAPER, TERRAIN, THRESHOLD_TABLE, TRANSITION
 from .sweep import Grid, SweepInputError, check_out, make_grid, run_sweep
 from .table import build_table, load_sweep_rows, write_table
 from .transitions import ALONE, run_alone, run_transitions, table_notes, with_table
@@ -28,14 +28,29 @@ from .transitions import ALONE, run_alone, run_transitions, table_notes, with_ta
 @dataclass(frozen=True)
 class Study:
     """The transition study: ``heights_m`` on the config's terrain, ``terrain_heights_m``
-    crossed with the terrain ``axes`` (``((key, values), ...)``), ``seeds`` seeds, each
-    condition beside every mode alone (``oracle``)."""
+    on each terrain of ``terrains`` (groups of axes ``((key, values), ...)``, each group
+    crossed within itself, the groups one after the other), ``seeds`` seeds, each
+    condition beside every mode alone (``oracle``), decided by each of ``criteria``
+    (empty: the config's).  ``table_axes``: the terrains the threshold table is measured
+    on besides the config's (the paper grid's heights, gaits and seeds on each)."""
 
     heights_m: tuple | list
     terrain_heights_m: tuple | list
-    axes: tuple
+    terrains: tuple
     seeds: int
     oracle: bool = True
+    criteria: tuple = ()
+    table_axes: tuple = ()
+
+    @property
+    def axes(self) -> tuple:
+        """Every terrain key of the study with the values it takes (for matching rows)."""
+        keys: dict = {}
+        for group in self.terrains:
+            for k, vals in group:
+                keys.setdefault(k, [])
+                keys[k] += [v for v in vals if v not in keys[k]]
+        return tuple((k, tuple(v)) for k, v in keys.items())
 
 
 class _NoBar:
@@ -89,7 +104,7 @@ def check_outputs(cfg: Config, out: Path) -> None:
     ``rows/``, a link, ...), before the first trial."""
     from .sweep_folder import check_shape
 
-    for sub in (PAPER, DENSE):
+    for sub in (PAPER, DENSE, TERRAIN):
         check_out(out / sub, cfg.hash())
     trans = out / TRANSITION
     for folder in (trans, trans / ALONE, out / MUJOCO / CROSS_SWEEP, out / MUJOCO / TRANSITION):
@@ -100,7 +115,7 @@ def check_outputs(cfg: Config, out: Path) -> None:
         raise SweepInputError(f"{table} is not a regular file: move it away")
 
 
-def _sweeps(cfg, grid: Grid, dense_m, out: Path, jobs, bar, say) -> dict:
+def _sweeps(cfg, grid: Grid, dense_m, out: Path, jobs, bar, say, table_axes=()) -> dict:
     with bar("paper grid") as b:
         done = {PAPER: run_sweep(cfg, grid, out / PAPER, jobs=jobs, progress=b.update)}
     say(f"paper grid: {counts(done[PAPER])} -> {out / PAPER}")
@@ -112,12 +127,28 @@ def _sweeps(cfg, grid: Grid, dense_m, out: Path, jobs, bar, say) -> dict:
         with bar("dense grid") as b:
             done[DENSE] = run_sweep(cfg, dgrid, out / DENSE, jobs=jobs, progress=b.update)
         say(f"dense grid: {counts(done[DENSE])} -> {out / DENSE}")
+    if table_axes:  # the table's other terrains: the paper grid on each
+        tgrid = replace(grid, axes=tuple(table_axes))
+        with bar("table terrains") as b:
+            done[TERRAIN] = run_sweep(cfg, tgrid, out / TERRAIN, jobs=jobs, progress=b.update)
+        say(f"table terrains: {counts(done[TERRAIN])} -> {out / TERRAIN}")
     return done
+
+
+def _study_runs(study: Study) -> list[tuple[str, tuple, tuple]]:
+    """(label, heights, terrain axes) of each part of the study: the config's terrain,
+    then each terrain group."""
+    runs = [("", tuple(study.heights_m), ())]
+    for group in study.terrains:
+        label = ", ".join(f"{k.split('.')[-1]} {','.join(map(str, v))}" for k, v in group)
+        runs.append((f", {label}", tuple(study.terrain_heights_m), tuple(group)))
+    return runs
 
 
 def _transition_study(cfg, tpath: Path, out: Path, study: Study, jobs, sweeps, bar, say):
     """Every condition of the study beside each mode alone (the sweeps' trials of the
-    same condition, same trial id, are copied, not run again)."""
+    same condition, same trial id, are copied, not run again), decided by each of the
+    study's criteria (the modes alone are run once for all of them)."""
     trans = out / TRANSITION
     # the transition trials are derived from the table: if it changed, run them again
     stale = False
@@ -130,13 +161,11 @@ def _transition_study(cfg, tpath: Path, out: Path, study: Study, jobs, sweeps, b
     heights = sorted({*study.heights_m, *study.terrain_heights_m})
     for n in table_notes(tpath, cfg, heights, study.axes):
         say(f"note: {n}", err=True)
-    # 1) each mode alone: the config's terrain, then the terrain axes
+    runs = _study_runs(study)
+    # 1) each mode alone: the config's terrain, then each terrain group
     alone = None
-    for label, hs, ax in (
-        ("alone", study.heights_m, ()),
-        ("alone, terrain", study.terrain_heights_m, study.axes),
-    ):
-        with bar(f"each mode {label}") as b:
+    for label, hs, ax in runs:
+        with bar(f"each mode alone{label}") as b:
             ares = run_alone(
                 cfg,
                 hs,
@@ -148,14 +177,12 @@ def _transition_study(cfg, tpath: Path, out: Path, study: Study, jobs, sweeps, b
                 jobs=jobs,
                 progress=b.update,
             )
-        say(f"each mode {label}: {counts(ares)} -> {trans / ALONE}")
+        say(f"each mode alone{label}: {counts(ares)} -> {trans / ALONE}")
         alone = ares.table
-    # 2) the transitions, then one table of every condition beside each mode alone
-    runs = (
-        ("", study.heights_m, (), stale),
-        (", terrain", study.terrain_heights_m, study.axes, False),
-    )
-    for label, hs, ax, fresh in runs:
+    # 2) the transitions (every criterion), then one table of every condition beside
+    # each mode alone
+    crit = (("transition.criterion", tuple(study.criteria)),) if study.criteria else ()
+    for i, (label, hs, ax) in enumerate(runs):
         with bar(f"transitions{label}") as b:
             tres, merged = run_transitions(
                 cfg,
@@ -164,10 +191,10 @@ def _transition_study(cfg, tpath: Path, out: Path, study: Study, jobs, sweeps, b
                 study.seeds,
                 trans,
                 alone=alone,
-                axes=ax if ax else study.axes,
-                grid_axes=ax,
+                axes=(*study.axes, *crit),
+                grid_axes=(*ax, *crit),
                 jobs=jobs,
-                fresh=fresh,
+                fresh=stale and i == 0,
                 progress=b.update,
             )
         say(f"transitions{label}: {counts(tres)} -> {trans}")
@@ -191,7 +218,7 @@ def reproduce(
     t0 = time.perf_counter()
     gaits = available_gaits(cfg, say)
     grid = make_grid(cfg, None, ",".join(gaits), None)
-    sweeps = _sweeps(cfg, grid, dense_m, out, jobs, bar, say)
+    sweeps = _sweeps(cfg, grid, dense_m, out, jobs, bar, say, study.table_axes)
     folders = [out / name for name in sweeps]
     rows, chash = load_sweep_rows(folders)
     table = build_table(rows, cfg.h_m)
