@@ -273,8 +273,8 @@ class StallCriterion:
     A prediction that rolling will fail: the table's (rolling failed in most of its trials
     at this height on the estimated terrain), or rolling's own signals: no progress over
     the stall window with the belts driving (a stall), or the body pitched past
-    ``pitch_guard_deg`` (about to tip).  Without that prediction it is the break-even rule at the estimated terrain
-    (:class:`TerrainEnergyCriterion`).  With it, it buys early: the cheapest gait from
+    ``pitch_guard_deg`` (about to tip).  Without that prediction it is the break-even
+    rule at the estimated terrain (:class:`TerrainEnergyCriterion`).  With it, it buys early: the cheapest gait from
     here at the estimated terrain (a front-up-first gait with the front up costs its
     threshold, any other gait its whole trial, started after backing up) once rolling has
     spent ``lam`` times that cost; where the table gives no gait at that terrain, it stops
@@ -369,11 +369,8 @@ class StallCriterion:
 
 register_criterion(
     "energy-terrain",
-    lambda thresholds, cfg, seed: TerrainEnergyCriterion(
-        thresholds, cfg.transition.persistence_s
-    ),
-    "the paper's rule with the thresholds at the floor friction the robot estimates "
-    "while rolling",
+    lambda thresholds, cfg, seed: TerrainEnergyCriterion(thresholds, cfg.transition.persistence_s),
+    "the paper's rule with the thresholds at the floor friction the robot estimates while rolling",
     competitive_ratio=2.0,
 )
 register_criterion(

@@ -55,7 +55,9 @@ class RollingSignals:
         g = gravity_moments(axes, origins, [*coms[:2], coms[2]], self._masses[k][:3])
         g_tip = gravity_moments(axes, origins, [tip, tip, tip], [0.0, 0.0, self._masses[k][3]])
         torques = [ctx.torques_nm[4 * k + j] for j in (1, 2, 3)]
-        return pitch_chain_force(axes, origins, torques, [a + b for a, b in zip(g, g_tip)])
+        return pitch_chain_force(
+            axes, origins, torques, [a + b for a, b in zip(g, g_tip, strict=True)]
+        )
 
     def sample(self, ctx, t_s: float) -> Signals:
         sim = ctx.sim

@@ -448,6 +448,8 @@ GALLERY_STUDY = (  # the transition figures where the robot switched, not where 
     "transition_switched",
     "switch",
     "decision_map",
+    "criteria_ecdf",
+    "criteria_maps",
     "filmstrips",
 )
 

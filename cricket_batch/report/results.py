@@ -152,9 +152,13 @@ def results_markdown(results: Path, cfg: Config) -> str:
         "",
     ]
     out += _differences(trans, tab)
+    from .criteria import by_criterion, criteria_section
     from .switch import switch_section
 
-    out += switch_section(study, cfg)
+    # the paper's rule condition by condition; then every criterion side by side
+    paper_rule = None if study is None else by_criterion(study).get(cfg.transition.criterion)
+    out += switch_section(paper_rule if paper_rule is not None else study, cfg)
+    out += criteria_section(study)
     out += cross_engine_markdown(results, cfg)
     return "\n".join(out) + "\n"
 

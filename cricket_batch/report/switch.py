@@ -9,7 +9,13 @@ import pandas as pd
 
 from ..control.registry import REGISTRY, walking_gaits
 from ..model.config import Config, height_label
-from ..study.decision import COMPETITIVE_RATIO, DECISIONS, STOP_MODE, some_mode_climbs_share
+from ..study.decision import (
+    COMPETITIVE_RATIO,
+    CRITERION_COLUMN,
+    DECISIONS,
+    STOP_MODE,
+    some_mode_climbs_share,
+)
 
 RATIO_TARGET = 2.5  # the study's acceptance figure for a climb after a switch
 GAIT_EXCESS = 1.05  # a gait after the switch "cost more than from rest" beyond this factor
@@ -35,7 +41,8 @@ def axis_columns(df: pd.DataFrame, cfg: Config) -> list[str]:
             get_key(cfg, c)
         except AttributeError:
             continue
-        keys.append(c)
+        if c != CRITERION_COLUMN:  # the criterion is no terrain: reported side by side
+            keys.append(c)
     return keys
 
 

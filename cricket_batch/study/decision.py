@@ -114,9 +114,7 @@ def oracle(modes: dict[str, tuple[object, object]]) -> tuple[str | None, float]:
     return (best, best_e) if best is not None else (None, math.nan)
 
 
-def decision(
-    switched: bool, climbed: bool, oracle_gait: str | None, stopped: bool = False
-) -> str:
+def decision(switched: bool, climbed: bool, oracle_gait: str | None, stopped: bool = False) -> str:
     """The label of one condition (see the module docstring for the definitions)."""
     if oracle_gait is None:
         return "none works"
