@@ -274,8 +274,8 @@ class StallCriterion:
     at this height on the estimated terrain), or rolling's own signals: no progress over
     the stall window with the belts driving (a stall), or the body pitched past
     ``pitch_guard_deg`` (about to tip).  Without that prediction it is the break-even
-    rule at the estimated terrain (:class:`TerrainEnergyCriterion`).  With it, it buys early: the cheapest gait from
-    here at the estimated terrain (a front-up-first gait with the front up costs its
+    rule at the estimated terrain (:class:`TerrainEnergyCriterion`).  With it, it buys
+    early: the cheapest gait from here at the estimated terrain (a front-up-first gait with the front up costs its
     threshold, any other gait its whole trial, started after backing up) once rolling has
     spent ``lam`` times that cost; where the table gives no gait at that terrain, it stops
     (:data:`STOP`).  Purohit, Svitkina and Kumar (NeurIPS 2018): ``1 + lam`` times the

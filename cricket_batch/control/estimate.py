@@ -12,8 +12,9 @@ friction times its normal load).  The robot measures both sides of that ratio it
 
 A sample counts only where it means friction: the body has stood for ``settle_s`` (no
 progress, low speed: past the stall's transient), the belt runs (slip), the pod carries
-load, and the leg's horizontal force agrees with the belt's traction (then the floor is the pod's only contact: a pod that also touches
-the step face feels the face's push, and the two disagree).  The estimate is the median of
+load, and the leg's horizontal force agrees with the belt's traction (then the floor is
+the pod's only contact: a pod that also touches the step face feels the face's push, and
+the two disagree).  The estimate is the median of
 the first ``estimate_samples`` samples, over the belt's own friction (the traction law
 of both engines is belt friction x surface friction): the floor's friction coefficient.
 
