@@ -277,9 +277,10 @@ class StallCriterion:
     rule at the estimated terrain (:class:`TerrainEnergyCriterion`).  With it, it buys
     early: the cheapest gait from here at the estimated terrain (a front-up-first gait
     with the front up costs its threshold, any other gait its whole trial, started after
-    backing up) once rolling has spent ``lam`` times that cost; where the table gives no gait at that terrain, it stops
-    (:data:`STOP`).  Purohit, Svitkina and Kumar (NeurIPS 2018): ``1 + lam`` times the
-    oracle when the prediction is right, ``1 + 1/lam`` when it is wrong (its bound)."""
+    backing up) once rolling has spent ``lam`` times that cost; where the table gives no
+    gait at that terrain, it stops (:data:`STOP`).  Purohit, Svitkina and Kumar (NeurIPS
+    2018): ``1 + lam`` times the oracle when the prediction is right, ``1 + 1/lam`` when
+    it is wrong (its bound)."""
 
     reads = ("total", "rear")
     uses_terrain = True
