@@ -106,9 +106,9 @@ def series(folder, trial_id: str | None = None):
 
 
 def table(sweeps, out, cfg=None):
-    """Build the threshold table from sweep folders (one robot, engine and terrain) into
-    ``out`` (a ``.parquet`` file; a ``.csv`` is written beside it), as ``cricket
-    build-table`` does; returns the table (a DataFrame)."""
+    """Build the threshold table from sweep folders (one robot and engine; each terrain's
+    rows kept apart) into ``out`` (a ``.parquet`` file; a ``.csv`` is written beside it),
+    as ``cricket build-table`` does; returns the table (a DataFrame)."""
     from .study.table import (
         TableError,
         build_table,
@@ -123,14 +123,15 @@ def table(sweeps, out, cfg=None):
     if chash != cfg.model_hash():
         raise TableError(f"sweeps are of config {chash}, not of this config ({cfg.model_hash()})")
     eff = rows_config(found, cfg)
-    tab = build_table(found, eff.h_m)
+    tab = build_table(found, eff.h_m, eff)
     write_table(Path(out), tab, eff.model_hash(), eff.h_m, eff)
     return tab
 
 
-def lookup(table_path, height, cfg=None) -> dict[str, float]:
+def lookup(table_path, height, cfg=None, terrain=None) -> dict[str, float]:
     """Every walking gait's threshold at ``height`` ("2.3h" or metres) from a table:
-    ``{"T_wb": J, "T_rb": J, ...}``, NaN where the table gives none."""
+    ``{"T_wb": J, "T_rb": J, ...}``, NaN where the table gives none; at ``terrain``
+    (e.g. ``{"ground_friction": 0.6}``; default: the table's own)."""
     from .study.table import Thresholds, read_table
 
     tab, meta = read_table(Path(table_path))  # checked: its track_height_m is a number
@@ -141,4 +142,4 @@ def lookup(table_path, height, cfg=None) -> dict[str, float]:
         at = height if isinstance(height, int | float) else parse_height(str(height), h_m)
     else:
         at = _height_m(cfg, height)
-    return Thresholds(tab, h_m).at(float(at))
+    return Thresholds(tab, h_m).at(float(at), terrain)

@@ -209,13 +209,23 @@ def test_build_table_refuses_a_mix_of_engines():
 
 
 def test_build_table_keeps_terrains_apart():
+    cfg = load_config(None)
+    wet = apply_overrides(cfg, [("world.ground_friction", 0.5)])
+    # two terrains, each of its own config: allowed, the table's config is cfg's terrain
+    rows = _rows(config_hash=[wet.hash(), cfg.hash()], **{"world.ground_friction": [0.5, 0.9]})
+    assert rows_config(rows, cfg).model_hash() == cfg.model_hash()
+    # a terrain's rows of another config are refused, naming it
     rows = _rows(**{"world.ground_friction": [100.0, 0.9]})
-    with pytest.raises(TableError, match="several terrains .*world.ground_friction"):
-        rows_config(rows, load_config(None))
+    with pytest.raises(TableError, match="not of this config .*world.ground_friction"):
+        rows_config(rows, cfg)
     rows = _rows(**{"world.step_friction": [0.3, None]}, config_hash=["a", "a"])
-    # one terrain named (the other rows' value is the config's own, filled by the sweep)
+    # two terrains (the other rows' value is the config's own, filled by the sweep)
     with pytest.raises(TableError, match="not of this config"):
-        rows_config(rows, load_config(None))
+        rows_config(rows, cfg)
+    # any other world key still makes one table per value
+    rows = _rows(**{"world.step_distance_m": [0.1, 0.2]})
+    with pytest.raises(TableError, match="several terrains .*world.step_distance_m"):
+        rows_config(rows, cfg)
 
 
 def test_build_table_refuses_rows_of_several_robots():

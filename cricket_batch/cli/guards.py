@@ -44,13 +44,13 @@ def _first_line(path: Path) -> str:
 def check_table_out(out: Path) -> None:
     """A table goes to a .parquet file, its .csv beside; each new, or a table this package
     wrote (the parquet's metadata, the CSV's header line)."""
-    from ..study.table import TABLE_COLUMNS, is_table_file
+    from ..study.table import TABLE_COLUMNS, TABLE_COLUMNS_V1, is_table_file
 
     if out.suffix != ".parquet":
         fail(f"--out {out} must be a .parquet file (the .csv is written beside it)")
     csv = out.with_suffix(".csv")
-    header = ",".join(TABLE_COLUMNS)
-    checks = ((out, is_table_file), (csv, lambda p: _first_line(p) == header))
+    headers = {",".join(TABLE_COLUMNS), ",".join(TABLE_COLUMNS_V1)}  # today's, schema 1's
+    checks = ((out, is_table_file), (csv, lambda p: _first_line(p) in headers))
     for path, ours in checks:
         kind = _kind_of(path)
         if kind is None:

@@ -61,8 +61,8 @@ def build_table_cmd(
         rows, chash = load_sweep_rows(list(sweep))
         if chash != cfg.model_hash():
             fail(_sweep_mismatch(sweep[0], cfg))
-        eff = rows_config(rows, cfg)  # one robot, one engine, one terrain
-        table = build_table(rows, eff.h_m)
+        eff = rows_config(rows, cfg)  # one robot, one engine; terrains kept apart
+        table = build_table(rows, eff.h_m, eff)
         write_table(out, table, eff.model_hash(), eff.h_m, eff)
     except TableError as exc:  # e.g. every trial errored: nothing to build a table of
         fail(str(exc))
@@ -76,8 +76,20 @@ def build_table_cmd(
         "T_rb = rear-body energy_gait_mean_j"
     )
     typer.echo(f"-> {out} and {out.with_suffix('.csv')}")
+    typer.echo(_terrains_line(table))
     for note in built_table_notes(table):  # e.g. a sweep without the walking gaits
         typer.echo(f"note: {note}")
+
+
+def _terrains_line(table) -> str:
+    """``terrains kept apart (ground/step friction): 0.5/0.5, 0.9/0.9`` (or the one)."""
+    from ..study.table import table_terrains
+    from ..study.terrain import short
+
+    ts = [short((t["ground_friction"], t["step_friction"])) for t in table_terrains(table)]
+    if len(ts) == 1:
+        return f"terrain (ground/step friction): {ts[0]}"
+    return f"{len(ts)} terrains kept apart (ground/step friction): {', '.join(ts)}"
 
 
 def _sweep_mismatch(folder: Path, cfg) -> str:
@@ -98,6 +110,14 @@ def _sweep_mismatch(folder: Path, cfg) -> str:
 def lookup(
     table: Annotated[Path, typer.Option(help="threshold table from build-table")],
     height: Annotated[str, typer.Option(help="step height: 2.3h or 0.14m")],
+    sets: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            help="the terrain to look up at, KEY=V (world.ground_friction, "
+            "world.step_friction; repeatable; default: the table's own terrain)",
+        ),
+    ] = None,
     config: ConfigOpt = None,
     engine: EngineOpt = None,
 ) -> None:
@@ -105,26 +125,39 @@ def lookup(
     interpolation between table rows, each gait on its own rows): T_wb is the whole-body
     gait's whole-trial energy, T_rb the rear-body gait's energy in its gait phase only.
 
+    On a table of several terrains, --set world.ground_friction=V (and/or
+    world.step_friction) interpolates across terrain too: linear between the two measured
+    terrains either side, clamped to the nearest beyond them (said in a note).
+
     Where the table gives only one of them (the other gait failed there, or has no rows),
     prints that one and names the missing gait; exit status 2 only if it gives neither.
 
     Example: cricket lookup --table results/table.parquet --height 2.3h
+
+    Example: cricket lookup --table results/t.parquet --height 2h --set world.ground_friction=0.6
     """
     from ..study.table import THRESHOLD_GAIT, TableError, Thresholds, hash_mismatch, read_table
 
     cfg = _config(config, engine)
     try:
         h_m = parse_height_for(cfg, height)
+        terrain = _lookup_terrain(cfg, sets)
         tab, meta = read_table(table)
     except (ValueError, TableError) as exc:
         fail(str(exc))
     if meta.get("config_hash") != cfg.model_hash():
         fail(hash_mismatch(meta, cfg))
     th = Thresholds(tab, cfg.h_m)
-    vals = th.each(h_m)
+    try:
+        plan = th.plan(terrain)
+    except ValueError as exc:
+        fail(str(exc))
+    vals = th.each(h_m, terrain)
     found = {k: v for k, v in vals.items() if isinstance(v, float)}
     if not found:
         fail("; ".join(str(v) for v in vals.values()))
+    for line in _terrain_lines(th, plan, terrain):
+        typer.echo(line)
     what = {"T_wb": "whole-body, whole trial", "T_rb": "rear-body, gait phase"}
     parts = [f"{k} = {v:.2f} J ({what.get(k, k)})" for k, v in found.items()]
     typer.echo(f"{height.strip()} ({h_m:.4f} m, {h_m / cfg.h_m:.4g}h): " + ", ".join(parts))
@@ -132,9 +165,45 @@ def lookup(
         if k not in found:
             typer.echo(f"{k}: none - no {THRESHOLD_GAIT[k][0]} threshold here ({v})")
     for k in found:  # a threshold measured by fewer than all seeds: say so
-        note = th.thin_note(k, h_m)
+        note = th.thin_note(k, h_m, terrain)
         if note:
             typer.echo(note)
+
+
+def _lookup_terrain(cfg, sets) -> dict | None:
+    """The terrain of lookup's --set (one value per terrain key), or None; ValueError
+    (one line) for another key, several values or a value the config refuses."""
+    from ..model.overrides import parse_set
+    from ..study.terrain import SWEPT
+
+    if not sets:
+        return None
+    out = {}
+    for key, values in parse_set(cfg, sets):
+        if key not in SWEPT:
+            raise ValueError(f"--set {key}: lookup takes only the terrain keys {', '.join(SWEPT)}")
+        if len(values) != 1 or values[0] is None:
+            raise ValueError(f"--set {key}: give one number (the terrain to look up at)")
+        out[key.removeprefix("world.")] = float(values[0])
+    return out
+
+
+def _terrain_lines(th, plan, terrain) -> list[str]:
+    """What lookup says of the terrain: nothing for a one-terrain table looked up at its
+    own terrain; else the terrain used and the measured terrains it rests on."""
+    from ..study.terrain import short
+
+    held = [short((t["ground_friction"], t["step_friction"])) for t in th.terrains()]
+    if terrain is None and len(held) == 1:
+        return []
+    lines = []
+    if terrain is None:
+        lines.append(
+            f"the table holds {len(held)} terrains (ground/step friction: {', '.join(held)}); "
+            "looked up at its own (its config's), --set world.ground_friction=V for another"
+        )
+    lines.append(plan.describe())
+    return lines + [f"note: {n}" for n in plan.notes]
 
 
 def _table_or_fail(table: Path, cfg, heights_m, axes=()) -> list[str]:

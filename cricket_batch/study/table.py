@@ -1,36 +1,46 @@
-"""The height-indexed threshold lookup table (the paper's T_wb and T_rb, made dense).
+"""The threshold lookup table (the paper's T_wb and T_rb, made dense in height and terrain).
 
-One row per gait and step height, built from sweep results.  Each registered walking gait
-gives one threshold (``control/registry.py``): ``T_wb(H)`` is the whole-body gait's energy
-at H (the trial total), ``T_rb(H)`` the rear-body gait's energy in its gait phase
-(``energy_gait_j``). :class:`Thresholds` interpolates between rows monotonically
-(PCHIP) and refuses to extrapolate outside the grid.
+One row per gait, step height and terrain, built from sweep results.  Each registered
+walking gait gives one threshold (``control/registry.py``): ``T_wb(H)`` is the whole-body
+gait's energy at H (the trial total), ``T_rb(H)`` the rear-body gait's energy in its gait
+phase (``energy_gait_j``).  A terrain is the pair of effective friction coefficients
+(``ground_friction``, ``step_friction``) its rows ran on.  :class:`Thresholds`
+(:mod:`study.thresholds`) interpolates between rows monotonically (PCHIP) in height,
+linearly across terrain, and refuses to extrapolate.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
-from scipy.interpolate import PchipInterpolator
 
 from .._version import __version__
-from ..control.registry import WALKING, walking_gaits
+from ..control.registry import WALKING
 from ..io import atomic_write_text, read_parquet_meta, write_parquet
+from . import terrain as T
 from .layout import TRIALS
 from .row import SchemaError, read_rows
+from .thresholds import (  # noqa: F401 - the lookup's names, where they always were
+    NOMINAL_ATTR,
+    THRESHOLD_GAIT,
+    OutOfRange,
+    Thresholds,
+    _span,
+    format_height,
+)
 
-TABLE_SCHEMA_VERSION = 1
+TABLE_SCHEMA_VERSION = 2  # 2: the terrain columns; 1 (one terrain, in the metadata) still reads
 TABLE_COLUMNS = [
     "gait",
     "step_height_m",
     "step_height_h",
+    "ground_friction",
+    "step_friction",
     "n_trials",
     "n_success",
     "success_rate",
@@ -41,26 +51,8 @@ TABLE_COLUMNS = [
     "duration_mean_s",
     "usable",
 ]
-
-
-class _ThresholdGaits(Mapping):
-    """Threshold name -> (its walking gait, the table column it is), read from the gait
-    registry at each use (``T_wb``: the whole-body gait's ``energy_mean_j``, ...)."""
-
-    def _map(self) -> dict[str, tuple[str, str]]:
-        return {g.threshold: (g.name, g.threshold_source) for g in walking_gaits()}
-
-    def __getitem__(self, name: str) -> tuple[str, str]:
-        return self._map()[name]
-
-    def __iter__(self):
-        return iter(self._map())
-
-    def __len__(self) -> int:
-        return len(self._map())
-
-
-THRESHOLD_GAIT: Mapping[str, tuple[str, str]] = _ThresholdGaits()
+TABLE_COLUMNS_V1 = [c for c in TABLE_COLUMNS if c not in T.TERRAIN_KEYS]
+TABLE_KEY = ["gait", *T.TERRAIN_KEYS, "step_height_m"]  # a row's identity, the sort order
 
 
 MAX_ENERGY_J = 1e9  # a gigajoule for one step: a table holding more is damaged or crafted
@@ -68,10 +60,6 @@ MAX_ENERGY_J = 1e9  # a gigajoule for one step: a table holding more is damaged 
 
 class TableError(ValueError):
     """A table (or the sweeps it is built from) is invalid for the purpose."""
-
-
-class OutOfRange(ValueError):
-    """A lookup height lies outside the table's grid."""
 
 
 def load_sweep_rows(dirs: list[Path]) -> tuple[pd.DataFrame, str]:
@@ -101,14 +89,13 @@ def _values(rows: pd.DataFrame, col: str) -> list:
 
 
 def rows_config(rows: pd.DataFrame, cfg):
-    """The one effective config the trial rows ran (``cfg`` with the swept keys' values
-    the rows hold), or :class:`TableError` (one line) when they ran several: a threshold
-    is of one robot, one engine and one terrain.  Rows of several engines or robots are
-    refused; rows of several terrains (``world.*``) too, naming the key and its values
-    (build one table per terrain)."""
-    from ..model.config import ConfigError
-    from ..model.overrides import apply_overrides
-
+    """The config of the table the trial rows make, or :class:`TableError` (one line) when
+    they ran several robots, engines or configs: a threshold is of one robot and one
+    engine.  Of the swept keys only the terrain keys (``world.ground_friction``,
+    ``world.step_friction``) may hold several values; each terrain's rows must be of
+    ``cfg`` with that terrain's values.  Rows of one terrain give ``cfg`` with the swept
+    keys' values (that terrain's config); rows of several give ``cfg`` with the other
+    swept keys' values, on ``cfg``'s own terrain (the table's nominal terrain)."""
     swept = [c for c in rows.columns if "." in c]
     many = {c: _values(rows, c) for c in swept if len(_values(rows, c)) > 1}
     engines = _values(rows, "engine") if "engine" in rows else []
@@ -118,19 +105,53 @@ def rows_config(rows: pd.DataFrame, cfg):
             f"the sweeps hold trials of several engines ({found}): a threshold table is of "
             "one engine; build one table per engine"
         )
-    if many:
-        key = next(iter(many))
-        vals = ", ".join(map(repr, many[key]))
-        what = "terrains" if all(k.startswith("world.") for k in many) else "configs"
+    other = {k: v for k, v in many.items() if k not in T.SWEPT}
+    if other:
+        key = next(iter(other))
+        vals = ", ".join(map(repr, other[key]))
+        what = "terrains" if all(k.startswith("world.") for k in other) else "configs"
         raise TableError(
             f"the sweeps hold trials of several {what} ({key}: {vals}): a threshold is of one "
-            f"robot on one terrain; build one table per value of {key}"
+            f"robot and one config apart from {' and '.join(T.SWEPT)}; build one table per "
+            f"value of {key}"
         )
-    point = [(c, _values(rows, c)[0]) for c in swept if _values(rows, c)]
+    terr = [c for c in T.SWEPT if c in rows and len(_terrain_values(rows, c)) > 1]
+    if not terr:
+        point = [(c, _values(rows, c)[0]) for c in swept if _values(rows, c)]
+        return _check_hashes(rows, _apply(cfg, point), point)
+    point = [(c, _values(rows, c)[0]) for c in swept if _values(rows, c) and c not in T.SWEPT]
+    fixed = [
+        (c, _values(rows, c)[0])
+        for c in T.SWEPT
+        if c not in terr and c in rows and _values(rows, c)
+    ]
+    keyed = rows[terr].astype(object).where(rows[terr].notna(), None)
+    keys = [tuple(r) for r in keyed.itertuples(index=False, name=None)]
+    for vals in dict.fromkeys(keys):
+        here = [(c, v) for c, v in zip(terr, vals, strict=True) if v is not None]
+        group = rows[[k == vals for k in keys]]
+        _check_hashes(group, _apply(cfg, point + fixed + here), point + fixed + here)
+    return _apply(cfg, point)
+
+
+def _terrain_values(rows: pd.DataFrame, col: str) -> list:
+    """A terrain column's values, "the config's own" (None, NaN) being one of them."""
+    vals = _values(rows, col)
+    return vals + [None] if rows[col].isna().any() else vals
+
+
+def _apply(cfg, point):
+    from ..model.config import ConfigError
+    from ..model.overrides import apply_overrides
+
     try:
-        eff = apply_overrides(cfg, point)
+        return apply_overrides(cfg, point)
     except ConfigError as exc:
         raise TableError(str(exc)) from None
+
+
+def _check_hashes(rows: pd.DataFrame, eff, point):
+    """``eff`` when the rows' config hashes are its own, else :class:`TableError`."""
     hashes = _values(rows, "config_hash") if "config_hash" in rows else []
     if len(hashes) > 1:
         raise TableError(
@@ -145,8 +166,11 @@ def rows_config(rows: pd.DataFrame, cfg):
     return eff
 
 
-def build_table(rows: pd.DataFrame, h_m: float) -> pd.DataFrame:
-    """Aggregate trial rows into one row per gait and step height."""
+def build_table(rows: pd.DataFrame, h_m: float, cfg=None) -> pd.DataFrame:
+    """Aggregate trial rows into one row per gait, step height and terrain.  A row's
+    terrain is its swept ``world.ground_friction`` / ``world.step_friction`` where it has
+    them, else ``cfg``'s (:func:`terrain.row_terrains`; NaN without ``cfg``, which
+    :func:`write_table` fills from its config)."""
     need = {"gait", "step_height_m", "success", "energy_total_j", "duration_s"}
     missing = need - set(rows.columns)
     if missing:
@@ -154,9 +178,13 @@ def build_table(rows: pd.DataFrame, h_m: float) -> pd.DataFrame:
     out = []
     rows = rows.copy()
     rows["h_key"] = rows["step_height_m"].round(6)
+    terr = T.row_terrains(rows, None if cfg is None else cfg.terrain())
+    for k in T.TERRAIN_KEYS:
+        rows[f"_{k}"] = terr[k].round(9)
     if "energy_gait_j" not in rows:
         rows["energy_gait_j"] = rows["energy_total_j"]
-    for (gait, hk), g in rows.groupby(["gait", "h_key"], sort=True):
+    keys = ["gait", *(f"_{k}" for k in T.TERRAIN_KEYS), "h_key"]
+    for (gait, gf, sf, hk), g in rows.groupby(keys, sort=True, dropna=False):
         ok = g[g["success"].astype(bool)]
         n, k = len(g), len(ok)
 
@@ -168,6 +196,8 @@ def build_table(rows: pd.DataFrame, h_m: float) -> pd.DataFrame:
                 "gait": gait,
                 "step_height_m": float(hk),
                 "step_height_h": float(hk / h_m),
+                "ground_friction": float(gf),
+                "step_friction": float(sf),
                 "n_trials": n,
                 "n_success": k,
                 "success_rate": k / n,
@@ -180,7 +210,30 @@ def build_table(rows: pd.DataFrame, h_m: float) -> pd.DataFrame:
             }
         )
     table = pd.DataFrame(out, columns=TABLE_COLUMNS)
-    return table.sort_values(["gait", "step_height_m"], ignore_index=True)
+    return table.sort_values(TABLE_KEY, ignore_index=True)
+
+
+def table_terrains(table: pd.DataFrame) -> list[dict[str, float]]:
+    """The table's terrains, in order (one ``{ground_friction, step_friction}`` each)."""
+    if any(k not in table for k in T.TERRAIN_KEYS):
+        return []
+    pairs = table[list(T.TERRAIN_KEYS)].astype(float).drop_duplicates()
+    return [T.as_dict(t) for t in sorted(pairs.itertuples(index=False, name=None))]
+
+
+def with_terrain(table: pd.DataFrame, meta: dict[str, str]) -> pd.DataFrame:
+    """A table of schema 1 (no terrain columns) with them, as one terrain: the one of its
+    metadata (NaN when the metadata names none).  Other tables unchanged."""
+    if all(k in table for k in T.TERRAIN_KEYS):
+        return table
+    world = T.nominal_world(meta)
+    g, s = T.effective(world) if world is not None else (math.nan, math.nan)
+    table = table.copy()
+    at = table.columns.get_loc("step_height_h") + 1 if "step_height_h" in table else 0
+    for i, (k, v) in enumerate(zip(T.TERRAIN_KEYS, (g, s), strict=True)):
+        if k not in table:
+            table.insert(min(at + i, len(table.columns)), k, float(v))
+    return table
 
 
 TABLE_KIND = "threshold_table"  # the cricket.kind metadata of a table file
@@ -194,9 +247,10 @@ def is_table_file(path: Path) -> bool:
         return False
 
 
-def table_meta(config_hash: str, h_m: float, cfg=None) -> dict[str, str]:
+def table_meta(config_hash: str, h_m: float, cfg=None, table=None) -> dict[str, str]:
     """The table's metadata; with ``cfg`` (the config it was measured with) also the
-    robot hash and the terrain, so it can be used on another terrain of the same robot."""
+    robot hash and the terrain (its nominal one), so it can be used on another terrain of
+    the same robot; with ``table`` the terrains its rows were measured on."""
     meta = {
         "schema_version": str(TABLE_SCHEMA_VERSION),
         "kind": TABLE_KIND,
@@ -208,6 +262,8 @@ def table_meta(config_hash: str, h_m: float, cfg=None) -> dict[str, str]:
         meta["robot_hash"] = cfg.robot_hash()
         meta["terrain"] = json.dumps(cfg.terrain(), sort_keys=True)
         meta["engine"] = cfg.sim.engine
+    if table is not None and table_terrains(table):
+        meta["terrains"] = json.dumps(table_terrains(table))
     return meta
 
 
@@ -262,8 +318,15 @@ def terrain_note(meta: dict[str, str], cfg) -> str | None:
 
 
 def write_table(path: Path, table: pd.DataFrame, config_hash: str, h_m: float, cfg=None) -> Path:
+    """Check and write the table (Parquet with metadata, a CSV beside).  Terrain values
+    the table does not know (NaN: built without a config) are ``cfg``'s."""
     path = Path(path)
-    meta = table_meta(config_hash, h_m, cfg)
+    if cfg is not None and all(k in table for k in T.TERRAIN_KEYS):
+        table = table.copy()
+        filled = T.fill(table[list(T.TERRAIN_KEYS)].astype(float), cfg.terrain())
+        table[list(T.TERRAIN_KEYS)] = filled
+        table = table.sort_values(TABLE_KEY, ignore_index=True)
+    meta = table_meta(config_hash, h_m, cfg, table)
     check_table(table, meta)
     write_parquet(path, table, meta)
     atomic_write_text(path.with_suffix(".csv"), table.to_csv(index=False, float_format="%.6g"))
@@ -304,8 +367,9 @@ def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | No
     (a row where the gait never succeeded may hold NaN there)."""
     if meta.get("kind") != TABLE_KIND:
         raise TableError("not a threshold table (missing cricket.kind metadata)")
-    if meta.get("schema_version") != str(TABLE_SCHEMA_VERSION):
-        raise TableError(f"table schema version {meta.get('schema_version')} is not supported")
+    version = meta.get("schema_version")
+    if version not in ("1", str(TABLE_SCHEMA_VERSION)):
+        raise TableError(f"table schema version {version} is not supported")
     if config_hash is not None and meta.get("config_hash") != config_hash:
         raise TableError(
             f"table is of config {meta.get('config_hash')}, not of this config ({config_hash})"
@@ -319,9 +383,10 @@ def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | No
             f"table metadata track_height_m is {meta.get('track_height_m')!r}, "
             "not a positive number"
         )
-    missing = set(TABLE_COLUMNS) - set(table.columns)
+    missing = set(TABLE_COLUMNS if version != "1" else TABLE_COLUMNS_V1) - set(table.columns)
     if missing:
         raise TableError(f"table lacks columns {sorted(missing)}")
+    table = with_terrain(table, meta)
     if len(table) == 0:
         raise TableError("table has no rows")
     table = table.reset_index(drop=True)
@@ -365,11 +430,27 @@ def check_table(table: pd.DataFrame, meta: dict[str, str], config_hash: str | No
         _check_threshold(table["gait"].iloc[i], num, i, bad)
         if not (math.isfinite(num["duration_mean_s"][i]) and num["duration_mean_s"][i] > 0):
             raise bad(i, "duration_mean_s", "must be finite and > 0")
-    key = pd.DataFrame({"gait": table["gait"], "step_height_m": num["step_height_m"]})
+    _check_terrain(table, num)
+    key = pd.DataFrame({c: table["gait"] if c == "gait" else num[c] for c in TABLE_KEY})
     if key.duplicated().any():
-        raise TableError("table has duplicate gait/height rows")
-    if not key.equals(key.sort_values(["gait", "step_height_m"], ignore_index=True)):
-        raise TableError("table rows are not sorted by gait and height")
+        raise TableError("table has duplicate gait/terrain/height rows")
+    if not key.equals(key.sort_values(TABLE_KEY, ignore_index=True)):
+        raise TableError("table rows are not sorted by gait, terrain and height")
+
+
+def _check_terrain(table: pd.DataFrame, num: dict) -> None:
+    """Each terrain column holds finite friction coefficients > 0, or is NaN throughout
+    (a table of one terrain the metadata does not name)."""
+    for col in T.TERRAIN_KEYS:
+        v = num[col]
+        if np.isnan(v).all():
+            continue
+        for i in range(len(v)):
+            if not (math.isfinite(v[i]) and v[i] > 0):
+                raise TableError(
+                    f"table {_row_name(table, i)}: {col} is {v[i]:g}, must be a friction "
+                    "coefficient > 0 (finite)"
+                )
 
 
 def _check_gaits(table: pd.DataFrame) -> None:
@@ -391,6 +472,9 @@ def _check_threshold(gait: str, num: dict, i: int, bad) -> None:
 
 
 def read_table(path: Path, config_hash: str | None = None) -> tuple[pd.DataFrame, dict]:
+    """The checked table and its metadata.  A table of schema 1 gains the terrain columns
+    (its one terrain, from the metadata); ``table.attrs`` holds the ``[world]`` of its
+    config (the nominal terrain :class:`Thresholds` looks up at by default)."""
     path = Path(path)
     try:
         is_file, is_dir = path.is_file(), path.is_dir()
@@ -406,20 +490,9 @@ def read_table(path: Path, config_hash: str | None = None) -> tuple[pd.DataFrame
     except Exception:  # noqa: BLE001
         raise TableError(f"{path} is not a Parquet table") from None
     check_table(table, meta, config_hash)
+    table = with_terrain(table, meta)
+    table.attrs[NOMINAL_ATTR] = T.nominal_world(meta)
     return table, meta
-
-
-def format_height(height_m: float, h_m: float | None) -> str:
-    """``0.2100 m (3.5h)``: metres, and multiples of h when h is known."""
-    if h_m is None or not (math.isfinite(h_m) and h_m > 0):
-        return f"{height_m:.4f} m"
-    return f"{height_m:.4f} m ({height_m / h_m:.4g}h)"
-
-
-def _span(lo: float, hi: float, h_m: float | None) -> str:
-    if h_m is None or not (math.isfinite(h_m) and h_m > 0):
-        return f"{lo:.4f}-{hi:.4f} m"
-    return f"{lo:.4f}-{hi:.4f} m, {lo / h_m:.4g}h-{hi / h_m:.4g}h"
 
 
 def built_table_notes(table: pd.DataFrame) -> list[str]:
@@ -440,107 +513,3 @@ def built_table_notes(table: pd.DataFrame) -> list[str]:
                 f"{name}: `lookup` and `run-transition` will refuse it"
             )
     return notes
-
-
-@dataclass
-class Thresholds:
-    """Shape-preserving (PCHIP) interpolation of T_wb and T_rb, each over its own gait's
-    usable rows.  ``h_m`` (the track height, when known) lets messages give heights in h
-    too."""
-
-    table: pd.DataFrame
-    h_m: float | None = None
-
-    def _rows(self, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        gait, col = THRESHOLD_GAIT[name]
-        rows = self.table[self.table["gait"] == gait]
-        return (
-            rows["step_height_m"].to_numpy(float),
-            rows[col].to_numpy(float),
-            rows["usable"].to_numpy(bool),
-        )
-
-    def _curve(self, name: str):
-        x, y, ok = self._rows(name)
-        return x[ok], y[ok]
-
-    def range_m(self, name: str) -> tuple[float, float] | None:
-        x, _ = self._curve(name)
-        return (float(x.min()), float(x.max())) if len(x) else None
-
-    def value(self, name: str, height_m: float) -> float:
-        """The threshold at a height.  Only between usable rows: a height at, or bracketed
-        by, a row where the gait never succeeded has no threshold (:class:`OutOfRange`)."""
-        gait = THRESHOLD_GAIT[name][0]
-        xa, _, oka = self._rows(name)
-        x, y = self._curve(name)
-        if len(x) == 0:
-            raise OutOfRange(f"{name}: the table has no usable {gait} rows")
-        tol = 1e-9
-        if not math.isfinite(height_m):
-            raise OutOfRange(f"{name}: height {height_m} m is not a finite number")
-        if height_m < x.min() - tol or height_m > x.max() + tol:
-            raise OutOfRange(
-                f"{name}: {format_height(height_m, self.h_m)} is outside the table "
-                f"({_span(float(x.min()), float(x.max()), self.h_m)}); extend it with "
-                f"`cricket sweep --gaits {gait} --heights ...` and `cricket build-table` "
-                "(--sweep once for each sweep folder)"
-            )
-        lo, hi = self._bracket(name, height_m)
-        if not (oka[xa == lo].all() and oka[xa == hi].all()):
-            raise OutOfRange(
-                f"{name}: the {gait} gait never succeeded next to "
-                f"{format_height(height_m, self.h_m)} in the table"
-            )
-        if len(x) == 1:
-            return float(y[0])
-        return float(PchipInterpolator(x, y, extrapolate=False)(min(max(height_m, x[0]), x[-1])))
-
-    def _bracket(self, name: str, height_m: float) -> tuple[float, float]:
-        """The table heights at or either side of ``height_m`` (for this threshold)."""
-        xa, _, _ = self._rows(name)
-        tol = 1e-9
-        return float(xa[xa <= height_m + tol].max()), float(xa[xa >= height_m - tol].min())
-
-    def thin_support(self, name: str, height_m: float) -> list[tuple[float, int, int]]:
-        """The rows a threshold at ``height_m`` rests on where not every seed succeeded:
-        ``(step_height_m, n_success, n_trials)`` each (empty when all did).  Call after
-        :meth:`value` succeeded."""
-        gait = THRESHOLD_GAIT[name][0]
-        rows = self.table[self.table["gait"] == gait]
-        lo, hi = self._bracket(name, height_m)
-        used = rows[rows["step_height_m"].between(lo - 1e-12, hi + 1e-12)]
-        return [
-            (float(r.step_height_m), int(r.n_success), int(r.n_trials))
-            for r in used.itertuples()
-            if int(r.n_success) < int(r.n_trials)
-        ]
-
-    def thin_note(self, name: str, height_m: float) -> str | None:
-        """One line when a threshold rests on fewer than all seeds, else None."""
-        thin = self.thin_support(name, height_m)
-        if not thin:
-            return None
-        parts = ", ".join(f"{format_height(h, self.h_m)}: {k} of {n} seeds" for h, k, n in thin)
-        return f"note: {name} rests on rows where not every seed succeeded ({parts})"
-
-    def each(self, height_m: float) -> dict[str, float | str]:
-        """Each threshold at a height, apart: its value, or (where the table cannot give
-        it) the one-line reason as a string."""
-        out: dict[str, float | str] = {}
-        for name in THRESHOLD_GAIT:
-            try:
-                out[name] = self.value(name, height_m)
-            except OutOfRange as exc:
-                out[name] = str(exc)
-        return out
-
-    def at(self, height_m: float) -> dict[str, float]:
-        """Both thresholds at a height; a threshold the table cannot give is NaN."""
-        out = {}
-        for name in THRESHOLD_GAIT:
-            try:
-                out[name] = self.value(name, height_m)
-            except OutOfRange:
-                out[name] = math.nan
-        return out
