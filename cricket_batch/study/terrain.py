@@ -143,7 +143,7 @@ def plan(measured: list[Terrain], query: Terrain) -> Plan:
     s_near = min(sorted({t[1] for t in measured}), key=lambda v: abs(v - s))
     row = [t for t in measured if same(t[1], s_near)]
     notes = ()
-    if not same(s_near, s):
+    if not same(s_near, s) and len(row) > 1:
         notes = (
             f"step_friction {s:.4g} is not measured with other ground frictions: the "
             f"nearest measured step friction {s_near:.4g} used",
@@ -156,6 +156,12 @@ def _along(family: list[Terrain], query: Terrain, i: int, axis: str, notes) -> P
     fam = sorted(family, key=lambda t: t[i])
     x = query[i]
     name = "ground_friction" if i == 0 else "step_friction"
+    if len(fam) == 1:
+        note = (
+            f"terrain {short(query)} (ground/step) lies on no line of measured terrains: the "
+            f"one of the nearest step friction, {short(fam[0])}, used (no extrapolation)"
+        )
+        return Plan(query, fam[0], fam[0], 0.0, None, (note,))
     if x <= fam[0][i] + TOL or x >= fam[-1][i] - TOL:
         end = fam[0] if x <= fam[0][i] + TOL else fam[-1]
         if not same(end[i], x):
@@ -166,7 +172,7 @@ def _along(family: list[Terrain], query: Terrain, i: int, axis: str, notes) -> P
                 f"{fam[-1][i]:.4g}): the thresholds at {short(end)} (ground/step) used, "
                 "no extrapolation across terrain",
             )
-        return Plan(query, end, end, 0.0, axis if len(fam) > 1 else None, tuple(notes))
+        return Plan(query, end, end, 0.0, axis, tuple(notes))
     lo = max((t for t in fam if t[i] <= x + TOL), key=lambda t: t[i])
     hi = min((t for t in fam if t[i] >= x - TOL), key=lambda t: t[i])
     if lo == hi:
