@@ -330,6 +330,7 @@ def _table_of(sweep: Path) -> pd.DataFrame | None:
     """A threshold table built in memory from a sweep folder's trials (for its figure)."""
     from ..io import read_parquet_meta
     from ..study.table import build_table
+    from ..study.terrain import SWEPT
 
     t = _trials(sweep)
     if t is None or "energy_total_j" not in t or "duration_s" not in t:
@@ -344,8 +345,9 @@ def _table_of(sweep: Path) -> pd.DataFrame | None:
     if not np.isfinite(h_m) and "step_height_h" in t:
         k = t.step_height_h.to_numpy(float)
         h_m = float(np.nanmedian(t.step_height_m.to_numpy(float) / k))
+    pooled = t.drop(columns=[c for c in SWEPT if c in t])  # one curve per gait, as ever
     try:
-        return build_table(t, h_m)
+        return build_table(pooled, h_m)
     except Exception:  # noqa: BLE001 - a table that cannot be built is a figure skipped
         return None
 
