@@ -42,8 +42,8 @@ def terrain_label(r) -> str:
     step = r.get("world.step_friction")
     if step is not None and step == step:
         return f"wet step {float(step):g}"
-    g = r.get("world.ground_friction", r.get("ground_friction"))
-    return f"floor {float(g):g}" if g is not None and g == g else "floor"
+    g = r.get("world.ground_friction")  # the axis value (the row's own is seed-perturbed)
+    return f"floor {float(g):g}" if g is not None and g == g else "the config's floor"
 
 
 def summary(t: pd.DataFrame) -> dict:
@@ -55,7 +55,8 @@ def summary(t: pd.DataFrame) -> dict:
     stops = t.loc[stop, "energy_ratio_to_oracle"].astype(float).dropna()
     judged = t.within_bound.map(lambda v: v is True or v is False or v in (0, 1))
     within = t.within_bound.map(lambda v: v is True or v == 1)
-    wasted = (t.loc[stop, "energy_total_j"] - t.loc[stop, "baseline_stall_energy_j"]).astype(float)
+    stall_j = t.get("baseline_stall_energy_j", pd.Series(math.nan, index=t.index))
+    wasted = (t.loc[stop, "energy_total_j"] - stall_j[stop]).astype(float)
     return {
         "conditions": len(t),
         "climbable": int(climbable.sum()),
@@ -265,7 +266,8 @@ def fig_decision_maps(trans: pd.DataFrame, out: Path, name: str = "criteria_maps
         ax.set_yticklabels(terrains, fontsize=7)
         ax.grid(False)
         ax.set_title(f"criterion {n}", fontsize=8, loc="left")
-    _decision_legend(axes[0, 0], len(terrains))
+    _decision_legend(axes[0, 0], len(terrains), stop=True, fig=fig)
+    fig.subplots_adjust(hspace=0.45, bottom=0.12)
     axes[-1, 0].set_xlabel(
         f"step height (each cell a seed {', '.join(map(str, seeds))}, left to right); "
         "colour and letter: what the robot did (S: stopped), corner: the oracle where it "

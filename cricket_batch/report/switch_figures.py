@@ -288,25 +288,25 @@ def _decision_cell(ax, r, x0: float, y0: float) -> None:
         ax.text(x0 + 0.5, y0 + 0.22, code, ha="center", va="center", fontsize=6, bbox=box)
 
 
-def _decision_legend(ax, n_rows: int) -> None:
+def _decision_legend(ax, n_rows: int, stop: bool = False, fig=None) -> None:
+    """The map's legend under ``ax`` (or, with ``fig``, at the figure's foot)."""
     from matplotlib.patches import Patch
 
     handles = [
         Patch(color=mode_color(m), label=f"{mode_short(m)} {m.replace('_', '-')}")
         for m in GAIT_COLOR
     ]
+    if stop:
+        handles.append(Patch(color=STOP_COLOR, label="S stop (no mode climbs)"))
     handles += [
         Patch(color=NO_MODE_COLOR, label="- no mode climbs alone"),
         Patch(facecolor="white", edgecolor="k", hatch="////", label="robot failed"),
     ]
-    ax.legend(
-        handles=handles,
-        frameon=False,
-        loc="upper center",
-        bbox_to_anchor=(0.5, -0.14 if n_rows > 2 else -0.24),
-        ncol=5,
-        fontsize=7,
-    )
+    where = {"loc": "upper center", "ncol": 5, "fontsize": 7, "frameon": False}
+    if fig is not None:
+        fig.legend(handles=handles, bbox_to_anchor=(0.5, 0.0), **where)
+        return
+    ax.legend(handles=handles, bbox_to_anchor=(0.5, -0.14 if n_rows > 2 else -0.24), **where)
 
 
 def fig_decision_map(

@@ -233,6 +233,30 @@ class Thresholds:
                 out[g.name] = math.nan
         return out
 
+    def success_rate(self, gait: str, height_m: float, terrain: Mapping | None = None) -> float:
+        """The share of ``gait``'s table trials that climbed at a height and terrain
+        (rolling's too: a criterion's prediction): linear in height between the table's
+        heights of one measured terrain (clamped at its ends), across terrain as
+        :meth:`at`; NaN where the table has no row of the gait."""
+        p = self.plan(terrain)
+
+        def one(t) -> float:
+            rows = self._by[t]
+            rows = rows[rows["gait"] == gait].sort_values("step_height_m")
+            if not len(rows):
+                return math.nan
+            x, y = rows["step_height_m"].to_numpy(float), rows["success_rate"].to_numpy(float)
+            return float(np.interp(height_m, x, y))
+
+        near = one(p.near)
+        if p.lo == p.hi:
+            return near
+        far = one(p.far)
+        if math.isnan(far):
+            return near
+        lo, hi = (near, far) if p.near == p.lo else (far, near)
+        return (1.0 - p.w) * lo + p.w * hi
+
     # ------------------------------------------------------------------ support
     def thin_support(
         self, name: str, height_m: float, terrain: Mapping | None = None

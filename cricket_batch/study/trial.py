@@ -183,53 +183,8 @@ def _controller(cfg: Config, gait: str, step_height_m: float) -> Controller:
     terrain_note(meta, cfg)  # refuses a table of another robot
     th = Thresholds(table)
     return TransitionSupervisor(
-        cfg, _terrain_lookup(th.at), _whole_lookup(th, table), _rolling_lookup(table)
+        cfg, th.at, th.whole, lambda h, terrain=None: th.success_rate("rolling", h, terrain)
     )
-
-
-def _rolling_lookup(table):  # TEMPORARY until the table over terrain lands
-    r = table[table["gait"] == "rolling"].sort_values("step_height_m")
-    x, y = r["step_height_m"].to_numpy(float), r["success_rate"].to_numpy(float)
-
-    def rolling_ok(h, terrain=None):
-        if len(x) == 0:
-            return math.nan
-        return float(np.interp(h, x, y))
-
-    return rolling_ok
-
-
-def _terrain_lookup(at):  # TEMPORARY until the table over terrain lands
-    def lookup(h, terrain=None):
-        try:
-            return at(h, terrain)
-        except TypeError:
-            return at(h)
-
-    return lookup
-
-
-def _whole_lookup(th, table):  # TEMPORARY until the table over terrain lands
-    if hasattr(th, "whole"):
-        return th.whole
-    from scipy.interpolate import PchipInterpolator
-
-    from ..control.registry import walking_gaits
-
-    def whole(h, terrain=None):
-        out = {}
-        for g in walking_gaits():
-            r = table[(table["gait"] == g.name) & table["usable"].astype(bool)]
-            x, y = r["step_height_m"].to_numpy(float), r["energy_mean_j"].to_numpy(float)
-            if len(x) == 0 or h < x.min() - 1e-9 or h > x.max() + 1e-9:
-                out[g.name] = math.nan
-            elif len(x) == 1:
-                out[g.name] = float(y[0])
-            else:
-                out[g.name] = float(PchipInterpolator(x, y)(h))
-        return out
-
-    return whole
 
 
 class _Samples:
