@@ -108,6 +108,26 @@ def _sweep_mismatch(folder: Path, cfg) -> str:
 # the study's terrains (each a group of its own) and the table's (besides the config's)
 TERRAINS = ("world.ground_friction=0.4,0.5,0.7,1.0", "world.step_friction=0.3")
 TABLE_TERRAINS = "world.ground_friction=0.4,0.6,0.8,1.0"
+TerrainSetOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        help="a terrain of the transition study, KEY=V1,V2 (repeatable: each one more "
+        f"terrain group, not crossed with the others; default {' and '.join(TERRAINS)})",
+    ),
+]
+TableSetOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--table-set",
+        help="the threshold table's terrains besides the config's, KEY=V1,V2 "
+        f"(crossed; default {TABLE_TERRAINS}; '' for none: a table of one terrain)",
+    ),
+]
+CriteriaOpt = Annotated[
+    str | None,
+    typer.Option(help="the criteria the study compares, A,B,... (default: every registered)"),
+]
 
 
 @app.command()
@@ -406,26 +426,9 @@ def reproduce(
     terrain_heights: Annotated[
         str, typer.Option(help="heights of the transition study crossed with --set")
     ] = "1h,2h,3h",
-    set_: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--set",
-            help="a terrain of the transition study, KEY=V1,V2 (repeatable: each one more "
-            f"terrain group, not crossed with the others; default {' and '.join(TERRAINS)})",
-        ),
-    ] = None,
-    table_set: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--table-set",
-            help="the threshold table's terrains besides the config's, KEY=V1,V2 "
-            f"(crossed; default {TABLE_TERRAINS}; '' for none: a table of one terrain)",
-        ),
-    ] = None,
-    criteria: Annotated[
-        str | None,
-        typer.Option(help="the criteria the study compares, A,B,... (default: every registered)"),
-    ] = None,
+    set_: TerrainSetOpt = None,
+    table_set: TableSetOpt = None,
+    criteria: CriteriaOpt = None,
     study_seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1 of the transition study")] = 3,
     oracle: Annotated[
         bool, typer.Option(help="run every mode alone at every condition of the study")
