@@ -298,3 +298,17 @@ def test_lookup_refuses_a_bad_terrain_in_one_line(two_sweeps, capsys, item, says
     code, out, err = _cli(["lookup", "--table", t, "--height", "2h", "--set", item], capsys)
     assert code == 2 and len(err.strip().splitlines()) == 1 and says in err, err
     assert "Traceback" not in err and out == ""
+
+
+def test_a_transition_on_a_terrain_the_table_holds_is_told_so(tmp_path):
+    from cricket_batch.study.table import terrain_note
+
+    p = write_table(
+        tmp_path / "t.parquet", build_table(_rows((0.5, 0.9)), H, CFG), CFG.model_hash(), H, CFG
+    )
+    _, meta = read_table(p)
+    assert terrain_note(meta, CFG) is None
+    wet = apply_overrides(CFG, [("world.ground_friction", 0.5)])
+    assert terrain_note(meta, wet).endswith("it holds 0.5/0.5 (ground/step) among its 2 terrains")
+    other = apply_overrides(CFG, [("world.ground_friction", 0.6)])
+    assert "among" not in terrain_note(meta, other)

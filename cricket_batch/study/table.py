@@ -308,13 +308,22 @@ def hash_mismatch(meta: dict[str, str], cfg) -> str:
 def terrain_note(meta: dict[str, str], cfg) -> str | None:
     """Can a table of ``meta`` be used with ``cfg``?  ``None``: it was measured with this
     very config.  A one-line note when it was measured on another terrain of the same
-    robot (which keys differ, from what to what).  :class:`TableError` when the robot,
-    its motors, its gaits or the sim differ."""
+    robot (which keys differ, from what to what; and whether the table holds rows of
+    ``cfg``'s terrain too).  :class:`TableError` when the robot, its motors, its gaits or
+    the sim differ."""
     if meta.get("config_hash") == cfg.model_hash():
         return None
     if meta.get("robot_hash") != cfg.robot_hash():
         raise TableError(hash_mismatch(meta, cfg))
-    return f"table measured on another terrain of this robot ({_terrain_diff(meta, cfg)})"
+    note = f"table measured on another terrain of this robot ({_terrain_diff(meta, cfg)})"
+    try:
+        held = [(t["ground_friction"], t["step_friction"]) for t in json.loads(meta["terrains"])]
+    except (KeyError, TypeError, ValueError):
+        held = []
+    ours = T.effective(cfg.terrain())
+    if len(held) > 1 and any(T.same(a, ours[0]) and T.same(b, ours[1]) for a, b in held):
+        note += f"; it holds {T.short(ours)} (ground/step) among its {len(held)} terrains"
+    return note
 
 
 def write_table(path: Path, table: pd.DataFrame, config_hash: str, h_m: float, cfg=None) -> Path:
