@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cricket_batch.io import write_parquet
+from cricket_batch.io import read_parquet_meta, write_parquet
 from cricket_batch.model.config import load_config
 from cricket_batch.model.overrides import apply_overrides
 from cricket_batch.study.executors import Outcome, failure_row
@@ -312,3 +312,18 @@ def test_a_transition_on_a_terrain_the_table_holds_is_told_so(tmp_path):
     assert terrain_note(meta, wet).endswith("it holds 0.5/0.5 (ground/step) among its 2 terrains")
     other = apply_overrides(CFG, [("world.ground_friction", 0.6)])
     assert "among" not in terrain_note(meta, other)
+
+
+def test_build_table_replaces_a_table_of_the_old_schema(two_sweeps, capsys):
+    import cricket_batch as cb
+
+    t = two_sweeps / "old.parquet"
+    new = build_table(_one_terrain_rows(), H, CFG)
+    meta = table_meta(CFG.model_hash(), H, CFG) | {"schema_version": "1"}
+    write_parquet(t, new[TABLE_COLUMNS_V1], meta)
+    t.with_suffix(".csv").write_text(new[TABLE_COLUMNS_V1].to_csv(index=False))
+    assert cb.lookup(t, "2h", terrain={"ground_friction": 0.9}) == cb.lookup(t, "2h")
+    code, _, err = _cli(["build-table", "--sweep", two_sweeps / "dry", "--out", t], capsys)
+    assert code == 0, err
+    assert read_parquet_meta(t)["schema_version"] == "2"
+    assert t.with_suffix(".csv").read_text().startswith("gait,step_height_m,step_height_h,ground")
