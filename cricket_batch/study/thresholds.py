@@ -78,8 +78,9 @@ class Thresholds:
       step friction (ties: the lower);
     - beyond the measured terrains: clamped to the nearest (no extrapolation; said in
       :meth:`notes`);
-    - availability (whether a gait has a threshold) comes from the nearer bracket; where it
-      gives one and the other does not, its value is used.
+    - availability (whether a gait has a threshold) comes from the nearer bracket (midway:
+      the lower friction's, the cautious side); where it gives one and the other does
+      not, its value is used.
 
     Why: a table holds few terrains (two to four frictions), too few for a curve through
     them; the energies vary smoothly and monotonically with friction, and linear
