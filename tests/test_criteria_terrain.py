@@ -124,7 +124,7 @@ def test_energy_terrain_takes_new_thresholds_and_the_papers_rule_keeps_its_own()
 
 def _stall(thr=100.0, whole=150.0, rolling_ok=1.0):
     c = StallCriterion(_thresholds(thr), None, STALL_LAMBDA, 40.0)
-    c.retable(_thresholds(thr), {g.name: whole for g in walking_gaits()}, rolling_ok)
+    c.retable(_thresholds(thr), {g.name: whole for g in walking_gaits()}, {"rolling": rolling_ok})
     return c
 
 
@@ -138,8 +138,8 @@ def test_the_stall_rule_is_break_even_until_a_stall_then_buys_at_lambda():
     assert _feed(c, 0.1, 30.0) is None and not c.predicted
     assert _feed(c, 0.2, 30.0, stalled=True) is None and c.predicted  # front sensed next
     rent = STALL_LAMBDA * 150.0
-    assert _feed(c, 0.3, rent - 1.0, stalled=True) is None
-    d = _feed(c, 0.4, rent + 1.0, stalled=True)
+    assert _feed(c, 0.3, rent - 1.0, stalled=True, friction=0.9) is None
+    d = _feed(c, 0.4, rent + 1.0, stalled=True, friction=0.9)
     assert d is not None and d.gait in REGISTRY and d.from_scratch
     assert d.threshold_j == pytest.approx(rent) and d.reason.startswith("stalled")
 
@@ -147,14 +147,31 @@ def test_the_stall_rule_is_break_even_until_a_stall_then_buys_at_lambda():
 def test_the_stall_rule_with_the_front_up_weighs_a_front_first_gait_at_its_threshold():
     c = _stall(thr=40.0, whole=150.0)
     _feed(c, 0.1, 5.0, front_up=True, stalled=True)
-    d = _feed(c, 0.2, 20.0, front_up=True, stalled=True)
+    d = _feed(c, 0.2, 20.0, front_up=True, stalled=True, friction=0.9)
     first = [g.name for g in walking_gaits() if g.front_up_first]
     assert d is not None and d.gait in first and not d.from_scratch
 
 
+def test_after_a_stall_the_rule_waits_for_the_floors_estimate_a_while():
+    c = _stall()
+    _feed(c, 1.0, 100.0, stalled=True)
+    assert _feed(c, 1.5, 100.0, stalled=True) is None  # no estimate yet: waits
+    assert _feed(c, 2.0 + 1e-6, 100.0, stalled=True) is not None  # waited long enough
+
+
+def test_the_most_reliable_gait_is_chosen_before_the_cheapest():
+    names = [g.name for g in walking_gaits()]
+    c = StallCriterion(_thresholds(100.0), None, STALL_LAMBDA, 40.0)
+    whole = {n: 100.0 + 10 * k for k, n in enumerate(names)}  # the first is cheapest
+    c.retable(_thresholds(100.0), whole, {"rolling": 0.0, names[0]: 0.67, names[1]: 1.0})
+    _feed(c, 0.1, 1.0)
+    d = _feed(c, 0.2, 200.0, friction=0.5)
+    assert d.gait == names[1]
+
+
 def test_the_stall_rule_stops_where_the_table_gives_no_gait():
     c = _stall()
-    c.retable(_thresholds(math.nan), {g.name: math.nan for g in walking_gaits()}, 0.0)
+    c.retable(_thresholds(math.nan), {g.name: math.nan for g in walking_gaits()}, {"rolling": 0.0})
     assert _feed(c, 0.1, 1.0) is None and c.predicted  # the table predicts the failure
     d = _feed(c, 0.2, 1.0)
     assert d.gait == STOP and d.reason.startswith("table")

@@ -51,10 +51,10 @@ class Criterion(Protocol):
     def needs_front(self, energies: Mapping[str, float]) -> bool:
         """Does its next answer depend on where the front is (worth sensing it)?"""
 
-    # optional: ``uses_terrain = True`` and ``retable(thresholds, whole, rolling_ok)``, the
+    # optional: ``uses_terrain = True`` and ``retable(thresholds, whole, success)``, the
     # table's outlook again once the floor's friction is estimated (and at the start):
-    # ``whole`` each walking gait's whole-trial energy, ``rolling_ok`` the share of the
-    # table's rolling trials that climbed there; ``sense(signals)`` (:class:`Signals`),
+    # ``whole`` each walking gait's whole-trial energy, ``success`` each mode's share of
+    # the table's trials that climbed there (rolling's too); ``sense(signals)`` (:class:`Signals`),
     # what rolling shows besides energy, at every sample before ``update``
 
     def update(self, t_s: float, energies: Mapping[str, float], front_up: bool) -> Decision | None:
@@ -190,7 +190,7 @@ class EnergyCriterion:
     def needs_front(self, energies: Mapping[str, float]) -> bool:
         return any(bool(energies[g.reads] > self.t[g.name]) for g in self.gaits)
 
-    def retable(self, thresholds: Mapping[str, float], whole=None, rolling_ok=None) -> None:
+    def retable(self, thresholds: Mapping[str, float], whole=None, success=None) -> None:
         """New thresholds (e.g. at an estimated terrain); the paper's rule keeps its own."""
 
     def update(self, t_s: float, energies: Mapping[str, float], front_up: bool):
@@ -230,7 +230,7 @@ class TerrainEnergyCriterion(EnergyCriterion):
 
     uses_terrain = True
 
-    def retable(self, thresholds: Mapping[str, float], whole=None, rolling_ok=None) -> None:
+    def retable(self, thresholds: Mapping[str, float], whole=None, success=None) -> None:
         if self.decision is None:
             self.t = {g.name: float(thresholds.get(g.threshold, math.nan)) for g in self.gaits}
 
@@ -255,8 +255,8 @@ class RandomizedCriterion(TerrainEnergyCriterion):
     def _scaled(self, thresholds: Mapping[str, float]) -> dict[str, float]:
         return {k: float(v) * self.fraction for k, v in thresholds.items()}
 
-    def retable(self, thresholds: Mapping[str, float], whole=None, rolling_ok=None) -> None:
-        super().retable(self._scaled(thresholds), whole, rolling_ok)
+    def retable(self, thresholds: Mapping[str, float], whole=None, success=None) -> None:
+        super().retable(self._scaled(thresholds), whole, success)
 
 
 # the stall rule's trust in its prediction, and the nose-up pitch it reads as tipping;
@@ -265,6 +265,13 @@ class RandomizedCriterion(TerrainEnergyCriterion):
 # way to 76 (docs/RESULTS.md, urdf/cricket/README.md)
 STALL_LAMBDA = 0.25
 PITCH_GUARD_DEG = 40.0
+# after a stall, how long the rule waits for the floor's estimate before it chooses
+ESTIMATE_WAIT_S = 1.0
+
+
+def _share(v) -> float:
+    """A success share that may be unknown (NaN: the table has no row): counted as 1."""
+    return 1.0 if v is None or math.isnan(v) else float(v)
 
 
 class StallCriterion:
@@ -300,28 +307,31 @@ class StallCriterion:
         self.pitch_guard_deg = float(pitch_guard_deg)
         self._tables(thresholds, whole)
         self.predicted = False
+        self._predicted_at = math.nan
+        self.estimate_wait_s = ESTIMATE_WAIT_S
         self.signals = Signals()
         self.decision: Decision | None = None
 
     def sense(self, signals: Signals) -> None:
         self.signals = signals
 
-    def _tables(self, thresholds, whole, rolling_ok=None) -> None:
+    def _tables(self, thresholds, whole, success=None) -> None:
         self.t = {g.name: float(thresholds.get(g.threshold, math.nan)) for g in self.gaits}
         whole = whole or {}
         self.whole = {g.name: float(whole.get(g.name, math.nan)) for g in self.gaits}
-        # the table's prediction: the share of rolling trials that climbed here (NaN: none)
-        self.rolling_ok = math.nan if rolling_ok is None else float(rolling_ok)
+        # the table's prediction: each mode's share of trials that climbed here (NaN: none)
+        success = success or {}
+        self.success = {m: float(success.get(m, math.nan)) for m in ("rolling", *self.whole)}
 
-    def retable(self, thresholds: Mapping[str, float], whole=None, rolling_ok=None) -> None:
+    def retable(self, thresholds: Mapping[str, float], whole=None, success=None) -> None:
         if self.decision is None:
             self.fallback.retable(thresholds)
-            self._tables(thresholds, whole, rolling_ok)
+            self._tables(thresholds, whole, success)
 
     @property
     def table_predicts_failure(self) -> bool:
         """Did rolling fail in most of the table's trials at this height and terrain?"""
-        return self.rolling_ok < 0.5  # NaN (no rolling rows) predicts nothing
+        return self.success["rolling"] < 0.5  # NaN (no rolling rows) predicts nothing
 
     @property
     def alternatives(self) -> bool:
@@ -348,16 +358,25 @@ class StallCriterion:
         if not self.predicted:
             if s.stalled or tipping or self.table_predicts_failure:
                 self.predicted = True  # decided from the next step, with the front sensed
+                self._predicted_at = t_s
                 return None
             self.decision = self.fallback.update(t_s, energies, front_up)
             return self.decision
         front_first = {g.name: g.front_up_first for g in self.gaits}
+        if (
+            not tipping
+            and s.friction is None
+            and t_s - self._predicted_at < self.estimate_wait_s
+            and not self.table_predicts_failure
+        ):
+            return None  # a stall: the floor's estimate comes within moments; wait for it
         costs = {k: v for k, v in self.costs(front_up).items() if math.isfinite(v)}
         if not costs:
             why = "tipping" if tipping else ("stalled" if s.stalled else "table")
             self.decision = Decision(STOP, f"{why}, no gait here", t_s, math.nan)
             return self.decision
-        best = min(costs, key=costs.get)
+        # the most reliable gait here first (a failed climb is no saving), then the cheapest
+        best = min(costs, key=lambda g: (-_share(self.success.get(g)), costs[g]))
         rent = self.lam * costs[best]
         if tipping or energies["total"] >= rent:
             why = "tipping" if tipping else ("stalled" if s.stalled else "table")

@@ -97,15 +97,16 @@ class TransitionSupervisor(Controller):
     registered walking gait) comes from the threshold table, at the table's own terrain or
     at ``terrain`` (``{"ground_friction": mu}``, the robot's estimate); ``whole(height_m,
     terrain=None) -> {gait: J}`` gives each walking gait's whole-trial energy (for
-    criteria that weigh a gait started from scratch)."""
+    criteria that weigh a gait started from scratch); ``success(height_m, terrain=None) ->
+    {mode: share}`` each mode's share of the table's trials that climbed there."""
 
     name = "transition"
 
-    def __init__(self, cfg: Config, lookup, whole=None, rolling_ok=None):
+    def __init__(self, cfg: Config, lookup, whole=None, success=None):
         super().__init__(cfg)
         self.lookup = lookup
         self.whole = whole
-        self.rolling_ok = rolling_ok
+        self.success = success
         self.signals = RollingSignals(cfg)
         self.friction_estimate: float | None = None
         self.friction_estimate_time_s = math.nan
@@ -212,7 +213,7 @@ class TransitionSupervisor(Controller):
     def _retable(self, h: float, terrain) -> None:
         """Hand the criterion the table's outlook at ``h`` (and ``terrain``)."""
         whole = self.whole(h, terrain) if self.whole is not None else None
-        ok = self.rolling_ok(h, terrain) if self.rolling_ok is not None else None
+        ok = self.success(h, terrain) if self.success is not None else None
         retable = getattr(self.criterion, "retable", None)  # optional (see Criterion)
         if retable is not None:
             retable(self.thresholds, whole, ok)

@@ -184,6 +184,59 @@ def _success_bars(ax, tab: pd.DataFrame, gaits: list[str]) -> None:
         ax.plot(x[zero], np.full(zero.sum(), 6.0), "x", color=GAIT_COLOR.get(gait), ms=4)
 
 
+def _main_terrain(tab: pd.DataFrame) -> tuple[pd.DataFrame, str]:
+    """A table over terrain: the rows of its most measured terrain (the config's floor,
+    with the dense heights), and a title's note of it; a table of one terrain as it is."""
+    if "ground_friction" not in tab or "step_friction" not in tab:
+        return tab, ""
+    keys = list(zip(tab.ground_friction.round(9), tab.step_friction.round(9), strict=True))
+    if len(set(keys)) < 2:
+        return tab, ""
+    main = max(set(keys), key=keys.count)
+    keep = [k == main for k in keys]
+    return tab[keep], f" (floor {main[0]:g}, step {main[1]:g})"
+
+
+def fig_table_terrain(
+    table_path: Path | pd.DataFrame, out: Path, name: str = "table_over_terrain"
+) -> list[Path]:
+    """A table over terrain: each walking gait's threshold energy against the floor's
+    friction, one line per paper height (1h-3h), open where not every seed climbed."""
+    tab = table_path if isinstance(table_path, pd.DataFrame) else _read(Path(table_path))
+    if tab is None or tab.empty or "ground_friction" not in tab:
+        return []
+    dry = tab[(tab.step_friction - tab.ground_friction).abs() < 1e-9]
+    if dry.ground_friction.round(9).nunique() < 2:
+        return []
+    gaits = list(walking_gaits())
+    fig, axes = plt.subplots(1, len(gaits), figsize=(COL_W_IN * 2, 2.6), squeeze=False)
+    for ax, g in zip(axes[0], gaits, strict=True):
+        col = g.threshold_source
+        for k, h in enumerate((1.0, 2.0, 3.0)):
+            r = dry[(dry.gait == g.name) & (dry.step_height_h.round(6) == h)]
+            r = r.sort_values("ground_friction")
+            if not len(r):
+                continue
+            ok = r.usable.astype(bool)
+            color = ("#1f77b4", "#ff7f0e", "#2ca02c")[k]
+            ax.plot(r.ground_friction[ok], r[col][ok], "-o", color=color, ms=3, lw=1,
+                    label=f"{h:g}h")  # fmt: skip
+            full = ok & (r.success_rate >= 1.0)
+            ax.plot(r.ground_friction[ok & ~full], r[col][ok & ~full], "o", mfc="white",
+                    color=color, ms=4)  # fmt: skip
+        ax.set_title(f"{g.threshold} ({g.label})", fontsize=8)
+        ax.set_xlabel("floor friction", fontsize=8)
+        ax.set_ylabel("threshold energy (J)", fontsize=8)
+        ax.legend(fontsize=7, title="step", title_fontsize=7, loc="best")
+    fig.suptitle(
+        "Table over terrain: thresholds against floor friction (no point: the gait never "
+        "climbed there; open: some seeds failed)",
+        fontsize=8,
+    )
+    fig.tight_layout()
+    return _save(fig, out, name)
+
+
 def fig_table(table_path: Path | pd.DataFrame, out: Path, name: str = "table_energy_vs_height"):
     """Energy against step height for every gait (seed spread as a band; each gait's
     threshold energy: the whole trial, the rear-body gait's phase) above the success
@@ -192,6 +245,7 @@ def fig_table(table_path: Path | pd.DataFrame, out: Path, name: str = "table_ene
     need = {"gait", "step_height_h", "usable", "success_rate", "energy_mean_j", "energy_std_j"}
     if tab is None or tab.empty or not need <= set(tab.columns):
         return []
+    tab, floor = _main_terrain(tab)
     fig, (ax, ax2) = plt.subplots(
         2,
         1,
@@ -215,7 +269,7 @@ def fig_table(table_path: Path | pd.DataFrame, out: Path, name: str = "table_ene
     ax2.set_ylim(0, 105)
     ax2.set_xlabel("step height (multiples of track height h)")
     fig.suptitle(
-        "Threshold table: energy per gait and step height\n"
+        f"Threshold table: energy per gait and step height{floor}\n"
         "(band: \u00b11 s.d. over seeds; open marker: some seeds failed)",
         fontsize=8,
     )
@@ -406,6 +460,7 @@ def _layout_figures(results: Path, out: Path, config: Path | None) -> dict[str, 
         key, paths = _gait_figure(paper, g, out)
         made[key] = paths
     made["table"] = fig_table(results / THRESHOLD_TABLE, out)
+    made["table_terrain"] = fig_table_terrain(results / THRESHOLD_TABLE, out)
     made["breakdown"] = fig_breakdown(paper, out)
     from .switch_figures import transition_figures
 
@@ -447,6 +502,7 @@ def gallery_keys() -> tuple[str, ...]:
 
 GALLERY_STUDY = (  # the transition figures where the robot switched, not where nothing happens
     "table",
+    "table_terrain",
     "transition_switched",
     "switch",
     "decision_map",

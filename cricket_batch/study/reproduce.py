@@ -221,7 +221,7 @@ def reproduce(
     sweeps = _sweeps(cfg, grid, dense_m, out, jobs, bar, say, study.table_axes)
     folders = [out / name for name in sweeps]
     rows, chash = load_sweep_rows(folders)
-    table = build_table(rows, cfg.h_m)
+    table = build_table(rows, cfg.h_m, cfg)
     tpath = write_table(out / THRESHOLD_TABLE, table, chash, cfg.h_m, cfg)
     say(f"table: {len(table)} rows -> {tpath}")
     tres = merged = None

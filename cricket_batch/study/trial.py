@@ -15,7 +15,7 @@ import pandas as pd
 
 from ..control.base import Controller
 from ..control.context import TrialContext
-from ..control.registry import GAITS, TRANSITION, make_controller
+from ..control.registry import GAITS, TRANSITION, make_controller, walking_gaits
 from ..engine import SimError, make_sim
 from ..engine.world import build_world
 from ..model.config import LEGS, Config
@@ -182,9 +182,12 @@ def _controller(cfg: Config, gait: str, step_height_m: float) -> Controller:
     table, meta = read_table(Path(cfg.transition.table))
     terrain_note(meta, cfg)  # refuses a table of another robot
     th = Thresholds(table)
-    return TransitionSupervisor(
-        cfg, th.at, th.whole, lambda h, terrain=None: th.success_rate("rolling", h, terrain)
-    )
+    modes = ("rolling", *(g.name for g in walking_gaits()))
+
+    def success(h, terrain=None):
+        return {m: th.success_rate(m, h, terrain) for m in modes}
+
+    return TransitionSupervisor(cfg, th.at, th.whole, success)
 
 
 class _Samples:
