@@ -263,7 +263,7 @@ class RandomizedCriterion(TerrainEnergyCriterion):
 # part of the rule (its name is its identity: other values are another criterion).  The
 # pitch: rolling climbs (1h-3.25h) reach 24 degrees, the one that tipped passed 40 on its
 # way to 76 (docs/RESULTS.md, urdf/cricket/README.md)
-STALL_LAMBDA = 0.25
+STALL_LAMBDA = 0.1
 PITCH_GUARD_DEG = 40.0
 # after a stall, how long the rule waits for the floor's estimate before it chooses
 ESTIMATE_WAIT_S = 1.0
