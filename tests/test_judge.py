@@ -149,8 +149,10 @@ def test_timeout_at_the_step_limit():
 def test_rules_from_the_config():
     from cricket_batch.model.config import load_config
 
+    from cricket_batch.model.course import Course
+
     cfg = load_config(None)
-    r = Rules.of(cfg, step_x_m=0.5, step_height_m=0.12)
+    r = Rules.of(cfg, Course.of(cfg, 0.12, 0.5, 0.9))
     tr = cfg.trial
     assert r.on_top_x_m == 0.5 + tr.success_margin_m
     assert r.on_top_z_m == 0.12 + 0.5 * cfg.robot.track_tip_radius_m

@@ -49,6 +49,7 @@ from __future__ import annotations
 import math
 
 from ..model.config import LEGS, Config
+from ..model.course import flight_refusal
 from ..model.stability import MeasuredCoM, support_margin
 from . import gait_steps as steps
 from .base import Controller, GaitUnavailable
@@ -90,6 +91,8 @@ class WalkingGait(Controller):
 
     def __init__(self, cfg: Config, step_height_m: float | None):
         super().__init__(cfg)
+        if (why := flight_refusal(f"{self.name} gait", cfg)) is not None:
+            raise GaitUnavailable(why)
         if step_height_m is None or not step_height_m > 0:
             raise GaitUnavailable(f"gait '{self.name}' needs the step height")
         self.H = float(step_height_m)

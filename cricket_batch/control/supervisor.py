@@ -24,7 +24,8 @@ import math
 import numpy as np
 
 from ..model.config import Config
-from .base import Controller, Rolling
+from ..model.course import flight_refusal
+from .base import Controller, GaitUnavailable, Rolling
 from .criteria import Criterion, Decision, EnergyCriterion, make_criterion
 from .registry import REGISTRY, make_controller, walking_gaits
 
@@ -98,6 +99,8 @@ class TransitionSupervisor(Controller):
     name = "transition"
 
     def __init__(self, cfg: Config, lookup):
+        if (why := flight_refusal("transition supervisor", cfg)) is not None:
+            raise GaitUnavailable(why)
         super().__init__(cfg)
         self.lookup = lookup
         self.sensor = StepSensor(cfg)

@@ -1,40 +1,51 @@
-"""The world: a ground plane and one rigid step, built from the config (not in the URDF)."""
+"""The world: a ground plane and the course's steps (rigid boxes), built from the course
+(:class:`~cricket_batch.model.course.Course`, made from the config; not in the URDF)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..model.config import Config
+from ..model.course import Course
 from .base import Engine
 
 
 @dataclass(frozen=True)
 class World:
     ground: int
-    step: int
-    step_x_m: float  # x of the step's vertical face
-    step_height_m: float
-    step_depth_m: float
+    step: int  # the first step's body (its riser is the one the robot meets first)
+    step_x_m: float  # x of the first step's vertical face
+    step_height_m: float  # the first riser's height
+    step_depth_m: float  # the first step's tread
     friction: float  # the ground's
-    step_friction: float  # the step's faces and top
+    step_friction: float  # the first step's faces and top
+    course: Course
+    steps: tuple[int, ...]  # every step's body, first to last
 
     @property
     def surface_friction(self) -> dict[int, float]:
-        return {self.ground: self.friction, self.step: self.step_friction}
+        out = {self.ground: self.friction}
+        for body, s in zip(self.steps, self.course.steps, strict=True):
+            out[body] = s.friction
+        return out
 
 
-def build_world(
-    sim: Engine,
-    cfg: Config,
-    step_height_m: float,
-    step_x_m: float,
-    friction: float,
-    step_friction: float | None = None,
-) -> World:
-    """The ground (``friction``) and the step (``step_friction``, default: the ground's)."""
-    w = cfg.world
-    sf = friction if step_friction is None else step_friction
+def build_world(sim: Engine, course: Course, friction: float) -> World:
+    """The ground (``friction``) and every step of ``course`` (each of its own friction),
+    a box from the ground up to its top."""
     ground = sim.add_ground(friction)
-    half = (w.step_depth_m / 2, w.step_width_m / 2, step_height_m / 2)
-    step = sim.add_box(half, (step_x_m + half[0], 0.0, half[2]), sf)
-    return World(ground, step, step_x_m, step_height_m, w.step_depth_m, friction, sf)
+    bodies = tuple(
+        sim.add_box(half, centre, s.friction)
+        for (half, centre), s in zip(course.boxes(), course.steps, strict=True)
+    )
+    first = course.steps[0]
+    return World(
+        ground,
+        bodies[0],
+        course.face_x_m,
+        first.riser_m,
+        first.tread_m,
+        friction,
+        first.friction,
+        course,
+        bodies,
+    )

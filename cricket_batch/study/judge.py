@@ -27,8 +27,8 @@ class Verdict(NamedTuple):
 class Rules:
     tip_angle_deg: float  # tipped above this tilt
     upright_tilt_deg: float  # on top only below this tilt
-    on_top_x_m: float  # every track tip past this x ...
-    on_top_z_m: float  # ... and above this z
+    on_top_x_m: float  # every track tip past this x (the course's success line) ...
+    on_top_z_m: float  # ... and above this z (its top)
     diverge_speed_m_s: float
     diverge_rate_rad_s: float
     stuck_samples: int  # the stuck window, in samples
@@ -36,13 +36,15 @@ class Rules:
     max_steps: int  # timeout after this many engine steps
 
     @classmethod
-    def of(cls, cfg, step_x_m: float, step_height_m: float) -> Rules:
+    def of(cls, cfg, course) -> Rules:
+        """The rules of a trial of ``cfg`` on ``course`` (:class:`model.course.Course`): on
+        top means past its success line and above its top."""
         tr = cfg.trial
         return cls(
             tip_angle_deg=tr.tip_angle_deg,
             upright_tilt_deg=tr.upright_tilt_deg,
-            on_top_x_m=step_x_m + tr.success_margin_m,
-            on_top_z_m=step_height_m + 0.5 * cfg.robot.track_tip_radius_m,
+            on_top_x_m=course.success_x_m,
+            on_top_z_m=course.rise_m + 0.5 * cfg.robot.track_tip_radius_m,
             diverge_speed_m_s=tr.diverge_speed_m_s,
             diverge_rate_rad_s=10 * tr.diverge_speed_m_s,
             stuck_samples=max(1, int(round(tr.stuck_window_s * cfg.sim.sample_rate_hz))),

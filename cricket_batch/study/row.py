@@ -102,11 +102,13 @@ class TrialRow:
         "seed (walking and transition trials: the gaits' revision)",
     )
     gait: str = col("-", "a registered gait (control/registry.py) or transition")
-    step_height_m: float = col("m", "height of the step")
+    step_height_m: float = col("m", "height of the step (of each riser, a course of several)")
     step_height_h: float = col("h", "height of the step in track heights h (robot.track_height_m)")
     step_label: str = col("-", "the height as the grid writes it: 2h, 2.25h, or metres")
     seed: int = col("-", "0: nominal; others draw friction, payload and start offset ([seeds])")
-    success: bool = col("-", "all four track tips on the step's top, the body upright")
+    success: bool = col(
+        "-", "all four track tips on the step's top (a course's: the last), the body upright"
+    )
     failure_reason: str | None = col(
         "-",
         "None on success; the judge's diverged, tipped, stuck or timeout; a controller's "
@@ -154,7 +156,17 @@ class TrialRow:
         "-", "cost of transport: energy_total_j / (robot_mass_kg g distance_m)", _MEASURED
     )
     cot_vertical: float | None = col(
-        "-", "energy_total_j / (robot_mass_kg g step_height_m): per metre climbed", _MEASURED
+        "-",
+        "energy_total_j / (robot_mass_kg g rise): per metre climbed (rise: the course's, "
+        "step_height_m for one step)",
+        _MEASURED,
+    )
+    course: dict = col(
+        "-, m",
+        "a course of several steps only (world.steps > 1): its number of steps and its total "
+        "rise (step_height_m is then each riser's height); absent for one step",
+        None,
+        "`course_steps`, `course_rise_m`",
     )
     energies: dict[str, float] = col(
         "J",
@@ -182,7 +194,7 @@ class TrialRow:
 
 
 _FIELDS = dataclasses.fields(TrialRow)
-_SPREAD = ("energies", "summary", "axes")
+_SPREAD = ("energies", "course", "summary", "axes")
 
 
 def failed_row(ident: dict, reason: str, axes: tuple = ()) -> dict:

@@ -19,6 +19,7 @@ from ..control.registry import GAITS, TRANSITION, make_controller
 from ..engine import SimError, make_sim
 from ..engine.world import build_world
 from ..model.config import LEGS, Config
+from ..model.course import Course
 from ..model.kinematics import leg_base_transform, leg_frames
 from ..robot.energy import EnergyMeter, cost_of_transport
 from ..robot.robot import Robot, actuator_groups, actuator_names, make_tracks
@@ -105,9 +106,8 @@ def setup(cfg: Config, step_height_m: float, seed: int, gui: bool = False):
     front_x = float(tips[:2, 0].max() - pos[0] + r)
     sim.reset_base((0.0, 0.0, z0))
     step_x = front_x + cfg.world.step_distance_m + pert.start_offset_m
-    world = build_world(
-        sim, cfg, step_height_m, step_x, pert.friction, pert.step_friction_or_ground
-    )
+    course = Course.of(cfg, step_height_m, step_x, pert.step_friction_or_ground)
+    world = build_world(sim, course, pert.friction)
     robot.hold(robot.home_q)
     return sim, robot, world, pert
 
@@ -263,7 +263,7 @@ class _Loop:
         self.servo, self.drive = ctx.robot.servo_step, tracks.apply
         self.dt = cfg.sim.dt_s
         self.sample_every = max(1, int(round(1.0 / (cfg.sim.sample_rate_hz * self.dt))))
-        self.judge = Judge(Rules.of(cfg, self.world.step_x_m, self.world.step_height_m))
+        self.judge = Judge(Rules.of(cfg, self.world.course))
         self.tip_links = ctx.robot.tip_links
         self.run = _Run(None, 0, _Samples(), self.judge.xs, math.inf)
         self.touched_step = False
@@ -456,18 +456,19 @@ def _measurements(ctx, ctrl, run: _Run, pert) -> dict:
         "engine": ctx.cfg.sim.engine,
         **_transport(snap["energy_total_j"], float(ctx.robot.mass_kg), run.xs, ctx.world),
         "energies": energies,
+        "course": ctx.world.course.columns(),
         "summary": check_summary(ctrl.summary(ctx)),
     }
 
 
 def _transport(energy_j: float, mass_kg: float, xs, world) -> dict:
     """Cost of transport: per unit weight (robot with payload) and per metre covered along
-    x (the body's net horizontal travel, start to end), and per metre of step height."""
+    x (the body's net horizontal travel, start to end), and per metre of the course's rise."""
     d_m = abs(xs[-1] - xs[0]) if xs else math.nan
     return {
         "distance_m": float(d_m),
         "cot_total": cost_of_transport(energy_j, mass_kg, d_m),
-        "cot_vertical": cost_of_transport(energy_j, mass_kg, float(world.step_height_m)),
+        "cot_vertical": cost_of_transport(energy_j, mass_kg, float(world.course.rise_m)),
     }
 
 
