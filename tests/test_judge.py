@@ -148,7 +148,6 @@ def test_timeout_at_the_step_limit():
 
 def test_rules_from_the_config():
     from cricket_batch.model.config import load_config
-
     from cricket_batch.model.course import Course
 
     cfg = load_config(None)
