@@ -204,6 +204,10 @@ def _transition_grid(cfg, heights: str, seeds: int, sets, reuse) -> tuple[list, 
         axes = parse_axes(cfg, sets, len(hs) * max(1, seeds), f"{len(hs)} heights x {seeds} seeds")
     except (ValueError, SweepInputError) as exc:
         fail(str(exc))
+    from ..model.course import flight_refusal
+
+    if (why := flight_refusal("transition supervisor", cfg, axes)) is not None:
+        fail(why)
     if not 1 <= seeds <= MAX_SEEDS:
         fail(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
     for r in reuse or ():
@@ -432,6 +436,10 @@ def _study_inputs(cfg, dense, study_heights, terrain_heights, sets, seeds, oracl
         axes = parse_axes(cfg, sets if sets is not None else ["world.ground_friction=0.5,0.7,0.9"])
     except (ValueError, SweepInputError) as exc:
         fail(str(exc))
+    from ..model.course import flight_refusal
+
+    if (why := flight_refusal("transition supervisor", cfg, axes)) is not None:
+        fail(why)
     if not 1 <= seeds <= MAX_SEEDS:
         fail(f"--study-seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
     return dense_m, Study(study_m, terrain_m, tuple(axes), seeds, oracle)

@@ -43,8 +43,7 @@ class Course:
         ``step_height_m``, treads of ``world.tread_m`` and a top of
         ``world.step_depth_m``, every step of ``friction``."""
         w = cfg.world
-        n = int(getattr(w, "steps", 1))
-        tread = getattr(w, "tread_m", None)
+        n, tread = int(getattr(w, "steps", 1)), getattr(w, "tread_m", None)  # TODO config
         if n > 1 and tread is None:
             raise ValueError(f"world.steps = {n} needs world.tread_m (each step's depth)")
         depths = [float(tread)] * (n - 1) if n > 1 else []
@@ -116,8 +115,13 @@ class Course:
         return {"course_steps": self.n_steps, "course_rise_m": float(self.rise_m)}
 
 
-def flight_refusal(who: str, cfg) -> str | None:
-    """The one-line refusal of a controller (``who``) that climbs one step when ``cfg``'s
-    course has more, else None."""
-    n = int(getattr(cfg.world, "steps", 1))
-    return f"the {who} climbs one step; this course has {n} (world.steps)" if n > 1 else None
+def flight_refusal(who: str, cfg, axes=()) -> str | None:
+    """The one-line refusal of a controller (``who``) that climbs one step when the course
+    of ``cfg`` (or of a point of the ``--set`` ``axes``) has more, else None."""
+    from .overrides import apply_overrides, points
+
+    for p in points(tuple(axes)):
+        n = int(getattr((apply_overrides(cfg, p) if p else cfg).world, "steps", 1))  # TODO
+        if n > 1:
+            return f"the {who} climbs one step; this course has {n} (world.steps)"
+    return None

@@ -136,6 +136,13 @@ def make_grid(
         raise SweepInputError(f"seeds must be at most {MAX_SEEDS}, got {n}")
     rest = f"{len(hs)} heights x {len(gs)} gaits x {n} seeds"
     axes = parse_axes(cfg, sets, len(hs) * len(gs) * int(n), rest)
+    if check_available:  # a walking gait on a --set point's course of several steps
+        from ..control.registry import REGISTRY
+        from ..model.course import flight_refusal
+
+        for g in (g for g in gs if REGISTRY[g].walking):
+            if (why := flight_refusal(f"{g} gait", cfg, axes)) is not None:
+                raise SweepInputError(f"--set: {why}")
     return Grid(tuple(hs), tuple(gs), int(n), axes)
 
 
