@@ -115,7 +115,8 @@ def test_walking_gaits_and_the_supervisor_refuse_a_flight(cfg):
     "args, who",
     [
         (["trial", "--gait", "whole-body", "--height", "1h"], "the whole_body gait"),
-        (["sweep", "--heights", "1h", "--gaits", "rear_body", "--seeds", "1"], "the rear_body gait"),
+        (["sweep", "--heights", "1h", "--gaits", "rear_body", "--seeds", "1"],
+         "the rear_body gait"),
         (["run-transition", "--table", "no_table.parquet", "--heights", "1h"],
          "the transition supervisor"),
     ],
