@@ -56,11 +56,12 @@ def test_a_flight_from_the_config(cfg):
         assert centre[0] - half[0] == pytest.approx(x) and 2 * half[2] == pytest.approx(z)
 
 
-def test_a_flight_needs_its_tread(cfg):
-    with pytest.raises(ConfigError, match="world.tread_m"):
-        apply_overrides(cfg, [("world.steps", 3)])
-    with pytest.raises(ConfigError, match="world.steps"):
-        apply_overrides(cfg, [("world.steps", 0)])
+def test_a_flight_without_a_tread_has_treads_of_the_top(cfg):
+    c = Course.of(apply_overrides(cfg, [("world.steps", 2)]), 0.06, 1.0, 0.9)
+    assert [s.tread_m for s in c.steps] == [cfg.world.step_depth_m] * 2
+    for bad in (0, 51, 1.5):
+        with pytest.raises(ConfigError, match="world.steps"):
+            apply_overrides(cfg, [("world.steps", bad)])
 
 
 @pytest.mark.parametrize("engine", ["pybullet", "mujoco"])
@@ -93,8 +94,9 @@ def test_rolling_climbs_a_flight_of_three(cfg, engine):
     assert row["cot_vertical"] == pytest.approx(
         row["energy_total_j"] / (row["robot_mass_kg"] * g * 3 * h), rel=1e-3
     )
-    # past the last riser: two treads beyond the first face at least
-    assert row["distance_m"] > 2 * 5.0 * cfg.h_m
+    sim, _, world, _ = setup(f, h, 0)
+    sim.close()
+    assert row["final_x_m"] > world.course.faces_x_m[-1]  # the body past the last riser
     assert math.isfinite(row["energy_total_j"]) and row["engine"] == engine
 
 

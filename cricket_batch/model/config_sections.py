@@ -171,6 +171,19 @@ class WorldConfig(_Frozen):
     step_depth_m: float = Field(gt=0)
     step_width_m: float = Field(gt=0)
     max_step_height_m: float = Field(gt=0, description="larger heights are refused as absurd")
+    steps: int = Field(
+        1,
+        ge=1,
+        le=50,
+        description="steps of the course (model/course.py): 1, one step; more, a uniform "
+        "flight of risers of the trial's step height",
+    )
+    tread_m: float | None = Field(
+        None,
+        gt=0,
+        description="tread depth of each step of a flight but the top one (whose depth is "
+        "step_depth_m); unset: step_depth_m",
+    )
 
 
 class MujocoConfig(_Frozen):

@@ -5,7 +5,7 @@ row records of the terrain: a sequence of :class:`Step` (each a riser up from th
 before, the ground for the first, and a tread), the x of the first riser's face (the
 start: the robot's foremost point ``world.step_distance_m`` before it), the success line
 and the top's height.  Today's ``[world]`` keys give a one-step course (the step of
-``world.step_depth_m``); ``world.steps = n`` with ``world.tread_m`` gives a uniform
+``world.step_depth_m``); ``world.steps = n`` (and ``world.tread_m``) gives a uniform
 flight of ``n`` risers of the trial's step height, each tread ``world.tread_m`` deep but
 the top one (``world.step_depth_m``).  Pure: numbers only, no engine."""
 
@@ -40,14 +40,11 @@ class Course:
     @classmethod
     def of(cls, cfg, step_height_m: float, face_x_m: float, friction: float) -> Course:
         """The course of ``cfg``'s ``[world]``: ``world.steps`` risers of
-        ``step_height_m``, treads of ``world.tread_m`` and a top of
-        ``world.step_depth_m``, every step of ``friction``."""
+        ``step_height_m``, treads of ``world.tread_m`` (unset: ``world.step_depth_m``)
+        and a top of ``world.step_depth_m``, every step of ``friction``."""
         w = cfg.world
-        n, tread = int(getattr(w, "steps", 1)), getattr(w, "tread_m", None)  # TODO config
-        if n > 1 and tread is None:
-            raise ValueError(f"world.steps = {n} needs world.tread_m (each step's depth)")
-        depths = [float(tread)] * (n - 1) if n > 1 else []
-        depths.append(float(w.step_depth_m))
+        tread = w.step_depth_m if w.tread_m is None else w.tread_m
+        depths = [float(tread)] * (int(w.steps) - 1) + [float(w.step_depth_m)]
         steps = tuple(Step(float(step_height_m), d, float(friction)) for d in depths)
         return cls(steps, float(face_x_m), float(w.step_width_m), float(cfg.trial.success_margin_m))
 
@@ -121,7 +118,7 @@ def flight_refusal(who: str, cfg, axes=()) -> str | None:
     from .overrides import apply_overrides, points
 
     for p in points(tuple(axes)):
-        n = int(getattr((apply_overrides(cfg, p) if p else cfg).world, "steps", 1))  # TODO
+        n = int((apply_overrides(cfg, p) if p else cfg).world.steps)
         if n > 1:
             return f"the {who} climbs one step; this course has {n} (world.steps)"
     return None
