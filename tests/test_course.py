@@ -47,7 +47,7 @@ def test_a_flight_from_the_config(cfg):
     assert [s.tread_m for s in c.steps] == pytest.approx([t, t, cfg.world.step_depth_m])
     assert c.success_x_m == pytest.approx(1.0 + 2 * t + cfg.trial.success_margin_m)
     assert c.columns() == {"course_steps": 3, "course_rise_m": pytest.approx(0.27)}
-    assert c.uniform_riser_m == 0.09 and c.riser_heights_m == (0.09,) * 3
+    assert c.riser_heights_m == (0.09,) * 3
     r = Rules.of(f, c)  # the judge: past the last riser, above the top
     assert r.on_top_x_m == c.success_x_m
     assert r.on_top_z_m == pytest.approx(0.27 + 0.5 * cfg.robot.track_tip_radius_m)

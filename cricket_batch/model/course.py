@@ -76,11 +76,6 @@ class Course:
         return self.tops_z_m[-1]
 
     @property
-    def end_x_m(self) -> float:
-        """x of the top's far edge."""
-        return self.faces_x_m[-1] + self.steps[-1].tread_m
-
-    @property
     def success_x_m(self) -> float:
         """The success line: past the last riser's face by the success margin."""
         return self.faces_x_m[-1] + self.success_margin_m
@@ -89,12 +84,6 @@ class Course:
     def riser_heights_m(self) -> tuple[float, ...]:
         """The heights a sensor can see ahead: each riser's."""
         return tuple(s.riser_m for s in self.steps)
-
-    @property
-    def uniform_riser_m(self) -> float | None:
-        """The riser height of a uniform flight (every riser alike), else None."""
-        first = self.steps[0].riser_m
-        return first if all(s.riser_m == first for s in self.steps) else None
 
     def boxes(self) -> list[tuple[tuple[float, float, float], tuple[float, float, float]]]:
         """Each step as a box from the ground up to its top: (half extents, centre), m."""
