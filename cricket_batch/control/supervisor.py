@@ -24,7 +24,8 @@ import math
 import numpy as np
 
 from ..model.config import Config
-from .base import Controller, Rolling
+from ..model.course import flight_refusal
+from .base import Controller, GaitUnavailable, Rolling
 from .criteria import STOP, Criterion, Decision, EnergyCriterion, make_criterion
 from .registry import REGISTRY, make_controller, walking_gaits
 from .rolling_signals import RollingSignals
@@ -103,6 +104,8 @@ class TransitionSupervisor(Controller):
     name = "transition"
 
     def __init__(self, cfg: Config, lookup, whole=None, success=None):
+        if (why := flight_refusal("transition supervisor", cfg)) is not None:
+            raise GaitUnavailable(why)
         super().__init__(cfg)
         self.lookup = lookup
         self.whole = whole
