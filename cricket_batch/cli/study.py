@@ -522,8 +522,9 @@ def _study_inputs(cfg, dense, study_heights, terrain_heights, sets, seeds, oracl
         fail(str(exc))
     from ..model.course import flight_refusal
 
-    if (why := flight_refusal("transition supervisor", cfg, axes)) is not None:
-        fail(why)
+    for axes in groups or ((),):
+        if (why := flight_refusal("transition supervisor", cfg, axes)) is not None:
+            fail(why)
     if not 1 <= seeds <= MAX_SEEDS:
         fail(f"--study-seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
     return dense_m, Study(study_m, terrain_m, groups, seeds, oracle)

@@ -189,7 +189,10 @@ def _main_terrain(tab: pd.DataFrame) -> tuple[pd.DataFrame, str]:
     with the dense heights), and a title's note of it; a table of one terrain as it is."""
     if "ground_friction" not in tab or "step_friction" not in tab:
         return tab, ""
-    keys = list(zip(tab.ground_friction.round(9), tab.step_friction.round(9), strict=True))
+    g, st = (
+        tab[c].astype(float).fillna(-1.0).round(9) for c in ("ground_friction", "step_friction")
+    )
+    keys = [(float(a), float(b)) for a, b in zip(g, st, strict=True)]
     if len(set(keys)) < 2:
         return tab, ""
     main = max(set(keys), key=keys.count)
