@@ -1,4 +1,4 @@
-"""Shared fixtures: the repo root, the default config, the URDF, a PyBullet Sim factory,
+"""Shared fixtures: the repo root, the default config, the URDF, a PyBullet engine factory,
 and the `cricket` executable."""
 
 from __future__ import annotations
@@ -46,13 +46,13 @@ def urdf_path(cfg) -> Path:
 
 @pytest.fixture
 def make_sim():
-    """``make_sim(dt)`` -> a fresh DIRECT :class:`Sim`, closed after the test."""
-    from cricket_batch.engine.bullet import Sim
+    """``make_sim(dt)`` -> a fresh DIRECT :class:`BulletEngine`, closed after the test."""
+    from cricket_batch.engine.bullet import BulletEngine
 
     sims = []
 
     def _make(dt_s: float = 0.002, solver_iterations: int = 50):
-        s = Sim(dt_s, solver_iterations)
+        s = BulletEngine(dt_s, solver_iterations)
         sims.append(s)
         return s
 

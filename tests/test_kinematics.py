@@ -9,7 +9,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from cricket_batch.engine.bullet import Sim
+from cricket_batch.engine.bullet import BulletEngine
 from cricket_batch.model.config import LEGS
 from cricket_batch.model.kinematics import (
     IKError,
@@ -94,7 +94,7 @@ def test_leg_frames_chain_the_dh_transforms(cfg):
 @pytest.fixture(scope="module")
 def loaded_sim(cfg):
     """The URDF loaded with its body at the world origin, identity orientation."""
-    sim = Sim(cfg.sim.dt_s)
+    sim = BulletEngine(cfg.sim.dt_s)
     sim.load_robot(str(cfg.urdf_path), (0.0, 0.0, 0.0))
     yield sim
     sim.close()
@@ -124,10 +124,12 @@ def test_fk_matches_pybullet_link_frames(cfg, loaded_sim, leg, u):
         np.testing.assert_allclose(pos, F[:3, 3], rtol=0, atol=1e-6, err_msg=f"{leg}_j{i}")
         R_link = (F @ dh_transform(q[i - 1], 0.0, 0.0, 0.0))[:3, :3]
         np.testing.assert_allclose(
-            Sim.rotation(orn), R_link, rtol=0, atol=1e-6, err_msg=f"{leg}_j{i} rotation"
+            BulletEngine.rotation(orn), R_link, rtol=0, atol=1e-6, err_msg=f"{leg}_j{i} rotation"
         )
     # the track-tip frame is D-H frame 5 (same orientation as frame 5)
-    np.testing.assert_allclose(Sim.rotation(tip_orn), (base @ frames[4])[:3, :3], rtol=0, atol=1e-6)
+    np.testing.assert_allclose(
+        BulletEngine.rotation(tip_orn), (base @ frames[4])[:3, :3], rtol=0, atol=1e-6
+    )
 
 
 @pytest.mark.parametrize("leg", LEGS)

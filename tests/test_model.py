@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cricket_batch.engine.bullet import Sim
+from cricket_batch.engine import JointKind
 from cricket_batch.model.config import LEGS
 from cricket_batch.model.urdfgen import build_urdf
 
@@ -47,7 +47,7 @@ def test_urdf_loads_and_steps_without_nan(make_sim, urdf):
     sim = make_sim(0.002)
     sim.add_ground(0.9)
     sim.load_robot(str(urdf), (0.0, 0.0, 0.6))
-    joints = [j.index for j in sim.joints.values() if j.kind != Sim.FIXED]
+    joints = [j.index for j in sim.joints.values() if j.kind != JointKind.FIXED]
     for _ in range(200):
         sim.step()
     pos, orn = sim.body_pose()
@@ -147,12 +147,12 @@ def test_joint_and_link_names(cfg, urdf_path, make_sim):
     for leg in LEGS:
         for i in range(1, 5):
             j = sim.joints[f"{leg}_j{i}"]
-            assert j.kind == Sim.REVOLUTE
+            assert j.kind == JointKind.REVOLUTE
             assert j.lower < j.upper
         assert f"{leg}_track_tip" in sim.links
         tip_joint = sim.joints[f"{leg}_track_tip_joint"]
-        assert tip_joint.kind == Sim.FIXED
-    revolute = [n for n, j in sim.joints.items() if j.kind == Sim.REVOLUTE]
+        assert tip_joint.kind == JointKind.FIXED
+    revolute = [n for n, j in sim.joints.items() if j.kind == JointKind.REVOLUTE]
     assert sorted(revolute) == sorted(f"{leg}_j{i}" for leg in LEGS for i in range(1, 5))
 
 
@@ -167,7 +167,7 @@ def test_urdf_joint_limits_are_the_configs(cfg, urdf_path, make_sim):
             j = sim.joints[f"{leg}_j{i + 1}"]
             assert j.lower == pytest.approx(lo[i], abs=1e-8)
             assert j.upper == pytest.approx(hi[i], abs=1e-8)
-            assert j.max_force == pytest.approx(cfg.motors.leg.torque_limit_nm)
+            assert j.max_effort == pytest.approx(cfg.motors.leg.torque_limit_nm)
 
 
 def test_dh_table_is_the_published_one(cfg):

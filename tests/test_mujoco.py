@@ -272,7 +272,7 @@ def test_reused_data_gives_the_fresh_data_trial(cfg, monkeypatch):
     made = []
     real = mj_engine.mujoco.MjData
     monkeypatch.setattr(mj_engine.mujoco, "MjData", lambda m: made.append(1) or real(m))
-    monkeypatch.setattr(mj_engine, "_DATA", mj_engine._DataPool())
+    monkeypatch.setattr(mj_engine, "_DATA", mj_engine.DataPool())
     fresh = run_trial(c, "rolling", 0.06, 0)
     assert len(made) == 2  # the trial's own, and mj_setConst's scratch (a payload)
     run_trial(c, "rolling", 0.09, 3)  # takes both back from the pool and dirties them
@@ -286,7 +286,7 @@ def test_reused_data_gives_the_fresh_data_trial(cfg, monkeypatch):
 def test_pooled_data_comes_back_as_fresh_data(cfg):
     """The pool's MjData, stepped and pushed around, comes back equal to a new one in
     every array and number it has."""
-    from cricket_batch.engine.mujoco import _DataPool
+    from cricket_batch.engine.mujoco_cache import DataPool as _DataPool
 
     sim = _sim(cfg)
     m = sim.sim.m

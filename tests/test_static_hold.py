@@ -18,7 +18,7 @@ from contextlib import contextmanager
 import numpy as np
 import pytest
 
-from cricket_batch.engine.bullet import Sim
+from cricket_batch.engine.bullet import BulletEngine
 from cricket_batch.model.config import LEGS
 from cricket_batch.model.kinematics import dh_transform, home_angles, leg_base_transform, leg_frames
 from cricket_batch.robot.energy import EnergyMeter
@@ -31,7 +31,7 @@ SETTLE_S = 0.6
 MEASURE_S = 0.2
 
 
-def _step_metered(sim: Sim, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+def _step_metered(sim: BulletEngine, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     """One simulation step with the leg servos on, through the same ``Robot.servo_step``
     that ``trial._run`` uses; returns the torque the energy meter integrates for the 16 leg
     joints (the PD servo's commanded torque: under torque control PyBullet's
@@ -82,7 +82,7 @@ def _poses(cfg):
 @contextmanager
 def hang(cfg, pose: str):
     """Settled hold of a pose, the body on a pedestal, the legs in the air."""
-    sim = Sim(cfg.sim.dt_s, cfg.sim.solver_iterations)
+    sim = BulletEngine(cfg.sim.dt_s, cfg.sim.solver_iterations)
     try:
         pedestal = sim.add_box((0.12, 0.05, PEDESTAL_Z_M / 2), (0.0, 0.0, PEDESTAL_Z_M / 2), 1.0)
         z = PEDESTAL_Z_M + cfg.robot.body_height_m / 2 + 1e-4
@@ -129,7 +129,7 @@ def _check_static_hold(cfg, sim, robot, pedestal, pose):
 
     pos, orn = sim.body_pose()
     body_T = np.eye(4)
-    body_T[:3, :3] = Sim.rotation(orn)
+    body_T[:3, :3] = BulletEngine.rotation(orn)
     body_T[:3, 3] = pos
     pred = np.concatenate(
         [static_torques(cfg, leg, q[4 * k : 4 * k + 4], body_T) for k, leg in enumerate(LEGS)]

@@ -193,7 +193,7 @@ def test_one_call_queries_are_the_per_contact_ones(cfg, engine):
     c = cfg.model_copy(update={"sim": cfg.sim.model_copy(update={"engine": engine})})
     sim, robot, _world, _ = setup(c, 2 * c.h_m, 0)
     try:
-        links = sorted(j.index for j in sim.joints.values())
+        links = sorted(j.link for j in sim.joints.values())
         seen = 0
         for i in range(120):
             robot.servo_step()

@@ -6,29 +6,46 @@ from __future__ import annotations
 import importlib
 
 from .base import (
+    BASE_LINK,
     Contact,
     Engine,
     JointInfo,
+    JointKind,
+    JointStates,
+    LinkDynamics,
     LinkState,
+    RayHit,
     SimError,
     TrackDrive,
     display_available,
     display_problem,
+    missing_members,
 )
 
 # engine name -> "module:class" (a second engine is one more entry and one more module)
 ENGINES = {
-    "pybullet": "cricket_batch.engine.bullet:Sim",
+    "pybullet": "cricket_batch.engine.bullet:BulletEngine",
     "mujoco": "cricket_batch.engine.mujoco:MujocoEngine",
 }
 
 
 def engine_class(name: str = "pybullet"):
+    """The class of the engine ``name``, checked once to have every method of the
+    protocol (:class:`Engine`)."""
     try:
         module, cls = ENGINES[name].split(":")
     except KeyError:
         raise SimError(f"unknown engine '{name}' (choose {', '.join(ENGINES)})") from None
-    return getattr(importlib.import_module(module), cls)
+    klass = getattr(importlib.import_module(module), cls)
+    if klass not in _CHECKED:
+        missing = missing_members(klass)
+        if missing:
+            raise SimError(f"engine '{name}' lacks {', '.join(missing)} of the protocol")
+        _CHECKED.add(klass)
+    return klass
+
+
+_CHECKED: set[type] = set()
 
 
 def make_sim(cfg, gui: bool = False, engine: str | None = None) -> Engine:
@@ -43,11 +60,16 @@ def engine_version(engine: str = "pybullet") -> str:
 
 
 __all__ = [
+    "BASE_LINK",
     "ENGINES",
     "Contact",
     "Engine",
     "JointInfo",
+    "JointKind",
+    "JointStates",
+    "LinkDynamics",
     "LinkState",
+    "RayHit",
     "SimError",
     "TrackDrive",
     "display_available",

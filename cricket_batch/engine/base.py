@@ -10,7 +10,9 @@ a second engine is one more module here with the same methods, named in
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
+from enum import Enum
 from typing import TYPE_CHECKING, NamedTuple, Protocol
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -23,16 +25,69 @@ class SimError(RuntimeError):
     """The physics client could not do what was asked (e.g. no display for the GUI)."""
 
 
+BASE_LINK = -1
+"""The link index of the robot's root link (the URDF's first link: the body)."""
+
+
+class JointKind(Enum):
+    """What a joint lets its child link do (a URDF ``continuous`` joint is ``REVOLUTE``
+    with no limits; ``OTHER``: floating, planar and the like, which no part here drives)."""
+
+    REVOLUTE = "revolute"
+    PRISMATIC = "prismatic"
+    FIXED = "fixed"
+    OTHER = "other"
+
+
 @dataclass(frozen=True)
 class JointInfo:
+    """One URDF joint as loaded.  ``lower``/``upper`` (rad, or m for a prismatic joint;
+    ``lower > upper``: no limit), ``max_effort`` (N m, or N) and ``max_velocity`` (rad/s,
+    or m/s) are the URDF's ``<limit>``; ``link_name`` is its child link (``link`` that
+    link's index)."""
+
     index: int
     name: str
-    kind: int  # joint type: the engine's REVOLUTE or FIXED constant
+    kind: JointKind
     lower: float
     upper: float
-    max_force: float
+    max_effort: float
     max_velocity: float
     link_name: str
+    link: int
+
+
+class JointStates(NamedTuple):
+    """The states of some joints (``Engine.joint_states``), one item per joint in the
+    order asked: numpy arrays, or (``joint_states_lists``, the per-step path) sequences
+    of floats.  ``torque_nm`` is the engine's actuator torque (0 under torque control on
+    PyBullet: integrate the torque you command)."""
+
+    position_rad: Sequence[float]
+    velocity_rad_s: Sequence[float]
+    torque_nm: Sequence[float]
+
+
+@dataclass(frozen=True)
+class LinkDynamics:
+    """Physical properties of one of the robot's links (``Engine.set_link_dynamics``);
+    a field left None keeps the link's value.
+
+    - ``friction``: Coulomb friction coefficient (a contact's is the product of its two
+      bodies' on PyBullet; MuJoCo's model squares it likewise: ``mujoco_model``);
+    - ``anisotropic_friction``: friction scales along the link frame's x, y, z axes (a
+      track pod's belt, low along the pod); an engine with belts of its own (MuJoCo) leaves
+      such a link's friction to its belts;
+    - ``linear_damping_1_s``, ``angular_damping_1_s``: velocity damping rates (1/s) of the
+      engine's own (PyBullet's default is 0.04; MuJoCo has none);
+    - ``inertia_diagonal_kg_m2``: principal moments of inertia about the link's inertial
+      frame (kg m^2)."""
+
+    friction: float | None = None
+    anisotropic_friction: tuple[float, float, float] | None = None
+    linear_damping_1_s: float | None = None
+    angular_damping_1_s: float | None = None
+    inertia_diagonal_kg_m2: tuple[float, float, float] | None = None
 
 
 class Contact(NamedTuple):
@@ -41,11 +96,20 @@ class Contact(NamedTuple):
     A named tuple: as cheap to build as the engine's own tuple in the per-step loop."""
 
     other_body: int  # the body touched: the ground, the step, or the robot (self-contact)
-    link: int  # the robot's link in contact (-1: the base)
-    other_link: int  # the touched body's link (-1: its base)
+    link: int  # the robot's link in contact (BASE_LINK: the base)
+    other_link: int  # the touched body's link (BASE_LINK: its base)
     position_m: tuple[float, float, float]  # the contact point on the robot, world frame
     normal: tuple[float, float, float]  # unit normal on the other body, towards the robot
     normal_force_n: float  # normal force of the contact (N), >= 0
+
+
+class RayHit(NamedTuple):
+    """What one ray of ``Engine.ray_test`` hit: the world body (-1: nothing), the hit's
+    fraction of the ray (1.0: nothing) and the hit point (the ray's end: nothing)."""
+
+    body: int
+    fraction: float
+    position_m: np.ndarray
 
 
 class LinkState(NamedTuple):
@@ -130,12 +194,22 @@ class Engine(Protocol):
     """What the layers above ask of a physics engine (one world, one robot in it).
 
     Attributes: ``dt_s`` (step, s), ``steps`` (engine steps so far), ``robot`` (the
-    robot's body id), ``joints`` (name -> :class:`JointInfo`), ``links`` (name -> index,
-    the base is -1), ``gui`` (a window is open)."""
+    robot's body id), ``joints`` (name -> :class:`JointInfo`), ``links`` (name -> link
+    index), ``gui`` (a window is open), ``supports_blocks`` (``run_block`` may step a
+    block; else it always returns None).
+
+    Numbering, the project's (every engine gives the same numbers for the same URDF):
+    joint ``k`` is the URDF's ``k``-th ``<joint>`` in file order (fixed ones included);
+    the root link is :data:`BASE_LINK` and every other link has the index of the joint
+    whose child it is (``JointInfo.link``).  Look indices up by name (``joints``,
+    ``links``, ``link_index``); body ids (``robot``, ``add_ground``, ``add_box``) are the
+    engine's, compared only with each other.  Positions are metres in the world frame,
+    quaternions (x, y, z, w), Euler angles roll-pitch-yaw (rad), forces N, torques N m."""
 
     dt_s: float
     steps: int
-    supports_blocks: bool  # run_block may step a block (else it always returns None)
+    gui: bool
+    supports_blocks: bool
     robot: int | None
     joints: dict[str, JointInfo]
     links: dict[str, int]
@@ -143,6 +217,10 @@ class Engine(Protocol):
     # lifecycle and world
     def close(self) -> None: ...
     def step(self) -> None: ...
+    def set_physics_substeps(self, n: int) -> None:
+        """Physics steps of ``dt_s / n`` from now on (a caller makes ``n`` :meth:`step`
+        calls per step of ``dt_s``)."""
+
     def add_ground(self, friction: float) -> int: ...
     def add_box(self, half_extents_m, position_m, friction: float, rgba=...) -> int: ...
     def load_model(self, cfg: Config, position_m) -> int:
@@ -161,7 +239,7 @@ class Engine(Protocol):
 
     # dynamics
     def set_link_friction(self, link: int, friction: float) -> None: ...
-    def set_link_dynamics(self, link: int, **kwargs) -> None: ...
+    def set_link_dynamics(self, link: int, dynamics: LinkDynamics) -> None: ...
     def link_mass_kg(self, link: int) -> float: ...
     def set_link_mass_kg(self, link: int, mass_kg: float) -> None: ...
     def total_mass_kg(self) -> float: ...
@@ -169,7 +247,7 @@ class Engine(Protocol):
     def reset_joints(self, indices, positions_rad) -> None: ...
     def reset_base(self, position_m, orientation_quat=(0, 0, 0, 1)) -> None: ...
 
-    # commands (each lasts one step)
+    # commands (torques and forces last one step; motor commands persist)
     def run_block(self, n_steps: int, every: int = 1) -> StepBlock | None:
         """Take ``n_steps`` steps at once (a multiple of ``every``), with the servo targets
         and belt commands as they are, when the engine can do so exactly (else None and
@@ -181,24 +259,38 @@ class Engine(Protocol):
 
     def torque_control(self, indices, torques_nm) -> None: ...
     def velocity_control(self, indices, velocities_rad_s, forces_nm) -> None: ...
+    def position_control(
+        self, indices, targets_rad, forces_nm, kp: float, kd: float, max_velocity_rad_s=None
+    ) -> None: ...
     def apply_force(self, link: int, force_n, position_m) -> None: ...
 
     # state
-    def joint_states(self, indices) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
-    def joint_states_raw(self, indices) -> tuple:
-        """Per joint a tuple whose items 0 and 1 are position (rad) and velocity (rad/s)."""
+    def joint_states(self, indices) -> JointStates:
+        """Positions (rad), velocities (rad/s), actuator torques (N m) as numpy arrays."""
+
+    def joint_states_lists(self, indices) -> JointStates:
+        """The same as sequences of floats: the per-step path (no arrays)."""
 
     def body_pose(self) -> tuple[np.ndarray, np.ndarray]: ...
-    def body_pose_raw(self) -> tuple[tuple, tuple]: ...
+    def body_pose_raw(self) -> tuple[tuple, tuple]:
+        """Base position (m) and quaternion as tuples of floats (the per-step path)."""
+
     def body_velocity(self) -> tuple[np.ndarray, np.ndarray]: ...
-    def body_velocity_raw(self) -> tuple[tuple, tuple]: ...
-    def link_positions(self, links) -> list[tuple]: ...
-    def link_frames(self, links) -> list[tuple[np.ndarray, np.ndarray]]: ...
+    def body_velocity_raw(self) -> tuple[tuple, tuple]:
+        """Base linear (m/s) and angular (rad/s) velocity, world frame, as tuples."""
+
+    def link_positions(self, links) -> list[tuple]:
+        """The links' frame origins (m) as tuples."""
+
+    def link_frames(self, links) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The links' frames (the URDF's, not the centre-of-mass frames): positions and
+        quaternions."""
+
     def link_kinematics(self, links) -> list[LinkState]: ...
     def link_com_positions(self, links) -> np.ndarray: ...
     def contacts(self, other: int | None = None) -> list[Contact]: ...
     def link_contact_points(self, links) -> list[list[np.ndarray]]: ...
-    def ray_test(self, starts, ends) -> list[tuple[int, float, np.ndarray]]: ...
+    def ray_test(self, starts, ends) -> list[RayHit]: ...
     def render_rgb(self, eye, target, up=(0, 0, 1), width=480, height=320, fov_deg=40.0): ...
     def set_link_rgba(self, link: int, rgba) -> None: ...
     def euler(self, orientation_quat) -> np.ndarray: ...
@@ -206,6 +298,23 @@ class Engine(Protocol):
     def rotation(self, orientation_quat) -> np.ndarray: ...
     def quaternion(self, euler_rad) -> tuple: ...
     def engine_version(self) -> str: ...
+
+
+def protocol_members() -> tuple[str, ...]:
+    """The names every engine must have: :class:`Engine`'s methods and attributes."""
+    names = set(Engine.__annotations__)
+    names.update(n for n, v in vars(Engine).items() if callable(v) and not n.startswith("_"))
+    return tuple(sorted(names))
+
+
+_INSTANCE_ATTRIBUTES = frozenset({"dt_s", "steps", "gui", "robot", "joints", "links"})
+
+
+def missing_members(engine) -> list[str]:
+    """The protocol's members that an engine (a class, or an instance) lacks; a class is
+    not asked for the attributes its constructor sets (``dt_s``, ``joints``, ...)."""
+    skip = _INSTANCE_ATTRIBUTES if isinstance(engine, type) else frozenset()
+    return [n for n in protocol_members() if n not in skip and not hasattr(engine, n)]
 
 
 def display_available() -> bool:

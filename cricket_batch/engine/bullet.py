@@ -1,6 +1,6 @@
 """The PyBullet engine: the one place that talks to PyBullet.
 
-A :class:`Sim` owns one physics client (DIRECT unless ``gui=True``) and exposes plainly
+A :class:`BulletEngine` owns one physics client (DIRECT unless ``gui=True``) and exposes plainly
 named accessors in the project's own types (:mod:`cricket_batch.engine.base`).  Nothing
 outside ``engine/`` imports pybullet.
 """
@@ -14,10 +14,15 @@ from operator import itemgetter
 import numpy as np
 
 from .base import (
+    BASE_LINK,
     Contact,
     JointInfo,
+    JointKind,
+    JointStates,
+    LinkDynamics,
     LinkState,
     NamedParts,
+    RayHit,
     SimError,
     display_available,
     display_problem,
@@ -47,18 +52,34 @@ def _quiet_import():
 p = _quiet_import()
 
 
-__all__ = ["Sim", "SimError", "display_available"]
+__all__ = ["BulletEngine", "SimError", "display_available"]
 
 # pybullet's contact tuple: (flag, bodyA, bodyB, linkA, linkB, posOnA, posOnB, normalOnB,
 # distance, normalForce, ...), bodyA the robot: the fields of a Contact, in its order
 _CONTACT_FIELDS = itemgetter(2, 3, 4, 5, 7, 9)
 
 
-class Sim(NamedParts):
-    """A PyBullet client with the world and the robot loaded into it."""
+# PyBullet's joint types in the project's words (a URDF continuous joint is REVOLUTE)
+_JOINT_KIND = {
+    p.JOINT_REVOLUTE: JointKind.REVOLUTE,
+    p.JOINT_PRISMATIC: JointKind.PRISMATIC,
+    p.JOINT_FIXED: JointKind.FIXED,
+}
 
-    REVOLUTE = p.JOINT_REVOLUTE
-    FIXED = p.JOINT_FIXED
+
+# LinkDynamics field -> changeDynamics keyword
+_DYNAMICS_KEYWORDS = (
+    ("friction", "lateralFriction"),
+    ("anisotropic_friction", "anisotropicFriction"),
+    ("linear_damping_1_s", "linearDamping"),
+    ("angular_damping_1_s", "angularDamping"),
+    ("inertia_diagonal_kg_m2", "localInertiaDiagonal"),
+)
+
+
+class BulletEngine(NamedParts):
+    """A PyBullet client with the world and the robot loaded into it.  Its joint and link
+    numbering is PyBullet's own, which is the project's (``engine.base.Engine``)."""
 
     def __init__(self, dt_s: float, solver_iterations: int = 50, gui: bool = False):
         if gui and (problem := display_problem()) is not None:
@@ -93,7 +114,7 @@ class Sim(NamedParts):
                 pass
             self.client = -1
 
-    def __enter__(self) -> Sim:
+    def __enter__(self) -> BulletEngine:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -165,11 +186,12 @@ class Sim(NamedParts):
             info = p.getJointInfo(body, j, physicsClientId=self.client)
             name = info[1].decode()
             link = info[12].decode()
+            kind = _JOINT_KIND.get(info[2], JointKind.OTHER)
             self.joints[name] = JointInfo(
-                j, name, info[2], info[8], info[9], info[10], info[11], link
+                j, name, kind, info[8], info[9], info[10], info[11], link, j
             )
             self.links[link] = j
-        self.links[p.getBodyInfo(body, physicsClientId=self.client)[0].decode()] = -1
+        self.links[p.getBodyInfo(body, physicsClientId=self.client)[0].decode()] = BASE_LINK
         return body
 
     def load_model(self, cfg, position_m) -> int:
@@ -185,8 +207,15 @@ class Sim(NamedParts):
         return None
 
     # ----------------------------------------------------------------- dynamics
-    def set_link_dynamics(self, link: int, **kwargs) -> None:
-        p.changeDynamics(self.robot, link, physicsClientId=self.client, **kwargs)
+    def set_link_dynamics(self, link: int, dynamics: LinkDynamics) -> None:
+        """The link's properties that ``dynamics`` gives (``changeDynamics``)."""
+        kw = {}
+        for field, key in _DYNAMICS_KEYWORDS:
+            value = getattr(dynamics, field)
+            if value is not None:
+                kw[key] = list(value) if isinstance(value, tuple) else value
+        if kw:
+            p.changeDynamics(self.robot, link, physicsClientId=self.client, **kw)
 
     def set_link_friction(self, link: int, friction: float) -> None:
         """Coulomb friction coefficient of one of the robot's links (-1: the base)."""
@@ -269,8 +298,8 @@ class Sim(NamedParts):
         )
 
     # ----------------------------------------------------------------- state
-    def joint_states(self, indices) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Positions (rad), velocities (rad/s) and applied motor torques (N m).
+    def joint_states(self, indices) -> JointStates:
+        """Positions (rad), velocities (rad/s) and applied motor torques (N m), arrays.
 
         The torque is ``appliedJointMotorTorque``: the motor's torque under position and
         velocity control (it reads 0 under torque control)."""
@@ -278,12 +307,14 @@ class Sim(NamedParts):
         q = np.fromiter((s[0] for s in st), float, len(st))
         qd = np.fromiter((s[1] for s in st), float, len(st))
         tau = np.fromiter((s[3] for s in st), float, len(st))
-        return q, qd, tau
+        return JointStates(q, qd, tau)
 
-    def joint_states_raw(self, indices) -> tuple:
-        """PyBullet's joint state tuples as they come (position, velocity, reaction
-        wrench, applied motor torque): the per-step fast path, nothing converted."""
-        return p.getJointStates(self.robot, indices, physicsClientId=self.client)
+    def joint_states_lists(self, indices) -> JointStates:
+        """:meth:`joint_states` as tuples of floats (the per-step path: PyBullet's state
+        tuples transposed in one call, nothing else made)."""
+        st = p.getJointStates(self.robot, indices, physicsClientId=self.client)
+        q, qd, _, tau = zip(*st, strict=True)
+        return JointStates(q, qd, tau)
 
     def torque_control(self, indices, torques_nm) -> None:
         """Torque command (a list of floats); lasts one step."""
@@ -377,10 +408,10 @@ class Sim(NamedParts):
                 out[k].append(np.array(c[5]))
         return out
 
-    def ray_test(self, starts, ends) -> list[tuple[int, float, np.ndarray]]:
+    def ray_test(self, starts, ends) -> list[RayHit]:
         """Batch ray casts: (hit body id or -1, hit fraction, hit position) per ray."""
         res = p.rayTestBatch(starts, ends, physicsClientId=self.client)
-        return [(r[0], r[2], np.array(r[3])) for r in res]
+        return [RayHit(r[0], r[2], np.array(r[3])) for r in res]
 
     def set_link_rgba(self, link: int, rgba) -> None:
         """Colour a link of the robot (drawing only: the physics does not see it)."""

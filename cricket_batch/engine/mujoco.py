@@ -1,9 +1,9 @@
-"""The MuJoCo engine behind the seam: the same methods as the PyBullet ``Sim``, in the
+"""The MuJoCo engine behind the seam: the protocol of ``engine.base.Engine`` in the
 project's own types, on a model generated from the config (``mujoco_model``).
 
-Indices follow PyBullet's so that everything above the seam runs unchanged: joint ``j``
-is the URDF's j-th joint (fixed ones included) and link ``j`` its child; the base is -1.
-The world's ground and step get body ids after the robot's (0).  The belts are MuJoCo's
+Joint and link indices are the project's numbering (``engine.base.Engine``), read from
+the URDF's joint order and mapped here to MuJoCo's bodies, joints and dofs.  The robot's
+body id is 0 and the world's ground and step get the ids after it.  The belts are MuJoCo's
 own (:meth:`MujocoEngine.track_drive`), and so are the leg servos (:meth:`servo_drive`):
 position actuators with the PD law of ``Robot.servo_step``.
 
@@ -16,34 +16,42 @@ shifted by one 2 ms step).
 from __future__ import annotations
 
 import copy
-import functools
-import operator
-import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from . import mujoco_query as _q
-from .base import Contact, JointInfo, NamedParts, SimError
-from .mujoco_block import BlockRunner, add_robot_sensors, add_touch_sensor, sensors_off
-from .mujoco_drives import N_LEG_JOINTS, MujocoBelts, MujocoServos
-from .mujoco_model import (
-    WORLD_CONAFFINITY,
-    WORLD_CONTYPE,
-    WORLD_GROUP,
-    robot_spec,
-    set_robot_friction,
-    urdf_problem,
+from .base import (
+    BASE_LINK,
+    Contact,
+    JointInfo,
+    JointKind,
+    JointStates,
+    LinkDynamics,
+    NamedParts,
+    RayHit,
+    SimError,
 )
+from .mujoco_block import BlockRunner, sensors_off
+from .mujoco_cache import DataPool, SpecCache, file_key, urdf_joints
+from .mujoco_drives import N_LEG_JOINTS, MujocoBelts, MujocoServos
+from .mujoco_model import WORLD_GROUP, urdf_problem
 from .mujoco_query import xyzw as _xyzw
+from .mujoco_world import claim_slot, fits, spare_slots, with_world_slots, world_geom
+
+# a URDF joint's type -> its kind (continuous: a revolute joint without limits)
+_JOINT_KIND = {
+    "revolute": JointKind.REVOLUTE,
+    "continuous": JointKind.REVOLUTE,
+    "prismatic": JointKind.PRISMATIC,
+    "fixed": JointKind.FIXED,
+}
 
 
 class MujocoEngine(NamedParts):
     """One MuJoCo model (robot + world) and its data."""
 
-    REVOLUTE = 0  # PyBullet's constants, so JointInfo.kind reads the same on both
-    FIXED = 4
     mj_step = staticmethod(mujoco.mj_step)  # the bare engine step (the bench times it)
 
     def __init__(self, dt_s: float, solver_iterations: int = 50, gui: bool = False):
@@ -114,10 +122,10 @@ class MujocoEngine(NamedParts):
         spec.body("body").pos = list(pos)
         self.spec = spec
         if entry.model is None or entry.model_pos != pos:  # a copy of it is a compile
-            (entry.model, entry.slots), entry.model_pos = _with_world_slots(spec, cfg), pos
+            (entry.model, entry.slots), entry.model_pos = with_world_slots(spec, cfg), pos
             sensors_off(entry.model)
         self._m = copy.copy(entry.model)
-        self._spare = _spare_slots(self._m) if entry.slots else []
+        self._spare = spare_slots(self._m) if entry.slots else []
         self._belt_ids = None
         self._d = _DATA.take(self._m)
         if entry.index is None:  # the same numbering for every copy of the spec
@@ -129,25 +137,24 @@ class MujocoEngine(NamedParts):
         return self.robot
 
     def _index(self, urdf: Path) -> tuple[dict, ...]:
-        """PyBullet's joint and link numbering, read from the URDF's joint order: (joints,
-        links, link -> body, link -> qpos address, link -> dof address)."""
-        joints_in_order, root_link = _urdf_joints(*_file_key(urdf))
+        """The project's joint and link numbering, read from the URDF's joint order:
+        (joints, links, link -> body, link -> qpos address, link -> dof address)."""
+        joints_in_order, root_link = urdf_joints(*file_key(urdf))
         m = self.m
         joints, links = {}, {}
-        link_body = {-1: m.body("body").id}
+        link_body = {BASE_LINK: m.body("body").id}
         link_qadr: dict[int, int] = {}
         link_dof: dict[int, int] = {}
-        for j, (name, child, is_fixed, lo, hi, eff, vel) in enumerate(joints_in_order):
-            joints[name] = JointInfo(
-                j, name, self.FIXED if is_fixed else self.REVOLUTE, lo, hi, eff, vel, child
-            )
+        for j, (name, child, jtype, lo, hi, eff, vel) in enumerate(joints_in_order):
+            kind = _JOINT_KIND.get(jtype, JointKind.OTHER)
+            joints[name] = JointInfo(j, name, kind, lo, hi, eff, vel, child, j)
             links[child] = j
             link_body[j] = m.body(child).id
-            if not is_fixed:
+            if kind is not JointKind.FIXED:
                 jid = m.joint(name).id
                 link_qadr[j] = int(m.jnt_qposadr[jid])
                 link_dof[j] = int(m.jnt_dofadr[jid])
-        links[root_link] = -1
+        links[root_link] = BASE_LINK
         return joints, links, link_body, link_qadr, link_dof
 
     def _set_index(self, index: tuple[dict, ...]) -> None:
@@ -209,14 +216,14 @@ class MujocoEngine(NamedParts):
 
     # ------------------------------------------------------------------ world
     def _add_world_geom(self, name, **kw) -> int:
-        _world_geom(self.spec, self.cfg, name, **kw)  # the spec stays the whole model
+        world_geom(self.spec, self.cfg, name, **kw)  # the spec stays the whole model
         body = self._next_body
         self._next_body += 1
         self._world_names[body] = name
         spare = self._spare
-        if not self._needs_compile and spare and _fits(spare[0], name, kw):
+        if not self._needs_compile and spare and fits(spare[0], name, kw):
             _, _, gid = spare.pop(0)  # the model has this geom: set it as a compile would
-            _claim_slot(self._m, gid, kw)
+            claim_slot(self._m, gid, kw)
             self._world[body] = gid
             self._geom_body[gid] = body
             self._stale = True  # brought up to date before the next use, as a compile was
@@ -266,15 +273,18 @@ class MujocoEngine(NamedParts):
             sg = self.spec.geom(m.geom(g).name)
             sg.friction = [f2, *sg.friction[1:]]
 
-    def set_link_dynamics(self, link: int, **kwargs) -> None:
-        """PyBullet's ``changeDynamics`` options that mean something here: the friction of
-        a non-belt link (``lateralFriction``).  Damping is zero here already; the belts'
-        anisotropic friction is PyBullet's stand-in for a belt, which MuJoCo has."""
-        if "localInertiaDiagonal" in kwargs:
+    def set_link_dynamics(self, link: int, dynamics: LinkDynamics) -> None:
+        """The friction of a link (not of a track pod's belt: a link given anisotropic
+        friction is a belt's stand-in, and MuJoCo's belts are its own).  MuJoCo has no
+        velocity damping of its own: only none is taken.  Inertias come from the model
+        (roller tracks are PyBullet's model)."""
+        if dynamics.inertia_diagonal_kg_m2 is not None:
             raise SimError("roller tracks are a PyBullet model; MuJoCo has belts")
-        f = kwargs.get("lateralFriction")
-        if f is not None and "anisotropicFriction" not in kwargs:
-            self.set_link_friction(link, f)
+        for damping in (dynamics.linear_damping_1_s, dynamics.angular_damping_1_s):
+            if damping:
+                raise SimError("MuJoCo's links have no velocity damping (0 only)")
+        if dynamics.friction is not None and dynamics.anisotropic_friction is None:
+            self.set_link_friction(link, dynamics.friction)
 
     def link_mass_kg(self, link: int) -> float:
         return float(self.m.body_mass[self._link_body[link]])
@@ -287,6 +297,15 @@ class MujocoEngine(NamedParts):
 
     def total_mass_kg(self) -> float:
         return float(self.m.body_mass[1:].sum())
+
+    def set_link_rgba(self, link: int, rgba) -> None:
+        """Colour a link's geoms (drawing only: the physics does not see it)."""
+        m = self.m
+        for g in self._link_geoms(link):
+            m.geom_rgba[g] = rgba
+            sg = self.spec.geom(m.geom(g).name)
+            if sg is not None:  # a compile keeps it
+                sg.rgba = list(rgba)
 
     def disable_default_motors(self, indices) -> None:
         pass  # MuJoCo joints have no default motors
@@ -314,6 +333,11 @@ class MujocoEngine(NamedParts):
         return _BeltDrive(self)
 
     # ------------------------------------------------------------------ stepping
+    def set_physics_substeps(self, n: int) -> None:
+        """Physics steps of ``dt_s / n`` from now on (the model's step, and its spec's)."""
+        self.spec.option.timestep = self.dt_s / n
+        self.m.opt.timestep = self.dt_s / n
+
     def step(self) -> None:
         if self._servos is not None and not self._python_servo:
             self._servos.before_step()
@@ -359,6 +383,12 @@ class MujocoEngine(NamedParts):
     def velocity_control(self, indices, velocities_rad_s, forces_nm) -> None:
         raise SimError("velocity-controlled joints (roller tracks) are PyBullet's model")
 
+    def position_control(
+        self, indices, targets_rad, forces_nm, kp: float, kd: float, max_velocity_rad_s=None
+    ) -> None:
+        raise SimError("the engine's own position motors are PyBullet's; MuJoCo's leg "
+                       "servos are servo_drive's")  # fmt: skip
+
     def apply_force(self, link: int, force_n, position_m) -> None:
         b = self._link_body[link]
         f = np.asarray(force_n, dtype=float)
@@ -368,18 +398,16 @@ class MujocoEngine(NamedParts):
         self._pending_force = True
 
     # ------------------------------------------------------------------ state
-    def joint_states(self, indices):
+    def joint_states(self, indices) -> JointStates:
+        """Positions (rad), velocities (rad/s) and actuator plus applied torques (N m)."""
         qa = [self._link_qadr[j] for j in indices]
         da = [self._link_dof[j] for j in indices]
         tau = self.d.qfrc_actuator[da] + self.d.qfrc_applied[da]
-        return self.d.qpos[qa].copy(), self.d.qvel[da].copy(), tau
+        return JointStates(self.d.qpos[qa].copy(), self.d.qvel[da].copy(), tau)
 
-    def joint_states_raw(self, indices) -> tuple:
+    def joint_states_lists(self, indices) -> JointStates:
         q, qd, tau = self.joint_states(indices)
-        return tuple(
-            (a, b, (0.0,) * 6, c)
-            for a, b, c in zip(q.tolist(), qd.tolist(), tau.tolist(), strict=True)
-        )
+        return JointStates(q.tolist(), qd.tolist(), tau.tolist())
 
     def body_pose(self):
         q = self.d.qpos
@@ -422,7 +450,7 @@ class MujocoEngine(NamedParts):
 
     link_contact_points = _q.link_contact_points
 
-    def ray_test(self, starts, ends):
+    def ray_test(self, starts, ends) -> list[RayHit]:
         """(hit body id or -1, hit fraction, hit point) per ray; see ``mujoco_query``."""
         return _q.ray_test(self, starts, ends)
 
@@ -439,228 +467,8 @@ class MujocoEngine(NamedParts):
         return f"mujoco {mujoco.__version__}"
 
 
-def _file_key(path: Path) -> tuple[str, int, int]:
-    st = path.stat()
-    return _resolved(str(path)), st.st_mtime_ns, st.st_size
-
-
-@functools.lru_cache(maxsize=64)
-def _resolved(path: str) -> str:
-    return str(Path(path).resolve())
-
-
-@functools.lru_cache(maxsize=8)
-def _urdf_joints(path: str, _mtime_ns: int, _size: int) -> tuple[tuple, str]:
-    """The URDF's joints in order, (name, child link, fixed?, lower, upper, effort,
-    velocity), and its root link; read once per file version and process."""
-    root = ET.parse(path).getroot()
-    out = []
-    for el in root.iter("joint"):
-        lim = el.find("limit")
-        lo, hi = (
-            (float(lim.get("lower", 0)), float(lim.get("upper", -1)))
-            if lim is not None
-            else (0.0, -1.0)
-        )
-        eff = float(lim.get("effort", 0)) if lim is not None else 0.0
-        vel = float(lim.get("velocity", 0)) if lim is not None else 0.0
-        out.append(
-            (el.get("name"), el.find("child").get("link"), el.get("type") == "fixed",
-             lo, hi, eff, vel)
-        )  # fmt: skip
-    return tuple(out), root.find("link").get("name")
-
-
-# the world geoms a trial adds, in order (``build_world``: the ground, then the step):
-# the model a trial starts from has them already, switched off (no contacts, a geom group
-# nothing looks at), so that adding them sets their fields instead of compiling again
-WORLD_SLOTS = (("ground", mujoco.mjtGeom.mjGEOM_PLANE), ("box2", mujoco.mjtGeom.mjGEOM_BOX))
-_SPARE_GROUP = 5  # the unclaimed slots' geom group (rays and pictures see WORLD_GROUP)
-_PLANE, _BOX = int(mujoco.mjtGeom.mjGEOM_PLANE), int(mujoco.mjtGeom.mjGEOM_BOX)
-
-
-def _world_geom(spec: mujoco.MjSpec, cfg, name: str, **kw) -> None:
-    """A world geom and its touch sensor, as every world geom is added to a spec."""
-    mj = cfg.mujoco
-    spec.worldbody.add_geom(
-        name=name,
-        contype=WORLD_CONTYPE,
-        conaffinity=WORLD_CONAFFINITY,
-        group=WORLD_GROUP,
-        solref=[mj.contact_timeconst_s, mj.contact_dampratio],
-        **kw,
-    )
-    add_touch_sensor(spec, name)
-
-
-def _with_world_slots(spec: mujoco.MjSpec, cfg) -> tuple[mujoco.MjModel, bool]:
-    """The robot compiled with the world's slots (``WORLD_SLOTS``: the ground's plane and
-    a unit box), and whether their fields can be set later as a compile sets them (the
-    world body's bounding volumes: a root over the plane's leaf, then the box's)."""
-    s = spec.copy()
-    for name, kind in WORLD_SLOTS:
-        size = [0.0, 0.0, 1.0] if kind == mujoco.mjtGeom.mjGEOM_PLANE else [1.0, 1.0, 1.0]
-        _world_geom(s, cfg, name, type=kind, size=size, friction=[1.0, 0.005, 0.0001])
-    m = s.compile()
-    g0, g1 = (m.geom(nm).id for nm, _ in WORLD_SLOTS)
-    a, n = int(m.body_bvhadr[0]), int(m.body_bvhnum[0])
-    ok = (
-        n == 3
-        and m.bvh_child[a].tolist() == [1, 2]
-        and m.bvh_nodeid[a : a + 3].tolist() == [-1, g0, g1]
-        and (m.geom_quat[[g0, g1]] == [1.0, 0.0, 0.0, 0.0]).all()
-        and not m.body_pos[0].any()
-        and not m.body_ipos[0].any()
-    )
-    return m, bool(ok)
-
-
-def _spare_slots(m: mujoco.MjModel) -> list[tuple[str, int, int]]:
-    """A fresh copy's slots, switched off until claimed: (name, geom type, geom id)."""
-    out = []
-    for name, kind in WORLD_SLOTS:
-        gid = m.geom(name).id
-        m.geom_contype[gid] = m.geom_conaffinity[gid] = 0
-        m.geom_group[gid] = _SPARE_GROUP
-        out.append((name, int(kind), gid))
-    return out
-
-
-def _fits(slot: tuple[str, int, int], name: str, kw: dict) -> bool:
-    """Can this slot be the geom ``kw``: the same name and type, and (a box) in front of
-    the plane along x, where the bounding-volume tree keeps its order."""
-    if slot[:2] != (name, int(kw["type"])):
-        return False
-    if slot[1] == _PLANE:
-        return list(kw.get("size", ())) == [0, 0, 1] and "pos" not in kw
-    return float(kw["pos"][0]) >= 0.0 and len(kw.get("size", ())) == 3
-
-
-def _claim_slot(m: mujoco.MjModel, gid: int, kw: dict) -> None:
-    """Give a world slot the fields a compile of the geom ``kw`` gives: size, place,
-    friction, contact bits and group, bounding sphere and box, and the world body's
-    bounding volumes (the compiler's arithmetic, in the same order; tested against a
-    compile, array by array)."""
-    if int(kw["type"]) == _BOX:
-        size = np.asarray(kw["size"], dtype=float)
-        m.geom_size[gid] = size
-        m.geom_pos[gid] = np.asarray(kw["pos"], dtype=float)
-        m.geom_rbound[gid] = np.sqrt(size[0] * size[0] + size[1] * size[1] + size[2] * size[2])
-        m.geom_aabb[gid] = (0.0, 0.0, 0.0, *size)
-    m.geom_friction[gid] = kw["friction"]
-    m.geom_contype[gid], m.geom_conaffinity[gid] = WORLD_CONTYPE, WORLD_CONAFFINITY
-    m.geom_group[gid] = WORLD_GROUP
-    _world_bvh(m)
-
-
-def _world_bvh(m: mujoco.MjModel) -> None:
-    """The world body's bounding volumes (root, plane, box) from its geoms, as the
-    compiler makes them: each leaf's corners placed (identity rotations), the root their
-    hull; stored as centre and half sizes."""
-    a = int(m.body_bvhadr[0])
-    leaves = []
-    for node in (a + 1, a + 2):
-        g = int(m.bvh_nodeid[node])
-        c, h, p = m.geom_aabb[g, :3], m.geom_aabb[g, 3:], m.geom_pos[g]
-        lo, hi = (c - h) + p, (c + h) + p
-        leaves.append((lo, hi))
-        _store_box(m.bvh_aabb[node], lo.copy(), hi.copy())
-    lo = np.minimum(leaves[0][0], leaves[1][0])
-    hi = np.maximum(leaves[0][1], leaves[1][1])
-    _store_box(m.bvh_aabb[a], lo, hi)
-
-
-def _store_box(out: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
-    """A node's box as the compiler stores it: flat sides widened by mjEPS, then centre
-    and half sizes."""
-    flat = np.abs(lo - hi) < _MJ_EPS
-    lo[flat] -= _MJ_EPS
-    hi[flat] += _MJ_EPS
-    out[:3] = (hi + lo) / 2
-    out[3:] = (hi - lo) / 2
-
-
-_MJ_EPS = 1e-14  # MuJoCo's mjEPS
-
-
-class _SpecEntry:
-    """A cached robot spec, its compiled model and that model's joint and link numbering
-    (found by the first engine that compiles a copy)."""
-
-    def __init__(self, spec: mujoco.MjSpec):
-        self.spec = spec
-        self.index: tuple[dict, ...] | None = None
-        # the compiled robot at a base position: trials start from copies of it (a copy
-        # is half a compile) and change the copy (masses, friction, pose)
-        self.model: mujoco.MjModel | None = None
-        self.model_pos: tuple | None = None
-        self.slots = False  # the model's world slots can be claimed (``_with_world_slots``)
-
-
-class _SpecCache:
-    """The robot's spec with the block's sensors (``robot_spec``) and the robot's own
-    friction coefficients (``set_robot_friction``), built once per config and URDF version
-    in a process (a sweep's trials share it); each trial starts from a copy (the config's
-    hash is kept with the config object: ``Config.hash``)."""
-
-    def __init__(self, size: int = 4):
-        self.size = size
-        self.specs: dict[tuple, _SpecEntry] = {}  # (URDF file, config hash, slots) -> entry
-
-    def copy(self, cfg, urdf: Path) -> tuple[mujoco.MjSpec, _SpecEntry]:
-        fkey = _file_key(urdf)
-        # the sensor slots are left out of the config's hash (speed only), not of the spec
-        key = (*fkey, cfg.hash(), cfg.mujoco.belt_contact_slots)
-        entry = self.specs.get(key)
-        if entry is None:
-            spec = robot_spec(cfg, str(urdf))
-            add_robot_sensors(spec, cfg.mujoco.belt_contact_slots)
-            set_robot_friction(spec.compile(), cfg, spec=spec)
-            if len(self.specs) >= self.size:
-                self.specs.pop(next(iter(self.specs)))
-            entry = self.specs[key] = _SpecEntry(spec)
-        return entry.spec.copy(), entry
-
-
-_SPECS = _SpecCache()
-
-
-class _DataPool:
-    """Spare ``MjData`` for models of the same sizes: a trial's data goes back here when
-    its engine closes (or recompiles), and the next model of those sizes takes it, reset.
-    MuJoCo's Python wrapper takes about 0.45 ms to make an ``MjData`` and ``mj_resetData``
-    5 us; a reset one is a fresh one (``mj_makeData`` is allocation and ``mj_resetData``;
-    the C API takes model and data apart, so any model of the same sizes may use it).
-    Same rows and series, bit for bit (``tests/test_mujoco.py``)."""
-
-    def __init__(self, keep: int = 2):
-        # a trial closes one data per model size (the robot's, then robot and world's);
-        # two per size leave room for two engines open at once in one process
-        self.keep = keep
-        self.free: dict[tuple, list[mujoco.MjData]] = {}
-        self._sizes = None  # reads the model's int attributes n...: nq, nbuffer, ...
-
-    def key(self, m: mujoco.MjModel) -> tuple:
-        if self._sizes is None:
-            names = [a for a in dir(m) if a[:1] == "n" and type(getattr(m, a)) is int]
-            self._sizes = operator.attrgetter(*names)
-        return self._sizes(m)
-
-    def take(self, m: mujoco.MjModel) -> mujoco.MjData:
-        spare = self.free.get(self.key(m))
-        if not spare:
-            return mujoco.MjData(m)
-        d = spare.pop()
-        mujoco.mj_resetData(m, d)
-        return d
-
-    def give(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        spare = self.free.setdefault(self.key(m), [])
-        if len(spare) < self.keep and all(x is not d for x in spare):
-            spare.append(d)
-
-
-_DATA = _DataPool()
+_SPECS = SpecCache()
+_DATA = DataPool()
 
 
 class _ServoDrive:

@@ -1,5 +1,6 @@
 """MuJoCo engine queries in the project's own types (contacts, rays, link kinematics,
-rendering, PyBullet's quaternion conventions): the bulk of ``MujocoEngine``'s read side."""
+rendering, the project's quaternion and Euler conventions): the bulk of
+``MujocoEngine``'s read side."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import math
 import mujoco
 import numpy as np
 
-from .base import Contact, LinkState, SimError
+from .base import BASE_LINK, Contact, LinkState, RayHit, SimError
 
 
 def xyzw(q_wxyz) -> tuple:
@@ -82,7 +83,14 @@ def contacts(eng, other: int | None = None) -> list[Contact]:
             force = d.efc_force[con.efc_address].tolist()
         nx, ny, nz = frame[i]
         out.append(
-            Contact(body, int(link), -1, tuple(pos[i]), (nx * sign, ny * sign, nz * sign), force[i])
+            Contact(
+                body,
+                int(link),
+                BASE_LINK,
+                tuple(pos[i]),
+                (nx * sign, ny * sign, nz * sign),
+                force[i],
+            )  # fmt: skip
         )
     return out
 
@@ -162,9 +170,9 @@ def ray_test(eng, starts, ends):
     for i in range(n):
         g, x = int(gid[i]), float(dist[i])
         if 0.0 <= x <= 1.0 and g in gb:  # within the segment (units of |vec|)
-            out.append((gb[g], x, starts[i] + vec[i] * x))
+            out.append(RayHit(gb[g], x, starts[i] + vec[i] * x))
         else:
-            out.append((-1, 1.0, ends[i].copy()))
+            out.append(RayHit(-1, 1.0, ends[i].copy()))
     return out
 
 
@@ -208,7 +216,8 @@ def _euler(x: float, y: float, z: float, w: float) -> tuple[float, float, float]
 
 
 def euler(orientation_quat) -> np.ndarray:
-    """Roll, pitch, yaw of a quaternion (x, y, z, w): PyBullet's convention."""
+    """Roll, pitch, yaw of a quaternion (x, y, z, w): the project's convention (PyBullet's
+    ``getEulerFromQuaternion``)."""
     return np.array(_euler(*orientation_quat))
 
 

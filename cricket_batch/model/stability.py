@@ -140,8 +140,9 @@ class MeasuredCoM:
 
     def __init__(self, sim):
         self.sim = sim
-        self.links = sorted(j.index for j in sim.joints.values())
-        self.m_base = sim.link_mass_kg(-1)
+        self.links = sorted(j.link for j in sim.joints.values())  # every joint's child
+        (base,) = set(sim.links.values()) - set(self.links)  # the root link: no joint's
+        self.m_base = sim.link_mass_kg(base)
         self.m = np.array([sim.link_mass_kg(i) for i in self.links])
         self.total = self.m_base + float(self.m.sum())
 

@@ -94,8 +94,6 @@ def _shade(hex_color: str, k: float) -> tuple[float, float, float, float]:
 
 
 def _colour_legs(sim) -> None:
-    if not hasattr(sim, "set_link_rgba"):  # an engine that cannot recolour: as loaded
-        return
     for leg, c in LEG_COLOR.items():
         for k in (1, 2, 3):
             sim.set_link_rgba(sim.link_index(f"{leg}_l{k}"), _shade(c, 1.0))

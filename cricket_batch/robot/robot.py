@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from ..engine.base import Engine
+from ..engine.base import BASE_LINK, Engine, LinkDynamics
 from ..model.config import LEGS, Config
 from ..model.kinematics import home_angles, leg_lateral_sign
 
@@ -40,15 +40,18 @@ class Robot:
     def __init__(self, sim: Engine, cfg: Config):
         self.sim = sim
         self.cfg = cfg
-        self.leg_joints = [sim.joint_index(f"{leg}_j{i}") for leg in LEGS for i in range(1, 5)]
-        self.pod_links = [sim.joint_index(f"{leg}_j4") for leg in LEGS]
+        self.leg_joint_names = [f"{leg}_j{i}" for leg in LEGS for i in range(1, 5)]
+        self.leg_joints = [sim.joint_index(n) for n in self.leg_joint_names]
+        self.pod_links = [sim.joints[f"{leg}_j4"].link for leg in LEGS]
         self.tip_links = [sim.link_index(f"{leg}_track_tip") for leg in LEGS]
         self.home_q = np.concatenate([home_angles(cfg.robot, leg) for leg in LEGS])
         self.lateral_sign = [leg_lateral_sign(leg) for leg in LEGS]
-        self.rollers: list[list[int]] = [
-            [j.index for n, j in sorted(sim.joints.items()) if n.startswith(f"{leg}_roller")]
+        rollers = [
+            [j for n, j in sorted(sim.joints.items()) if n.startswith(f"{leg}_roller")]
             for leg in LEGS
         ]
+        self.rollers: list[list[int]] = [[j.index for j in rl] for rl in rollers]  # joints
+        self.roller_links: list[list[int]] = [[j.link for j in rl] for rl in rollers]
         self.track_model = "rollers" if any(self.rollers) else "traction"
         m = cfg.motors
         self.kp = m.kp_nm_per_rad
@@ -60,21 +63,22 @@ class Robot:
             self.servo_step = self._native_servo.step
         self.hold(self.home_q)
         sim.disable_default_motors(self.leg_joints)
-        for j in self.leg_joints:
-            sim.set_link_dynamics(
-                j, lateralFriction=cfg.robot.link_friction, linearDamping=0.0, angularDamping=0.0
-            )
-        sim.set_link_friction(-1, cfg.robot.link_friction)
+        leg_links = LinkDynamics(
+            friction=cfg.robot.link_friction, linear_damping_1_s=0.0, angular_damping_1_s=0.0
+        )
+        for name in self.leg_joint_names:
+            sim.set_link_dynamics(sim.joints[name].link, leg_links)
+        sim.set_link_friction(BASE_LINK, cfg.robot.link_friction)
         tr = cfg.track
         s = tr.along_friction_scale
+        pod = LinkDynamics(friction=tr.lateral_friction, anisotropic_friction=(s, s, 1.0))
         for link in self.pod_links:
             if self.track_model == "traction":
-                sim.set_link_dynamics(
-                    link, lateralFriction=tr.lateral_friction, anisotropicFriction=[s, s, 1.0]
-                )
-        for rl in self.rollers:
-            for j in rl:
-                sim.set_link_dynamics(j, lateralFriction=tr.friction)
+                sim.set_link_dynamics(link, pod)
+        roller = LinkDynamics(friction=tr.friction)
+        for rl in self.roller_links:
+            for link in rl:
+                sim.set_link_dynamics(link, roller)
         self.mass_kg = sim.total_mass_kg()
 
     # --------------------------------------------------------------- servos
@@ -98,7 +102,7 @@ class Robot:
 
         The hot path of every trial: one state read, one command, 16 scalar updates in
         plain Python (measured faster than numpy on 16 numbers; ``make bench``)."""
-        states = self.sim.joint_states_raw(self.leg_joints)
+        q, qd_all, _ = self.sim.joint_states_lists(self.leg_joints)
         targets = self._servo_targets
         if targets is None:
             targets = self._servo_targets = list(
@@ -110,9 +114,8 @@ class Robot:
         vmax = self.speed_max
         tau: list[float] = []
         qds: list[float] = []
-        for s, (qt, qdt) in zip(states, targets, strict=True):
-            qd = s[1]
-            t = kp * (qt - s[0]) + kd * (qdt - qd)
+        for qj, qd, (qt, qdt) in zip(q, qd_all, targets, strict=True):
+            t = kp * (qt - qj) + kd * (qdt - qd)
             if t > hi:
                 t = hi
             elif t < lo:
@@ -139,7 +142,7 @@ class Robot:
 
     def add_payload(self, payload_kg: float) -> None:
         if payload_kg:
-            self.sim.set_link_mass_kg(-1, self.sim.link_mass_kg(-1) + payload_kg)
+            self.sim.set_link_mass_kg(BASE_LINK, self.sim.link_mass_kg(BASE_LINK) + payload_kg)
             self.mass_kg = self.sim.total_mass_kg()
 
     def tip_positions(self) -> np.ndarray:
@@ -449,14 +452,13 @@ class RollerTracks:
         # urdf/cricket/TRACK_MODELS.md).
         j_drive = robot.cfg.motors.track.reflected_inertia_kg_m2
         r, w = self.radius, robot.cfg.robot.track_width_m
-        for k, rl in enumerate(robot.rollers):
-            for j in rl:
-                m = self.sim.link_mass_kg(j)  # a solid cylinder, as urdfgen writes it
+        for k, rl in enumerate(robot.roller_links):
+            for link in rl:
+                m = self.sim.link_mass_kg(link)  # a solid cylinder, as urdfgen writes it
                 ixx, izz = m * (3 * r * r + w * w) / 12, m * r * r / 2
                 extra = j_drive / max(1, self.counts[k])
-                self.sim.set_link_dynamics(
-                    j, localInertiaDiagonal=[ixx + extra / 2, ixx + extra / 2, izz + extra]
-                )
+                inertia = (ixx + extra / 2, ixx + extra / 2, izz + extra)
+                self.sim.set_link_dynamics(link, LinkDynamics(inertia_diagonal_kg_m2=inertia))
         self.n_loaded = [1] * len(self.counts)
         self._last: tuple | None = None
 

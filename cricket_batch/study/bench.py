@@ -11,7 +11,7 @@ Measures, on the default config unless ``--config`` says otherwise:
   contact), timed call by call in the same trial: the floor any Python loop on
   PyBullet's API pays, whatever its own code costs (see :func:`measure_api_floor`).
 - ``overhead_ratio``: wall time of a whole trial (``run_trial``: build, settle, control,
-  meter, judge, series) divided by the time its own engine steps took (``Sim.step``,
+  meter, judge, series) divided by the time its own engine steps took (``Engine.step``,
   the same model and number of steps, nothing else).  ``overhead_ratio_vs_bare_model``
   divides by bare ``sim.step()`` calls on the freshly built model instead (see
   :func:`measure_overhead` for why that one flatters).

@@ -35,7 +35,7 @@ def _physics_steps(cfg, row) -> int:
 
 def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple:
     """Run one trial, timing the whole of it and, separately, every bare engine step inside
-    it (two clock reads a call, charged to the overhead): PyBullet's ``Sim.step`` (one
+    it (two clock reads a call, charged to the overhead): PyBullet's ``BulletEngine.step`` (one
     ``stepSimulation``); MuJoCo's ``mj_step`` (one step; the engine's own Python around
     it, servo speed rule and belt metering, counts as overhead) and a block's
     ``BlockRunner.engine_steps`` (its steps in one rollout call, the block's sensors
@@ -53,9 +53,9 @@ def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple:
 
         timed_calls = [(MujocoEngine, "mj_step", 1), (BlockRunner, "engine_steps", None)]
     else:
-        from ..engine.bullet import Sim
+        from ..engine.bullet import BulletEngine
 
-        timed_calls = [(Sim, "step", 1)]
+        timed_calls = [(BulletEngine, "step", 1)]
     engine = [0.0, 0]  # seconds, steps
     span = [None, 0.0]  # first engine step's start, last one's end
     clock = time.perf_counter

@@ -58,6 +58,7 @@ _SENSING = (
     "body_velocity_raw",
     "ray_test",
     "joint_states",
+    "joint_states_lists",
     "rotation",
     "euler",
     "euler_rows",
@@ -121,7 +122,7 @@ def _wrap_parts(bd: _Breakdown, engine: str) -> None:
         bd.wrap(mj._ServoDrive, "hold", "drives")
         bd.wrap(mj._BeltDrive, "apply", "drives")
     else:
-        from ..engine.bullet import Sim as eng
+        from ..engine.bullet import BulletEngine as eng
 
         bd.wrap(eng, "step", "engine")
     for name in _SENSING:

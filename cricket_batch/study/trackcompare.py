@@ -10,7 +10,7 @@ For every model (a config file: ``traction`` is ``configs/default.toml``, ``roll
    run in ``--jobs`` worker processes (one PyBullet DIRECT client each, one core each).
 2. *Speed*, afterwards and alone, in this process (one core): a full rolling trial at
    ``--bench-height`` timed end to end (setup, settle and trial; its steps are the settle
-   steps plus the trial's), with ``Sim.step`` timed inside it (engine-only rate of the real
+   steps plus the trial's), with ``BulletEngine.step`` timed inside it (engine-only rate of the real
    loop), and a bare loop of ``--bare-steps`` ``sim.step()`` calls on the same loaded model
    standing at rest in front of the step (legs held at home by the engine's persistent
    position motors, tracks idle, no Python between steps).  Real-time factor = steps/s x
@@ -142,7 +142,7 @@ def bench(name: str, height_m: float, bare_steps: int, repeats: int = 2) -> dict
     cfg = load_config(model_config_path(name))
     dt = cfg.sim.dt_s
     engine = {"n": 0, "t": 0.0}
-    orig = simmod.Sim.step
+    orig = simmod.BulletEngine.step
 
     def timed_step(self):
         t = time.perf_counter()
@@ -150,7 +150,7 @@ def bench(name: str, height_m: float, bare_steps: int, repeats: int = 2) -> dict
         engine["t"] += time.perf_counter() - t
         engine["n"] += 1
 
-    simmod.Sim.step = timed_step
+    simmod.BulletEngine.step = timed_step
     best = None
     try:
         for _ in range(repeats):  # best of `repeats`: the machine may be shared
@@ -161,7 +161,7 @@ def bench(name: str, height_m: float, bare_steps: int, repeats: int = 2) -> dict
             if best is None or wall < best[0]:
                 best = (wall, engine["n"], engine["t"], res)
     finally:
-        simmod.Sim.step = orig
+        simmod.BulletEngine.step = orig
     wall, steps, t_engine, res = best
     trial_rate = steps / wall
     engine_rate = steps / t_engine
