@@ -2,9 +2,8 @@
 
 Everything above ``engine/`` (robot, control, study) talks to a physics engine through a
 :class:`Engine` (made by :func:`cricket_batch.engine.make_sim`) and these types, never
-through an engine's own tuples or constants.  ``engine/bullet.py`` is the PyBullet engine;
-a second engine is one more module here with the same methods, named in
-``engine.ENGINES``.
+through an engine's own tuples or constants.  Each engine is one module here with every
+method of :class:`Engine` (``engine_class`` checks), named in ``engine.ENGINES``.
 """
 
 from __future__ import annotations
@@ -60,8 +59,9 @@ class JointInfo:
 class JointStates(NamedTuple):
     """The states of some joints (``Engine.joint_states``), one item per joint in the
     order asked: numpy arrays, or (``joint_states_lists``, the per-step path) sequences
-    of floats.  ``torque_nm`` is the engine's actuator torque (0 under torque control on
-    PyBullet: integrate the torque you command)."""
+    of floats.  ``torque_nm`` is what the engine's own motor or actuator exerts (an
+    engine may report 0 for a torque commanded by ``torque_control``: integrate the torque
+    you command)."""
 
     position_rad: Sequence[float]
     velocity_rad_s: Sequence[float]
@@ -73,13 +73,13 @@ class LinkDynamics:
     """Physical properties of one of the robot's links (``Engine.set_link_dynamics``);
     a field left None keeps the link's value.
 
-    - ``friction``: Coulomb friction coefficient (a contact's is the product of its two
-      bodies' on PyBullet; MuJoCo's model squares it likewise: ``mujoco_model``);
+    - ``friction``: the link's Coulomb friction coefficient (a contact's coefficient is
+      combined from its two bodies' by the engine);
     - ``anisotropic_friction``: friction scales along the link frame's x, y, z axes (a
-      track pod's belt, low along the pod); an engine with belts of its own (MuJoCo) leaves
-      such a link's friction to its belts;
-    - ``linear_damping_1_s``, ``angular_damping_1_s``: velocity damping rates (1/s) of the
-      engine's own (PyBullet's default is 0.04; MuJoCo has none);
+      rigid track pod standing in for a belt: low along the pod); an engine with belts of
+      its own leaves such a link's friction to its belts;
+    - ``linear_damping_1_s``, ``angular_damping_1_s``: the engine's velocity damping of
+      the link (a rate, 1/s; 0: none);
     - ``inertia_diagonal_kg_m2``: principal moments of inertia about the link's inertial
       frame (kg m^2)."""
 

@@ -425,7 +425,7 @@ class MujocoEngine(NamedParts):
         """World linear and angular velocity of the base (MuJoCo's free joint has the
         angular one in the body frame)."""
         v = self.d.qvel
-        w = self.d.xmat[self._link_body[-1]].reshape(3, 3) @ v[3:6]
+        w = self.d.xmat[self._link_body[BASE_LINK]].reshape(3, 3) @ v[3:6]
         return (v[0], v[1], v[2]), (w[0], w[1], w[2])
 
     def link_positions(self, links) -> list[tuple]:
