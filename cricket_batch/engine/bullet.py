@@ -57,6 +57,7 @@ __all__ = ["BulletEngine", "SimError", "display_available"]
 # pybullet's contact tuple: (flag, bodyA, bodyB, linkA, linkB, posOnA, posOnB, normalOnB,
 # distance, normalForce, ...), bodyA the robot: the fields of a Contact, in its order
 _CONTACT_FIELDS = itemgetter(2, 3, 4, 5, 7, 9)
+_new_tuple = tuple.__new__  # a named tuple from its fields' tuple, without its __new__
 
 
 # PyBullet's joint types in the project's words (a URDF continuous joint is REVOLUTE)
@@ -313,8 +314,8 @@ class BulletEngine(NamedParts):
         """:meth:`joint_states` as tuples of floats (the per-step path: PyBullet's state
         tuples transposed in one call, nothing else made)."""
         st = p.getJointStates(self.robot, indices, physicsClientId=self.client)
-        q, qd, _, tau = zip(*st, strict=True)
-        return JointStates(q, qd, tau)
+        q, qd, _, tau = zip(*st)  # noqa: B905 - every state has its 4 items
+        return _new_tuple(JointStates, (q, qd, tau))
 
     def torque_control(self, indices, torques_nm) -> None:
         """Torque command (a list of floats); lasts one step."""

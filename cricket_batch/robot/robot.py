@@ -113,8 +113,8 @@ class Robot:
         lo = -hi
         vmax = self.speed_max
         tau: list[float] = []
-        qds: list[float] = []
-        for qj, qd, (qt, qdt) in zip(q, qd_all, targets, strict=True):
+        # 16 joints and 16 targets by construction (``hold``): zip's strict check costs
+        for qj, qd, (qt, qdt) in zip(q, qd_all, targets, strict=False):
             t = kp * (qt - qj) + kd * (qdt - qd)
             if t > hi:
                 t = hi
@@ -123,10 +123,9 @@ class Robot:
             if (qd > vmax or qd < -vmax) and t * qd > 0.0:
                 t = 0.0
             tau.append(t)
-            qds.append(qd)
         self.sim.torque_control(self.leg_joints, tau)
         self._servo_tau = tau
-        return tau, qds
+        return tau, list(qd_all)
 
     def hold_servo_torques(self) -> None:
         """Command the last :meth:`servo_step` torques again, for one more physics step
