@@ -26,7 +26,6 @@ from .base import (
     BASE_LINK,
     Contact,
     JointInfo,
-    JointKind,
     JointStates,
     LinkDynamics,
     NamedParts,
@@ -34,19 +33,11 @@ from .base import (
     SimError,
 )
 from .mujoco_block import BlockRunner, sensors_off
-from .mujoco_cache import DataPool, SpecCache, file_key, urdf_joints
+from .mujoco_cache import DataPool, SpecCache, project_numbering
 from .mujoco_drives import N_LEG_JOINTS, MujocoBelts, MujocoServos
 from .mujoco_model import WORLD_GROUP, urdf_problem
 from .mujoco_query import xyzw as _xyzw
 from .mujoco_world import claim_slot, fits, spare_slots, with_world_slots, world_geom
-
-# a URDF joint's type -> its kind (continuous: a revolute joint without limits)
-_JOINT_KIND = {
-    "revolute": JointKind.REVOLUTE,
-    "continuous": JointKind.REVOLUTE,
-    "prismatic": JointKind.PRISMATIC,
-    "fixed": JointKind.FIXED,
-}
 
 
 class MujocoEngine(NamedParts):
@@ -129,33 +120,12 @@ class MujocoEngine(NamedParts):
         self._belt_ids = None
         self._d = _DATA.take(self._m)
         if entry.index is None:  # the same numbering for every copy of the spec
-            entry.index = self._index(urdf)
+            entry.index = project_numbering(self.m, urdf)
         self._set_index(entry.index)
         mujoco.mj_forward(self.m, self.d)
         self.robot = 0
         self._servos = MujocoServos(self.m, self.d, cfg)
         return self.robot
-
-    def _index(self, urdf: Path) -> tuple[dict, ...]:
-        """The project's joint and link numbering, read from the URDF's joint order:
-        (joints, links, link -> body, link -> qpos address, link -> dof address)."""
-        joints_in_order, root_link = urdf_joints(*file_key(urdf))
-        m = self.m
-        joints, links = {}, {}
-        link_body = {BASE_LINK: m.body("body").id}
-        link_qadr: dict[int, int] = {}
-        link_dof: dict[int, int] = {}
-        for j, (name, child, jtype, lo, hi, eff, vel) in enumerate(joints_in_order):
-            kind = _JOINT_KIND.get(jtype, JointKind.OTHER)
-            joints[name] = JointInfo(j, name, kind, lo, hi, eff, vel, child, j)
-            links[child] = j
-            link_body[j] = m.body(child).id
-            if kind is not JointKind.FIXED:
-                jid = m.joint(name).id
-                link_qadr[j] = int(m.jnt_qposadr[jid])
-                link_dof[j] = int(m.jnt_dofadr[jid])
-        links[root_link] = BASE_LINK
-        return joints, links, link_body, link_qadr, link_dof
 
     def _set_index(self, index: tuple[dict, ...]) -> None:
         joints, links, link_body, link_qadr, link_dof = index

@@ -1,5 +1,6 @@
-"""What the MuJoCo engine keeps between trials in a process: the URDF's joint order,
-the robot's spec and compiled model per config and URDF version, and spare ``MjData``."""
+"""What the MuJoCo engine keeps between trials in a process: the URDF's joint order and
+the project's numbering read from it, the robot's spec and compiled model per config and
+URDF version, and spare ``MjData``."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from pathlib import Path
 
 import mujoco
 
+from .base import BASE_LINK, JointInfo, JointKind
 from .mujoco_block import add_robot_sensors
 from .mujoco_model import robot_spec, set_robot_friction
 
@@ -44,6 +46,37 @@ def urdf_joints(path: str, _mtime_ns: int, _size: int) -> tuple[tuple, str]:
              lo, hi, eff, vel)
         )  # fmt: skip
     return tuple(out), root.find("link").get("name")
+
+
+# a URDF joint's type -> its kind (continuous: a revolute joint without limits)
+_JOINT_KIND = {
+    "revolute": JointKind.REVOLUTE,
+    "continuous": JointKind.REVOLUTE,
+    "prismatic": JointKind.PRISMATIC,
+    "fixed": JointKind.FIXED,
+}
+
+
+def project_numbering(m: mujoco.MjModel, urdf: Path) -> tuple[dict, ...]:
+    """The project's joint and link numbering (``engine.base.Engine``), read from the
+    URDF's joint order, and where each link is in the model ``m``: (joints, links,
+    link -> body id, link -> qpos address, link -> dof address)."""
+    joints_in_order, root_link = urdf_joints(*file_key(urdf))
+    joints, links = {}, {}
+    link_body = {BASE_LINK: m.body("body").id}
+    link_qadr: dict[int, int] = {}
+    link_dof: dict[int, int] = {}
+    for j, (name, child, jtype, lo, hi, eff, vel) in enumerate(joints_in_order):
+        kind = _JOINT_KIND.get(jtype, JointKind.OTHER)
+        joints[name] = JointInfo(j, name, kind, lo, hi, eff, vel, child, j)
+        links[child] = j
+        link_body[j] = m.body(child).id
+        if kind is not JointKind.FIXED:
+            jid = m.joint(name).id
+            link_qadr[j] = int(m.jnt_qposadr[jid])
+            link_dof[j] = int(m.jnt_dofadr[jid])
+    links[root_link] = BASE_LINK
+    return joints, links, link_body, link_qadr, link_dof
 
 
 class SpecEntry:
