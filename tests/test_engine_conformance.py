@@ -110,6 +110,40 @@ def test_joints_and_links_are_named_in_the_projects_numbering(cfg, engine):
         sim.close()
 
 
+def test_numbering_is_the_trees_whatever_the_file_order(cfg, engine, tmp_path):
+    """The URDF with each leg's joints written child before parent (the same tree): each
+    engine numbers the joints depth first from the root, each link's joints in file
+    order, so the numbering is that of the file written parents first."""
+    import xml.etree.ElementTree as ET
+
+    tree = ET.parse(cfg.urdf_path)
+    root = tree.getroot()
+    joints = list(root.iter("joint"))
+    for el in joints:
+        root.remove(el)
+    for leg in LEGS:  # each leg's chain backwards, the legs in their order
+        for el in reversed([el for el in joints if el.get("name").startswith(leg)]):
+            root.append(el)
+    assert [el.get("name") for el in root.iter("joint")] != [el.get("name") for el in joints]
+    mixed = tmp_path / "children_first.urdf"
+    tree.write(mixed)
+
+    def numbering(urdf):
+        c = _cfg(cfg, engine)
+        c = c.model_copy(update={"robot": c.robot.model_copy(update={"urdf": str(urdf)})})
+        sim = make_sim(c)
+        try:
+            sim.load_model(c, (0.0, 0.0, 1.0))
+            return {n: (j.index, j.link) for n, j in sim.joints.items()}, dict(sim.links)
+        finally:
+            sim.close()
+
+    in_file = numbering(cfg.urdf_path)
+    assert numbering(mixed) == in_file
+    names_by_index = [n for n, _ in sorted(in_file[0].items(), key=lambda kv: kv[1])]
+    assert names_by_index == [el.get("name") for el in joints]  # urdfgen: parents first
+
+
 def test_world_bodies_and_masses(cfg, engine):
     sim = make_sim(_cfg(cfg, engine))
     try:

@@ -199,9 +199,10 @@ class Engine(Protocol):
     block; else it always returns None).
 
     Numbering, the project's (every engine gives the same numbers for the same URDF):
-    joint ``k`` is the URDF's ``k``-th ``<joint>`` in file order (fixed ones included);
-    the root link is :data:`BASE_LINK` and every other link has the index of the joint
-    whose child it is (``JointInfo.link``).  Look indices up by name (``joints``,
+    joint ``k`` is the ``k``-th joint (fixed ones included) of the URDF's tree walked depth
+    first from the root, each link's joints in file order (a URDF written parents first:
+    its file order); the root link is :data:`BASE_LINK` and every other link has the index
+    of the joint whose child it is (``JointInfo.link``).  Look indices up by name (``joints``,
     ``links``, ``link_index``); body ids (``robot``, ``add_ground``, ``add_box``) are the
     engine's, compared only with each other.  Positions are metres in the world frame,
     quaternions (x, y, z, w), Euler angles roll-pitch-yaw (rad), forces N, torques N m."""

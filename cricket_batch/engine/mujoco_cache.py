@@ -28,24 +28,42 @@ def _resolved(path: str) -> str:
 
 @functools.lru_cache(maxsize=8)
 def urdf_joints(path: str, _mtime_ns: int, _size: int) -> tuple[tuple, str]:
-    """The URDF's joints in order, (name, child link, type, lower, upper, effort,
-    velocity), and its root link; read once per file version and process."""
+    """The URDF's joints in the project's order, (name, child link, type, lower, upper,
+    effort, velocity), and its root link (the link no joint has as its child); read once
+    per file version and process.  The order: the tree walked depth first from the root,
+    each link's joints in file order (a URDF written parent before child, as ``urdfgen``
+    writes it, is in that order already)."""
     root = ET.parse(path).getroot()
-    out = []
+    below: dict[str, list] = {}
+    children = set()
     for el in root.iter("joint"):
-        lim = el.find("limit")
-        lo, hi = (
-            (float(lim.get("lower", 0)), float(lim.get("upper", -1)))
-            if lim is not None
-            else (0.0, -1.0)
-        )
-        eff = float(lim.get("effort", 0)) if lim is not None else 0.0
-        vel = float(lim.get("velocity", 0)) if lim is not None else 0.0
-        out.append(
-            (el.get("name"), el.find("child").get("link"), el.get("type"),
-             lo, hi, eff, vel)
-        )  # fmt: skip
-    return tuple(out), root.find("link").get("name")
+        below.setdefault(el.find("parent").get("link"), []).append(el)
+        children.add(el.find("child").get("link"))
+    base = next(el.get("name") for el in root.iter("link") if el.get("name") not in children)
+    return tuple(_joint_row(el) for el in _preorder(base, below)), base
+
+
+def _preorder(link: str, below: dict[str, list]) -> list:
+    """The joints under ``link``, depth first, each link's joints in file order."""
+    out = []
+    stack = list(reversed(below.get(link, [])))
+    while stack:
+        el = stack.pop()
+        out.append(el)
+        stack.extend(reversed(below.get(el.find("child").get("link"), [])))
+    return out
+
+
+def _joint_row(el) -> tuple:
+    lim = el.find("limit")
+    lo, hi = (
+        (float(lim.get("lower", 0)), float(lim.get("upper", -1)))
+        if lim is not None
+        else (0.0, -1.0)
+    )
+    eff = float(lim.get("effort", 0)) if lim is not None else 0.0
+    vel = float(lim.get("velocity", 0)) if lim is not None else 0.0
+    return (el.get("name"), el.find("child").get("link"), el.get("type"), lo, hi, eff, vel)
 
 
 # a URDF joint's type -> its kind (continuous: a revolute joint without limits)
