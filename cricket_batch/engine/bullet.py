@@ -219,7 +219,7 @@ class BulletEngine(NamedParts):
             p.changeDynamics(self.robot, link, physicsClientId=self.client, **kw)
 
     def set_link_friction(self, link: int, friction: float) -> None:
-        """Coulomb friction coefficient of one of the robot's links (-1: the base)."""
+        """Coulomb friction coefficient of one of the robot's links (BASE_LINK: the base)."""
         p.changeDynamics(self.robot, link, lateralFriction=friction, physicsClientId=self.client)
 
     def link_mass_kg(self, link: int) -> float:
