@@ -6,6 +6,7 @@ sense.  A new engine passes this suite before a trial runs on it."""
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -28,6 +29,10 @@ from cricket_batch.engine.base import StepBlock, missing_members, protocol_membe
 from cricket_batch.model.config import LEGS
 from cricket_batch.robot.robot import make_tracks
 from cricket_batch.study.trial import setup
+
+# MuJoCo picks its GL backend when it is first imported: a headless one, as `cricket
+# replay` does, where this module imports it first
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 pytestmark = pytest.mark.parametrize("engine", sorted(ENGINES))
 
@@ -318,8 +323,7 @@ def test_blocks_or_none(rig):
 
 
 @pytest.mark.filterwarnings("ignore::Warning")  # glfw's, where no display and no EGL
-def test_render_and_recolour(rig, monkeypatch):
-    monkeypatch.setenv("MUJOCO_GL", "egl")
+def test_render_and_recolour(rig):
     sim, w = rig.sim, rig.world
     eye, target = (w.step_x_m - 0.3, -1.5, 0.4), (w.step_x_m - 0.3, 0.0, 0.1)
 

@@ -9,7 +9,7 @@ import math
 import mujoco
 import numpy as np
 
-from .base import BASE_LINK, Contact, LinkState, RayHit, SimError
+from .base import BASE_LINK, Contact, LinkState, RayHit, SimError, display_available
 
 
 def xyzw(q_wxyz) -> tuple:
@@ -177,6 +177,13 @@ def ray_test(eng, starts, ends):
 
 
 def render_rgb(eng, eye, target, up=(0, 0, 1), width=480, height=320, fov_deg=40.0):
+    if mujoco.GLContext.__module__ == "mujoco.glfw" and not display_available():
+        # a window backend without a display: refused before glfw tries (a second try in
+        # the same process can crash it); the backend is chosen when mujoco is imported
+        raise SimError(
+            "MuJoCo cannot render here: no display for its window backend "
+            "(set MUJOCO_GL=egl before the run)"
+        )
     try:
         renderer = mujoco.Renderer(eng.m, height, width)
     except Exception as exc:  # no OpenGL context on a headless machine
