@@ -21,7 +21,7 @@ MAX_CLASS_LINES = 400
 GAIT_NAMES = ("whole_body", "rear_body")
 # files being split on another branch: allowed their present length, no more; a file
 # here that is back within the limit fails test_waivers_still_needed (drop it then)
-WAIVED_FILE_LINES = {"engine/mujoco.py": 696}
+WAIVED_FILE_LINES: dict[str, int] = {}
 
 
 def _sources() -> list[Path]:
