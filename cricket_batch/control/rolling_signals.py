@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from ..model.config import Config
+from ..model.config import LEGS, Config
 from .criteria import Signals
 from .estimate import FrictionEstimator, gravity_moments, pitch_chain_force
 
@@ -34,9 +34,11 @@ class RollingSignals:
 
     def _leg_links(self, robot, sim) -> dict[int, list[int]]:
         if self._links is None:
-            # a leg's pitch joints j2-j4: each moves the link of its own index; its pod
-            # (j4's link) carries the track tip
-            self._links = {k: list(robot.leg_joints[4 * k + 1 : 4 * k + 4]) for k in REAR}
+            # a leg's pitch joints j2-j4, and the link each moves; its pod (j4's link)
+            # carries the track tip
+            self._links = {
+                k: [sim.joints[f"{LEGS[k]}_j{i}"].link for i in (2, 3, 4)] for k in REAR
+            }
             for k, links in self._links.items():
                 tip = robot.tip_links[k]
                 self._masses[k] = [sim.link_mass_kg(j) for j in links] + [sim.link_mass_kg(tip)]
