@@ -36,9 +36,7 @@ class RollingSignals:
         if self._links is None:
             # a leg's pitch joints j2-j4, and the link each moves; its pod (j4's link)
             # carries the track tip
-            self._links = {
-                k: [sim.joints[f"{LEGS[k]}_j{i}"].link for i in (2, 3, 4)] for k in REAR
-            }
+            self._links = {k: [sim.joints[f"{LEGS[k]}_j{i}"].link for i in (2, 3, 4)] for k in REAR}
             for k, links in self._links.items():
                 tip = robot.tip_links[k]
                 self._masses[k] = [sim.link_mass_kg(j) for j in links] + [sim.link_mass_kg(tip)]

@@ -95,9 +95,18 @@ def results_markdown(results: Path, cfg: Config) -> str:
     paper = _read(results / PAPER / TRIALS)
     dense = _read(results / DENSE / TRIALS)
     study = _read(results / TRANSITION / TRIALS)
-    trans = _paper_grid(study, cfg)
+    from .criteria import by_criterion
+
+    # the paper's rule, condition by condition; every criterion side by side further down
+    paper_rule = None if study is None else by_criterion(study).get(cfg.transition.criterion)
+    trans = _paper_grid(paper_rule, cfg)
     tp = results / THRESHOLD_TABLE
     tab = pd.read_parquet(tp) if tp.is_file() else None  # a table: its own schema (table.py)
+    terrains = tab  # a table over terrain: the config's floor here, every floor below
+    if tab is not None:
+        from .figures import _main_terrain
+
+        tab, _ = _main_terrain(tab)
     walking = walking_gaits()
     allrows = (
         pd.concat([d for d in (paper, dense) if d is not None], ignore_index=True)
@@ -142,6 +151,7 @@ def results_markdown(results: Path, cfg: Config) -> str:
             out.append("| " + " | ".join(cells) + " |")
     else:
         out.append("(no table: the walking gaits did not run)")
+    out += _terrain_table_section(terrains)
     out += _transition_section(trans, h)
     out += [
         "",
@@ -152,15 +162,52 @@ def results_markdown(results: Path, cfg: Config) -> str:
         "",
     ]
     out += _differences(trans, tab)
-    from .criteria import by_criterion, criteria_section
+    from .criteria import criteria_section
     from .switch import switch_section
 
-    # the paper's rule condition by condition; then every criterion side by side
-    paper_rule = None if study is None else by_criterion(study).get(cfg.transition.criterion)
-    out += switch_section(paper_rule if paper_rule is not None else study, cfg)
+    out += switch_section(paper_rule, cfg)
     out += criteria_section(study)
     out += cross_engine_markdown(results, cfg)
     return "\n".join(out) + "\n"
+
+
+def _terrain_table_section(tab) -> list[str]:
+    """A table over terrain: each floor's thresholds and rolling's success at 1h-3h."""
+    if tab is None or "ground_friction" not in tab:
+        return []
+    dry = tab[(tab.step_friction - tab.ground_friction).abs() < 1e-9]
+    floors = sorted(dry.ground_friction.round(6).unique())
+    if len(floors) < 2:
+        return []
+    walking = walking_gaits()
+    out = [
+        "",
+        "### The table over terrain",
+        "",
+        "Measured on each floor (the paper grid's gaits, heights and seeds); a criterion "
+        "that estimates the floor looks up between them (linear in friction, clamped at "
+        "the ends; docs/GUIDE.md). `-`: the gait never climbed there.",
+        "",
+        "| floor friction | height | "
+        + " | ".join(f"{g.threshold} (J)" for g in walking)
+        + " | rolling climbs |",
+        "|---|---|" + "---|" * len(walking) + "---|",
+    ]
+    for f in floors:
+        for k in (1.0, 2.0, 3.0):
+            rows = dry[(dry.ground_friction.round(6) == f) & (dry.step_height_h.round(6) == k)]
+            if not len(rows):
+                continue
+
+            def val(g, col, rows=rows):
+                r = rows[(rows.gait == g) & rows.usable.astype(bool)]
+                return float(r[col].iloc[0]) if len(r) else math.nan
+
+            roll = rows[rows.gait == "rolling"]
+            ok = f"{int(roll.n_success.iloc[0])}/{int(roll.n_trials.iloc[0])}" if len(roll) else "-"
+            cells = [f"{f:g}", f"{k:g}h", *(_fmt(val(g.name, g.threshold_source)) for g in walking)]
+            out.append("| " + " | ".join([*cells, ok]) + " |")
+    return out
 
 
 def _walking_energy_growth(tab: pd.DataFrame, gait) -> list[str]:
