@@ -159,8 +159,12 @@ def _transition_study(cfg, tpath: Path, out: Path, study: Study, jobs, sweeps, b
         say(f"note: the table changed; {trans} is run again", err=True)
     check_out(trans / ALONE, cfg.hash())
     heights = sorted({*study.heights_m, *study.terrain_heights_m})
-    for n in table_notes(tpath, cfg, heights, study.axes):
-        say(f"note: {n}", err=True)
+    seen = []
+    for group in study.terrains or ((),):
+        for n in table_notes(tpath, cfg, heights, group):
+            if n not in seen:
+                seen.append(n)
+                say(f"note: {n}", err=True)
     runs = _study_runs(study)
     # 1) each mode alone: the config's terrain, then each terrain group
     alone = None
