@@ -51,6 +51,11 @@ def merge_baseline(rows, keys=()):
     swept ``keys``): rolling as ``baseline_*``, each walking gait as ``<gait>_*`` (when
     its rows are there), and the saving against rolling alone."""
     keys = [k for k in keys if k in rows]
+    rows = rows.copy()
+    for k in keys:  # a key unset in some rows (None) and numbers in others: NaN and floats
+        vals = rows[k].dropna()
+        if len(vals) and all(isinstance(v, int | float | np.number) for v in vals):
+            rows[k] = pd.to_numeric(rows[k], errors="coerce").astype(float)
     tr = rows[rows["gait"] == "transition"].copy()
     keys = [k for k in keys if k not in DECISION_KEYS]  # the modes alone are shared
     tr["h_key"] = tr["step_height_m"].round(6)
@@ -173,8 +178,9 @@ def run_transitions(
     keys = [k for k, _ in axes]
     rows = fill_axis_columns(read_trials(Path(out)), cfg, keys)
     rows = rows[rows["gait"].isin(gaits)]
-    if alone is not None:
-        rows = pd.concat([rows, alone[alone["gait"].isin(alone_gaits())]], ignore_index=True)
+    if alone is not None:  # its rows of other terrain groups hold the config's value too
+        alone = fill_axis_columns(alone[alone["gait"].isin(alone_gaits())].copy(), cfg, keys)
+        rows = pd.concat([rows, alone], ignore_index=True)
     merged = merge_baseline(rows, keys)
     if alone is not None and set(WALKING) <= set(alone["gait"]):
         merged = add_decisions(merged, tcfg.transition.criterion)
