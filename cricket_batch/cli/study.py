@@ -107,7 +107,7 @@ def _sweep_mismatch(folder: Path, cfg) -> str:
 
 # the study's terrains (each a group of its own) and the table's (besides the config's)
 TERRAINS = ("world.ground_friction=0.4,0.5,0.7,1.0", "world.step_friction=0.3")
-TABLE_TERRAINS = "world.ground_friction=0.4,0.6,0.8,1.0"
+TABLE_TERRAINS = "world.ground_friction=0.4,0.5,0.6,0.7,0.8,1.0"
 TerrainSetOpt = Annotated[
     list[str] | None,
     typer.Option(

@@ -14,6 +14,8 @@ from .criteria import Signals
 from .estimate import FrictionEstimator, gravity_moments, pitch_chain_force
 
 REAR = (2, 3)  # the rear legs' places in LEGS (fl, fr, rl, rr)
+ODOMETRY_WINDOW_S = 0.1  # the body's speed: its progress over this long
+FACE_CLEARANCE_M = 0.03  # a rear pod this near the step face may touch it: no sample
 
 
 class RollingSignals:
@@ -30,6 +32,9 @@ class RollingSignals:
         self._links: dict[int, list[int]] | None = None
         self._masses: dict[int, list[float]] = {}
         self.stall_time_s = math.nan  # when the first stall was seen
+        self.face_x_m = math.inf  # the step face, as the range sensor saw it (world x)
+        self.clear_m = FACE_CLEARANCE_M
+        self._xs: list[tuple[float, float]] = []  # (t, x) of the last samples: odometry
         self.last = Signals()
 
     def _leg_links(self, robot, sim) -> dict[int, list[int]]:
@@ -59,6 +64,10 @@ class RollingSignals:
             axes, origins, torques, [a + b for a, b in zip(g, g_tip, strict=True)]
         )
 
+    def robot_tip_reach_m(self, ctx) -> float:
+        """How far a pod reaches ahead of its track tip's centre (the tip roller)."""
+        return float(ctx.cfg.robot.track_tip_radius_m)
+
     def sample(self, ctx, t_s: float) -> Signals:
         sim = ctx.sim
         pos, orn = sim.body_pose_raw()
@@ -69,6 +78,9 @@ class RollingSignals:
         if stalled and math.isnan(self.stall_time_s):
             self.stall_time_s = t_s
         pitch_deg = math.degrees(float(sim.euler(orn)[1]))
+        self._xs.append((t_s, x))
+        while len(self._xs) > 2 and t_s - self._xs[1][0] >= ODOMETRY_WINDOW_S:
+            self._xs.pop(0)
         friction = self._friction(ctx, t_s, orn)
         self.last = Signals(stalled=stalled, pitch_deg=pitch_deg, friction=friction)
         return self.last
@@ -77,14 +89,17 @@ class RollingSignals:
         est = self.estimator
         if est.estimate is not None or ctx.torques_nm is None:
             return est.estimate
-        v, _ = ctx.sim.body_velocity_raw()
         R = ctx.sim.rotation(orn)
         fwd = np.array([R[0, 0], R[1, 0], 0.0])
         fwd /= max(float(np.linalg.norm(fwd)), 1e-9)
-        speed = float(np.asarray(v, float) @ fwd)
+        (t0, x0), (t1, x1) = self._xs[0], self._xs[-1]
+        speed = (x1 - x0) / (t1 - t0) if t1 > t0 else math.inf  # odometry over the window
         belt = float(np.mean([ctx.belt_speed_m_s[k] for k in REAR]))
-        if abs(speed) > est.max_speed_m_s or abs(belt) - abs(speed) < est.min_slip_m_s:
-            return est.observe(t_s, speed, belt, ())  # not standing, or not slipping
+        ends = [*ctx.robot.pod_links[2:], *ctx.robot.tip_links[2:]]  # each pod's two ends
+        rear_x = max(float(p[0]) for p in ctx.sim.link_positions(ends))
+        near_face = rear_x + self.robot_tip_reach_m(ctx) > self.face_x_m - self.clear_m
+        if near_face or abs(speed) > est.max_speed_m_s or abs(belt) - abs(speed) < est.min_slip_m_s:
+            return est.observe(t_s, speed, belt, ())  # at the face, moving, or no slip
         pods = []
         for k in REAR:
             f = self.leg_force(ctx, k)

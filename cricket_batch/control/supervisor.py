@@ -80,6 +80,7 @@ class StepSensor:
         if height < 0.01:
             return None
         dist = float(np.min((pts[top] - origin) @ fwd))
+        self.face_x_m = float(origin[0] + dist * fwd[0])  # where the face is (world x)
         return height, dist
 
 
@@ -165,6 +166,7 @@ class TransitionSupervisor(Controller):
                         self.cfg.transition.criterion, self.thresholds, self.cfg, ctx.seed
                     )
                     self._retable(h, None)
+                    self.signals.face_x_m = self.sensor.face_x_m
                     self.e0_total = ctx.meter.total_j
                     self.e0_rear = ctx.meter.group_j("rear")
                     ctx.phase = "rolling"

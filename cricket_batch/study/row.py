@@ -132,9 +132,10 @@ class TrialRow:
     )
     stall_energy_j: float | None = col(
         "J",
-        "a trial that failed: the energy spent when it stalled (stuck: at the start of the "
-        "stuck window, when it last made progress; any other failure: at the end); NaN on "
-        "success.  Rolling alone's is what stopping costs (the oracle's stop mode)",
+        "a trial that failed: the energy spent when it stalled (stuck: when it had made no "
+        "progress for transition.stall_window_s, the earliest a robot can tell; any other "
+        "failure: at the end); NaN on success.  Rolling alone's is what stopping costs (the "
+        "oracle's stop mode)",
         _MEASURED,
     )
     stability_margin_min_m: float | None = col(

@@ -145,7 +145,9 @@ def run_trial(
     finally:
         sim.close()
     series = _series_frame(run.samples, actuator_names(), tid, seed)
-    measured["stall_energy_j"] = stall_energy_j(series, run.verdict, cfg.trial.stuck_window_s)
+    measured["stall_energy_j"] = stall_energy_j(
+        series, run.verdict, cfg.trial.stuck_window_s - cfg.transition.stall_window_s
+    )
     check_finite(measured)
     row = TrialRow(
         **ident,
@@ -158,16 +160,18 @@ def run_trial(
     return TrialResult(row.as_dict(), series, file_meta(base_hash, cfg.sim.engine))
 
 
-def stall_energy_j(series: pd.DataFrame, verdict, stuck_window_s: float) -> float:
-    """What a failed trial had spent when it stalled: stuck, the energy at the start of
-    the stuck window (its last progress); any other failure, at the end; NaN on success."""
+def stall_energy_j(series: pd.DataFrame, verdict, before_end_s: float) -> float:
+    """What a failed trial had spent when it stalled: stuck, the energy ``before_end_s``
+    before the judge's verdict (the stuck window less the stall window: when a robot
+    that stops at no progress over the stall window could first know); any other
+    failure, at the end; NaN on success."""
     if verdict.success or not len(series):
         return math.nan
     e = series["energy_total_j"].to_numpy(float)
     if verdict.failure != "stuck":
         return float(e[-1])
     t = series["t_s"].to_numpy(float)
-    k = int(np.searchsorted(t, t[-1] - stuck_window_s + 1e-9, side="right")) - 1
+    k = int(np.searchsorted(t, t[-1] - max(before_end_s, 0.0) + 1e-9, side="right")) - 1
     return float(e[max(k, 0)])
 
 
