@@ -26,7 +26,13 @@ import pandas as pd
 # study's rows, the ids of the trials each mode alone ran as: baseline_trial_id, ...)
 IDENTITY = {"trial_id", "config_hash", "robot_hash", "model_hash", "package_version"}
 # columns added since the reference was recorded (new measurements, not changed ones)
-ADDED = {"friction_estimate", "friction_estimate_time_s", "stall_time_s", "stall_energy_j"}
+ADDED = {
+    "friction_estimate",
+    "friction_estimate_time_s",
+    "stall_time_s",
+    "stall_energy_j",
+    "baseline_stall_energy_j",
+}
 IDENTITY |= ADDED
 ID_SUFFIX = "_trial_id"
 
