@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..control.criteria import DEFAULT_CRITERION, criterion_entry
-from ..study.decision import CRITERION_COLUMN, STOP_MODE
+from ..control.criteria import criterion_entry
+from ..study.decision import CRITERION_COLUMN, STOP_MODE, by_criterion
 from .style import COL_W_IN, _save, plt
 
 # what the study's best criterion is held to (docs/RESULTS.md states them)
@@ -27,14 +27,6 @@ CRITERION_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c5
 
 def _ok(v) -> bool:
     return bool(v) if v is not None and v is not pd.NA and v == v else False
-
-
-def by_criterion(trans: pd.DataFrame) -> dict[str, pd.DataFrame]:
-    """The study's rows per criterion (one criterion: the config's, all rows)."""
-    if CRITERION_COLUMN not in trans:
-        return {DEFAULT_CRITERION: trans}
-    names = list(dict.fromkeys(trans[CRITERION_COLUMN].dropna()))
-    return {n: trans[trans[CRITERION_COLUMN] == n] for n in names}
 
 
 def terrain_label(r) -> str:

@@ -450,8 +450,22 @@ def _sweep_figures(
     if "transition" in set(t.gait):
         from .switch_figures import transition_figures
 
-        for key, paths in transition_figures(sweep, out, prefix=prefix).items():
-            made[f"{prefix}{key}"] = paths
+        made.update(_with_criteria(transition_figures(sweep, out, prefix=prefix), out, prefix))
+    return made
+
+
+def _with_criteria(tf: dict, out: Path, prefix: str = "") -> dict[str, list[Path]]:
+    """The transition figures, and where criteria were compared their ECDF and maps."""
+    from .criteria import fig_decision_maps, fig_ratio_ecdf
+
+    rows = tf.pop("criteria", None)
+    made = {f"{prefix}{k}": v for k, v in tf.items()}
+    made[f"{prefix}criteria_ecdf"] = (
+        fig_ratio_ecdf(rows, out, f"{prefix}criteria_ecdf") if rows is not None else []
+    )
+    made[f"{prefix}criteria_maps"] = (
+        fig_decision_maps(rows, out, f"{prefix}criteria_maps") if rows is not None else []
+    )
     return made
 
 
@@ -467,7 +481,7 @@ def _layout_figures(results: Path, out: Path, config: Path | None) -> dict[str, 
     made["breakdown"] = fig_breakdown(paper, out)
     from .switch_figures import transition_figures
 
-    made.update(transition_figures(results / TRANSITION, out, config))
+    made.update(_with_criteria(transition_figures(results / TRANSITION, out, config), out))
     return made
 
 

@@ -95,7 +95,7 @@ def results_markdown(results: Path, cfg: Config) -> str:
     paper = _read(results / PAPER / TRIALS)
     dense = _read(results / DENSE / TRIALS)
     study = _read(results / TRANSITION / TRIALS)
-    from .criteria import by_criterion
+    from ..study.decision import by_criterion
 
     # the paper's rule, condition by condition; every criterion side by side further down
     paper_rule = None if study is None else by_criterion(study).get(cfg.transition.criterion)

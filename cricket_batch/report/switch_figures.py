@@ -371,15 +371,14 @@ def transition_figures(trans: Path, out: Path, config=None, prefix: str = "") ->
         "transition_switched": [],
         "switch": [],
         "decision_map": [],
-        "criteria_ecdf": [],
-        "criteria_maps": [],
+        "criteria": None,
     }
     if not f.is_file():
         return none
     t = pd.read_parquet(f)
     if not {"seed", "step_height_h", "switched", "trial_id"} <= set(t.columns):
         return none
-    from .criteria import by_criterion, fig_decision_maps, fig_ratio_ecdf
+    from ..study.decision import by_criterion
 
     cfg = load_config(config)
     groups = by_criterion(t)
@@ -401,13 +400,11 @@ def transition_figures(trans: Path, out: Path, config=None, prefix: str = "") ->
         else []
     )
     dmap = fig_decision_map(t, out, axes[0] if axes else None, f"{prefix}decision_map")
-    t = everyone
-    several = len(groups) > 1 and "decision" in t
+    several = len(groups) > 1 and "decision" in everyone
     return {
         "transition": made,
         "transition_switched": switched,
         "switch": switch,
         "decision_map": dmap,
-        "criteria_ecdf": fig_ratio_ecdf(t, out, f"{prefix}criteria_ecdf") if several else [],
-        "criteria_maps": fig_decision_maps(t, out, f"{prefix}criteria_maps") if several else [],
+        "criteria": everyone if several else None,  # for the criteria figures (figures.py)
     }

@@ -195,6 +195,15 @@ def add_decisions(merged: pd.DataFrame, criterion: str = DEFAULT_CRITERION) -> p
     return out
 
 
+def by_criterion(trans: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    """A study's rows per criterion, in the order they come (rows without the criterion
+    column: all of them, the default criterion's)."""
+    if CRITERION_COLUMN not in trans:
+        return {DEFAULT_CRITERION: trans}
+    names = list(dict.fromkeys(trans[CRITERION_COLUMN].dropna()))
+    return {n: trans[trans[CRITERION_COLUMN] == n] for n in names}
+
+
 def some_mode_climbs_share(judged: pd.DataFrame) -> tuple[int, int]:
     """Of the conditions where some mode climbed alone: ``(robot climbed too, all)``."""
     has = judged["oracle_gait"].notna() & (judged["oracle_gait"] != STOP_MODE)
