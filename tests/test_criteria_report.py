@@ -61,7 +61,7 @@ def test_each_criterion_is_summarised_apart():
     assert s["ratio_worst"] == pytest.approx(1.1) and s["no_mode"] == 1
     assert s["stop_ratio_worst"] == pytest.approx(2.0) and s["wasted_mean_j"] == pytest.approx(20.0)
     sums = {n: summary(g) for n, g in groups.items()}
-    assert best_criterion(sums) == "stall"  # climbs as often, cheaper
+    assert best_criterion(sums) == "stall"  # meets more targets (cheaper)
 
 
 def test_the_section_names_every_criterion_its_bound_and_the_estimate():

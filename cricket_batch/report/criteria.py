@@ -70,11 +70,20 @@ def _f(v, spec=".2f") -> str:
     return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else format(v, spec)
 
 
+def targets_met(s: dict) -> int:
+    """How many of the study's targets (:func:`_targets`) a criterion's summary meets."""
+    return sum(ok for _, ok, _ in _checks(s))
+
+
 def best_criterion(sums: dict[str, dict]) -> str | None:
-    """The criterion that climbs most often, then with the lowest mean ratio."""
+    """The criterion that meets the most targets, then climbs most often, then with the
+    lowest mean ratio."""
     if not sums:
         return None
-    return min(sums, key=lambda n: (-sums[n]["climbed"], sums[n]["ratio_mean"]))
+    return min(
+        sums,
+        key=lambda n: (-targets_met(sums[n]), -sums[n]["climbed"], sums[n]["ratio_mean"]),
+    )
 
 
 def criteria_section(trans: pd.DataFrame | None) -> list[str]:
@@ -119,6 +128,13 @@ def criteria_section(trans: pd.DataFrame | None) -> list[str]:
 
 
 def _targets(name: str, s: dict) -> list[str]:
+    lines = [f"The best criterion here is `{name}` (it meets the most of the study's targets):"]
+    for text, ok, target in _checks(s):
+        lines.append(f"- {text} (target {target}: {'met' if ok else 'not met'})")
+    return lines
+
+
+def _checks(s: dict) -> list[tuple[str, bool, str]]:
     share = s["climbed"] / s["climbable"] if s["climbable"] else math.nan
     checks = [
         (f"climbs where some mode climbs: {_f(100 * share, '.0f')}%", share >= TARGET_CLIMB,
@@ -137,10 +153,7 @@ def _targets(name: str, s: dict) -> list[str]:
                 f"<= {TARGET_STOP}",
             )
         )
-    lines = [f"The best criterion here is `{name}`:"]
-    for text, ok, target in checks:
-        lines.append(f"- {text} (target {target}: {'met' if ok else 'not met'})")
-    return lines
+    return checks
 
 
 def _misses(t: pd.DataFrame | None) -> list[str]:
@@ -242,7 +255,7 @@ def fig_decision_maps(trans: pd.DataFrame, out: Path, name: str = "criteria_maps
     seeds = sorted(t.seed.unique())
     ns = len(seeds)
     fig, axes = plt.subplots(
-        len(groups), 1, figsize=(2 * COL_W_IN, 0.6 + (0.9 + 0.42 * len(terrains)) * len(groups)),
+        len(groups), 1, figsize=(3 * COL_W_IN, 0.6 + (0.9 + 0.6 * len(terrains)) * len(groups)),
         squeeze=False,
     )  # fmt: skip
     for ax, (n, _) in zip(axes[:, 0], groups.items(), strict=True):
@@ -259,7 +272,7 @@ def fig_decision_maps(trans: pd.DataFrame, out: Path, name: str = "criteria_maps
         ax.grid(False)
         ax.set_title(f"criterion {n}", fontsize=8, loc="left")
     _decision_legend(axes[0, 0], len(terrains), stop=True, fig=fig)
-    fig.subplots_adjust(hspace=0.45, bottom=0.12)
+    fig.subplots_adjust(hspace=0.35, bottom=0.06, top=0.98)
     axes[-1, 0].set_xlabel(
         f"step height (each cell a seed {', '.join(map(str, seeds))}, left to right); "
         "colour and letter: what the robot did (S: stopped), corner: the oracle where it "
