@@ -145,7 +145,8 @@ def switch_section(trans: pd.DataFrame | None, cfg: Config) -> list[str]:
 
 
 def _where(r, keys, sep: str = ", ") -> str:
-    return "".join(f"{sep}{k} = {r[k]:g}" for k in keys)
+    """The swept keys of a condition (a key this condition left unset: not named)."""
+    return "".join(f"{sep}{k} = {r[k]:g}" for k in keys if r[k] is not None and r[k] == r[k])
 
 
 def _conditions(t: pd.DataFrame, keys: list[str], h: float) -> list[str]:
