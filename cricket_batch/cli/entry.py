@@ -63,7 +63,10 @@ def main(argv: list[str] | None = None) -> None:
             "interrupted: finished work is kept; run the command again to resume", file=sys.stderr
         )
         sys.exit(130)
-    if rv == 130:  # click turns Ctrl-C into Exit(130) and, not standalone, returns it
+    # click turns Ctrl-C into Exit(130) and, not standalone, returns it; and a SIGTERM whose
+    # interrupt some library swallowed (seen once, in a suite run under load) still ends
+    # the command as interrupted
+    if rv == 130 or STOPPED:
         print(
             "interrupted: finished work is kept; run the command again to resume", file=sys.stderr
         )
