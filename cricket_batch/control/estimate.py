@@ -109,11 +109,6 @@ class FrictionEstimator:
         self.estimate: float | None = None  # the floor's friction, once made
         self.t_s = math.nan  # when it was made
 
-    @staticmethod
-    def sample(drive_force_n: float, leg_force: np.ndarray, forward: np.ndarray):
-        """(load N, the leg's force along ``forward``) of one pod."""
-        return float(leg_force[2]), float(np.asarray(leg_force) @ np.asarray(forward))
-
     def observe(
         self,
         t_s: float,

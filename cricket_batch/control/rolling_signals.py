@@ -27,6 +27,7 @@ class RollingSignals:
         self.window_s = tr.stall_window_s
         self.progress_m = cfg.trial.stuck_progress_m
         self.radius_m = cfg.motors.track.sprocket_radius_m
+        self.tip_radius_m = cfg.robot.track_tip_radius_m
         self.estimator = FrictionEstimator(cfg.track.friction, tr.estimate_samples)
         self._anchor: tuple[float, float] | None = None  # (t, x) of the last progress
         self._links: dict[int, list[int]] | None = None
@@ -64,10 +65,6 @@ class RollingSignals:
             axes, origins, torques, [a + b for a, b in zip(g, g_tip, strict=True)]
         )
 
-    def robot_tip_reach_m(self, ctx) -> float:
-        """How far a pod reaches ahead of its track tip's centre (the tip roller)."""
-        return float(ctx.cfg.robot.track_tip_radius_m)
-
     def sample(self, ctx, t_s: float) -> Signals:
         sim = ctx.sim
         pos, orn = sim.body_pose_raw()
@@ -97,7 +94,8 @@ class RollingSignals:
         belt = float(np.mean([ctx.belt_speed_m_s[k] for k in REAR]))
         ends = [*ctx.robot.pod_links[2:], *ctx.robot.tip_links[2:]]  # each pod's two ends
         rear_x = max(float(p[0]) for p in ctx.sim.link_positions(ends))
-        near_face = rear_x + self.robot_tip_reach_m(ctx) > self.face_x_m - self.clear_m
+        # a pod reaches its end roller's radius ahead of that end
+        near_face = rear_x + self.tip_radius_m > self.face_x_m - self.clear_m
         if near_face or abs(speed) > est.max_speed_m_s or abs(belt) - abs(speed) < est.min_slip_m_s:
             return est.observe(t_s, speed, belt, ())  # at the face, moving, or no slip
         pods = []

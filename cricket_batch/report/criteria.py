@@ -14,6 +14,7 @@ import pandas as pd
 from ..control.criteria import criterion_entry
 from ..study.decision import CRITERION_COLUMN, STOP_MODE, by_criterion
 from .style import COL_W_IN, _save, plt
+from .switch import _ok
 
 # what the study's best criterion is held to (docs/RESULTS.md states them)
 TARGET_CLIMB = 0.98
@@ -23,10 +24,6 @@ TARGET_STOP = 1.5
 TARGET_ESTIMATE_ERROR = 0.1
 TARGET_ESTIMATE_SHARE = 0.9
 CRITERION_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
-
-
-def _ok(v) -> bool:
-    return bool(v) if v is not None and v is not pd.NA and v == v else False
 
 
 def terrain_label(r) -> str:
@@ -243,7 +240,7 @@ def fig_ratio_ecdf(trans: pd.DataFrame, out: Path, name: str = "criteria_ecdf") 
 
 def fig_decision_maps(trans: pd.DataFrame, out: Path, name: str = "criteria_maps") -> list[Path]:
     """One decision map per criterion: heights x seeds across, terrains down."""
-    from .switch_figures import _decision_cell, _decision_legend
+    from .switch_figures import _decision_legend, decision_grid
 
     if trans is None or "decision" not in trans:
         return []
@@ -253,22 +250,13 @@ def fig_decision_maps(trans: pd.DataFrame, out: Path, name: str = "criteria_maps
     terrains = list(dict.fromkeys(sorted(t["_terrain"], key=_terrain_order)))
     hs = sorted(t.step_height_h.round(4).unique())
     seeds = sorted(t.seed.unique())
-    ns = len(seeds)
     fig, axes = plt.subplots(
         len(groups), 1, figsize=(3 * COL_W_IN, 0.6 + (0.9 + 0.6 * len(terrains)) * len(groups)),
         squeeze=False,
     )  # fmt: skip
     for ax, (n, _) in zip(axes[:, 0], groups.items(), strict=True):
         sub = t[t[CRITERION_COLUMN] == n] if CRITERION_COLUMN in t else t
-        for _, r in sub.iterrows():
-            x0 = hs.index(round(r.step_height_h, 4)) * (ns + 0.4) + seeds.index(r.seed)
-            _decision_cell(ax, r, x0, terrains.index(r._terrain))
-        ax.set_xlim(-0.2, len(hs) * (ns + 0.4))
-        ax.set_ylim(0, len(terrains))
-        ax.set_xticks([i * (ns + 0.4) + ns / 2 for i in range(len(hs))])
-        ax.set_xticklabels([f"{h:g}h" for h in hs], fontsize=7)
-        ax.set_yticks([i + 0.5 for i in range(len(terrains))])
-        ax.set_yticklabels(terrains, fontsize=7)
+        decision_grid(ax, sub, hs, seeds, [terrains.index(x) for x in sub["_terrain"]], terrains)
         ax.grid(False)
         ax.set_title(f"criterion {n}", fontsize=8, loc="left")
     _decision_legend(axes[0, 0], len(terrains), stop=True, fig=fig)

@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from ..control.registry import REGISTRY, walking_gaits
+from ..study.decision import STOP_MODE
 from .style import COL_W_IN, GAIT_COLOR, _label, _save, plt
 
 NO_MODE_COLOR = "#bbbbbb"
@@ -27,7 +28,7 @@ STOP_COLOR = "#222222"  # the stop mode (no mode climbs: stop where rolling stal
 
 def mode_color(mode) -> str:
     """A mode's colour (its gait's), grey for none."""
-    if mode == "stop":
+    if mode == STOP_MODE:
         return STOP_COLOR
     return GAIT_COLOR[mode] if mode in REGISTRY else NO_MODE_COLOR
 
@@ -42,7 +43,7 @@ def mode_short(mode) -> str:
     """A mode's letter (its gait's ``short``), '-' for none."""
     if mode is None:
         return "-"
-    if mode == "stop":
+    if mode == STOP_MODE:
         return "S"
     return REGISTRY[mode].short if mode in REGISTRY else "?"
 
@@ -262,7 +263,7 @@ def _decision_cell(ax, r, x0: float, y0: float) -> None:
 
     robot = r.switch_gait if _ok(r.switched) else "rolling"
     # stopping is not a failed climb: the cell shows the decision, filled
-    ok = _ok(r.success) or robot == "stop"
+    ok = _ok(r.success) or robot == STOP_MODE
     oracle = r.oracle_gait if isinstance(r.oracle_gait, str) else None
     ax.add_patch(
         Rectangle(
@@ -309,6 +310,21 @@ def _decision_legend(ax, n_rows: int, stop: bool = False, fig=None) -> None:
     ax.legend(handles=handles, bbox_to_anchor=(0.5, -0.14 if n_rows > 2 else -0.24), **where)
 
 
+def decision_grid(ax, rows: pd.DataFrame, hs, seeds, row_of, labels, fontsize=7) -> None:
+    """A decision map's cells on ``ax``: heights ``hs`` across (the ``seeds`` side by
+    side), ``labels`` down; ``row_of[i]``: the row of ``rows``' i-th condition."""
+    ns = len(seeds)
+    for (_, r), y in zip(rows.iterrows(), row_of, strict=True):
+        x0 = hs.index(round(r.step_height_h, 4)) * (ns + 0.4) + seeds.index(r.seed)
+        _decision_cell(ax, r, x0, y)
+    ax.set_xlim(-0.2, len(hs) * (ns + 0.4))
+    ax.set_ylim(0, len(labels))
+    ax.set_xticks([i * (ns + 0.4) + ns / 2 for i in range(len(hs))])
+    ax.set_xticklabels([f"{h:g}h" for h in hs], fontsize=fontsize)
+    ax.set_yticks([i + 0.5 for i in range(len(labels))])
+    ax.set_yticklabels(labels, fontsize=fontsize)
+
+
 def fig_decision_map(
     t: pd.DataFrame, out: Path, axis: str | None, name: str = "decision_map"
 ) -> list[Path]:
@@ -328,17 +344,9 @@ def fig_decision_map(
     seeds = sorted(t.seed.unique())
     ns = len(seeds)
     fig, ax = plt.subplots(figsize=(2 * COL_W_IN, 1.3 + 0.75 * len(ys)))
-    for _, r in t.iterrows():
-        if r._y != r._y:
-            continue
-        x0 = hs.index(round(r.step_height_h, 4)) * (ns + 0.4) + seeds.index(r.seed)
-        _decision_cell(ax, r, x0, ys.index(r._y))
-    ax.set_xlim(-0.2, len(hs) * (ns + 0.4))
-    ax.set_ylim(0, len(ys))
-    ax.set_xticks([i * (ns + 0.4) + ns / 2 for i in range(len(hs))])
-    ax.set_xticklabels([f"{h:g}h" for h in hs], fontsize=8)
-    ax.set_yticks([i + 0.5 for i in range(len(ys))])
-    ax.set_yticklabels([f"{y:g}" for y in ys] if axis else [""], fontsize=8)
+    rows = t[t["_y"] == t["_y"]]
+    labels = [f"{y:g}" for y in ys] if axis else [""]
+    decision_grid(ax, rows, hs, seeds, [ys.index(y) for y in rows["_y"]], labels, fontsize=8)
     ax.set_ylabel(axis_name(axis), fontsize=8)
     seeds_txt = f"each cell a seed: {', '.join(str(s) for s in seeds)}, left to right; "
     ax.set_xlabel(

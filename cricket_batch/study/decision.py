@@ -48,7 +48,7 @@ import math
 
 import pandas as pd
 
-from ..control.criteria import DEFAULT_CRITERION, criterion_entry
+from ..control.criteria import DEFAULT_CRITERION, STOP, criterion_entry
 from ..control.registry import GAITS, WALKING
 
 MODES = GAITS  # the registered gaits (control/registry.py)
@@ -61,7 +61,7 @@ DECISIONS = (
     "should have stopped",
     "none works",
 )
-STOP_MODE = "stop"  # the oracle where no mode climbs: stop where rolling stalled
+STOP_MODE = STOP  # the oracle where no mode climbs: stop where rolling stalled
 STOP_COLUMN = "baseline_stall_energy_j"  # what stopping costs (rolling alone's stall)
 # the default criterion's bound (the paper's rule: deterministic ski rental, 2x)
 COMPETITIVE_RATIO = criterion_entry(DEFAULT_CRITERION).competitive_ratio
