@@ -264,6 +264,9 @@ class Engine(Protocol):
         self, indices, targets_rad, forces_nm, kp: float, kd: float, max_velocity_rad_s=None
     ) -> None: ...
     def apply_force(self, link: int, force_n, position_m) -> None: ...
+    def apply_forces(self, items) -> None:
+        """:meth:`apply_force` for each ``(link, force_n, position_m)`` of ``items``, in
+        order (one call for a step's forces)."""
 
     # state
     def joint_states(self, indices) -> JointStates:

@@ -298,6 +298,12 @@ class BulletEngine(NamedParts):
             self.robot, link, force_n, position_m, p.WORLD_FRAME, physicsClientId=self.client
         )
 
+    def apply_forces(self, items) -> None:
+        """World-frame forces at world points, ``(link, force, point)`` each, in order."""
+        apply, robot, frame, client = p.applyExternalForce, self.robot, p.WORLD_FRAME, self.client
+        for link, force_n, position_m in items:
+            apply(robot, link, force_n, position_m, frame, physicsClientId=client)
+
     # ----------------------------------------------------------------- state
     def joint_states(self, indices) -> JointStates:
         """Positions (rad), velocities (rad/s) and applied motor torques (N m), arrays.

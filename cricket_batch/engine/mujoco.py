@@ -367,6 +367,10 @@ class MujocoEngine(NamedParts):
         self.d.xfrc_applied[b, 3:] += np.cross(r, f)
         self._pending_force = True
 
+    def apply_forces(self, items) -> None:
+        for link, force_n, position_m in items:
+            self.apply_force(link, force_n, position_m)
+
     # ------------------------------------------------------------------ state
     def joint_states(self, indices) -> JointStates:
         """Positions (rad), velocities (rad/s) and actuator plus applied torques (N m)."""

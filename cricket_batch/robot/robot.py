@@ -242,75 +242,122 @@ class TractionTracks:
         """Apply one physics step's traction; returns drive torques (N m), speeds (rad/s).
 
         The hot path of every trial, in plain Python on a handful of contacts: one contact
-        query, one kinematics query (only when a pod touches), one force per contact."""
+        query, one kinematics query (only when a pod touches), one force per contact, the
+        forces applied in one engine call.  Speed-source belts without the shear law
+        (the default) take one pass over the contacts; the DC motor's line and the shear
+        law need every contact's slip first (:meth:`_traction_general`): the same
+        arithmetic in the same order either way."""
         sim = self.sim
         slot = self.slot
+        cps = [c for c in sim.contacts() if c[1] in slot]  # Contact.link
+        r = self.radius
+        if not cps:
+            return [0.0, 0.0, 0.0, 0.0], [v / r for v in belt_speed_m_s]
+        kin = sim.link_kinematics(self.links)
+        if self.dc or self.shear_k > 0.0:
+            return self._traction_general(belt_speed_m_s, cps, kin)
+        lateral: list = [None, None, None, None]
         force = [0.0, 0.0, 0.0, 0.0]
-        cps = [c for c in sim.contacts() if c.link in slot]
-        if cps:
-            kin = sim.link_kinematics(self.links)
-            lateral: list = [None, None, None, None]
-            pending = []
-            mu0, s0, sf = self.mu, self.s0, self.surface_friction
-            for c in cps:
-                k = slot[c.link]
-                st = kin[k]
-                lat = lateral[k]
-                if lat is None:
-                    # lateral axis = link z axis (rotation matrix column 3) x side sign
-                    x, y, z, qw = st.com_orientation
-                    sg = self.sign[k]
-                    lat = lateral[k] = (
-                        sg * 2 * (x * z + qw * y),
-                        sg * 2 * (y * z - qw * x),
-                        sg * (1 - 2 * (x * x + y * y)),
-                    )
-                lx, ly, lz = lat
-                nb = c.normal
-                nx, ny, nz = -nb[0], -nb[1], -nb[2]
-                tx, ty, tz = ly * nz - lz * ny, lz * nx - lx * nz, lx * ny - ly * nx
-                tn = math.sqrt(tx * tx + ty * ty + tz * tz)
-                if tn < 0.5:
-                    continue
-                tx, ty, tz = tx / tn, ty / tn, tz / tn
-                com, v, w = st.com_position_m, st.linear_velocity_m_s, st.angular_velocity_rad_s
-                pa = c.position_m
-                rx, ry, rz = pa[0] - com[0], pa[1] - com[1], pa[2] - com[2]
-                vx = v[0] + w[1] * rz - w[2] * ry
-                vy = v[1] + w[2] * rx - w[0] * rz
-                vz = v[2] + w[0] * ry - w[1] * rx
-                u = vx * tx + vy * ty + vz * tz
-                cap = mu0 * sf.get(c.other_body, 1.0) * c.normal_force_n
-                pending.append((k, c.link, cap, u, tx, ty, tz, pa, c))
-            if self.dc:
-                speed = self._dc_belt_speeds(belt_speed_m_s, pending)
-            else:
-                speed = belt_speed_m_s
-            forces = []
-            if self.shear_k > 0.0:
-                shear = self._shear_factors(pending, speed)
-            else:
-                shear = None
-            for j, (k, _link, cap, u, *_) in enumerate(pending):
-                sat = (u + speed[k]) / s0
-                sat = 1.0 if sat > 1.0 else (-1.0 if sat < -1.0 else sat)
-                f = cap * sat
-                if shear is not None:
-                    f *= shear[j]
-                force[k] += f
-                forces.append(f)
-            f_max = self.f_max
-            scale = [1.0, 1.0, 1.0, 1.0]
-            for k in range(4):
-                if abs(force[k]) > f_max:
-                    scale[k] = f_max / abs(force[k])
-                    force[k] *= scale[k]
-            apply = sim.apply_force
-            for (k, link, _cap, _u, tx, ty, tz, pa, _c), f in zip(pending, forces, strict=True):
-                f *= scale[k]
-                apply(link, (-f * tx, -f * ty, -f * tz), pa)
-        else:
-            speed = belt_speed_m_s
+        pending = []
+        mu0, s0, sf, sign = self.mu, self.s0, self.surface_friction, self.sign
+        speed = belt_speed_m_s
+        for other_body, link, _other_link, pa, nb, normal_force in cps:
+            k = slot[link]
+            com, (x, y, z, qw), _, _, _, _, v, w = kin[k]
+            lat = lateral[k]
+            if lat is None:
+                # lateral axis = link z axis (rotation matrix column 3) x side sign
+                sg = sign[k]
+                lat = lateral[k] = (
+                    sg * 2 * (x * z + qw * y),
+                    sg * 2 * (y * z - qw * x),
+                    sg * (1 - 2 * (x * x + y * y)),
+                )
+            lx, ly, lz = lat
+            nx, ny, nz = -nb[0], -nb[1], -nb[2]
+            tx, ty, tz = ly * nz - lz * ny, lz * nx - lx * nz, lx * ny - ly * nx
+            tn = math.sqrt(tx * tx + ty * ty + tz * tz)
+            if tn < 0.5:
+                continue
+            tx, ty, tz = tx / tn, ty / tn, tz / tn
+            rx, ry, rz = pa[0] - com[0], pa[1] - com[1], pa[2] - com[2]
+            vx = v[0] + w[1] * rz - w[2] * ry
+            vy = v[1] + w[2] * rx - w[0] * rz
+            vz = v[2] + w[0] * ry - w[1] * rx
+            u = vx * tx + vy * ty + vz * tz
+            cap = mu0 * sf.get(other_body, 1.0) * normal_force
+            sat = (u + speed[k]) / s0
+            sat = 1.0 if sat > 1.0 else (-1.0 if sat < -1.0 else sat)
+            f = cap * sat
+            force[k] += f
+            pending.append((k, link, f, tx, ty, tz, pa))
+        self._apply(pending, force)
+        return [f * r for f in force], [v / r for v in speed]
+
+    def _apply(self, pending, force) -> None:
+        """Clip each drive's force sum to its limit (``force`` scaled in place) and apply
+        the contacts' forces, scaled alike, in one engine call."""
+        f_max = self.f_max
+        scale = [1.0, 1.0, 1.0, 1.0]
+        for k in range(4):
+            if abs(force[k]) > f_max:
+                scale[k] = f_max / abs(force[k])
+                force[k] *= scale[k]
+        items = []
+        for k, link, f, tx, ty, tz, pa in pending:
+            f *= scale[k]
+            items.append((link, (-f * tx, -f * ty, -f * tz), pa))
+        self.sim.apply_forces(items)
+
+    def _traction_general(self, belt_speed_m_s, cps, kin) -> tuple[list[float], list[float]]:
+        """:meth:`traction` with DC-motor belts or the shear law: every contact's slip
+        first, then the belt speeds and the shear factors, then the forces."""
+        slot = self.slot
+        force = [0.0, 0.0, 0.0, 0.0]
+        lateral: list = [None, None, None, None]
+        pending = []
+        mu0, s0, sf = self.mu, self.s0, self.surface_friction
+        for c in cps:
+            k = slot[c.link]
+            st = kin[k]
+            lat = lateral[k]
+            if lat is None:
+                x, y, z, qw = st.com_orientation
+                sg = self.sign[k]
+                lat = lateral[k] = (
+                    sg * 2 * (x * z + qw * y),
+                    sg * 2 * (y * z - qw * x),
+                    sg * (1 - 2 * (x * x + y * y)),
+                )
+            lx, ly, lz = lat
+            nb = c.normal
+            nx, ny, nz = -nb[0], -nb[1], -nb[2]
+            tx, ty, tz = ly * nz - lz * ny, lz * nx - lx * nz, lx * ny - ly * nx
+            tn = math.sqrt(tx * tx + ty * ty + tz * tz)
+            if tn < 0.5:
+                continue
+            tx, ty, tz = tx / tn, ty / tn, tz / tn
+            com, v, w = st.com_position_m, st.linear_velocity_m_s, st.angular_velocity_rad_s
+            pa = c.position_m
+            rx, ry, rz = pa[0] - com[0], pa[1] - com[1], pa[2] - com[2]
+            vx = v[0] + w[1] * rz - w[2] * ry
+            vy = v[1] + w[2] * rx - w[0] * rz
+            vz = v[2] + w[0] * ry - w[1] * rx
+            u = vx * tx + vy * ty + vz * tz
+            cap = mu0 * sf.get(c.other_body, 1.0) * c.normal_force_n
+            pending.append((k, c.link, cap, u, tx, ty, tz, pa, c))
+        speed = self._dc_belt_speeds(belt_speed_m_s, pending) if self.dc else belt_speed_m_s
+        shear = self._shear_factors(pending, speed) if self.shear_k > 0.0 else None
+        out = []
+        for j, (k, link, cap, u, tx, ty, tz, pa, _c) in enumerate(pending):
+            sat = (u + speed[k]) / s0
+            sat = 1.0 if sat > 1.0 else (-1.0 if sat < -1.0 else sat)
+            f = cap * sat
+            if shear is not None:
+                f *= shear[j]
+            force[k] += f
+            out.append((k, link, f, tx, ty, tz, pa))
+        self._apply(out, force)
         r = self.radius
         return [f * r for f in force], [v / r for v in speed]
 
