@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from ..model.config import LEGS, Config
-from ..model.stability import pod_support_points, support_margin
+from ..model.stability import pod_support_rows, support_margin
 from .gait_plan import FRONT, FWD, IDX, REAR, heading
 
 
@@ -47,12 +47,22 @@ class PodSense:
         hit = self._step_cache.get("ends")
         if hit is not None and hit[0] == ctx.sim.steps:
             return hit[1]
-        rob = ctx.robot
-        both = np.array(ctx.sim.link_positions(rob.pod_links + rob.tip_links))
+        both = np.array(self.raw_ends(ctx))
         both.flags.writeable = False  # shared by every caller within the step
         out = (both[:4], both[4:])
         self._step_cache["ends"] = (ctx.sim.steps, out)
         return out
+
+    def raw_ends(self, ctx) -> list[tuple]:
+        """:meth:`ends` as the engine gives them: the four ankles' then the four tips'
+        (x, y, z) floats, read once per step (what the contact memory keeps)."""
+        hit = self._step_cache.get("raw_ends")
+        if hit is not None and hit[0] == ctx.sim.steps:
+            return hit[1]
+        rob = ctx.robot
+        raw = ctx.sim.link_positions(rob.pod_links + rob.tip_links)
+        self._step_cache["raw_ends"] = (ctx.sim.steps, raw)
+        return raw
 
     def end_pairs(self, ctx) -> np.ndarray:
         """Each pod's (ankle, tip) cap centres (4x2x3, read-only): :meth:`ends` paired."""
@@ -87,7 +97,7 @@ class PodSense:
         cps = self.pod_contacts(ctx)
         if not any(cps.values()):
             return
-        ends = self.ends(ctx)  # this step's (ank, tip): pod k's ends stacked when read
+        ends = self.raw_ends(ctx)  # this step's ends: pod k's stacked when read
         t, mem = ctx.t_s, self._contact_mem
         for leg in LEGS:
             if cps[leg]:
@@ -98,28 +108,31 @@ class PodSense:
         less than ``gait.contact_memory_s`` ago without moving (its ends by less than
         ``gait.contact_memory_move_m``) still counts with its last contacts: a pod resting
         on an edge chatters in and out of contact."""
-        pairs = self.end_pairs(ctx)
+        pts = self.support_list(ctx, legs)
+        return np.array(pts) if pts else np.zeros((0, 2))
+
+    def support_list(self, ctx, legs) -> list[tuple[float, float]]:
+        """:meth:`support_points` as a list of (x, y) floats (the per-sample path)."""
+        raw = self.raw_ends(ctx)
         cps = self.pod_contacts(ctx)
-        pts = []
+        mem_all, t = self._contact_mem, ctx.t_s
+        pts: list = []
         for leg in legs:
             k = IDX[leg]
-            ends = pairs[k]
             c = cps[leg]
             if c:
-                self._contact_mem[leg] = (ctx.t_s, c, ends)
+                mem_all[leg] = (t, c, raw)
             else:
-                mem = self._contact_mem.get(leg)
-                if (
-                    mem is not None
-                    and ctx.t_s - mem[0] <= self.g.contact_memory_s
-                    and np.max(np.linalg.norm(_mem_ends(mem[2], k) - ends, axis=1))
-                    < self.g.contact_memory_move_m
-                ):
-                    c = mem[1]
-            p = pod_support_points(ends, c, self.r)
-            if len(p):
-                pts.append(p)
-        return np.concatenate(pts) if pts else np.zeros((0, 2))
+                mem = mem_all.get(leg)
+                if mem is None or t - mem[0] > self.g.contact_memory_s:
+                    continue
+                ends = np.array([raw[k], raw[4 + k]])
+                moved = np.max(np.linalg.norm(_mem_ends(mem[2], k) - ends, axis=1))
+                if not moved < self.g.contact_memory_move_m:
+                    continue
+                c = mem[1]
+            pts.extend(pod_support_rows((raw[k], raw[4 + k]), c, self.r))
+        return pts
 
     def support_moved(self, ctx, legs, moved) -> np.ndarray:
         """Support points of ``legs`` with those of the legs in ``moved`` (leg -> world
@@ -229,7 +242,8 @@ class PodSense:
 
 
 def _mem_ends(ends, k: int) -> np.ndarray:
-    """A remembered pod's ends (2x3): stored as such, or as the step's (ankles, tips)."""
-    if isinstance(ends, tuple):
-        return np.stack([ends[0][k], ends[1][k]])
-    return ends
+    """A remembered pod's ends (2x3): stored as such, or as the step's eight ends (the
+    engine's (x, y, z) floats: the ankles, then the tips)."""
+    if isinstance(ends, np.ndarray):
+        return ends
+    return np.array([ends[k], ends[4 + k]])

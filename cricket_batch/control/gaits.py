@@ -182,7 +182,7 @@ class WalkingGait(Controller):
         return rb.body_mass_kg + 4 * leg
 
     def measured_margin(self, ctx) -> float:
-        return support_margin(self.com.world()[:2], self.sense.support_points(ctx, LEGS))
+        return support_margin(self.com.world()[:2], self.sense.support_list(ctx, LEGS))
 
     def sense_step(self, ctx) -> None:
         """Find the step face (``face_x``); GaitFailure ``no_step`` if there is none."""

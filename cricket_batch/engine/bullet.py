@@ -403,16 +403,17 @@ class BulletEngine(NamedParts):
         new = tuple.__new__
         return [new(Contact, _CONTACT_FIELDS(c)) for c in raw]
 
-    def link_contact_points(self, links) -> list[list[np.ndarray]]:
-        """Per link of ``links``: the world points (on the robot) of its contacts with
-        other bodies, in the order of :meth:`contacts`."""
+    def link_contact_points(self, links) -> list[list[tuple]]:
+        """Per link of ``links``: the world points (on the robot, (x, y, z) floats) of its
+        contacts with other bodies, in the order of :meth:`contacts`."""
+        out: list[list[tuple]] = [[] for _ in links]
         slot = {k: i for i, k in enumerate(links)}
-        out: list[list[np.ndarray]] = [[] for _ in links]
         robot = self.robot
+        get = slot.get
         for c in self._robot_contacts():
-            k = slot.get(c[3])
+            k = get(c[3])
             if k is not None and c[2] != robot:
-                out[k].append(np.array(c[5]))
+                out[k].append(c[5])
         return out
 
     def ray_test(self, starts, ends) -> list[RayHit]:

@@ -95,11 +95,11 @@ def contacts(eng, other: int | None = None) -> list[Contact]:
     return out
 
 
-def link_contact_points(eng, links) -> list[list[np.ndarray]]:
-    """Per link of ``links``: the points of its contacts with the world, in the order of
-    :func:`contacts` (the same numbers as its ``position_m``): which link each contact
-    touches found for all contacts at once."""
-    out: list[list[np.ndarray]] = [[] for _ in links]
+def link_contact_points(eng, links) -> list[list[tuple]]:
+    """Per link of ``links``: the points ((x, y, z) floats) of its contacts with the world,
+    in the order of :func:`contacts` (the same numbers as its ``position_m``): which link
+    each contact touches found for all contacts at once."""
+    out: list[list[tuple]] = [[] for _ in links]
     d = eng.d
     if d.ncon == 0:
         return out
@@ -115,8 +115,8 @@ def link_contact_points(eng, links) -> list[list[np.ndarray]]:
         if j is None:
             continue
         if pos is None:
-            pos = con.pos
-        out[j].append(pos[i].copy())
+            pos = con.pos.tolist()
+        out[j].append(tuple(pos[i]))
     return out
 
 

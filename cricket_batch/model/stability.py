@@ -33,7 +33,10 @@ def convex_hull(points) -> np.ndarray:
 
 def _hull(points) -> list:
     """:func:`convex_hull` as a list of (x, y) tuples."""
-    pts = sorted({(x, y) for x, y in np.asarray(points, float).reshape(-1, 2).tolist()})
+    if isinstance(points, list) and _float_pairs(points):
+        pts = sorted({(x, y) for x, y in points})
+    else:
+        pts = sorted({(x, y) for x, y in np.asarray(points, float).reshape(-1, 2).tolist()})
     if len(pts) <= 2:
         return pts
 
@@ -58,6 +61,11 @@ def _hull(points) -> list:
             upper.pop()
         upper.append(p)
     return lower[:-1] + upper[:-1]
+
+
+def _float_pairs(points: list) -> bool:
+    """A list of (x, y) tuples of Python floats (judged by its first item): read as it is."""
+    return bool(points) and type(points[0]) is tuple and type(points[0][0]) is float
 
 
 def _segment_distance(p, a, b) -> float:
@@ -162,21 +170,38 @@ def pod_support_points(
     caps) that touch (a contact within ``radius + tol`` of the end centre), and its contact
     points (a pod lying across a step edge carries load there too).  Empty when the pod has
     no contact."""
+    out = pod_support_list(ends_world, contacts_world, radius_m, tol_m)
+    return np.array(out) if out else np.zeros((0, 2))
+
+
+def pod_support_list(ends_world, contacts_world, radius_m: float, tol_m: float = 0.012) -> list:
+    """:func:`pod_support_points` as a list of (x, y) floats."""
     if len(contacts_world) == 0:
-        return np.zeros((0, 2))
-    cps = np.asarray(contacts_world, dtype=float).reshape(-1, 3).tolist()
+        return []
+    return pod_support_rows(_rows(ends_world), _rows(contacts_world), radius_m, tol_m)
+
+
+def pod_support_rows(ends, contacts, radius_m: float, tol_m: float = 0.012) -> list:
+    """:func:`pod_support_list` of ends and contacts given as rows of (x, y, z) Python
+    floats (the engine's: no conversion), as a list of (x, y) floats."""
+    if not contacts:
+        return []
     lim = radius_m + tol_m
     out = []
-    for ex, ey, ez in np.asarray(ends_world, dtype=float).tolist():
+    for ex, ey, ez in ends:
         # the nearest contact's distance, as numpy's norm sums it: (dx^2 + dy^2) + dz^2
         near = min(
             math.sqrt(((cx - ex) * (cx - ex) + (cy - ey) * (cy - ey)) + (cz - ez) * (cz - ez))
-            for cx, cy, cz in cps
+            for cx, cy, cz in contacts
         )
         if near <= lim:
             out.append((ex, ey))
-    out.extend((c[0], c[1]) for c in cps)
-    return np.array(out)
+    out.extend((c[0], c[1]) for c in contacts)
+    return out
+
+
+def _rows(x) -> list:
+    return np.asarray(x, dtype=float).reshape(-1, 3).tolist()
 
 
 __all__ = [
@@ -184,6 +209,8 @@ __all__ = [
     "com_body_model",
     "convex_hull",
     "leg_link_coms",
+    "pod_support_list",
     "pod_support_points",
+    "pod_support_rows",
     "support_margin",
 ]
