@@ -363,6 +363,10 @@ class LegModel:
                 q, com = self.plan(q0, pos, R, {}, shift)
                 m_min = support_margin(com[:2], pts_all)
                 for tg in keys:
+                    # the score only falls with each keyframe's margin: a shift that cannot
+                    # beat the best any more is dropped unplanned (the same choice)
+                    if sway_score(m_min, target, dx, dy, dz, pv) <= best_score:
+                        break
                     q, com = self.plan(q, pos + shift, R, tg)
                     m_min = min(m_min, support_margin(com[:2], pts_stay))
             except IKError:
