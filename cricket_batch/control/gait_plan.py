@@ -358,6 +358,8 @@ class LegModel:
         pv = np.asarray(prefer, dtype=float)
         best, best_score = None, -np.inf
         for dx, dy, dz in grid:
+            if sway_score(math.inf, target, dx, dy, dz, pv) <= best_score:
+                continue  # not even a margin of ``target`` throughout would beat the best
             shift = np.array([dx, dy, dz])
             try:
                 q, com = self.plan(q0, pos, R, {}, shift)
