@@ -342,8 +342,10 @@ class BulletEngine(NamedParts):
         return p.getBaseVelocity(self.robot, physicsClientId=self.client)
 
     def link_positions(self, links) -> list[tuple]:
-        """URDF link-frame origins (m) as tuples."""
-        return [s[4] for s in p.getLinkStates(self.robot, links, physicsClientId=self.client)]
+        """URDF link-frame origins (m) as tuples.  Read with the links' velocities, which
+        :meth:`link_kinematics` of some of these links then takes within the same step
+        (the traction's pods after the gait's pod ends: one query a step, not two)."""
+        return [s.frame_position_m for s in self._link_states(links)]
 
     def body_velocity(self) -> tuple[np.ndarray, np.ndarray]:
         v, w = p.getBaseVelocity(self.robot, physicsClientId=self.client)
@@ -372,9 +374,24 @@ class BulletEngine(NamedParts):
 
     def link_kinematics(self, links) -> list[LinkState]:
         """Centre-of-mass positions, orientations, linear and angular velocities."""
+        key, kept = self._link_cache
+        if key == (self.steps, self._resets, self.robot):
+            try:
+                return [kept[k] for k in links]
+            except KeyError:
+                pass
+        return self._link_states(links)
+
+    _link_cache: tuple = (None, {})
+
+    def _link_states(self, links) -> list[LinkState]:
+        """The links' states with their velocities, kept for this step (positions are
+        the same numbers with or without the velocities)."""
         st = p.getLinkStates(self.robot, links, computeLinkVelocity=1, physicsClientId=self.client)
         new = tuple.__new__  # pybullet's 8 fields are LinkState's, in its order
-        return [new(LinkState, s) for s in st]
+        out = [new(LinkState, s) for s in st]
+        self._link_cache = ((self.steps, self._resets, self.robot), dict(zip(links, out)))
+        return out
 
     def link_com_positions(self, links) -> np.ndarray:
         """World centres of mass of the links (n x 3): ``link_kinematics``'s
