@@ -390,7 +390,8 @@ class BulletEngine(NamedParts):
         st = p.getLinkStates(self.robot, links, computeLinkVelocity=1, physicsClientId=self.client)
         new = tuple.__new__  # pybullet's 8 fields are LinkState's, in its order
         out = [new(LinkState, s) for s in st]
-        self._link_cache = ((self.steps, self._resets, self.robot), dict(zip(links, out)))
+        key = (self.steps, self._resets, self.robot)
+        self._link_cache = (key, dict(zip(links, out, strict=True)))
         return out
 
     def link_com_positions(self, links) -> np.ndarray:

@@ -97,21 +97,24 @@ def contacts(eng, other: int | None = None) -> list[Contact]:
 
 def link_contact_points(eng, links) -> list[list[tuple]]:
     """Per link of ``links``: the points ((x, y, z) floats) of its contacts with the world,
-    in the order of :func:`contacts` (the same numbers as its ``position_m``): which link
-    each contact touches found for all contacts at once."""
+    in the order of :func:`contacts` (the same numbers as its ``position_m``), in plain
+    Python on the contact list (a step has a handful)."""
     out: list[list[tuple]] = [[] for _ in links]
     d = eng.d
     if d.ncon == 0:
         return out
     con = d.contact
-    geom = con.geom
-    world = _world_mask(eng)[geom]  # (n, 2): which side of each contact is the world's
-    gl = eng._geom_link
-    link = np.where(world[:, 0], gl[geom[:, 1]], np.where(world[:, 1], gl[geom[:, 0]], -3))
+    gb = eng._geom_body
+    gl = _geom_links(eng)
     slot = {int(k): i for i, k in enumerate(links)}
     pos = None
-    for i, k in enumerate(link.tolist()):
-        j = slot.get(k)
+    for i, (g1, g2) in enumerate(con.geom.tolist()):
+        if g1 in gb:
+            j = slot.get(gl[g2])
+        elif g2 in gb:
+            j = slot.get(gl[g1])
+        else:
+            continue
         if j is None:
             continue
         if pos is None:
@@ -120,18 +123,14 @@ def link_contact_points(eng, links) -> list[list[tuple]]:
     return out
 
 
-def _world_mask(eng) -> np.ndarray:
-    """geom id -> is a world geom (the keys of ``eng._geom_body``), kept while they do not
-    change."""
-    gb = eng._geom_body
-    key = (tuple(gb), len(eng._geom_link))
-    hit = getattr(eng, "_world_mask_cache", None)
-    if hit is not None and hit[0] == key:
+def _geom_links(eng) -> list[int]:
+    """``eng._geom_link`` as a list (kept while it is the same array)."""
+    hit = getattr(eng, "_geom_links_cache", None)
+    if hit is not None and hit[0] is eng._geom_link:
         return hit[1]
-    mask = np.zeros(len(eng._geom_link), dtype=bool)
-    mask[list(gb)] = True
-    eng._world_mask_cache = (key, mask)
-    return mask
+    gl = eng._geom_link.tolist()
+    eng._geom_links_cache = (eng._geom_link, gl)
+    return gl
 
 
 def ray_test(eng, starts, ends):
