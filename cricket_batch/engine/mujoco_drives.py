@@ -96,6 +96,7 @@ class MujocoBelts:
         self._lat = np.zeros((5, 3))  # signed lateral axes of the pods, and a zero row
         self._ar12 = np.arange(1, 3)
         self.pod_lookup[bg.geom_ids] = bg.pod_of_geom
+        self._lookup: list | None = None  # pod_lookup as a list (after_step's)
         self.pod_of_geom = bg.pod_of_geom
         self.pod_bodies = np.array([model.body(f"{leg}_l4").id for leg in LEGS], dtype=int)
         self.sign = np.array([1.0 if leg in ("fl", "rl") else -1.0 for leg in LEGS])
@@ -182,7 +183,45 @@ class MujocoBelts:
         With ``n`` the contact normal (from geom1 to geom2), ``t1, t2`` its tangents
         (``n x t1 = t2``) and ``(fn, f1, f2)`` the contact-frame force on geom2, the belt
         direction ``t = L x n_out`` gives ``f = -F_pod . t = f1 (L . t2) - f2 (L . t1)``
-        whichever geom the pod is (``L`` the pod's signed lateral axis)."""
+        whichever geom the pod is (``L`` the pod's signed lateral axis).  In plain Python
+        on the step's handful of contacts (:meth:`after_step_arrays`: the same sums in the
+        same order, on arrays)."""
+        d = self.d
+        if d.ncon == 0:
+            self.force = np.zeros(4)
+            return
+        con = d.contact
+        lookup = self._lookup
+        if lookup is None:
+            lookup = self._lookup = self.pod_lookup.tolist()
+        force = [0.0, 0.0, 0.0, 0.0]
+        rows = frames = efc = None
+        lat: list = [None, None, None, None]
+        for i, (g1, g2) in enumerate(con.geom.tolist()):
+            k1, k2 = lookup[g1], lookup[g2]
+            k = k1 if k1 < k2 else k2
+            if k == 4:
+                continue  # not a pod's contact
+            if rows is None:
+                rows = con.frame.tolist()
+                adr = con.efc_address.tolist()
+                efc = d.efc_force
+                zax = (d.xmat[self._pod_rows, 2::3] * self._sign3).tolist()
+            L = lat[k]
+            if L is None:
+                L = lat[k] = zax[k]
+            lx, ly, lz = L
+            fr = rows[i]
+            lt1 = fr[3] * lx + fr[4] * ly + fr[5] * lz  # L . t1
+            lt2 = fr[6] * lx + fr[7] * ly + fr[8] * lz  # L . t2
+            a = adr[i]
+            f1, f2 = float(efc[a + 1]), float(efc[a + 2])
+            force[k] += f1 * lt2 - f2 * lt1
+        self.force = np.array(force)
+
+    def after_step_arrays(self) -> None:
+        """:meth:`after_step` on arrays (the reference its plain-Python form is tested
+        against, bit for bit)."""
         d = self.d
         if d.ncon == 0:
             self.force = np.zeros(4)
