@@ -101,7 +101,7 @@ class Motion:
         cps = self.sense.pod_contacts(ctx)
         R = None  # the body's rotation, read only if a pod is lowered
         dz_max = 2.0 * self.g.press_m
-        q = np.array(q, dtype=float)
+        out = None  # q copied only when a pod is lowered (else q itself, not to be changed)
         for leg, st in self._reach.items():
             if cps[leg]:
                 st[0] = None
@@ -111,13 +111,15 @@ class Motion:
                 st[1] = min(dz_max, st[1] + self.g.reach_speed_m_s * dt)
             if st[1] <= 0:
                 continue
+            if out is None:
+                out = np.array(q, dtype=float)
             k = IDX[leg]
             if R is None:
                 R = self.sense.pose(ctx)[1]
-            qn = self.model.lowered(leg, q[4 * k : 4 * k + 4], R, st[1])
+            qn = self.model.lowered(leg, out[4 * k : 4 * k + 4], R, st[1])
             if qn is not None:
-                q[4 * k : 4 * k + 4] = qn
-        return q
+                out[4 * k : 4 * k + 4] = qn
+        return np.asarray(q, dtype=float) if out is None else out
 
     def hold_reaching(self, ctx) -> None:
         """Hold the session's base angles with the standing pods reaching down."""
@@ -125,7 +127,7 @@ class Motion:
             return
         q = self.reach_down(ctx, self._reach_base)
         if np.any(q != self.q_cmd):
-            self.q_cmd = q
+            self.q_cmd = q.copy()
             ctx.robot.hold(self.q_cmd)
 
     # ------------------------------------------------------------------ holds and rolling
@@ -209,7 +211,7 @@ class Motion:
                 break
             yield
         self._reach_base = np.asarray(q1, dtype=float).copy()
-        self.q_cmd = self.reach_down(ctx, self._reach_base)
+        self.q_cmd = self.reach_down(ctx, self._reach_base).copy()
         ctx.robot.hold(self.q_cmd)
         settle = self.g.settle_time_s if settle_s is None else settle_s
         yield from self.wait(ctx, settle, belts, keep=False)
