@@ -206,7 +206,7 @@ def test_one_call_queries_are_the_per_contact_ones(cfg, engine):
                     want[ct.link].append(np.asarray(ct.position_m))
             got = sim.link_contact_points(robot.pod_links)
             for k, pts in zip(robot.pod_links, got, strict=True):
-                assert [p.tobytes() for p in pts] == [p.tobytes() for p in want[k]]
+                assert [np.asarray(p).tobytes() for p in pts] == [p.tobytes() for p in want[k]]
                 seen += len(pts)
             coms = np.array([s.com_position_m for s in sim.link_kinematics(links)])
             assert sim.link_com_positions(links).tobytes() == coms.tobytes()

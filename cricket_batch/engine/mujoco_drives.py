@@ -195,7 +195,7 @@ class MujocoBelts:
         if lookup is None:
             lookup = self._lookup = self.pod_lookup.tolist()
         force = [0.0, 0.0, 0.0, 0.0]
-        rows = frames = efc = None
+        rows = efc = None
         lat: list = [None, None, None, None]
         for i, (g1, g2) in enumerate(con.geom.tolist()):
             k1, k2 = lookup[g1], lookup[g2]

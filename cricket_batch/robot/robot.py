@@ -155,6 +155,8 @@ def substep_report(tau_rows, omega_rows) -> tuple[list[float], list[float]]:
     ``max(tau w, 0)`` and ``tau^2`` are the means over the rows exactly (where the RMS
     torque is 0, the first row's speed)."""
     n = len(tau_rows)
+    if n == 2:
+        return _report_two(tau_rows, omega_rows)
     taus, speeds = [], []
     for k in range(len(tau_rows[0])):
         sq = pos = 0.0
@@ -167,6 +169,25 @@ def substep_report(tau_rows, omega_rows) -> tuple[list[float], list[float]]:
         rms = math.sqrt(sq / n)
         taus.append(rms)
         speeds.append(pos / n / rms if rms > 0.0 else omega_rows[0][k])
+    return taus, speeds
+
+
+def _report_two(tau_rows, omega_rows) -> tuple[list[float], list[float]]:
+    """:func:`substep_report` of two rows (the default substeps), the same sums written
+    out: ``(0 + a^2) + b^2`` and the positive powers added from 0 in row order."""
+    taus, speeds = [], []
+    for ta, tb, oa, ob in zip(*tau_rows, *omega_rows, strict=True):
+        sq = 0.0 + ta * ta + tb * tb
+        pos = 0.0
+        pw = ta * oa
+        if pw > 0.0:
+            pos += pw
+        pw = tb * ob
+        if pw > 0.0:
+            pos += pw
+        rms = math.sqrt(sq / 2)
+        taus.append(rms)
+        speeds.append(pos / 2 / rms if rms > 0.0 else oa)
     return taus, speeds
 
 
@@ -228,6 +249,12 @@ class TractionTracks:
         if self.substeps == 1:
             return self.traction(belt_speed_m_s)
         hold, step, traction = self.robot.hold_servo_torques, self.sim.step, self.traction
+        if self.substeps == 2:
+            first = traction(belt_speed_m_s)
+            step()
+            hold()
+            second = traction(belt_speed_m_s)
+            return _report_two((first[0], second[0]), (first[1], second[1]))
         tau_rows, om_rows = [], []
         for i in range(self.substeps):
             if i:
@@ -258,7 +285,7 @@ class TractionTracks:
             return self._traction_general(belt_speed_m_s, cps, kin)
         lateral: list = [None, None, None, None]
         force = [0.0, 0.0, 0.0, 0.0]
-        pending = []
+        pending, items = [], []
         mu0, s0, sf, sign = self.mu, self.s0, self.surface_friction, self.sign
         speed = belt_speed_m_s
         for other_body, link, _other_link, pa, nb, normal_force in cps:
@@ -291,7 +318,18 @@ class TractionTracks:
             f = cap * sat
             force[k] += f
             pending.append((k, link, f, tx, ty, tz, pa))
-        self._apply(pending, force)
+            # the force as applied when the drive is within its limit (scale 1: f * 1 = f)
+            items.append((link, (-f * tx, -f * ty, -f * tz), pa))
+        f_max = self.f_max
+        if (
+            -f_max <= force[0] <= f_max
+            and -f_max <= force[1] <= f_max
+            and -f_max <= force[2] <= f_max
+            and -f_max <= force[3] <= f_max
+        ):
+            self.sim.apply_forces(items)
+        else:
+            self._apply(pending, force)
         return [f * r for f in force], [v / r for v in speed]
 
     def _apply(self, pending, force) -> None:
