@@ -214,3 +214,51 @@ def test_stopping_where_a_mode_climbs_is_needless():
     s, e = mode_columns()["rolling"]
     row = _row(switch_gait=STOP, **{s: True, e: 50.0})
     assert judge(row, "stall")["decision"] == "stopped needlessly"
+
+
+def test_after_a_stall_the_supervisor_asks_the_table_for_the_terrain_that_explains_it():
+    from types import SimpleNamespace
+
+    from cricket_batch.control.supervisor import TransitionSupervisor
+    from cricket_batch.model.config import load_config
+
+    asked = []
+
+    def lookup(h, terrain=None):
+        asked.append(terrain)
+        return {g.threshold: 1.0 for g in walking_gaits()}
+
+    def explain(h, terrain):
+        return {"ground_friction": 0.7, "step_friction": 0.7}
+
+    class Crit:
+        uses_terrain = True
+
+        def __init__(self):
+            self.outlooks = []
+
+        def sense(self, s):
+            pass
+
+        def retable(self, thresholds, whole=None, success=None):
+            self.outlooks.append(thresholds)
+
+    sup = TransitionSupervisor(load_config(None), lookup, explain=explain)
+    sup.criterion = Crit()
+    sup.perceived_height_m = 0.18
+    feed = iter(
+        [
+            Signals(friction=None),
+            Signals(friction=0.83),  # the floor's estimate: looked up there
+            Signals(friction=0.83),  # unchanged: no new lookup
+            Signals(stalled=True, friction=0.83),  # a stall: the explaining terrain
+            Signals(stalled=True, friction=0.83),
+        ]
+    )
+    sup.signals = SimpleNamespace(sample=lambda ctx, t: next(feed))
+    for t in range(5):
+        sup._sense_rolling(SimpleNamespace(t_s=float(t)))
+    assert asked == [{"ground_friction": 0.83}, {"ground_friction": 0.7, "step_friction": 0.7}]
+    assert len(sup.criterion.outlooks) == 2
+    assert sup.friction_estimate == 0.83 and sup.friction_estimate_time_s == 1.0
+    assert sup.terrain_used == {"ground_friction": 0.7, "step_friction": 0.7}

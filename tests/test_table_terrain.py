@@ -327,3 +327,25 @@ def test_build_table_replaces_a_table_of_the_old_schema(two_sweeps, capsys):
     assert code == 0, err
     assert read_parquet_meta(t)["schema_version"] == "2"
     assert t.with_suffix(".csv").read_text().startswith("gait,step_height_m,step_height_h,ground")
+
+
+def test_a_stall_where_the_table_says_rolling_climbs_is_explained_by_a_worse_floor():
+    # rolling fails at 3h on floors 0.5 and 0.7, climbs on 0.9
+    fail = {("rolling", 3, 0.5), ("rolling", 3, 0.7), ("rolling", 2, 0.5)}
+    th = _th(_rows((0.5, 0.7, 0.9), fail=fail))
+    est = {"ground_friction": 0.88}
+    # at 3h the table says rolling climbs near 0.88: the highest measured floor below it
+    # where rolling fails stands in
+    assert th.success_rate("rolling", 3 * H, est) >= 0.5
+    assert th.stall_terrain(3 * H, est) == {"ground_friction": 0.7, "step_friction": 0.7}
+    # at 2h only 0.5 fails
+    assert th.stall_terrain(2 * H, est) == {"ground_friction": 0.5, "step_friction": 0.5}
+    # where the table already says rolling fails, the estimate explains the stall itself
+    assert th.stall_terrain(3 * H, {"ground_friction": 0.6}) == {"ground_friction": 0.6}
+    # no measured floor below where rolling fails: the estimate is kept
+    assert th.stall_terrain(1 * H, est) == est
+    # only floors below the estimate are candidates
+    assert th.stall_terrain(3 * H, {"ground_friction": 0.45}) == {"ground_friction": 0.45}
+    # without an estimate, the table's own floor is the start
+    nominal = Thresholds(build_table(_rows((0.5, 0.7, 0.9), fail=fail), H, CFG), H, CFG.terrain())
+    assert nominal.stall_terrain(3 * H) == {"ground_friction": 0.7, "step_friction": 0.7}

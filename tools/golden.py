@@ -32,6 +32,7 @@ ADDED = {
     "stall_time_s",
     "stall_energy_j",
     "baseline_stall_energy_j",
+    "decision_ground_friction",
 }
 IDENTITY |= ADDED
 ID_SUFFIX = "_trial_id"

@@ -100,17 +100,21 @@ class TransitionSupervisor(Controller):
     at ``terrain`` (``{"ground_friction": mu}``, the robot's estimate); ``whole(height_m,
     terrain=None) -> {gait: J}`` gives each walking gait's whole-trial energy (for
     criteria that weigh a gait started from scratch); ``success(height_m, terrain=None) ->
-    {mode: share}`` each mode's share of the table's trials that climbed there."""
+    {mode: share}`` each mode's share of the table's trials that climbed there;
+    ``explain(height_m, terrain) -> terrain`` the terrain that explains a stall on the
+    estimated one (``Thresholds.stall_terrain``; None: the estimate itself)."""
 
     name = "transition"
 
-    def __init__(self, cfg: Config, lookup, whole=None, success=None):
+    def __init__(self, cfg: Config, lookup, whole=None, success=None, explain=None):
         if (why := flight_refusal("transition supervisor", cfg)) is not None:
             raise GaitUnavailable(why)
         super().__init__(cfg)
         self.lookup = lookup
         self.whole = whole
         self.success = success
+        self.explain = explain
+        self.terrain_used: dict | None = None  # the terrain of the criterion's table outlook
         self.signals = RollingSignals(cfg)
         self.friction_estimate: float | None = None
         self.friction_estimate_time_s = math.nan
@@ -206,12 +210,16 @@ class TransitionSupervisor(Controller):
         sense = getattr(self.criterion, "sense", None)  # optional (see Criterion)
         if sense is not None:
             sense(sig)
-        if sig.friction is None or self.friction_estimate is not None:
-            return
-        self.friction_estimate = sig.friction
-        self.friction_estimate_time_s = ctx.t_s
-        if getattr(self.criterion, "uses_terrain", False):  # optional (see Criterion)
-            terrain = {"ground_friction": sig.friction}
+        if sig.friction is not None and self.friction_estimate is None:
+            self.friction_estimate = sig.friction
+            self.friction_estimate_time_s = ctx.t_s
+        if self.friction_estimate is None or not getattr(self.criterion, "uses_terrain", False):
+            return  # optional (see Criterion)
+        terrain = {"ground_friction": self.friction_estimate}
+        if sig.stalled and self.explain is not None:
+            terrain = self.explain(self.perceived_height_m, terrain) or terrain
+        if terrain != self.terrain_used:
+            self.terrain_used = terrain
             self.thresholds = self.lookup(self.perceived_height_m, terrain)
             self._retable(self.perceived_height_m, terrain)
 
@@ -331,6 +339,9 @@ class TransitionSupervisor(Controller):
                 float(self.friction_estimate) if self.friction_estimate is not None else math.nan
             ),
             "friction_estimate_time_s": float(self.friction_estimate_time_s),
+            "decision_ground_friction": float(
+                (self.terrain_used or {}).get("ground_friction", math.nan)
+            ),
             "stall_time_s": float(self.signals.stall_time_s),
             "E_Rw_final_j": float(ctx.extra.get("E_Rw_j", math.nan)),
             "E_Rr_final_j": float(ctx.extra.get("E_Rr_j", math.nan)),

@@ -318,6 +318,13 @@ SUMMARY_COLUMNS: dict[str, tuple[str, str, str]] = {
         "true value is ground_friction",
     ),
     "friction_estimate_time_s": ("s", "transition", "trial time the estimate was made"),
+    "decision_ground_friction": (
+        "-",
+        "transition",
+        "the floor friction of the table outlook a terrain-aware criterion decided on: the "
+        "estimate; after a stall where the table says rolling climbs, the measured floor "
+        "below it where rolling stalls (NaN: the table's own terrain)",
+    ),
     "stall_time_s": (
         "s",
         "transition",

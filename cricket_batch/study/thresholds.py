@@ -258,6 +258,28 @@ class Thresholds:
         lo, hi = (near, far) if p.near == p.lo else (far, near)
         return (1.0 - p.w) * lo + p.w * hi
 
+    def stall_terrain(self, height_m: float, terrain: Mapping | None = None) -> dict | None:
+        """The terrain that explains a stall at ``height_m`` on the estimated ``terrain``:
+        ``terrain`` itself where the table says rolling fails there (success below one
+        half, or no rolling rows); else the measured floor (step friction = ground
+        friction) of highest friction below the estimate's where rolling fails at this
+        height: rolling stalled where the table said it climbs, so the surface it climbs
+        on is worse than the floor the robot measured (a wet step, say), and the nearest
+        measured surface where rolling stalls stands in for it.  ``terrain`` where no
+        measured floor explains the stall."""
+        ok = self.success_rate("rolling", height_m, terrain)
+        if not ok >= 0.5:  # NaN too: the table predicts nothing
+            return None if terrain is None else dict(terrain)
+        g = self.query(terrain)[0]
+        floors = sorted(
+            (t for t in self._by if T.same(t[0], t[1]) and t[0] < g - T.TOL),
+            key=lambda t: -t[0],
+        )
+        for t in floors:
+            if self.success_rate("rolling", height_m, T.as_dict(t)) < 0.5:
+                return T.as_dict(t)
+        return None if terrain is None else dict(terrain)
+
     # ------------------------------------------------------------------ support
     def thin_support(
         self, name: str, height_m: float, terrain: Mapping | None = None

@@ -191,7 +191,7 @@ def _controller(cfg: Config, gait: str, step_height_m: float) -> Controller:
     def success(h, terrain=None):
         return {m: th.success_rate(m, h, terrain) for m in modes}
 
-    return TransitionSupervisor(cfg, th.at, th.whole, success)
+    return TransitionSupervisor(cfg, th.at, th.whole, success, th.stall_terrain)
 
 
 class _Samples:
