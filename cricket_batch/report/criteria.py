@@ -171,6 +171,14 @@ def _misses(t: pd.DataFrame | None) -> list[str]:
             f"{_f(float(r.energy_ratio_to_oracle))} ({r.energy_total_j:.0f} J against the "
             f"oracle's {r.oracle_energy_j:.0f} J, {r.oracle_gait}; {r.switch_reason})"
         )
+    stops = t[t.oracle_gait == STOP_MODE]
+    for _, r in stops.sort_values("energy_ratio_to_oracle").iloc[::-1].head(3).iterrows():
+        chose = r.switch_gait if isinstance(r.switch_gait, str) else "rolled on"
+        out.append(
+            f"- no mode climbs: {r.step_height_h:g}h, {terrain_label(r)}, seed {r.seed}: "
+            f"{_f(float(r.energy_ratio_to_oracle))}x ({r.energy_total_j:.0f} J against "
+            f"stopping's {r.oracle_energy_j:.0f} J; chose {chose}: {r.switch_reason})"
+        )
     return out
 
 
