@@ -353,29 +353,40 @@ class LegModel:
     def best_sway(self, q0, pos, R, keys, pts_stay, pts_all, prefer, grid, target):
         """The shift of ``grid`` (:func:`sway_grid`) before the keyframes ``keys`` that
         keeps every keyframe reachable and scores best (:func:`sway_score`): its margin
-        over ``pts_all`` after the shift and over ``pts_stay`` at every keyframe.
-        Returns (shift, least margin), or None if no shift reaches."""
+        over ``pts_all`` after the shift and over ``pts_stay`` at every keyframe; of
+        equal scores, the first in ``grid``.  Returns (shift, least margin), or None if
+        no shift reaches.
+
+        A shift's score is at most its score at the margin ``target``, and falls with each
+        keyframe's margin: the shifts are tried from the highest such bound down, and one
+        that can no longer beat the best (nor tie it from earlier in ``grid``) is dropped
+        unplanned.  The same choice as planning every shift, in fewer plans."""
         pv = np.asarray(prefer, dtype=float)
-        best, best_score = None, -np.inf
-        for dx, dy, dz in grid:
-            if sway_score(math.inf, target, dx, dy, dz, pv) <= best_score:
-                continue  # not even a margin of ``target`` throughout would beat the best
+        order = sorted(
+            (-sway_score(math.inf, target, dx, dy, dz, pv), i, dx, dy, dz)
+            for i, (dx, dy, dz) in enumerate(grid)
+        )
+        best, best_score, best_i = None, -np.inf, -1
+        for neg_bound, i, dx, dy, dz in order:
+            if -neg_bound < best_score:
+                break  # nor any after it: their bounds are no higher
+            if -neg_bound == best_score and i > best_i:
+                continue  # at most a tie, and later in the grid than the best
             shift = np.array([dx, dy, dz])
             try:
                 q, com = self.plan(q0, pos, R, {}, shift)
                 m_min = support_margin(com[:2], pts_all)
                 for tg in keys:
-                    # the score only falls with each keyframe's margin: a shift that cannot
-                    # beat the best any more is dropped unplanned (the same choice)
-                    if sway_score(m_min, target, dx, dy, dz, pv) <= best_score:
+                    bound = sway_score(m_min, target, dx, dy, dz, pv)
+                    if bound < best_score or (bound == best_score and i > best_i):
                         break
                     q, com = self.plan(q, pos + shift, R, tg)
                     m_min = min(m_min, support_margin(com[:2], pts_stay))
             except IKError:
                 continue
             score = sway_score(m_min, target, dx, dy, dz, pv)
-            if score > best_score:
-                best, best_score = (shift, m_min), score
+            if score > best_score or (score == best_score and i < best_i):
+                best, best_score, best_i = (shift, m_min), score, i
         return best
 
     def roll_pose(self, q, R, H: float, r: float) -> tuple[float, np.ndarray]:
