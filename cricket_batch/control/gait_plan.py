@@ -21,7 +21,7 @@ from ..model.kinematics import (
     joint_limits,
     leg_frames_shared,
 )
-from ..model.stability import com_body_model, support_margin
+from ..model.stability import com_body_model, hull_margin, support_hull
 
 FRONT = ("fl", "fr")
 REAR = ("rl", "rr")
@@ -367,6 +367,7 @@ class LegModel:
             for i, (dx, dy, dz) in enumerate(grid)
         )
         best, best_score, best_i = None, -np.inf, -1
+        sup_all, sup_stay = support_hull(pts_all), support_hull(pts_stay)  # hulls made once
         for neg_bound, i, dx, dy, dz in order:
             if -neg_bound < best_score:
                 break  # nor any after it: their bounds are no higher
@@ -375,13 +376,13 @@ class LegModel:
             shift = np.array([dx, dy, dz])
             try:
                 q, com = self.plan(q0, pos, R, {}, shift)
-                m_min = support_margin(com[:2], pts_all)
+                m_min = hull_margin(com[:2], sup_all)
                 for tg in keys:
                     bound = sway_score(m_min, target, dx, dy, dz, pv)
                     if bound < best_score or (bound == best_score and i > best_i):
                         break
                     q, com = self.plan(q, pos + shift, R, tg)
-                    m_min = min(m_min, support_margin(com[:2], pts_stay))
+                    m_min = min(m_min, hull_margin(com[:2], sup_stay))
             except IKError:
                 continue
             score = sway_score(m_min, target, dx, dy, dz, pv)

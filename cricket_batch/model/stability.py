@@ -84,17 +84,30 @@ def support_margin(com_xy, points_xy) -> float:
     """Signed distance (m) from ``com_xy`` to the edge of the convex hull of
     ``points_xy``: positive inside, negative outside.  Fewer than three non-collinear
     points make a degenerate polygon: the result is minus the distance to it."""
-    p = np.asarray(com_xy, dtype=float)[:2].tolist()
+    return hull_margin(com_xy, support_hull(points_xy))
+
+
+def support_hull(points_xy) -> tuple[list, list]:
+    """The convex hull of ``points_xy`` (:func:`convex_hull`, as (x, y) floats) and its
+    edges: what :func:`hull_margin` measures against, made once for many centres of mass
+    over the same support."""
     hull = _hull(points_xy)
+    n = len(hull)
+    edges = [(hull[i], hull[(i + 1) % n]) for i in range(n if n > 2 else 1)] if n > 1 else []
+    return hull, edges
+
+
+def hull_margin(com_xy, support: tuple[list, list]) -> float:
+    """:func:`support_margin` over a :func:`support_hull`."""
+    hull, edges = support
+    p = np.asarray(com_xy, dtype=float)[:2].tolist()
     if len(hull) == 0:
         return -np.inf
     if len(hull) == 1:
         dx, dy = p[0] - hull[0][0], p[1] - hull[0][1]
         return -math.sqrt(dx * dx + dy * dy)
-    n = len(hull)
-    edges = [(hull[i], hull[(i + 1) % n]) for i in range(n if n > 2 else 1)]
     dist = min(_segment_distance(p, a, b) for a, b in edges)
-    if n < 3:
+    if len(hull) < 3:
         return -dist
     inside = all(
         (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) >= 0 for a, b in edges
@@ -208,9 +221,11 @@ __all__ = [
     "MeasuredCoM",
     "com_body_model",
     "convex_hull",
+    "hull_margin",
     "leg_link_coms",
     "pod_support_list",
     "pod_support_points",
     "pod_support_rows",
+    "support_hull",
     "support_margin",
 ]
