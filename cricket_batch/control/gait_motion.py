@@ -263,10 +263,10 @@ class Motion:
         cps = self.sense.pod_contacts(ctx)
         kin = ctx.sim.link_kinematics([ctx.robot.pod_links[IDX[leg]] for leg in free])
         for leg, st in zip(free, kin, strict=True):
-            v, w = np.asarray(st.linear_velocity_m_s), np.asarray(st.angular_velocity_rad_s)
+            v = np.asarray(st.linear_velocity_m_s)
             if cps[leg]:
                 rel = np.mean(cps[leg], axis=0) - np.asarray(st.com_position_m)
-                v = v + np.cross(w, rel)
+                v = v + _cross(st.angular_velocity_rad_s, rel.tolist())
             out[IDX[leg]] = float(v @ hv)
         return out
 
@@ -342,3 +342,11 @@ class Motion:
             # lowering a pod only adds support: no margin to check
             yield from self.execute(ctx, q1, math.inf, duration_s=0.25)
         return all(sense.pod_contacts(ctx).values())
+
+
+def _cross(a, b) -> np.ndarray:
+    """``np.cross(a, b)`` of two 3-vectors given as floats, the same products and
+    differences (``a1 b2 - a2 b1``, ...) without numpy's general machinery."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
