@@ -200,3 +200,13 @@ def test_sway_search_drops_only_shifts_that_cannot_win(cfg, leg):
         want = _best_sway_plain(LegModel(cfg), q0, pos, R, keys, stay, every, prefer, grid, target)
         assert want is not None
         assert got[0].tobytes() == want[0].tobytes() and got[1] == want[1]
+
+
+def test_written_out_cross_product_is_numpys():
+    from cricket_batch.control.gait_motion import _cross
+
+    rng = np.random.default_rng(7)
+    for _ in range(5000):
+        a = rng.standard_normal(3) * 10 ** rng.uniform(-4, 4)
+        b = rng.standard_normal(3) * 10 ** rng.uniform(-4, 4)
+        assert _cross(tuple(a.tolist()), b.tolist()).tobytes() == np.cross(a, b).tobytes()
