@@ -70,10 +70,8 @@ def test_the_section_names_every_criterion_its_bound_and_the_estimate():
     assert "The best criterion here is `stall`" in text
     assert "within 0.1 in 2 of 2" in text
     # the condition where no mode climbs, with what the best criterion chose there
-    assert (
-        "- no mode climbs: 3h, floor 0.9, seed 0: 2.00x (40 J against stopping's 20 J; chose stop: x)"
-        in text
-    )
+    line = "- no mode climbs: 3h, floor 0.9, seed 0: 2.00x (40 J against stopping's 20 J"
+    assert line + "; chose stop: x)" in text
 
 
 def test_a_terrain_is_named_by_its_axis_value():
