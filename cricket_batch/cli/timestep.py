@@ -15,42 +15,50 @@ def timestep(
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/timestep"),
     config: ConfigOpt = None,
     engines: Annotated[str, typer.Option(help="engines, comma-separated")] = "pybullet,mujoco",
-    dts: Annotated[str, typer.Option(help="time steps in ms, coarse to fine")] = "2,1,0.5",
     heights: Annotated[str, typer.Option(help="step heights in h")] = "1,2,3,3.5",
     seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1")] = 3,
     transition: Annotated[bool, typer.Option(help="run the transition trials too")] = True,
-    pybullet_substeps: Annotated[
-        str,
-        typer.Option(help="more pybullet.traction_substeps at the first step (physics halved): 4"),
-    ] = "",
+    before: Annotated[
+        bool, typer.Option(help="also one physics step per control step (the paper's)")
+    ] = True,
+    nudge: Annotated[
+        bool, typer.Option(help="also the default with the step 10 um further")
+    ] = True,
+    report: Annotated[
+        Path | None, typer.Option(help="a report whose 'Time step' section to (re)write")
+    ] = None,
+    gallery: Annotated[
+        Path | None, typer.Option(help="also write a small PNG copy of the figure here")
+    ] = None,
     jobs: JobsOpt = None,
 ) -> None:
-    """The time-step study: rolling, both gaits and the transition (each step with its own
-    threshold table) at every time step on each engine; writes OUT/timestep.parquet,
-    OUT/timestep.md (each step beside half of it) and OUT/figures/timestep.png.
+    """The time-step study: rolling, both gaits and the transition on each engine at the
+    default physics step, at half of it, at one physics step per control step and nudged
+    (the control period the config's sim.dt_s throughout; each run with its own threshold
+    table); writes OUT/timestep.parquet, OUT/timestep.md and OUT/figures/timestep.png.
 
-    Example: cricket timestep --out results/try/timestep --dts 2,1,0.5 --seeds 3
+    Example: cricket timestep --out results/try/timestep --heights 1,2,3,3.5 --seeds 3
 
-    Example: cricket timestep --out results/try/ts --dts 2,1 --seeds 1 --pybullet-substeps 4
+    Example: cricket timestep --out results/timestep --report docs/RESULTS.md --gallery docs/gallery
     """
-    from ..report.timestep import figure, markdown
+    from ..report.timestep import figure, markdown, section, splice
     from ..study.sweep import SweepInputError
     from ..study.timestep import run_timestep
 
     cfg = _config(config)
     try:
         eng = tuple(e.strip() for e in engines.split(",") if e.strip())
-        dts_s = tuple(float(x) / 1000 for x in dts.split(","))
         hs = tuple(float(x.strip().rstrip("h")) for x in heights.split(","))
-        ks = tuple(int(x) for x in pybullet_substeps.split(",") if x.strip())
     except ValueError as exc:
-        fail(f"--dts/--heights/--pybullet-substeps: {exc}")
+        fail(f"--heights: {exc}")
+    if report is not None and not report.is_file():
+        fail(f"--report {report}: no such file")
     _check_out_dir(out)
     try:
         with SweepBar("time-step study") as bar:
             rows = run_timestep(
-                cfg, out, engines=eng, dts_s=dts_s, heights_h=hs, seeds=seeds,
-                transition=transition, pybullet_substeps=ks, jobs=jobs, progress=bar.update,
+                cfg, out, engines=eng, heights_h=hs, seeds=seeds, transition=transition,
+                before=before, nudge=nudge, jobs=jobs, progress=bar.update,
                 say=lambda text, err=False: typer.echo(text, err=err),
             )  # fmt: skip
     except SweepInputError as exc:
@@ -59,3 +67,18 @@ def timestep(
     md.write_text(markdown(rows, cfg.h_m))
     paths = figure(rows, out / "figures")
     typer.echo(f"{len(rows)} trials -> {out}/timestep.parquet, {md}, {paths[0]}")
+    rel = None
+    if gallery is not None:
+        from ..report.figures import write_gallery
+
+        g = write_gallery({"timestep": paths}, gallery, keys=("timestep",))
+        typer.echo(f"gallery: {g[0]}")
+        if report is not None:
+            import os
+
+            rel = os.path.relpath(g[0], report.parent)
+    if report is not None:
+        from ..io import atomic_write_text
+
+        atomic_write_text(report, splice(report.read_text(), section(rows, cfg.h_m, rel)))
+        typer.echo(f"'Time step' section -> {report}")

@@ -67,6 +67,19 @@ class MujocoServos:
             self._cut = False
 
 
+def substep_report(tau: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One report (torques N m, speeds rad/s) for the physics steps of a control step
+    (rows: physics steps, columns: actuators), for a meter that integrates one value per
+    control step: the RMS torque signed as the mean torque, and the speed that gives the
+    mean positive power with it, so that the meter's ``max(tau w, 0)`` and ``tau^2`` are
+    the means over the rows exactly (where the RMS torque is 0, the first row's speed)."""
+    rms = np.sqrt((tau * tau).mean(axis=0))
+    sign = np.where(tau.sum(axis=0) < 0.0, -1.0, 1.0)
+    pos = np.maximum(tau * omega, 0.0).mean(axis=0)
+    safe = np.where(rms > 0.0, rms, 1.0)
+    return sign * rms, np.where(rms > 0.0, sign * pos / safe, omega[0])
+
+
 class MujocoBelts:
     """The four belts: surface velocities on the pod geoms, set each step from the belt
     speeds, and their drives metered from the contact forces.
@@ -112,7 +125,8 @@ class MujocoBelts:
             kt, r = drv.kt_joint_nm_per_a, self.radius
             self.v_noload = drv.supply_voltage_v * r / kt
             self.force_per_speed = kt * kt / (drv.ra_ohm * r * r)
-        self.alpha = min(1.0, cfg.sim.dt_s / cfg.mujoco.belt_response_s)
+        physics_dt_s = cfg.sim.dt_s / cfg.mujoco.physics_substeps
+        self.alpha = min(1.0, physics_dt_s / cfg.mujoco.belt_response_s)
         self.command = np.zeros(4)
         self._cmd_list = [0.0] * 4
         self._set_cmd_limits()

@@ -217,6 +217,15 @@ class MujocoConfig(_Frozen):
     belt_contact_slots: int = Field(
         8, ge=1, le=256, description="contacts per pod a block records (more: step by step)"
     )
+    physics_substeps: int = Field(
+        1,
+        ge=1,
+        le=16,
+        description="MuJoCo steps of sim.dt_s / n per control step sim.dt_s (the gaits, "
+        "servo targets and belt commands once per control step; the servo law, the belts' "
+        "relaxation and the meter at every physics step); 1: the physics at the control "
+        'period (urdf/cricket/README.md, "Time step")',
+    )
     torsional_friction: float = Field(0.005, ge=0, description="MuJoCo's default, m")
     rolling_friction: float = Field(0.0001, ge=0, description="MuJoCo's default, m")
 

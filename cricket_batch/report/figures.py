@@ -529,14 +529,17 @@ GALLERY_STUDY = (  # the transition figures where the robot switched, not where 
 )
 
 
-def write_gallery(made: dict[str, list[Path]], folder: Path, width_px: int = 640) -> list[Path]:
-    """Small PNG copies of the headline figures, for the README (kept under docs/)."""
+def write_gallery(
+    made: dict[str, list[Path]], folder: Path, width_px: int = 640, keys=None
+) -> list[Path]:
+    """Small PNG copies of the headline figures (``keys``: these of ``made`` instead),
+    for the README (kept under docs/)."""
     from PIL import Image
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     out = []
-    for key in gallery_keys():
+    for key in gallery_keys() if keys is None else keys:
         for p in made.get(key, []):
             if p.suffix != ".png":
                 continue

@@ -89,7 +89,7 @@ def _transition_section(trans, h: float) -> list[str]:
     return out
 
 
-def results_markdown(results: Path, cfg: Config) -> str:
+def results_markdown(results: Path, cfg: Config, report_path: Path | None = None) -> str:
     results = Path(results)
     h = cfg.h_m
     paper = _read(results / PAPER / TRIALS)
@@ -168,7 +168,28 @@ def results_markdown(results: Path, cfg: Config) -> str:
     out += switch_section(paper_rule, cfg)
     out += criteria_section(study)
     out += cross_engine_markdown(results, cfg)
+    out += _timestep_section(results, cfg, report_path)
     return "\n".join(out) + "\n"
+
+
+def _timestep_section(results: Path, cfg: Config, report_path: Path | None) -> list[str]:
+    """The "Time step" section from ``results/timestep`` (``make timestep``); its figure
+    the gallery's copy beside the report, else the study's own."""
+    import os
+
+    from ..study.timestep import PARQUET
+    from .timestep import section
+
+    folder = results / "timestep"
+    rows = _read(folder / PARQUET)
+    fig = None
+    if report_path is not None:
+        base = Path(report_path).parent
+        for p in (base / "gallery" / "timestep.png", folder / "figures" / "timestep.png"):
+            if p.is_file():
+                fig = os.path.relpath(p, base)
+                break
+    return section(rows, cfg.h_m, fig)
 
 
 def _terrain_table_section(tab) -> list[str]:
@@ -294,5 +315,5 @@ def _differences(trans, tab) -> list[str]:
 
 
 def write_results(results: Path, path: Path, cfg: Config) -> Path:
-    atomic_write_text(Path(path), results_markdown(results, cfg))
+    atomic_write_text(Path(path), results_markdown(results, cfg, Path(path)))
     return Path(path)

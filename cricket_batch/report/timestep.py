@@ -1,19 +1,26 @@
-"""The time-step study's report: a markdown table and a figure (``cricket timestep``).
+"""The time-step study's report: tables, the "Time step" section and a figure
+(``cricket timestep``; ``cricket reproduce`` takes the section from ``results/timestep``).
 
 Reads the rows of :func:`cricket_batch.study.timestep.run_timestep` (``timestep.parquet``)
-and sets each step beside the next finer one (:func:`~cricket_batch.study.timestep.compare`).
+and sets the runs side by side (:func:`~cricket_batch.study.timestep.compare`).
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from ..control.registry import GAITS, REGISTRY, TRANSITION, TRANSITION_MARKER
-from ..study.timestep import TOLERANCE_FRAC, compare
+from ..study.timestep import NUDGE_M, PAIRS, SUBSTEP_KEYS, TOLERANCE_FRAC, compare
 from .style import COL_W_IN, _save, plt
+
+SECTION = "## Time step"
+HALVED = "default/half"
+NUDGED = "default/nudged"
+RUNS = ("before", "default", "half", "nudged")
 
 
 def gait_order() -> tuple[str, ...]:
@@ -28,111 +35,187 @@ def gait_marker(gait: str) -> str:
     return dict(REGISTRY[gait].plot).get("marker", "o")
 
 
+def _where(r) -> str:
+    return f"{r['gait']} {r['step_height_m']:.3g} m seed {r['seed']}"
+
+
 def summary(rows: pd.DataFrame) -> pd.DataFrame:
-    """Per engine and halving: the largest |energy change| and where, the trials, those
-    within the tolerance, and the outcomes that differ."""
+    """Per engine and pair of runs: the trials, those within the tolerance, the largest
+    |energy change| and where, the outcomes that differ; for the halving also those
+    within the tolerance or within the same trial's change when nudged."""
     c = compare(rows)
     out = []
-    for (eng, label), g in c.groupby(["engine", "label"], sort=False):
-        w = g.loc[g["energy_change_frac"].abs().idxmax()]
+    for (eng, pair), g in c.groupby(["engine", "pair"], sort=False):
+        a = g["energy_change_frac"].abs()
+        w = g.loc[a.idxmax()]
+        floor = math.nan
+        if pair == HALVED:
+            n = c[(c.engine == eng) & (c.pair == NUDGED)].set_index(
+                ["gait", "step_height_m", "seed"]
+            )
+            keyed = g.set_index(["gait", "step_height_m", "seed"])
+            nudge = n["energy_change_frac"].abs().reindex(keyed.index)
+            lim = np.maximum(TOLERANCE_FRAC, nudge.fillna(0.0).to_numpy())
+            floor = int((keyed["energy_change_frac"].abs().to_numpy() <= lim).sum())
         out.append(
             dict(
                 engine=eng,
-                halving=label,
+                pair=pair,
+                label=str(w["label"]),
                 trials=len(g),
-                max_abs_energy_change_frac=float(abs(w["energy_change_frac"])),
-                worst=f"{w['gait']} {w['step_height_m']:.3g} m seed {w['seed']}",
-                within_tolerance=int((g["energy_change_frac"].abs() <= TOLERANCE_FRAC).sum()),
+                within_tolerance=int((a <= TOLERANCE_FRAC).sum()),
+                within_tolerance_or_nudge=floor,
+                max_abs_energy_change_frac=float(a.max()),
+                worst=_where(w),
+                worst_change_frac=float(w["energy_change_frac"]),
                 outcome_changes=int((~g["same_outcome"]).sum()),
             )
         )
     return pd.DataFrame(out)
 
 
-def _run_label(dt_s: float, k: int, base_k: int) -> str:
-    ms = f"{dt_s * 1000:g} ms"
-    return ms if k == base_k else f"{ms} (physics {dt_s / k * 1000:g} ms)"
+def _physics_ms(rows: pd.DataFrame, engine: str, run: str) -> str:
+    r = rows[(rows.engine == engine) & (rows.run == run)]
+    return "-" if r.empty else f"{float(r['physics_dt_s'].iloc[0]) * 1000:g} ms"
 
 
 def markdown(rows: pd.DataFrame, h_m: float) -> str:
-    """The summary and the per-trial table (energy of every run, change per halving)."""
+    """The summary table, the runs of each engine, and every trial's energies."""
     s = summary(rows)
+    tol = f"{TOLERANCE_FRAC:.0%}"
     lines = [
-        f"| engine | halved | trials | largest energy change | where | within {TOLERANCE_FRAC:.0%} "
-        "| outcome changes |",
-        "|---|---|---|---|---|---|---|",
+        f"| engine | runs compared | trials | energies within {tol} | within {tol} or the "
+        "nudge's change | largest change | where | outcome changes |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in s.itertuples():
-        lines.append(
-            f"| {r.engine} | {r.halving} | {r.trials} | {r.max_abs_energy_change_frac:.2%} | "
-            f"{r.worst} | {r.within_tolerance} | {r.outcome_changes} |"
+        fl = (
+            "-"
+            if r.within_tolerance_or_nudge != r.within_tolerance_or_nudge
+            else (r.within_tolerance_or_nudge)
         )
-    base = rows.groupby("engine")["traction_substeps"].min().to_dict()  # the config's
-    runs = rows[["engine", "dt_s", "traction_substeps"]].drop_duplicates()
-    runs = runs.sort_values(["traction_substeps", "dt_s"], ascending=[True, False])
-    heads = []
-    for e, d, k in runs.itertuples(index=False):
-        h = _run_label(float(d), int(k), int(base[e]))
-        if h not in heads:
-            heads.append(h)
+        lines.append(
+            f"| {r.engine} | {r.label} | {r.trials} | {r.within_tolerance} | {fl} | "
+            f"{r.worst_change_frac:+.2%} | {r.worst} | {r.outcome_changes} |"
+        )
+    engines = list(dict.fromkeys(rows["engine"]))
+    lines += ["", "| engine | key | " + " | ".join(RUNS) + " |", "|---|---|" + "---|" * len(RUNS)]
+    for e in engines:
+        cells = " | ".join(_physics_ms(rows, e, run) for run in RUNS)
+        lines.append(f"| {e} (physics step) | `{SUBSTEP_KEYS[e]}` | {cells} |")
     lines += [
         "",
-        f"| engine | gait | height | seed | outcome | {' | '.join(heads)} | change per halving |",
-        "|---|---|---|---|---|" + "---|" * len(heads) + "---|",
+        "| engine | gait | height | seed | outcome | "
+        + " | ".join(f"{r} (J)" for r in RUNS)
+        + " | halved | nudged |",
+        "|---|---|---|---|---|" + "---|" * (len(RUNS) + 2),
     ]
-    keys = ["engine", "gait", "step_height_m", "seed"]
     c = compare(rows)
+    keys = ["engine", "gait", "step_height_m", "seed"]
     for k, g in rows.groupby(keys, sort=True):
-        cells = {}
-        for r in g.itertuples():
-            cells[_run_label(r.dt_s, int(r.traction_substeps), int(base[r.engine]))] = r
-        top = g.sort_values("dt_s", ascending=False).iloc[0]
-        outcome = "climbs" if bool(top["success"]) else str(top["failure_reason"])
-        if top["gait"] == "transition" and bool(top["switched"]):
-            outcome += f", to {top['switch_gait']}"
-        es = " | ".join(f"{cells[h].energy_total_j:.2f}" if h in cells else "-" for h in heads)
+        by = {r.run: r for r in g.itertuples()}
+        top = by.get("default", g.iloc[0])
+        outcome = "climbs" if bool(top.success) else str(top.failure_reason)
+        if top.gait == TRANSITION and bool(top.switched):
+            outcome += f", to {top.switch_gait}"
+        es = " | ".join(f"{by[r].energy_total_j:.2f}" if r in by else "-" for r in RUNS)
         m = c[(c.engine == k[0]) & (c.gait == k[1]) & (c.step_height_m == k[2]) & (c.seed == k[3])]
-        ch = [
-            f"{r.label}: {r.energy_change_frac:+.2%}" + ("" if r.same_outcome else " (outcome!)")
-            for r in m.itertuples()
-        ]
+        ch = []
+        for pair in (HALVED, NUDGED):
+            p = m[m.pair == pair]
+            if p.empty:
+                ch.append("-")
+                continue
+            mark = "" if bool(p.same_outcome.iloc[0]) else " (outcome!)"
+            ch.append(f"{float(p.energy_change_frac.iloc[0]):+.2%}{mark}")
         lines.append(
-            f"| {k[0]} | {k[1]} | {k[2] / h_m:g}h | {k[3]} | {outcome} | {es} | {'; '.join(ch)} |"
+            f"| {k[0]} | {k[1]} | {k[2] / h_m:g}h | {k[3]} | {outcome} | {es} | {' | '.join(ch)} |"
         )
     return "\n".join(lines) + "\n"
 
 
+def section(rows: pd.DataFrame | None, h_m: float, figure_path: str | None = None) -> list[str]:
+    """The report's "Time step" section (lines), from the study's rows (None: not run)."""
+    out = ["", SECTION, ""]
+    if rows is None:
+        return out + ["(no time-step study: `make timestep` runs it into `results/timestep`)"]
+    seeds = int(rows["seed"].max()) + 1
+    heights = ", ".join(f"{x / h_m:g}h" for x in sorted(set(rows["step_height_m"])))
+    out += [
+        f"Rolling, both gaits and the transition at {heights}, seeds 0-{seeds - 1}, on both "
+        "engines (`cricket timestep`). The control period is the paper's "
+        f"{float(rows['dt_s'].iloc[0]) * 1000:g} ms throughout (gaits, servo targets, belt "
+        "commands, the meter's records); what changes is the physics step under it: "
+        "`before` one physics step per control step (the paper's single step), `default` "
+        "the config's, `half` twice as many physics steps, `nudged` the default with the "
+        f"step placed {NUDGE_M * 1e6:g} um further (the trial's own sensitivity, far below "
+        "any physical tolerance). Each run builds its own threshold table, so a "
+        "transition's switch follows the thresholds measured at its setting. Converged "
+        f"means: halving the physics step moves the energy by at most {TOLERANCE_FRAC:.0%} "
+        "and the outcome (success, failure reason, switch and its gait) not at all.",
+        "",
+    ]
+    out += markdown(rows, h_m).rstrip("\n").split("\n")
+    if figure_path:
+        out += ["", f"![Energy change per pair of runs]({figure_path})"]
+    return out
+
+
+def splice(text: str, lines: list[str]) -> str:
+    """``text`` (a report) with its "Time step" section replaced by ``lines`` (the
+    section up to the next ``## `` heading), or ``lines`` appended."""
+    body = "\n".join(lines).strip("\n") + "\n"
+    src = text.split("\n")
+    try:
+        i = src.index(SECTION)
+    except ValueError:
+        return text.rstrip("\n") + "\n\n" + body
+    j = next((k for k in range(i + 1, len(src)) if src[k].startswith("## ")), len(src))
+    tail = "\n".join(src[j:])
+    return "\n".join(src[:i]).rstrip("\n") + "\n\n" + body + ("\n" + tail if tail else "")
+
+
+def _wrap(label: str) -> str:
+    for word in (" ->", " halved", " further"):
+        label = (
+            label.replace(word, word + "\n")
+            if word == " ->"
+            else label.replace(word, "\n" + word[1:])
+        )
+    return label
+
+
 def figure(rows: pd.DataFrame, out: Path, name: str = "timestep") -> list[Path]:
-    """Energy change per halving, one panel per engine, one column per halving; the band
-    is the 1 % tolerance."""
+    """Energy change per pair of runs, one panel per engine, one column per pair; the
+    band is the 1 % tolerance."""
     c = compare(rows)
     engines = list(dict.fromkeys(c["engine"]))
     fig, axes = plt.subplots(
-        1, len(engines), figsize=(COL_W_IN * 2, 2.6), sharey=True, squeeze=False
+        1, len(engines), figsize=(COL_W_IN * 2, 2.8), sharey=True, squeeze=False
     )
     rng = np.random.default_rng(0)
     order = gait_order()
-    offset = {g: 0.2 * (i - (len(order) - 1) / 2) for i, g in enumerate(order)}
+    offset = {g: 0.15 * (i - (len(order) - 1) / 2) for i, g in enumerate(order)}
+    labels = [lab for a, b, lab in PAIRS if f"{a}/{b}" in set(c["pair"])]
+    pos = {lab: i for i, lab in enumerate(labels)}
     for ax, eng in zip(axes[0], engines, strict=True):
         g = c[c["engine"] == eng]
-        labels = list(dict.fromkeys(g["label"]))
-        pos = {lab: i for i, lab in enumerate(labels)}
         ax.axhspan(-100 * TOLERANCE_FRAC, 100 * TOLERANCE_FRAC, color="0.88", zorder=0)
+        ax.axhline(0.0, color="0.6", lw=0.5, zorder=0)
         for gait in order:
             s = g[g["gait"] == gait]
             if s.empty:
                 continue
             x = np.array([pos[lab] + offset[gait] for lab in s["label"]])
-            x = x + 0.03 * rng.standard_normal(len(s))
+            x = x + 0.02 * rng.standard_normal(len(s))
             ax.scatter(
                 x, 100 * s["energy_change_frac"], s=10, marker=gait_marker(gait), label=gait,
                 alpha=0.8,
             )  # fmt: skip
         ax.set_xticks(range(len(labels)))
-        ax.set_xticklabels([lab.replace(", ", "\n") for lab in labels])
+        ax.set_xticklabels([_wrap(lab) for lab in labels], fontsize=7)
         ax.set_xlim(-0.6, len(labels) - 0.4)
-        ax.set_xlabel("halved")
         ax.set_title(eng)
     axes[0][0].set_ylabel("energy change (%)")
-    axes[0][-1].legend(loc="best")
+    axes[0][-1].legend(loc="best", fontsize=6)
     return _save(fig, out, name)

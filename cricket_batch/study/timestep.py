@@ -1,14 +1,24 @@
 """The time-step study (``cricket timestep``): rolling, both gaits and the transition at a
-few heights and seeds, at several time steps, on each engine; what halving the step
-changes in energy, duration and outcome.
+few heights and seeds on each engine, at the default physics step, at half of it, and at
+the paper's single 2 ms step; what halving the physics step changes in energy, duration
+and outcome.
 
-For each engine and step ``dt`` the config with ``sim.dt_s = dt`` runs its own sweep
-(``OUT/<engine>/dt_<ms>ms/sweep``), its own threshold table from that sweep's walking
-trials, and the transition trials with that table (``.../transition``): each step is a
-study of its own, so a transition's switch follows the thresholds measured at its step.
-The rows of every step are gathered into ``OUT/timestep.parquet`` (one row per engine,
-gait, height, seed and step); :func:`compare` sets each step beside the next finer one.
-The report layer (``report/timestep.py``) writes the markdown table and the figure.
+The control period is the config's ``sim.dt_s`` throughout (the paper's 2 ms: the gaits,
+the servo targets, the belt commands and the meter's records); what varies is the number
+of physics steps under it (:data:`SUBSTEP_KEYS`, one key per engine).  The runs of an
+engine (:func:`settings`):
+
+* ``before``: one physics step per control step (the paper's single 2 ms step);
+* ``default``: the config's physics steps; ``half``: twice as many (half the step);
+* ``nudged``: the default, with the step placed :data:`NUDGE_M` further: the trial's own
+  sensitivity to a change far below any physical tolerance, the floor under any
+  convergence test of a trial whose gait decides on contacts.
+
+Each run is a study of its own (``OUT/<engine>/<run>/sweep``, its threshold table from
+that sweep's walking trials, the transition trials with that table in ``.../transition``),
+so a transition's switch follows the thresholds measured at its setting.  The rows of
+every run are gathered into ``OUT/timestep.parquet``; :func:`compare` sets the runs side
+by side; the report layer (``report/timestep.py``) writes the tables and the figure.
 """
 
 from __future__ import annotations
@@ -22,21 +32,32 @@ from ..io import write_parquet
 from ..model.config import Config
 from ..model.overrides import apply_overrides
 from .row import file_meta
-from .sweep import Grid, SweepInputError, read_table, run_sweep
+from .sweep import Grid, SweepInputError, read_trials, run_sweep
 from .table import build_table, load_sweep_rows, write_table
 from .transitions import run_transitions
 
 ENGINES = ("pybullet", "mujoco")
-DTS_S = (0.002, 0.001, 0.0005)
+# physics steps per control step, per engine (urdf/cricket/README.md, "Time step")
+SUBSTEP_KEYS = {"pybullet": "pybullet.traction_substeps", "mujoco": "mujoco.physics_substeps"}
+MAX_SUBSTEPS = 16  # the config's bound on both keys
 HEIGHTS_H = (1.0, 2.0, 3.0, 3.5)
 SEEDS = 3
-TOLERANCE_FRAC = 0.01  # the convergence criterion: at most 1 % energy per halving
+TOLERANCE_FRAC = 0.01  # the convergence criterion: at most 1 % energy when halved
+NUDGE_M = 1e-5  # the nudged run: the step this much further from the robot (10 um)
 PARQUET = "timestep.parquet"
+# (run, finer or changed run, label): the pairs :func:`compare` sets side by side
+PAIRS = (
+    ("default", "half", "physics step halved"),
+    ("before", "default", "single 2 ms step -> default"),
+    ("default", "nudged", "step 10 um further"),
+)
 COLUMNS = [
     "engine",
+    "run",
     "dt_s",
-    "traction_substeps",
+    "physics_substeps",
     "physics_dt_s",
+    "nudge_m",
     "gait",
     "step_height_m",
     "seed",
@@ -49,18 +70,36 @@ COLUMNS = [
 ]
 
 
-def step_folder(out: Path, engine: str, dt_s: float, substeps: int | None = None) -> Path:
-    tail = f"_substeps{substeps}" if substeps is not None else ""
-    return Path(out) / engine / f"dt_{dt_s * 1000:g}ms{tail}"
+def physics_substeps(cfg: Config, engine: str) -> int:
+    """The physics steps per control step of ``cfg`` on ``engine``."""
+    section, _, key = SUBSTEP_KEYS[engine].partition(".")
+    return int(getattr(getattr(cfg, section), key))
 
 
-def check_inputs(engines, dts_s, heights_h, seeds: int) -> None:
+def settings(cfg: Config, engine: str, before: bool = True, nudge: bool = True) -> list:
+    """The runs of one engine: ``(name, physics substeps, nudge m)``; ``before`` only
+    where the default is not already one physics step per control step."""
+    k = physics_substeps(cfg, engine)
+    if 2 * k > MAX_SUBSTEPS:
+        raise SweepInputError(
+            f"{SUBSTEP_KEYS[engine]} = {k}: halving it needs {2 * k} (at most {MAX_SUBSTEPS})"
+        )
+    out = [("before", 1, 0.0)] if before and k > 1 else []
+    out += [("default", k, 0.0), ("half", 2 * k, 0.0)]
+    if nudge:
+        out.append(("nudged", k, NUDGE_M))
+    return out
+
+
+def run_folder(out: Path, engine: str, name: str) -> Path:
+    return Path(out) / engine / name
+
+
+def check_inputs(engines, heights_h, seeds: int) -> None:
     """Refuse (SweepInputError) a study that cannot be compared."""
     bad = [e for e in engines if e not in ENGINES]
     if bad or not engines:
         raise SweepInputError(f"--engines: choose among {', '.join(ENGINES)}, got {bad or '[]'}")
-    if len(dts_s) < 2 or any(not (0 < d <= 0.02) for d in dts_s):
-        raise SweepInputError("--dts: at least two steps, each in (0, 20] ms")
     if not heights_h or any(h <= 0 for h in heights_h):
         raise SweepInputError("--heights: positive multiples of h")
     if seeds < 1:
@@ -72,144 +111,102 @@ def run_timestep(
     out: Path,
     *,
     engines=ENGINES,
-    dts_s=DTS_S,
     heights_h=HEIGHTS_H,
     seeds: int = SEEDS,
     transition: bool = True,
-    pybullet_substeps: tuple = (),
+    before: bool = True,
+    nudge: bool = True,
     jobs: int | None = None,
     progress=None,
     say=lambda text, err=False: None,
 ) -> pd.DataFrame:
     """Run the study into ``out`` (resumable like its sweeps); returns its rows (also
-    written to ``out/timestep.parquet``).  ``pybullet_substeps``: more values of
-    ``pybullet.traction_substeps`` run on PyBullet at the first (coarsest) step: its
-    physics step halved under the same control period."""
-    check_inputs(engines, dts_s, heights_h, seeds)
-    if any(int(k) < 1 for k in pybullet_substeps):
-        raise SweepInputError("--pybullet-substeps: positive integers")
+    written to ``out/timestep.parquet``)."""
+    check_inputs(engines, heights_h, seeds)
+    runs = {e: settings(apply_overrides(cfg, (("sim.engine", e),)), e, before, nudge)
+            for e in engines}  # fmt: skip
     out = Path(out)
     frames = []
     for engine in engines:
-        extra = [int(k) for k in pybullet_substeps] if engine == "pybullet" else []
-        for k in [None, *(k for k in extra if k != cfg.pybullet.traction_substeps)]:
-            for dt in dts_s if k is None else dts_s[:1]:
-                sets = [("sim.engine", engine), ("sim.dt_s", float(dt))]
-                if k is not None:
-                    sets.append(("pybullet.traction_substeps", k))
-                scfg = apply_overrides(cfg, tuple(sets))
-                frames.append(
-                    _one_step(scfg, k, out, heights_h, seeds, transition, jobs, progress, say)
-                )
+        for name, k, nudge_m in runs[engine]:
+            sets = [("sim.engine", engine), (SUBSTEP_KEYS[engine], k)]
+            if nudge_m:
+                sets.append(("world.step_distance_m", cfg.world.step_distance_m + nudge_m))
+            scfg = apply_overrides(cfg, tuple(sets))
+            folder = run_folder(out, engine, name)
+            df = _one_run(scfg, folder, heights_h, seeds, transition, jobs, progress, say)
+            df["engine"], df["run"], df["nudge_m"] = engine, name, nudge_m
+            df["dt_s"], df["physics_substeps"] = scfg.sim.dt_s, k
+            df["physics_dt_s"] = scfg.sim.dt_s / k
+            frames.append(df[COLUMNS])
     rows = pd.concat(frames, ignore_index=True)
     write_parquet(out / PARQUET, rows, file_meta(cfg.hash(), cfg.sim.engine))
     return rows
 
 
-def _one_step(cfg: Config, k, out: Path, heights_h, seeds, transition, jobs, progress, say):
-    engine, dt = cfg.sim.engine, cfg.sim.dt_s
-    folder = step_folder(out, engine, dt, k)
+def _one_run(cfg: Config, folder: Path, heights_h, seeds, transition, jobs, progress, say):
     heights = tuple(round(k * cfg.h_m, 9) for k in heights_h)
     res = run_sweep(
         cfg, Grid(heights, tuple(GAITS), seeds, ()), folder / "sweep", jobs=jobs, progress=progress
     )
-    say(f"{engine} dt {dt * 1000:g} ms: {res.manifest['counts']['total']} trials -> {folder}")
-    frames = [read_table(folder / "sweep")]
+    say(f"{cfg.sim.engine} {folder.name}: {res.manifest['counts']['total']} trials -> {folder}")
+    frames = [read_trials(folder / "sweep")]
     if transition:
         rows, chash = load_sweep_rows([folder / "sweep"])
         tpath = write_table(
-            folder / "table.parquet", build_table(rows, cfg.h_m), chash, cfg.h_m, cfg
+            folder / "table.parquet", build_table(rows, cfg.h_m, cfg), chash, cfg.h_m, cfg
         )
         run_transitions(
-            cfg,
-            tpath,
-            heights,
-            seeds,
-            folder / "transition",
-            baseline=False,
-            jobs=jobs,
+            cfg, tpath, heights, seeds, folder / "transition", baseline=False, jobs=jobs,
             progress=progress,
-        )
-        t = read_table(folder / "transition")
+        )  # fmt: skip
+        t = read_trials(folder / "transition")
         frames.append(t[t["gait"] == TRANSITION])
     df = pd.concat(frames, ignore_index=True)
-    df["engine"] = engine
-    df["dt_s"] = dt
-    df["traction_substeps"] = cfg.pybullet.traction_substeps if engine == "pybullet" else 1
-    df["physics_dt_s"] = dt / df["traction_substeps"]
     for c in COLUMNS:
         if c not in df:
             df[c] = None
-    return df[COLUMNS]
+    return df
 
 
 def compare(rows: pd.DataFrame) -> pd.DataFrame:
-    """Each run beside the one with half its step, for every engine, gait, height and
-    seed: ``halving = "step"`` (``dt_s`` halved, the control period and the physics step
-    together) or ``"physics"`` (the same ``dt_s``, twice the PyBullet traction substeps).
-    Columns: the energies and durations of both, ``energy_change_frac = E(half) / E - 1``,
-    and whether the outcome (success, failure reason, the switch and its gait) is the
-    same; ``label`` names the pair."""
+    """The pairs of :data:`PAIRS` present, for every engine, gait, height and seed:
+    ``pair`` (the first run's name and the second's), ``label``, the energies and durations
+    of both, ``energy_change_frac = E(second) / E(first) - 1``, and whether the outcome
+    (success, failure reason, the switch and its gait) is the same."""
     keys = ["engine", "gait", "step_height_m", "seed"]
-    runs = rows[["engine", "dt_s", "traction_substeps"]].drop_duplicates()
-    runs = runs.sort_values(["engine", "traction_substeps", "dt_s"], ascending=[True, True, False])
     out = []
-    for r in runs.itertuples():
-        for halving, fine_dt, fine_k in (
-            ("step", r.dt_s / 2, r.traction_substeps),
-            ("physics", r.dt_s, 2 * r.traction_substeps),
-        ):
-            sel = runs[(runs.engine == r.engine) & (runs.traction_substeps == fine_k)]
-            sel = sel[(sel.dt_s - fine_dt).abs() < 1e-12]
-            if sel.empty:
+    for engine in dict.fromkeys(rows["engine"]):
+        mine = rows[rows["engine"] == engine]
+        for a, b, label in PAIRS:
+            ra, rb = mine[mine["run"] == a], mine[mine["run"] == b]
+            if ra.empty or rb.empty:
                 continue
-            a = _run_rows(rows, r.engine, r.dt_s, r.traction_substeps).set_index(keys)
-            b = _run_rows(rows, r.engine, fine_dt, fine_k).set_index(keys)
-            ms = f"{r.dt_s * 1000:g}"
-            if halving == "step":
-                label = f"{ms} -> {fine_dt * 1000:g} ms"
-            else:
-                label = f"{ms} ms, physics {r.dt_s / r.traction_substeps * 1000:g} -> "
-                label += f"{fine_dt / fine_k * 1000:g} ms"
-            out += _pairs(
-                a.join(b, how="inner", rsuffix="_fine"),
-                keys,
-                halving,
-                label,
-                r.dt_s,
-                r.traction_substeps,
-            )
+            j = ra.set_index(keys).join(rb.set_index(keys), how="inner", suffixes=("", "_2"))
+            out += _pairs(j, keys, f"{a}/{b}", label)
     return pd.DataFrame(out)
 
 
-def _run_rows(rows, engine, dt_s, k):
-    return rows[
-        (rows.engine == engine) & ((rows.dt_s - dt_s).abs() < 1e-12) & (rows.traction_substeps == k)
-    ]
-
-
-def _pairs(j: pd.DataFrame, keys, halving, label, dt_s, k) -> list[dict]:
+def _pairs(j: pd.DataFrame, keys, pair: str, label: str) -> list[dict]:
     out = []
     for key, r in j.iterrows():
         same = (
-            bool(r["success"]) == bool(r["success_fine"])
-            and _same(r["failure_reason"], r["failure_reason_fine"])
-            and _same(r["switched"], r["switched_fine"])
-            and _same(r["switch_gait"], r["switch_gait_fine"])
+            bool(r["success"]) == bool(r["success_2"])
+            and _same(r["failure_reason"], r["failure_reason_2"])
+            and _same(r["switched"], r["switched_2"])
+            and _same(r["switch_gait"], r["switch_gait_2"])
         )
-        e0, e1 = float(r["energy_total_j"]), float(r["energy_total_j_fine"])
+        e0, e1 = float(r["energy_total_j"]), float(r["energy_total_j_2"])
         out.append(
             dict(
                 zip(keys, key, strict=True),
-                halving=halving,
+                pair=pair,
                 label=label,
-                dt_s=dt_s,
-                traction_substeps=k,
                 energy_j=e0,
-                fine_energy_j=e1,
+                energy_2_j=e1,
                 energy_change_frac=e1 / e0 - 1.0 if e0 > 0 else float("nan"),
                 duration_s=float(r["duration_s"]),
-                fine_duration_s=float(r["duration_s_fine"]),
+                duration_2_s=float(r["duration_s_2"]),
                 success=bool(r["success"]),
                 failure_reason=r["failure_reason"],
                 same_outcome=same,
