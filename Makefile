@@ -43,7 +43,7 @@ gallery: install
 	$(BIN)/cricket figures --results results --out results/figures --gallery docs/gallery
 
 timestep: install
-	$(BIN)/cricket timestep --config configs/paper.toml --out results/timestep
+	$(BIN)/cricket timestep --config configs/paper.toml --out results/timestep --report docs/RESULTS.md --gallery docs/gallery
 
 bench: install
 	$(BIN)/python -m cricket_batch.study.bench --out results/bench.json

@@ -61,6 +61,15 @@ COMMANDS = {
         ["figures", "--results", "{sweep}", "--out", "{tmp}/f", "--no-filmstrips"],
         {"--results": "in-folder", "--out": "out-folder", "--gallery": "out-folder"},
     ),
+    "timestep": (
+        ["timestep", "--engines", "mujoco", "--heights", "1h", "--seeds", "1"],
+        {
+            "--out": "out-folder",
+            "--config": "in-file",
+            "--report": "in-file",
+            "--gallery": "out-folder",
+        },
+    ),
 }
 ANY = ["empty", "blank", "long_name", "long_path", "not_utf8", "under_a_file"]
 FORMS = {

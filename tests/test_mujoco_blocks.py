@@ -15,6 +15,8 @@ from cricket_batch.study.trial import run_trial  # noqa: E402
 
 
 def _mj(cfg, **mujoco):
+    """MuJoCo at one physics step per control step (blocks run only there), or ``mujoco``."""
+    mujoco = {"physics_substeps": 1, **mujoco}
     return cfg.model_copy(
         update={
             "sim": cfg.sim.model_copy(update={"engine": "mujoco"}),

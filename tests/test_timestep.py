@@ -73,7 +73,7 @@ def short_roll():
     cfg = apply_overrides(load_config(), (("trial.max_duration_s", 1.5),))
     keys = {
         "default": {},
-        "half": {"sim.dt_s": 0.001},
+        "half": {"pybullet.traction_substeps": 4},
         "explicit": {"pybullet.traction_substeps": 1},
     }
     return {k: _energy(cfg, **{kk: v for kk, v in s.items()}) for k, s in keys.items()}
@@ -192,6 +192,8 @@ def test_the_report_counts_and_splices(tmp_path):
     assert (h.trials, h.within_tolerance, h.within_tolerance_or_nudge) == (2, 1, 1)
     assert h.worst.startswith("whole_body") and h.max_abs_energy_change_frac == pytest.approx(0.1)
     assert s.loc["default/nudged"].outcome_changes == 1
+    assert (h.means, h.means_within_tolerance) == (2, 1)  # per gait and height, over seeds
+    assert h.worst_mean_change_frac == pytest.approx(0.1)
     lines = section(_rows(), 0.06, "gallery/timestep.png")
     assert lines[1] == SECTION and any("timestep.png" in x for x in lines)
     text = "# R\n\n## A\nx\n\n## Time step\nOLDTEXT\n\n## B\ny\n"

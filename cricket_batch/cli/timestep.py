@@ -52,8 +52,10 @@ def timestep(
     except ValueError as exc:
         fail(f"--heights: {exc}")
     if report is not None and not report.is_file():
-        fail(f"--report {report}: no such file")
+        fail(f"--report {report}: no such file (a report to put the section into)")
     _check_out_dir(out)
+    if gallery is not None:
+        _check_out_dir(gallery)
     try:
         with SweepBar("time-step study") as bar:
             rows = run_timestep(

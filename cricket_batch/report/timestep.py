@@ -57,12 +57,17 @@ def summary(rows: pd.DataFrame) -> pd.DataFrame:
             nudge = n["energy_change_frac"].abs().reindex(keyed.index)
             lim = np.maximum(TOLERANCE_FRAC, nudge.fillna(0.0).to_numpy())
             floor = int((keyed["energy_change_frac"].abs().to_numpy() <= lim).sum())
+        means = _seed_means(g)
+        mw = means.loc[means.abs().idxmax()] if len(means) else math.nan
         out.append(
             dict(
                 engine=eng,
                 pair=pair,
                 label=str(w["label"]),
                 trials=len(g),
+                means=len(means),
+                means_within_tolerance=int((means.abs() <= TOLERANCE_FRAC).sum()),
+                worst_mean_change_frac=float(mw),
                 within_tolerance=int((a <= TOLERANCE_FRAC).sum()),
                 within_tolerance_or_nudge=floor,
                 max_abs_energy_change_frac=float(a.max()),
@@ -72,6 +77,13 @@ def summary(rows: pd.DataFrame) -> pd.DataFrame:
             )
         )
     return pd.DataFrame(out)
+
+
+def _seed_means(g: pd.DataFrame) -> pd.Series:
+    """The change of the mean energy over the seeds, per gait and height (what a threshold
+    table is built from)."""
+    m = g.groupby(["gait", "step_height_m"])[["energy_j", "energy_2_j"]].mean()
+    return m["energy_2_j"] / m["energy_j"] - 1.0
 
 
 def _physics_ms(rows: pd.DataFrame, engine: str, run: str) -> str:
@@ -85,18 +97,17 @@ def markdown(rows: pd.DataFrame, h_m: float) -> str:
     tol = f"{TOLERANCE_FRAC:.0%}"
     lines = [
         f"| engine | runs compared | trials | energies within {tol} | within {tol} or the "
-        "nudge's change | largest change | where | outcome changes |",
-        "|---|---|---|---|---|---|---|---|",
+        f"nudge's change | largest change | where | outcome changes | seed means within {tol} "
+        "| largest change of a mean |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in s.itertuples():
-        fl = (
-            "-"
-            if r.within_tolerance_or_nudge != r.within_tolerance_or_nudge
-            else (r.within_tolerance_or_nudge)
-        )
+        fl = r.within_tolerance_or_nudge
+        fl = "-" if fl != fl else int(fl)
         lines.append(
             f"| {r.engine} | {r.label} | {r.trials} | {r.within_tolerance} | {fl} | "
-            f"{r.worst_change_frac:+.2%} | {r.worst} | {r.outcome_changes} |"
+            f"{r.worst_change_frac:+.2%} | {r.worst} | {r.outcome_changes} | "
+            f"{r.means_within_tolerance} of {r.means} | {r.worst_mean_change_frac:+.2%} |"
         )
     engines = list(dict.fromkeys(rows["engine"]))
     lines += ["", "| engine | key | " + " | ".join(RUNS) + " |", "|---|---|" + "---|" * len(RUNS)]
@@ -148,11 +159,16 @@ def section(rows: pd.DataFrame | None, h_m: float, figure_path: str | None = Non
         "commands, the meter's records); what changes is the physics step under it: "
         "`before` one physics step per control step (the paper's single step), `default` "
         "the config's, `half` twice as many physics steps, `nudged` the default with the "
-        f"step placed {NUDGE_M * 1e6:g} um further (the trial's own sensitivity, far below "
-        "any physical tolerance). Each run builds its own threshold table, so a "
+        f"step placed {NUDGE_M * 1e6:g} \u00b5m further (the trial's own sensitivity, far "
+        "below any physical tolerance). Each run builds its own threshold table, so a "
         "transition's switch follows the thresholds measured at its setting. Converged "
         f"means: halving the physics step moves the energy by at most {TOLERANCE_FRAC:.0%} "
-        "and the outcome (success, failure reason, switch and its gait) not at all.",
+        "and the outcome (success, failure reason, switch and its gait) not at all. "
+        f"`within {TOLERANCE_FRAC:.0%} or the nudge's change`: the halving moves the energy "
+        f"by no more than {TOLERANCE_FRAC:.0%} or than the nudge moves the same trial's; "
+        "`seed means`: the mean over the seeds of each gait and height (what a threshold "
+        "table is built from). Why the step is what it is: `urdf/cricket/README.md`, "
+        '"Time step".',
         "",
     ]
     out += markdown(rows, h_m).rstrip("\n").split("\n")
@@ -175,19 +191,17 @@ def splice(text: str, lines: list[str]) -> str:
     return "\n".join(src[:i]).rstrip("\n") + "\n\n" + body + ("\n" + tail if tail else "")
 
 
-def _wrap(label: str) -> str:
-    for word in (" ->", " halved", " further"):
-        label = (
-            label.replace(word, word + "\n")
-            if word == " ->"
-            else label.replace(word, "\n" + word[1:])
-        )
-    return label
+YTICKS = (-30, -10, -5, -2, -1, 0, 1, 2, 5)  # per cent
+TICKS = {  # a pair's tick label in the figure
+    "default/half": "default ->\nhalf the step",
+    "before/default": "single 2 ms step\n-> default",
+    "default/nudged": "default ->\n10 \u00b5m further",
+}
 
 
 def figure(rows: pd.DataFrame, out: Path, name: str = "timestep") -> list[Path]:
     """Energy change per pair of runs, one panel per engine, one column per pair; the
-    band is the 1 % tolerance."""
+    band is the 1 % tolerance (the axis linear within +-2 %, logarithmic beyond)."""
     c = compare(rows)
     engines = list(dict.fromkeys(c["engine"]))
     fig, axes = plt.subplots(
@@ -196,8 +210,8 @@ def figure(rows: pd.DataFrame, out: Path, name: str = "timestep") -> list[Path]:
     rng = np.random.default_rng(0)
     order = gait_order()
     offset = {g: 0.15 * (i - (len(order) - 1) / 2) for i, g in enumerate(order)}
-    labels = [lab for a, b, lab in PAIRS if f"{a}/{b}" in set(c["pair"])]
-    pos = {lab: i for i, lab in enumerate(labels)}
+    pairs = [f"{a}/{b}" for a, b, _ in PAIRS if f"{a}/{b}" in set(c["pair"])]
+    pos = {p: i for i, p in enumerate(pairs)}
     for ax, eng in zip(axes[0], engines, strict=True):
         g = c[c["engine"] == eng]
         ax.axhspan(-100 * TOLERANCE_FRAC, 100 * TOLERANCE_FRAC, color="0.88", zorder=0)
@@ -206,16 +220,23 @@ def figure(rows: pd.DataFrame, out: Path, name: str = "timestep") -> list[Path]:
             s = g[g["gait"] == gait]
             if s.empty:
                 continue
-            x = np.array([pos[lab] + offset[gait] for lab in s["label"]])
+            x = np.array([pos[p] + offset[gait] for p in s["pair"]])
             x = x + 0.02 * rng.standard_normal(len(s))
             ax.scatter(
                 x, 100 * s["energy_change_frac"], s=10, marker=gait_marker(gait), label=gait,
                 alpha=0.8,
             )  # fmt: skip
-        ax.set_xticks(range(len(labels)))
-        ax.set_xticklabels([_wrap(lab) for lab in labels], fontsize=7)
-        ax.set_xlim(-0.6, len(labels) - 0.4)
+        ax.set_xticks(range(len(pairs)))
+        ax.set_xticklabels([TICKS.get(p, p) for p in pairs], fontsize=7)
+        ax.set_xlim(-0.6, len(pairs) - 0.4)
+        # linear within +-2 %, logarithmic beyond: the tolerance band and a 30 % error both
+        ax.set_yscale("symlog", linthresh=2.0, linscale=2.0)
+        ax.set_yticks(YTICKS)
+        ax.set_yticklabels([f"{t:+g}" if t else "0" for t in YTICKS])
+        ax.grid(False, axis="x")
         ax.set_title(eng)
     axes[0][0].set_ylabel("energy change (%)")
-    axes[0][-1].legend(loc="best", fontsize=6)
+    handles, names = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="lower center", ncol=len(names), fontsize=7,
+               bbox_to_anchor=(0.5, -0.1), frameon=False)  # fmt: skip
     return _save(fig, out, name)

@@ -43,13 +43,13 @@ MAX_SUBSTEPS = 16  # the config's bound on both keys
 HEIGHTS_H = (1.0, 2.0, 3.0, 3.5)
 SEEDS = 3
 TOLERANCE_FRAC = 0.01  # the convergence criterion: at most 1 % energy when halved
-NUDGE_M = 1e-5  # the nudged run: the step this much further from the robot (10 um)
+NUDGE_M = 1e-5  # the nudged run: the step this much further from the robot (10 micrometres)
 PARQUET = "timestep.parquet"
 # (run, finer or changed run, label): the pairs :func:`compare` sets side by side
 PAIRS = (
     ("default", "half", "physics step halved"),
     ("before", "default", "single 2 ms step -> default"),
-    ("default", "nudged", "step 10 um further"),
+    ("default", "nudged", "step 10 \u00b5m further"),
 )
 COLUMNS = [
     "engine",
