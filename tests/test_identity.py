@@ -40,14 +40,19 @@ def own_urdf(tmp_path) -> tuple[Path, Path]:
 
 # ------------------------------------------------------------------ the hash rule
 def test_default_ids_are_those_of_before():
-    """The rule keeps the hashes it had: the default config's on MuJoCo since hash
-    version 1, on PyBullet since its physics revision 2 (rule 3: the track traction per
-    physics step; abafadbf91fb935d before).  Change these only with a new hash version
-    or an engine's revision."""
+    """The rule keeps the hashes it had: the default config's on PyBullet since its
+    physics revision 2 (rule 3: the track traction per physics step; abafadbf91fb935d
+    before), on MuJoCo since the default config's 1 ms physics (`mujoco.physics_substeps
+    = 2`, a value off the key's declared default, so hashed; 794840cbefe43d62 before).
+    Change these only with a new hash version, an engine's revision or a default
+    config's value."""
     cfg = load_config(None)
     mj = apply_overrides(cfg, [("sim.engine", "mujoco")])
     assert cfg.model_hash() == "c5cdcdd6a394ad53"
-    assert mj.model_hash() == "794840cbefe43d62"
+    assert mj.model_hash() == "c68fd78140c1dd0c"
+    # the key's declared default (one physics step per control step) is the old hash
+    one = apply_overrides(mj, [("mujoco.physics_substeps", 1)])
+    assert one.model_hash() == "794840cbefe43d62"
 
 
 def test_an_engine_revision_is_hashed_on_its_engine_only():
