@@ -34,7 +34,7 @@ from .base import (
 )
 from .mujoco_block import BlockRunner, sensors_off
 from .mujoco_cache import DataPool, SpecCache, project_numbering
-from .mujoco_drives import N_LEG_JOINTS, MujocoBelts, MujocoServos, substep_report
+from .mujoco_drives import N_LEG_JOINTS, MujocoBelts, MujocoServos, use_substeps
 from .mujoco_model import WORLD_GROUP, urdf_problem
 from .mujoco_query import xyzw as _xyzw
 from .mujoco_world import claim_slot, fits, spare_slots, with_world_slots, world_geom
@@ -70,8 +70,6 @@ class MujocoEngine(NamedParts):
         self._belts: MujocoBelts | None = None
         self._python_servo = False
         self._pending_force = False
-        self._substeps = 1  # physics steps per step (mujoco.physics_substeps)
-        self._report = None  # the last step's meter report over its physics steps
         self._world_group = np.zeros(6, dtype=np.uint8)
         self._world_group[WORLD_GROUP] = 1
 
@@ -127,9 +125,7 @@ class MujocoEngine(NamedParts):
         mujoco.mj_forward(self.m, self.d)
         self.robot = 0
         self._servos = MujocoServos(self.m, self.d, cfg)
-        self._substeps, self._report = cfg.mujoco.physics_substeps, None
-        if self._substeps > 1:
-            self.set_physics_substeps(self._substeps)
+        use_substeps(self, cfg.mujoco.physics_substeps)
         return self.robot
 
     def _set_index(self, index: tuple[dict, ...]) -> None:
@@ -309,19 +305,11 @@ class MujocoEngine(NamedParts):
 
     # ------------------------------------------------------------------ stepping
     def set_physics_substeps(self, n: int) -> None:
-        """Physics steps of ``dt_s / n`` from now on (the model's step, and its spec's).
-        With ``mujoco.physics_substeps = n`` the model loads so and :meth:`step` makes
-        the ``n`` physics steps itself."""
+        """Physics steps of ``dt_s / n`` from now on (the model's step, and its spec's)."""
         self.spec.option.timestep = self.dt_s / n
         self.m.opt.timestep = self.dt_s / n
 
     def step(self) -> None:
-        """One step of ``dt_s``: one physics step, or ``mujoco.physics_substeps`` of them
-        (the servo targets, belt commands and applied forces held; the servo law, the
-        belts and their metering at each physics step; see :meth:`_substep`)."""
-        if self._substeps > 1:
-            self._substep(self._substeps)
-            return
         if self._servos is not None and not self._python_servo:
             self._servos.before_step()
         belts = self._belts
@@ -335,44 +323,15 @@ class MujocoEngine(NamedParts):
             self._pending_force = False
         self.steps += 1
 
-    def _substep(self, n: int) -> None:
-        """``n`` physics steps; the meter's report of them (``_report``: the leg
-        actuators' and drives' torques and speeds, :func:`substep_report`), which the
-        servo and the drive return before the next step, as they return a single
-        physics step's."""
-        servos = None if self._servos is None or self._python_servo else self._servos
-        belts, d, mj_step = self._belts, self.d, self.mj_step
-        m = self.m
-        taus, oms = [], []
-        for _ in range(n):
-            if servos is not None:
-                servos.before_step()
-            if belts is not None:
-                belts.before_step()
-            mj_step(m, d)
-            tau, om = d.actuator_force[:N_LEG_JOINTS], d.actuator_velocity[:N_LEG_JOINTS]
-            if belts is not None:
-                belts.after_step()
-                bt, bo = belts.drive_torque_speed()
-                tau, om = np.concatenate((tau, bt)), np.concatenate((om, bo))
-            taus.append(tau.copy())
-            oms.append(om.copy())
-        if self._pending_force:
-            d.xfrc_applied[:] = 0.0
-            self._pending_force = False
-        self._report = substep_report(np.array(taus), np.array(oms))
-        self.steps += 1
-
     _blocks: BlockRunner | None = None
+    _report = None  # with physics substeps: the last step's meter report (use_substeps)
     supports_blocks = True
 
     def run_block(self, n_steps: int, every: int = 1):
         """``n_steps`` steps in one call (``mujoco_block``) when the belts run and the servos
         are the native ones, and no per-step rule would act in them; else None."""
-        if self._belts is None or self._python_servo or self._pending_force:
-            return None
-        if self._substeps > 1:  # blocks step at the control period
-            return None
+        if self._belts is None or self._python_servo or self._pending_force or self._report:
+            return None  # (a report: physics substeps, blocks step at the control period)
         if self._blocks is None:
             self.m  # noqa: B018 - compiles a new world geom first
             bodies = dict(self._world)
@@ -381,6 +340,8 @@ class MujocoEngine(NamedParts):
 
     def end_block(self, row: int) -> None:
         """Leave the state as it was after the last block's step ``row``."""
+        if self._blocks is None:
+            raise SimError("no block ran")
         self._blocks.restore(row)
 
     def torque_control(self, indices, torques_nm) -> None:

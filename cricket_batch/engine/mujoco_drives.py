@@ -8,6 +8,8 @@ drives are metered from the contact forces (:class:`MujocoBelts`).
 
 from __future__ import annotations
 
+import functools
+
 import mujoco
 import numpy as np
 
@@ -78,6 +80,47 @@ def substep_report(tau: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.n
     pos = np.maximum(tau * omega, 0.0).mean(axis=0)
     safe = np.where(rms > 0.0, rms, 1.0)
     return sign * rms, np.where(rms > 0.0, sign * pos / safe, omega[0])
+
+
+def use_substeps(eng, n: int) -> None:
+    """``MujocoEngine`` ``eng`` with ``n`` physics steps of ``dt_s / n`` per :meth:`step`
+    (``mujoco.physics_substeps``; 1: as it is).  Blocks step at the control period only:
+    none with substeps (``supports_blocks`` False; ``_report`` set, see ``run_block``)."""
+    if n == 1:
+        return
+    eng.set_physics_substeps(n)
+    eng.supports_blocks = False
+    eng._report = (np.zeros(N_LEG_JOINTS + 4), np.zeros(N_LEG_JOINTS + 4))
+    eng.step = functools.partial(run_substeps, eng, n)
+
+
+def run_substeps(eng, n: int) -> None:
+    """``n`` physics steps of ``MujocoEngine`` ``eng`` (its model's step ``dt_s / n``): the
+    servo targets, belt commands and applied forces held, the servos' speed rule and the
+    belts before and after each; the meter's report of them in ``eng._report`` (the leg
+    actuators' and drives' torques and speeds, :func:`substep_report`), which the servo
+    and the drive return before the next step as they return a single physics step's."""
+    servos = None if eng._servos is None or eng._python_servo else eng._servos
+    belts, m, d, mj_step = eng._belts, eng.m, eng.d, eng.mj_step
+    taus, oms = [], []
+    for _ in range(n):
+        if servos is not None:
+            servos.before_step()
+        if belts is not None:
+            belts.before_step()
+        mj_step(m, d)
+        tau, om = d.actuator_force[:N_LEG_JOINTS], d.actuator_velocity[:N_LEG_JOINTS]
+        if belts is not None:
+            belts.after_step()
+            bt, bo = belts.drive_torque_speed()
+            tau, om = np.concatenate((tau, bt)), np.concatenate((om, bo))
+        taus.append(tau.copy())
+        oms.append(om.copy())
+    if eng._pending_force:
+        d.xfrc_applied[:] = 0.0
+        eng._pending_force = False
+    eng._report = substep_report(np.array(taus), np.array(oms))
+    eng.steps += 1
 
 
 class MujocoBelts:

@@ -167,8 +167,7 @@ def results_markdown(results: Path, cfg: Config, report_path: Path | None = None
 
     out += switch_section(paper_rule, cfg)
     out += criteria_section(study)
-    out += cross_engine_markdown(results, cfg)
-    out += _timestep_section(results, cfg, report_path)
+    out += cross_engine_markdown(results, cfg) + _timestep_section(results, cfg, report_path)
     return "\n".join(out) + "\n"
 
 
