@@ -216,3 +216,27 @@ def test_trials_converge_when_the_physics_step_is_halved(engine, gait):
     assert a["success"] and b["success"]
     assert abs(b["energy_total_j"] / a["energy_total_j"] - 1) <= 0.01
     assert math.isclose(a["duration_s"], b["duration_s"], rel_tol=0.02)
+
+
+def test_the_results_report_takes_the_study_or_keeps_its_section(tmp_path):
+    """reproduce's report: the "Time step" section from results/timestep when the study
+    is there; without it, the section the report already has (not a blank one)."""
+    from cricket_batch.io import write_parquet
+    from cricket_batch.report.results import results_markdown
+    from cricket_batch.report.timestep import SECTION, existing_section
+    from cricket_batch.study.row import file_meta
+
+    cfg = load_config()
+    empty = tmp_path / "results"
+    empty.mkdir()
+    bare = results_markdown(empty, cfg, None)
+    assert "no time-step study" in bare.split(SECTION)[1]
+    (empty / "timestep").mkdir()
+    write_parquet(empty / "timestep" / "timestep.parquet", _rows(), file_meta(cfg.hash(), "mujoco"))
+    report = tmp_path / "RESULTS.md"
+    report.write_text(results_markdown(empty, cfg, report))
+    made = existing_section(report.read_text())
+    assert made and "| mujoco | rolling | 1h | 0 | climbs |" in "\n".join(made)
+    (empty / "timestep" / "timestep.parquet").unlink()
+    again = results_markdown(empty, cfg, report)
+    assert existing_section(again) == made and again.count(SECTION) == 1

@@ -173,14 +173,19 @@ def results_markdown(results: Path, cfg: Config, report_path: Path | None = None
 
 def _timestep_section(results: Path, cfg: Config, report_path: Path | None) -> list[str]:
     """The "Time step" section from ``results/timestep`` (``make timestep``); its figure
-    the gallery's copy beside the report, else the study's own."""
+    the gallery's copy beside the report, else the study's own.  Without that study, the
+    section the report already has (``cricket timestep --report`` wrote it) is kept."""
     import os
 
     from ..study.timestep import PARQUET
-    from .timestep import section
+    from .timestep import existing_section, section
 
     folder = results / "timestep"
     rows = _read(folder / PARQUET)
+    if rows is None and report_path is not None and Path(report_path).is_file():
+        kept = existing_section(Path(report_path).read_text(errors="replace"))
+        if kept:
+            return kept
     fig = None
     if report_path is not None:
         base = Path(report_path).parent
