@@ -34,7 +34,7 @@ from .base import (
 )
 from .mujoco_block import BlockRunner, sensors_off
 from .mujoco_cache import DataPool, SpecCache, project_numbering
-from .mujoco_drives import N_LEG_JOINTS, MujocoBelts, MujocoServos
+from .mujoco_drives import N_LEG_JOINTS, MujocoBelts, MujocoServos, use_substeps
 from .mujoco_model import WORLD_GROUP, urdf_problem
 from .mujoco_query import xyzw as _xyzw
 from .mujoco_world import claim_slot, fits, spare_slots, with_world_slots, world_geom
@@ -125,6 +125,7 @@ class MujocoEngine(NamedParts):
         mujoco.mj_forward(self.m, self.d)
         self.robot = 0
         self._servos = MujocoServos(self.m, self.d, cfg)
+        use_substeps(self, cfg.mujoco.physics_substeps)
         return self.robot
 
     def _set_index(self, index: tuple[dict, ...]) -> None:
@@ -323,13 +324,14 @@ class MujocoEngine(NamedParts):
         self.steps += 1
 
     _blocks: BlockRunner | None = None
+    _report = None  # with physics substeps: the last step's meter report (use_substeps)
     supports_blocks = True
 
     def run_block(self, n_steps: int, every: int = 1):
         """``n_steps`` steps in one call (``mujoco_block``) when the belts run and the servos
         are the native ones, and no per-step rule would act in them; else None."""
-        if self._belts is None or self._python_servo or self._pending_force:
-            return None
+        if self._belts is None or self._python_servo or self._pending_force or self._report:
+            return None  # (a report: physics substeps, blocks step at the control period)
         if self._blocks is None:
             self.m  # noqa: B018 - compiles a new world geom first
             bodies = dict(self._world)
@@ -338,6 +340,8 @@ class MujocoEngine(NamedParts):
 
     def end_block(self, row: int) -> None:
         """Leave the state as it was after the last block's step ``row``."""
+        if self._blocks is None:
+            raise SimError("no block ran")
         self._blocks.restore(row)
 
     def torque_control(self, indices, torques_nm) -> None:
@@ -453,6 +457,9 @@ class _ServoDrive:
         self.eng._servos.hold(q_rad, qd_rad_s)
 
     def step(self) -> tuple[list[float], list[float]]:
+        rep = self.eng._report
+        if rep is not None:  # physics substeps: their report
+            return rep[0][:N_LEG_JOINTS].tolist(), rep[1][:N_LEG_JOINTS].tolist()
         d = self.eng.d
         return (
             d.actuator_force[:N_LEG_JOINTS].tolist(),
@@ -470,5 +477,8 @@ class _BeltDrive:
     def apply(self, belt_speed_m_s) -> tuple[list[float], list[float]]:
         b = self.eng._belts
         b.command_speeds(belt_speed_m_s)
+        rep = self.eng._report
+        if rep is not None:  # physics substeps: their report
+            return rep[0][N_LEG_JOINTS:].tolist(), rep[1][N_LEG_JOINTS:].tolist()
         tau, om = b.drive_torque_speed()
         return tau.tolist(), om.tolist()

@@ -1,19 +1,26 @@
-"""The time-step study's report: a markdown table and a figure (``cricket timestep``).
+"""The time-step study's report: tables, the "Time step" section and a figure
+(``cricket timestep``; ``cricket reproduce`` takes the section from ``results/timestep``).
 
 Reads the rows of :func:`cricket_batch.study.timestep.run_timestep` (``timestep.parquet``)
-and sets each step beside the next finer one (:func:`~cricket_batch.study.timestep.compare`).
+and sets the runs side by side (:func:`~cricket_batch.study.timestep.compare`).
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from ..control.registry import GAITS, REGISTRY, TRANSITION, TRANSITION_MARKER
-from ..study.timestep import TOLERANCE_FRAC, compare
+from ..study.timestep import NUDGE_M, PAIRS, SUBSTEP_KEYS, TOLERANCE_FRAC, compare
 from .style import COL_W_IN, _save, plt
+
+SECTION = "## Time step"
+HALVED = "default/half"
+NUDGED = "default/nudged"
+RUNS = ("before", "default", "half", "nudged")
 
 
 def gait_order() -> tuple[str, ...]:
@@ -28,111 +35,229 @@ def gait_marker(gait: str) -> str:
     return dict(REGISTRY[gait].plot).get("marker", "o")
 
 
+def _where(r) -> str:
+    return f"{r['gait']} {r['step_height_m']:.3g} m seed {r['seed']}"
+
+
 def summary(rows: pd.DataFrame) -> pd.DataFrame:
-    """Per engine and halving: the largest |energy change| and where, the trials, those
-    within the tolerance, and the outcomes that differ."""
+    """Per engine and pair of runs: the trials, those within the tolerance, the largest
+    |energy change| and where, the outcomes that differ; for the halving also those
+    within the tolerance or within the same trial's change when nudged."""
     c = compare(rows)
     out = []
-    for (eng, label), g in c.groupby(["engine", "label"], sort=False):
-        w = g.loc[g["energy_change_frac"].abs().idxmax()]
+    for (eng, pair), g in c.groupby(["engine", "pair"], sort=False):
+        a = g["energy_change_frac"].abs()
+        w = g.loc[a.idxmax()]
+        floor = math.nan
+        if pair == HALVED:
+            n = c[(c.engine == eng) & (c.pair == NUDGED)].set_index(
+                ["gait", "step_height_m", "seed"]
+            )
+            keyed = g.set_index(["gait", "step_height_m", "seed"])
+            nudge = n["energy_change_frac"].abs().reindex(keyed.index)
+            lim = np.maximum(TOLERANCE_FRAC, nudge.fillna(0.0).to_numpy())
+            floor = int((keyed["energy_change_frac"].abs().to_numpy() <= lim).sum())
+        means = _seed_means(g)
+        mw = means.loc[means.abs().idxmax()] if len(means) else math.nan
         out.append(
             dict(
                 engine=eng,
-                halving=label,
+                pair=pair,
+                label=str(w["label"]),
                 trials=len(g),
-                max_abs_energy_change_frac=float(abs(w["energy_change_frac"])),
-                worst=f"{w['gait']} {w['step_height_m']:.3g} m seed {w['seed']}",
-                within_tolerance=int((g["energy_change_frac"].abs() <= TOLERANCE_FRAC).sum()),
+                means=len(means),
+                means_within_tolerance=int((means.abs() <= TOLERANCE_FRAC).sum()),
+                worst_mean_change_frac=float(mw),
+                within_tolerance=int((a <= TOLERANCE_FRAC).sum()),
+                within_tolerance_or_nudge=floor,
+                max_abs_energy_change_frac=float(a.max()),
+                worst=_where(w),
+                worst_change_frac=float(w["energy_change_frac"]),
                 outcome_changes=int((~g["same_outcome"]).sum()),
             )
         )
     return pd.DataFrame(out)
 
 
-def _run_label(dt_s: float, k: int, base_k: int) -> str:
-    ms = f"{dt_s * 1000:g} ms"
-    return ms if k == base_k else f"{ms} (physics {dt_s / k * 1000:g} ms)"
+def _seed_means(g: pd.DataFrame) -> pd.Series:
+    """The change of the mean energy over the seeds, per gait and height (what a threshold
+    table is built from)."""
+    m = g.groupby(["gait", "step_height_m"])[["energy_j", "energy_2_j"]].mean()
+    return m["energy_2_j"] / m["energy_j"] - 1.0
+
+
+def _physics_ms(rows: pd.DataFrame, engine: str, run: str) -> str:
+    r = rows[(rows.engine == engine) & (rows.run == run)]
+    return "-" if r.empty else f"{float(r['physics_dt_s'].iloc[0]) * 1000:g} ms"
 
 
 def markdown(rows: pd.DataFrame, h_m: float) -> str:
-    """The summary and the per-trial table (energy of every run, change per halving)."""
+    """The summary table, the runs of each engine, and every trial's energies."""
     s = summary(rows)
+    tol = f"{TOLERANCE_FRAC:.0%}"
     lines = [
-        f"| engine | halved | trials | largest energy change | where | within {TOLERANCE_FRAC:.0%} "
-        "| outcome changes |",
-        "|---|---|---|---|---|---|---|",
+        f"| engine | runs compared | trials | energies within {tol} | within {tol} or the "
+        f"nudge's change | largest change | where | outcome changes | seed means within {tol} "
+        "| largest change of a mean |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in s.itertuples():
+        fl = r.within_tolerance_or_nudge
+        fl = "-" if fl != fl else int(fl)
         lines.append(
-            f"| {r.engine} | {r.halving} | {r.trials} | {r.max_abs_energy_change_frac:.2%} | "
-            f"{r.worst} | {r.within_tolerance} | {r.outcome_changes} |"
+            f"| {r.engine} | {r.label} | {r.trials} | {r.within_tolerance} | {fl} | "
+            f"{r.worst_change_frac:+.2%} | {r.worst} | {r.outcome_changes} | "
+            f"{r.means_within_tolerance} of {r.means} | {r.worst_mean_change_frac:+.2%} |"
         )
-    base = rows.groupby("engine")["traction_substeps"].min().to_dict()  # the config's
-    runs = rows[["engine", "dt_s", "traction_substeps"]].drop_duplicates()
-    runs = runs.sort_values(["traction_substeps", "dt_s"], ascending=[True, False])
-    heads = []
-    for e, d, k in runs.itertuples(index=False):
-        h = _run_label(float(d), int(k), int(base[e]))
-        if h not in heads:
-            heads.append(h)
+    engines = list(dict.fromkeys(rows["engine"]))
+    lines += ["", "| engine | key | " + " | ".join(RUNS) + " |", "|---|---|" + "---|" * len(RUNS)]
+    for e in engines:
+        cells = " | ".join(_physics_ms(rows, e, run) for run in RUNS)
+        lines.append(f"| {e} (physics step) | `{SUBSTEP_KEYS[e]}` | {cells} |")
     lines += [
         "",
-        f"| engine | gait | height | seed | outcome | {' | '.join(heads)} | change per halving |",
-        "|---|---|---|---|---|" + "---|" * len(heads) + "---|",
+        "| engine | gait | height | seed | outcome | "
+        + " | ".join(f"{r} (J)" for r in RUNS)
+        + " | halved | nudged |",
+        "|---|---|---|---|---|" + "---|" * (len(RUNS) + 2),
     ]
-    keys = ["engine", "gait", "step_height_m", "seed"]
     c = compare(rows)
+    keys = ["engine", "gait", "step_height_m", "seed"]
     for k, g in rows.groupby(keys, sort=True):
-        cells = {}
-        for r in g.itertuples():
-            cells[_run_label(r.dt_s, int(r.traction_substeps), int(base[r.engine]))] = r
-        top = g.sort_values("dt_s", ascending=False).iloc[0]
-        outcome = "climbs" if bool(top["success"]) else str(top["failure_reason"])
-        if top["gait"] == "transition" and bool(top["switched"]):
-            outcome += f", to {top['switch_gait']}"
-        es = " | ".join(f"{cells[h].energy_total_j:.2f}" if h in cells else "-" for h in heads)
+        by = {r.run: r for r in g.itertuples()}
+        top = by.get("default", g.iloc[0])
+        outcome = "climbs" if bool(top.success) else str(top.failure_reason)
+        if top.gait == TRANSITION and bool(top.switched):
+            outcome += f", to {top.switch_gait}"
+        es = " | ".join(f"{by[r].energy_total_j:.2f}" if r in by else "-" for r in RUNS)
         m = c[(c.engine == k[0]) & (c.gait == k[1]) & (c.step_height_m == k[2]) & (c.seed == k[3])]
-        ch = [
-            f"{r.label}: {r.energy_change_frac:+.2%}" + ("" if r.same_outcome else " (outcome!)")
-            for r in m.itertuples()
-        ]
+        ch = []
+        for pair in (HALVED, NUDGED):
+            p = m[m.pair == pair]
+            if p.empty:
+                ch.append("-")
+                continue
+            mark = "" if bool(p.same_outcome.iloc[0]) else " (outcome!)"
+            ch.append(f"{float(p.energy_change_frac.iloc[0]):+.2%}{mark}")
         lines.append(
-            f"| {k[0]} | {k[1]} | {k[2] / h_m:g}h | {k[3]} | {outcome} | {es} | {'; '.join(ch)} |"
+            f"| {k[0]} | {k[1]} | {k[2] / h_m:g}h | {k[3]} | {outcome} | {es} | {' | '.join(ch)} |"
         )
     return "\n".join(lines) + "\n"
 
 
+def section(rows: pd.DataFrame | None, h_m: float, figure_path: str | None = None) -> list[str]:
+    """The report's "Time step" section (lines), from the study's rows (None: not run)."""
+    out = ["", SECTION, ""]
+    if rows is None:
+        return out + ["(no time-step study: `make timestep` runs it into `results/timestep`)"]
+    seeds = int(rows["seed"].max()) + 1
+    heights = ", ".join(f"{x / h_m:g}h" for x in sorted(set(rows["step_height_m"])))
+    out += [
+        f"Rolling, both gaits and the transition at {heights}, seeds 0-{seeds - 1}, on both "
+        "engines (`cricket timestep`). The control period is the paper's "
+        f"{float(rows['dt_s'].iloc[0]) * 1000:g} ms throughout (gaits, servo targets, belt "
+        "commands, the meter's records); what changes is the physics step under it: "
+        "`before` one physics step per control step (the paper's single step), `default` "
+        "the config's, `half` twice as many physics steps, `nudged` the default with the "
+        f"step placed {NUDGE_M * 1e6:g} \u00b5m further (the trial's own sensitivity, far "
+        "below any physical tolerance). Each run builds its own threshold table, so a "
+        "transition's switch follows the thresholds measured at its setting. Converged "
+        f"means: halving the physics step moves the energy by at most {TOLERANCE_FRAC:.0%} "
+        "and the outcome (success, failure reason, switch and its gait) not at all. "
+        f"`within {TOLERANCE_FRAC:.0%} or the nudge's change`: the halving moves the energy "
+        f"by no more than {TOLERANCE_FRAC:.0%} or than the nudge moves the same trial's; "
+        "`seed means`: the mean over the seeds of each gait and height (what a threshold "
+        "table is built from). Why the step is what it is: `urdf/cricket/README.md`, "
+        '"Time step".',
+        "",
+    ]
+    out += markdown(rows, h_m).rstrip("\n").split("\n")
+    if figure_path:
+        out += ["", f"![Energy change per pair of runs]({figure_path})"]
+    return out
+
+
+def _bounds(src: list[str]) -> tuple[int, int] | None:
+    """The lines ``[i, j)`` of the "Time step" section in a report's lines, or None."""
+    try:
+        i = src.index(SECTION)
+    except ValueError:
+        return None
+    j = next((k for k in range(i + 1, len(src)) if src[k].startswith("## ")), len(src))
+    return i, j
+
+
+def existing_section(text: str) -> list[str] | None:
+    """A report's "Time step" section (lines, as :func:`section` gives them), or None."""
+    src = text.split("\n")
+    b = _bounds(src)
+    if b is None:
+        return None
+    lines = src[b[0] : b[1]]
+    while lines and not lines[-1].strip():
+        lines.pop()
+    return ["", *lines]
+
+
+def splice(text: str, lines: list[str]) -> str:
+    """``text`` (a report) with its "Time step" section replaced by ``lines`` (the
+    section up to the next ``## `` heading), or ``lines`` appended."""
+    body = "\n".join(lines).strip("\n") + "\n"
+    src = text.split("\n")
+    b = _bounds(src)
+    if b is None:
+        return text.rstrip("\n") + "\n\n" + body
+    i, j = b
+    tail = "\n".join(src[j:])
+    return "\n".join(src[:i]).rstrip("\n") + "\n\n" + body + ("\n" + tail if tail else "")
+
+
+YTICKS = (-30, -10, -5, -2, -1, 0, 1, 2, 5)  # per cent
+TICKS = {  # a pair's tick label in the figure
+    "default/half": "default ->\nhalf the step",
+    "before/default": "single 2 ms step\n-> default",
+    "default/nudged": "default ->\n10 \u00b5m further",
+}
+
+
 def figure(rows: pd.DataFrame, out: Path, name: str = "timestep") -> list[Path]:
-    """Energy change per halving, one panel per engine, one column per halving; the band
-    is the 1 % tolerance."""
+    """Energy change per pair of runs, one panel per engine, one column per pair; the
+    band is the 1 % tolerance (the axis linear within +-2 %, logarithmic beyond)."""
     c = compare(rows)
     engines = list(dict.fromkeys(c["engine"]))
     fig, axes = plt.subplots(
-        1, len(engines), figsize=(COL_W_IN * 2, 2.6), sharey=True, squeeze=False
+        1, len(engines), figsize=(COL_W_IN * 2, 2.8), sharey=True, squeeze=False
     )
     rng = np.random.default_rng(0)
     order = gait_order()
-    offset = {g: 0.2 * (i - (len(order) - 1) / 2) for i, g in enumerate(order)}
+    offset = {g: 0.15 * (i - (len(order) - 1) / 2) for i, g in enumerate(order)}
+    pairs = [f"{a}/{b}" for a, b, _ in PAIRS if f"{a}/{b}" in set(c["pair"])]
+    pos = {p: i for i, p in enumerate(pairs)}
     for ax, eng in zip(axes[0], engines, strict=True):
         g = c[c["engine"] == eng]
-        labels = list(dict.fromkeys(g["label"]))
-        pos = {lab: i for i, lab in enumerate(labels)}
         ax.axhspan(-100 * TOLERANCE_FRAC, 100 * TOLERANCE_FRAC, color="0.88", zorder=0)
+        ax.axhline(0.0, color="0.6", lw=0.5, zorder=0)
         for gait in order:
             s = g[g["gait"] == gait]
             if s.empty:
                 continue
-            x = np.array([pos[lab] + offset[gait] for lab in s["label"]])
-            x = x + 0.03 * rng.standard_normal(len(s))
+            x = np.array([pos[p] + offset[gait] for p in s["pair"]])
+            x = x + 0.02 * rng.standard_normal(len(s))
             ax.scatter(
                 x, 100 * s["energy_change_frac"], s=10, marker=gait_marker(gait), label=gait,
                 alpha=0.8,
             )  # fmt: skip
-        ax.set_xticks(range(len(labels)))
-        ax.set_xticklabels([lab.replace(", ", "\n") for lab in labels])
-        ax.set_xlim(-0.6, len(labels) - 0.4)
-        ax.set_xlabel("halved")
+        ax.set_xticks(range(len(pairs)))
+        ax.set_xticklabels([TICKS.get(p, p) for p in pairs], fontsize=7)
+        ax.set_xlim(-0.6, len(pairs) - 0.4)
+        # linear within +-2 %, logarithmic beyond: the tolerance band and a 30 % error both
+        ax.set_yscale("symlog", linthresh=2.0, linscale=2.0)
+        ax.set_yticks(YTICKS)
+        ax.set_yticklabels([f"{t:+g}" if t else "0" for t in YTICKS])
+        ax.grid(False, axis="x")
         ax.set_title(eng)
     axes[0][0].set_ylabel("energy change (%)")
-    axes[0][-1].legend(loc="best")
+    handles, names = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="lower center", ncol=len(names), fontsize=7,
+               bbox_to_anchor=(0.5, -0.1), frameon=False)  # fmt: skip
     return _save(fig, out, name)
