@@ -80,6 +80,7 @@ def test_a_non_finite_energy_is_no_result(value, where):
     check_finite({"energy_total_j": 1.0, "energies": {"energy_fl_j": 0.0}})
 
 
+@pytest.mark.filterwarnings("ignore:divide by zero:RuntimeWarning")  # made so on purpose
 def test_a_trial_with_an_infinite_energy_is_an_error_row(tiny):
     from cricket_batch.model.overrides import apply_overrides
     from cricket_batch.study.executors import TrialSpec, run_one
