@@ -38,3 +38,15 @@ def test_nominal_rows_keep_the_configs_axis_values(cfg):
     assert _nominal(rows, cfg)["world.ground_friction"].tolist() == [f0]
     plain = pd.DataFrame({"seed": [0, 1]})
     assert len(_nominal(plain, cfg)) == 2 and _nominal(None, cfg) is None
+    # a study over terrain and criteria: the config's criterion, and a step friction the
+    # config leaves unset (a wet step's rows are not the nominal terrain's)
+    study = pd.DataFrame(
+        {
+            "seed": [0, 0, 0, 0],
+            "world.ground_friction": [f0] * 4,
+            "world.step_friction": [float("nan"), 0.3, float("nan"), float("nan")],
+            "transition.criterion": [cfg.transition.criterion, cfg.transition.criterion,
+                                     "stall", cfg.transition.criterion],
+        }
+    )  # fmt: skip
+    assert _nominal(study, cfg).index.tolist() == [0, 3]

@@ -117,15 +117,23 @@ def _switch(trans, k: float, h_m: float) -> tuple[str, dict | None]:
 
 def _nominal(rows: pd.DataFrame | None, cfg: Config) -> pd.DataFrame | None:
     """The rows at the config's own values of any swept axis (columns named like
-    ``world.ground_friction``: a ``--set`` axis of the sweep)."""
+    ``world.ground_friction`` or ``transition.criterion``: a ``--set`` axis of the sweep;
+    a key the config leaves unset: the rows that left it unset too)."""
     if rows is None:
         return None
     keep = pd.Series(True, index=rows.index)
     for col in (c for c in rows.columns if "." in c):
         section, _, key = col.partition(".")
-        value = getattr(getattr(cfg, section, None), key, None)
-        if isinstance(value, int | float):
-            keep &= (rows[col] - value).abs() < 1e-9
+        part = getattr(cfg, section, None)
+        if part is None or not hasattr(part, key):
+            continue
+        value = getattr(part, key)
+        if isinstance(value, bool) or isinstance(value, str):
+            keep &= rows[col].astype(object) == value  # e.g. transition.criterion
+        elif isinstance(value, int | float):
+            keep &= (pd.to_numeric(rows[col], errors="coerce") - value).abs() < 1e-9
+        elif value is None:  # unset in the config (a wet step's step_friction): unset rows
+            keep &= rows[col].isna()
     return rows[keep]
 
 
