@@ -15,7 +15,7 @@ from cricket_batch.study.trial import run_trial  # noqa: E402
 
 
 def _mj(cfg, **mujoco):
-    """MuJoCo at one physics step per control step (blocks run only there), or ``mujoco``."""
+    """MuJoCo at one physics step per control step, or as ``mujoco`` says."""
     mujoco = {"physics_substeps": 1, **mujoco}
     return cfg.model_copy(
         update={
@@ -49,22 +49,30 @@ def _count_blocks(monkeypatch) -> dict:
     return seen
 
 
-@pytest.mark.parametrize(("height_h", "seed"), [(1.0, 0), (3.5, 1)])
-def test_blocks_give_the_step_by_step_trial(cfg, monkeypatch, height_h, seed):
-    """Rolling 1h (a success, ending inside a block) and 3.5h (stuck at the face): the
-    same row and the same series, bit for bit, with blocks as without."""
-    per_step = run_trial(_mj(cfg, block_samples=0), "rolling", height_h * cfg.h_m, seed)
+@pytest.mark.parametrize(
+    ("height_h", "seed", "k"), [(1.0, 0, 1), (3.5, 1, 1), (1.0, 0, 2), (3.5, 1, 2)]
+)
+def test_blocks_give_the_step_by_step_trial(cfg, monkeypatch, height_h, seed, k):
+    """Rolling 1h (a success, ending inside a block) and 3.5h (stuck at the face), at one
+    and at two physics steps per control step: the same row and the same series, bit for
+    bit, with blocks as without."""
+    per_step = run_trial(
+        _mj(cfg, block_samples=0, physics_substeps=k), "rolling", height_h * cfg.h_m, seed
+    )
     seen = _count_blocks(monkeypatch)
-    blocks = run_trial(_mj(cfg, block_samples=50), "rolling", height_h * cfg.h_m, seed)
+    blocks = run_trial(
+        _mj(cfg, block_samples=50, physics_substeps=k), "rolling", height_h * cfg.h_m, seed
+    )
     assert seen["taken"] >= 5
     _same_trial(per_step, blocks)
     assert per_step.row["success"] == (height_h == 1.0)
 
 
-def test_blocks_fall_back_to_steps_where_a_rule_acts(cfg, monkeypatch):
+@pytest.mark.parametrize("k", [1, 2])
+def test_blocks_fall_back_to_steps_where_a_rule_acts(cfg, monkeypatch, k):
     """Too few contact slots for a pod's contacts: those blocks are refused and stepped one
     step at a time, and the trial is still the step-by-step one."""
-    c = _mj(cfg, belt_contact_slots=1)
+    c = _mj(cfg, belt_contact_slots=1, physics_substeps=k)
     short = c.model_copy(update={"trial": c.trial.model_copy(update={"max_duration_s": 1.5})})
     per_step = run_trial(
         short.model_copy(update={"mujoco": short.mujoco.model_copy(update={"block_samples": 0})}),
@@ -78,15 +86,16 @@ def test_blocks_fall_back_to_steps_where_a_rule_acts(cfg, monkeypatch):
     _same_trial(per_step, blocks)
 
 
-def test_dc_motor_belts_ramp_and_limit_in_blocks_as_step_by_step(cfg):
+@pytest.mark.parametrize("k", [1, 2])
+def test_dc_motor_belts_ramp_and_limit_in_blocks_as_step_by_step(cfg, k):
     """A weak DC drive: the belts' speeds ramp and sag onto the motor's line at the face;
     blocks step the ramp (surface speeds change each step) and refuse the overloads."""
     tr = cfg.motors.track.model_copy(
         update={"drive": "dc_motor", "supply_voltage_v": 20.0, "ra_ohm": 40.0}
     )
     weak = cfg.model_copy(update={"motors": cfg.motors.model_copy(update={"track": tr})})
-    a = run_trial(_mj(weak, block_samples=0), "rolling", 2 * cfg.h_m, 0)
-    b = run_trial(_mj(weak, block_samples=20), "rolling", 2 * cfg.h_m, 0)
+    a = run_trial(_mj(weak, block_samples=0, physics_substeps=k), "rolling", 2 * cfg.h_m, 0)
+    b = run_trial(_mj(weak, block_samples=20, physics_substeps=k), "rolling", 2 * cfg.h_m, 0)
     _same_trial(a, b)
 
 

@@ -146,7 +146,8 @@ def test_mujoco_substeps_step_the_physics_under_the_control_step():
         assert float(sim.d.time) - t0 == pytest.approx(cfg.sim.dt_s)
         tau, _ = robot.servo_step()
         assert len(tau) == 16 and all(math.isfinite(t) for t in tau)
-        assert sim.run_block(10, 5) is None  # blocks step at the control period only
+        assert sim.physics_substeps == 4  # blocks step 4 physics steps a step too
+        # (tests/test_mujoco_blocks.py: blocks at 2 physics steps give the per-step trial)
     finally:
         sim.close()
 

@@ -325,13 +325,14 @@ class MujocoEngine(NamedParts):
 
     _blocks: BlockRunner | None = None
     _report = None  # with physics substeps: the last step's meter report (use_substeps)
+    physics_substeps = 1  # physics steps per step (use_substeps)
     supports_blocks = True
 
     def run_block(self, n_steps: int, every: int = 1):
         """``n_steps`` steps in one call (``mujoco_block``) when the belts run and the servos
         are the native ones, and no per-step rule would act in them; else None."""
-        if self._belts is None or self._python_servo or self._pending_force or self._report:
-            return None  # (a report: physics substeps, blocks step at the control period)
+        if self._belts is None or self._python_servo or self._pending_force:
+            return None
         if self._blocks is None:
             self.m  # noqa: B018 - compiles a new world geom first
             bodies = dict(self._world)

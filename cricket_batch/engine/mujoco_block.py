@@ -29,7 +29,7 @@ from mujoco import rollout as _rollout
 
 from ..model.config import LEGS
 from .base import StepBlock
-from .mujoco_drives import N_LEG_JOINTS
+from .mujoco_drives import N_LEG_JOINTS, substep_reports
 
 # a pod contact sensor's slot: found (1), force (3, contact frame), normal (3), tangent (3)
 _CON_DATA = (
@@ -109,6 +109,8 @@ class BlockRunner:
         self._mid_state = np.empty((1, self.nstate))
         self._mid_warm = np.empty((1, m.nv))
         self._n = 0
+        self._held_report = None  # with physics substeps: the report before the block
+        self._reports = None  # and each of its steps' reports
         self._alloc(1)
 
     def _alloc(self, n: int) -> None:
@@ -119,30 +121,35 @@ class BlockRunner:
         self._sens = np.empty((1, n, m.nsensordata))
 
     def run(self, n: int, every: int = 1) -> StepBlock | None:
+        """``n`` steps (``k = eng.physics_substeps`` physics steps each: ``n k`` engine
+        steps in one call), or None where a per-step rule would act (state unchanged)."""
         eng = self.eng
         m, d = eng.m, eng.d
+        k = eng.physics_substeps
         servos, belts = eng._servos, eng._belts
         if not self._servos_idle(d.qvel[servos.vs], servos):
             return None  # the speed rule acts on the first step: step by step
-        planned = belt_speeds(belts, n)
+        n_phys = n * k
+        planned = belt_speeds(belts, n_phys)
         if planned is None:
             return None  # a drive limit acts on the first step
         speeds, ramp_steps = planned
         held_tau, held_om = self._held()
-        if n != self._n:
-            self._alloc(n)
+        if n_phys != self._n:
+            self._alloc(n_phys)
         mujoco.mj_getState(m, d, self._state0[0], self.FULL)
         self._warm0[0] = d.qacc_warmstart
         # what the servo reports before the next step (the last step's): kept for restore
         self._held_act = (d.actuator_force.copy(), d.actuator_velocity.copy())
+        self._held_report = eng._report
         self._ctrl[0] = d.ctrl
         ramp = ramp_steps > 0
         m.opt.disableflags &= ~_DSBL_SENSOR
         try:
             # step by step while the belts ramp; in one call from where they are on
             self.ramp_steps(ramp_steps, speeds, belts)
-            if ramp_steps < n:
-                self.engine_steps(n - ramp_steps, ramp_steps)
+            if ramp_steps < n_phys:
+                self.engine_steps(n_phys - ramp_steps, ramp_steps)
         finally:
             sensors_off(m)
         sens = self._sens[0]
@@ -154,13 +161,15 @@ class BlockRunner:
         if not ok:
             self.restore()
             return None
-        om_prev = np.concatenate([belts._applied[None], speeds[:-1]]) / belts.radius
         belts.speed = speeds[-1].copy()
         belts._steady = bool(np.array_equal(belts.speed, belts.command))
         belts._applied = belts.speed.copy()
         belts.force = force[-1].copy()
         eng.steps += n
-        return self._block(sens, force, held_tau, held_om, om_prev, belts, every)
+        if k == 1:
+            om_prev = np.concatenate([belts._applied[None], speeds[:-1]]) / belts.radius
+            return self._block(sens, force, held_tau, held_om, om_prev, belts, every)
+        return self._sub_block(sens, force, speeds, belts, n, k, every)
 
     def engine_steps(self, n: int, start: int = 0) -> None:
         """The block's steps ``start`` to ``start + n`` from the data's state, in one call:
@@ -205,7 +214,10 @@ class BlockRunner:
     def _held(self) -> tuple[np.ndarray, np.ndarray]:
         """What the servo and the belt drive report before the block's first step (the last
         step's torques and speeds), as one row of the meter's order."""
-        d, belts = self.eng.d, self.eng._belts
+        eng = self.eng
+        if eng._report is not None:  # physics substeps: the last control step's report
+            return eng._report
+        d, belts = eng.d, eng._belts
         tau_d, om_d = belts.drive_torque_speed()
         return (
             np.concatenate([d.actuator_force[:N_LEG_JOINTS], tau_d]),
@@ -257,10 +269,28 @@ class BlockRunner:
         f = f.T
         return f, _within(f, speeds, belts, ramp)
 
+    def _sub_block(self, sens, force, speeds, belts, n: int, k: int, every: int) -> StepBlock:
+        """The block's record with ``k`` physics steps per step: each step's meter row is
+        the report of the step before it (:func:`substep_reports` of its physics steps, as
+        ``run_substeps`` gives it), the poses after the last physics step of each sample."""
+        c = N_LEG_JOINTS + 4
+        tau_p = np.empty((n * k, c))
+        om_p = np.empty_like(tau_p)
+        tau_p[:, :N_LEG_JOINTS] = sens[:, self.a_frc : self.a_frc + N_LEG_JOINTS]
+        om_p[:, :N_LEG_JOINTS] = sens[:, self.a_vel : self.a_vel + N_LEG_JOINTS]
+        tau_p[:, N_LEG_JOINTS:] = force * belts.radius
+        om_p[:, N_LEG_JOINTS:] = speeds / belts.radius
+        rep_tau, rep_om = substep_reports(tau_p.reshape(n, k, c), om_p.reshape(n, k, c))
+        self._reports = (rep_tau, rep_om)
+        tau = np.empty((n, c))
+        om = np.empty_like(tau)
+        tau[0], om[0] = self._held_report
+        tau[1:], om[1:] = rep_tau[:-1], rep_om[:-1]
+        self.eng._report = (rep_tau[-1].copy(), rep_om[-1].copy())
+        return self._record(sens, tau, om, slice(every * k - 1, None, every * k))
+
     def _block(self, sens, force, held_tau, held_om, om_prev, belts, every) -> StepBlock:
         n = sens.shape[0]
-        rows = slice(every - 1, None, every)  # the steps the pose is wanted after
-        st = self._state[0, rows]
         tau = np.empty((n, N_LEG_JOINTS + 4))
         om = np.empty_like(tau)
         tau[0], om[0] = held_tau, held_om
@@ -268,6 +298,12 @@ class BlockRunner:
         om[1:, :N_LEG_JOINTS] = sens[:-1, self.a_vel : self.a_vel + N_LEG_JOINTS]
         tau[1:, N_LEG_JOINTS:] = force[:-1] * belts.radius
         om[1:, N_LEG_JOINTS:] = om_prev[1:]
+        return self._record(sens, tau, om, slice(every - 1, None, every))
+
+    def _record(self, sens, tau, om, rows: slice) -> StepBlock:
+        """The block's record: the meter's rows, and the poses after the engine steps
+        ``rows`` (the samples)."""
+        st = self._state[0, rows]
         # FULLPHYSICS: time, then qpos (the free joint first), then qvel (views: the block
         # is valid until the next one)
         q = st[:, 1:8]
@@ -296,11 +332,15 @@ class BlockRunner:
             mujoco.mj_setState(m, d, self._state0[0], self.FULL)
             d.qacc_warmstart[:] = self._warm0[0]
             d.actuator_force[:], d.actuator_velocity[:] = self._held_act
+            eng._report = self._held_report
             eng._belts._apply_speed()  # the belts' surfaces as they were (a ramp moved them)
             return
-        mujoco.mj_setState(m, d, self._state[0, row], self.FULL)
+        k = eng.physics_substeps
+        mujoco.mj_setState(m, d, self._state[0, row * k + k - 1], self.FULL)
         mujoco.mj_forward(m, d)
-        eng.steps -= self._n - 1 - row
+        if k > 1:
+            eng._report = (self._reports[0][row].copy(), self._reports[1][row].copy())
+        eng.steps -= self._n // k - 1 - row
 
 
 @functools.lru_cache(maxsize=64)

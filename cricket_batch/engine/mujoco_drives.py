@@ -69,27 +69,35 @@ class MujocoServos:
             self._cut = False
 
 
-def substep_report(tau: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """One report (torques N m, speeds rad/s) for the physics steps of a control step
-    (rows: physics steps, columns: actuators), for a meter that integrates one value per
-    control step: the RMS torque signed as the mean torque, and the speed that gives the
-    mean positive power with it, so that the meter's ``max(tau w, 0)`` and ``tau^2`` are
-    the means over the rows exactly (where the RMS torque is 0, the first row's speed)."""
-    rms = np.sqrt((tau * tau).mean(axis=0))
-    sign = np.where(tau.sum(axis=0) < 0.0, -1.0, 1.0)
-    pos = np.maximum(tau * omega, 0.0).mean(axis=0)
+def substep_reports(tau: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One report (torques N m, speeds rad/s) per control step from its physics steps
+    (``tau``, ``omega``: (control steps, physics steps, actuators)), for a meter that
+    integrates one value per control step: the RMS torque signed as the mean torque, and
+    the speed that gives the mean positive power with it, so that the meter's
+    ``max(tau w, 0)`` and ``tau^2`` are the means over the physics steps exactly (where the
+    RMS torque is 0, the first physics step's speed).  The step-by-step path and blocks
+    both report through this function (the same arithmetic, bit for bit)."""
+    rms = np.sqrt((tau * tau).mean(axis=-2))
+    sign = np.where(tau.sum(axis=-2) < 0.0, -1.0, 1.0)
+    pos = np.maximum(tau * omega, 0.0).mean(axis=-2)
     safe = np.where(rms > 0.0, rms, 1.0)
-    return sign * rms, np.where(rms > 0.0, sign * pos / safe, omega[0])
+    return sign * rms, np.where(rms > 0.0, sign * pos / safe, omega[..., 0, :])
+
+
+def substep_report(tau: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`substep_reports` of one control step (rows: physics steps)."""
+    t, o = substep_reports(tau[None], omega[None])
+    return t[0], o[0]
 
 
 def use_substeps(eng, n: int) -> None:
     """``MujocoEngine`` ``eng`` with ``n`` physics steps of ``dt_s / n`` per :meth:`step`
-    (``mujoco.physics_substeps``; 1: as it is).  Blocks step at the control period only:
-    none with substeps (``supports_blocks`` False; ``_report`` set, see ``run_block``)."""
+    (``mujoco.physics_substeps``; 1: as it is).  Blocks run the same physics steps
+    (``mujoco_block``: ``n`` physics steps per control step, reported alike)."""
     if n == 1:
         return
     eng.set_physics_substeps(n)
-    eng.supports_blocks = False
+    eng.physics_substeps = n
     eng._report = (np.zeros(N_LEG_JOINTS + 4), np.zeros(N_LEG_JOINTS + 4))
     eng.step = functools.partial(run_substeps, eng, n)
 
