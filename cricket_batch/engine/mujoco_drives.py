@@ -8,6 +8,8 @@ drives are metered from the contact forces (:class:`MujocoBelts`).
 
 from __future__ import annotations
 
+import functools
+
 import mujoco
 import numpy as np
 
@@ -67,6 +69,68 @@ class MujocoServos:
             self._cut = False
 
 
+def substep_reports(tau: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One report (torques N m, speeds rad/s) per control step from its physics steps
+    (``tau``, ``omega``: (control steps, physics steps, actuators)), for a meter that
+    integrates one value per control step: the RMS torque signed as the mean torque, and
+    the speed that gives the mean positive power with it, so that the meter's
+    ``max(tau w, 0)`` and ``tau^2`` are the means over the physics steps exactly (where the
+    RMS torque is 0, the first physics step's speed).  The step-by-step path and blocks
+    both report through this function (the same arithmetic, bit for bit)."""
+    rms = np.sqrt((tau * tau).mean(axis=-2))
+    sign = np.where(tau.sum(axis=-2) < 0.0, -1.0, 1.0)
+    pos = np.maximum(tau * omega, 0.0).mean(axis=-2)
+    safe = np.where(rms > 0.0, rms, 1.0)
+    return sign * rms, np.where(rms > 0.0, sign * pos / safe, omega[..., 0, :])
+
+
+def substep_report(tau: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`substep_reports` of one control step (rows: physics steps)."""
+    t, o = substep_reports(tau[None], omega[None])
+    return t[0], o[0]
+
+
+def use_substeps(eng, n: int) -> None:
+    """``MujocoEngine`` ``eng`` with ``n`` physics steps of ``dt_s / n`` per :meth:`step`
+    (``mujoco.physics_substeps``; 1: as it is).  Blocks run the same physics steps
+    (``mujoco_block``: ``n`` physics steps per control step, reported alike)."""
+    if n == 1:
+        return
+    eng.set_physics_substeps(n)
+    eng.physics_substeps = n
+    eng._report = (np.zeros(N_LEG_JOINTS + 4), np.zeros(N_LEG_JOINTS + 4))
+    eng.step = functools.partial(run_substeps, eng, n)
+
+
+def run_substeps(eng, n: int) -> None:
+    """``n`` physics steps of ``MujocoEngine`` ``eng`` (its model's step ``dt_s / n``): the
+    servo targets, belt commands and applied forces held, the servos' speed rule and the
+    belts before and after each; the meter's report of them in ``eng._report`` (the leg
+    actuators' and drives' torques and speeds, :func:`substep_report`), which the servo
+    and the drive return before the next step as they return a single physics step's."""
+    servos = None if eng._servos is None or eng._python_servo else eng._servos
+    belts, m, d, mj_step = eng._belts, eng.m, eng.d, eng.mj_step
+    taus, oms = [], []
+    for _ in range(n):
+        if servos is not None:
+            servos.before_step()
+        if belts is not None:
+            belts.before_step()
+        mj_step(m, d)
+        tau, om = d.actuator_force[:N_LEG_JOINTS], d.actuator_velocity[:N_LEG_JOINTS]
+        if belts is not None:
+            belts.after_step()
+            bt, bo = belts.drive_torque_speed()
+            tau, om = np.concatenate((tau, bt)), np.concatenate((om, bo))
+        taus.append(tau.copy())
+        oms.append(om.copy())
+    if eng._pending_force:
+        d.xfrc_applied[:] = 0.0
+        eng._pending_force = False
+    eng._report = substep_report(np.array(taus), np.array(oms))
+    eng.steps += 1
+
+
 class MujocoBelts:
     """The four belts: surface velocities on the pod geoms, set each step from the belt
     speeds, and their drives metered from the contact forces.
@@ -113,7 +177,8 @@ class MujocoBelts:
             kt, r = drv.kt_joint_nm_per_a, self.radius
             self.v_noload = drv.supply_voltage_v * r / kt
             self.force_per_speed = kt * kt / (drv.ra_ohm * r * r)
-        self.alpha = min(1.0, cfg.sim.dt_s / cfg.mujoco.belt_response_s)
+        physics_dt_s = cfg.sim.dt_s / cfg.mujoco.physics_substeps
+        self.alpha = min(1.0, physics_dt_s / cfg.mujoco.belt_response_s)
         self.command = np.zeros(4)
         self._cmd_list = [0.0] * 4
         self._set_cmd_limits()
