@@ -65,10 +65,10 @@ def _number(v) -> float | None:
     return None if pd.isna(v) else float(v)
 
 
-def collect(out: Path, engine: str, heights: str, seeds: int) -> dict[str, dict]:
+def collect(out: Path, engine: str, heights: str, seeds: int, toml: str = "") -> dict[str, dict]:
     out.mkdir(parents=True, exist_ok=True)
     cfg = out / f"{engine}.toml"
-    cfg.write_text(f'extends = "cricket:default"\n[sim]\nengine = "{engine}"\n')
+    cfg.write_text(f'extends = "cricket:default"\n{toml}[sim]\nengine = "{engine}"\n')
     sweep = out / f"{engine}_sweep"
     gaits = "rolling,whole_body,rear_body"
     c = ("--config", str(cfg))
@@ -122,11 +122,24 @@ def main() -> None:
     ap.add_argument("--json", type=Path, required=True)
     ap.add_argument("--engines", default="pybullet,mujoco")
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="a config value for the trials (TOML), e.g. mujoco.physics_substeps=1: compare "
+        "new code at an old default against a reference recorded before it changed",
+    )
     a = ap.parse_args()
+    toml = ""
+    for item in a.set:
+        key, _, value = item.partition("=")
+        section, _, name = key.partition(".")
+        toml += f"[{section}]\n{name} = {value}\n"
     heights, seeds = ("1h,3.5h", 2) if a.quick else ("1h,2h,3h,3.5h,4h", 3)
     found: dict[str, dict] = {}
     for engine in a.engines.split(","):
-        found.update(collect(a.out, engine, heights, seeds))
+        found.update(collect(a.out, engine, heights, seeds, toml))
     if a.mode == "record":
         a.json.write_text(json.dumps(found, indent=1, sort_keys=True) + "\n")
         print(f"recorded {len(found)} trials into {a.json}")
