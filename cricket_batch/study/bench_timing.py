@@ -33,6 +33,16 @@ def _physics_steps(cfg, row) -> int:
     return _steps(cfg, row) * per
 
 
+def _engine_steps_kept(cfg, row) -> int:
+    """The bare engine steps of the trial, as the timed calls count them: PyBullet's
+    ``stepSimulation`` (``pybullet.traction_substeps`` a control step with the traction
+    track model), MuJoCo's physics steps (``mujoco.physics_substeps`` a control step:
+    one ``mj_step`` each, and a block's rollout counts its physics steps)."""
+    if cfg.sim.engine == "mujoco":
+        return _steps(cfg, row) * cfg.mujoco.physics_substeps
+    return _physics_steps(cfg, row)
+
+
 def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple:
     """Run one trial, timing the whole of it and, separately, every bare engine step inside
     it (two clock reads a call, charged to the overhead): PyBullet's ``BulletEngine.step`` (one
@@ -84,7 +94,7 @@ def _timed_trial(cfg, gait: str, height_m: float, seed: int) -> tuple:
     finally:
         for owner, name, orig in saved:
             setattr(owner, name, orig)
-    kept = _physics_steps(cfg, res.row)
+    kept = _engine_steps_kept(cfg, res.row)
     engine_s = engine[0] * min(1.0, kept / engine[1]) if engine[1] else engine[0]
     return wall, engine_s, cpu, res.row, span[1] - span[0], engine[1]
 
