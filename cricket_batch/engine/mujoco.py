@@ -364,17 +364,8 @@ class MujocoEngine(NamedParts):
         raise SimError("the engine's own position motors are PyBullet's; MuJoCo's leg "
                        "servos are servo_drive's")  # fmt: skip
 
-    def apply_force(self, link: int, force_n, position_m) -> None:
-        b = self._link_body[link]
-        f = np.asarray(force_n, dtype=float)
-        r = np.asarray(position_m, dtype=float) - self.d.xipos[b]
-        self.d.xfrc_applied[b, :3] += f
-        self.d.xfrc_applied[b, 3:] += np.cross(r, f)
-        self._pending_force = True
-
-    def apply_forces(self, items) -> None:
-        for link, force_n, position_m in items:
-            self.apply_force(link, force_n, position_m)
+    apply_force = _q.apply_force
+    apply_forces = _q.apply_forces
 
     # ------------------------------------------------------------------ state
     def joint_states(self, indices) -> JointStates:

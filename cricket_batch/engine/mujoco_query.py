@@ -95,6 +95,23 @@ def contacts(eng, other: int | None = None) -> list[Contact]:
     return out
 
 
+def apply_force(eng, link: int, force_n, position_m) -> None:
+    """A world-frame force at a world point of one of the robot's links (lasts one step:
+    ``xfrc_applied`` is cleared after it)."""
+    b = eng._link_body[link]
+    f = np.asarray(force_n, dtype=float)
+    r = np.asarray(position_m, dtype=float) - eng.d.xipos[b]
+    eng.d.xfrc_applied[b, :3] += f
+    eng.d.xfrc_applied[b, 3:] += np.cross(r, f)
+    eng._pending_force = True
+
+
+def apply_forces(eng, items) -> None:
+    """:func:`apply_force` for each ``(link, force_n, position_m)`` of ``items``."""
+    for link, force_n, position_m in items:
+        apply_force(eng, link, force_n, position_m)
+
+
 def link_contact_points(eng, links) -> list[list[tuple]]:
     """Per link of ``links``: the points ((x, y, z) floats) of its contacts with the world,
     in the order of :func:`contacts` (the same numbers as its ``position_m``), in plain
