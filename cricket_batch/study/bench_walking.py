@@ -114,12 +114,15 @@ def _wrap_parts(bd: _Breakdown, engine: str) -> None:
 
     if engine == "mujoco":
         from ..engine import mujoco as mj
+        from ..engine import mujoco_drives
         from ..engine.mujoco_block import BlockRunner
 
         eng = mj.MujocoEngine
         bd.wrap(eng, "mj_step", "engine")
         bd.wrap(BlockRunner, "engine_steps", "engine")
         bd.wrap(eng, "step", "engine_python")
+        # with physics substeps an engine's step is run_substeps (bound when it loads)
+        bd.wrap(mujoco_drives, "run_substeps", "engine_python")
         bd.wrap(mj._ServoDrive, "step", "drives")
         bd.wrap(mj._ServoDrive, "hold", "drives")
         bd.wrap(mj._BeltDrive, "apply", "drives")
