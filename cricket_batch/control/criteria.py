@@ -73,6 +73,8 @@ class Signals:
 
 
 STOP = "stop"  # the decision that no mode will climb: the robot stops where it is
+# the table predicts that a mode fails where fewer than this share of its trials climbed
+FAILS_BELOW = 0.5
 
 
 @dataclass(frozen=True)
@@ -331,7 +333,7 @@ class StallCriterion:
     @property
     def table_predicts_failure(self) -> bool:
         """Did rolling fail in most of the table's trials at this height and terrain?"""
-        return self.success["rolling"] < 0.5  # NaN (no rolling rows) predicts nothing
+        return self.success["rolling"] < FAILS_BELOW  # NaN (no rolling rows) predicts nothing
 
     @property
     def alternatives(self) -> bool:

@@ -115,6 +115,7 @@ class TransitionSupervisor(Controller):
         self.success = success
         self.explain = explain
         self.terrain_used: dict | None = None  # the terrain of the criterion's table outlook
+        self._terrain_key: tuple | None = None  # (estimate, stalled) it was worked out for
         self.signals = RollingSignals(cfg)
         self.friction_estimate: float | None = None
         self.friction_estimate_time_s = math.nan
@@ -205,7 +206,9 @@ class TransitionSupervisor(Controller):
 
     def _sense_rolling(self, ctx) -> None:
         """The rolling signals at this sample; once the floor's friction is estimated, a
-        criterion that uses the terrain gets the table's values there."""
+        criterion that uses the terrain gets the table's values there (while rolling
+        stalls: at the terrain that explains the stall, ``explain``).  The table is asked
+        again only when the estimate or the stall changes."""
         sig = self.signals.sample(ctx, ctx.t_s)
         sense = getattr(self.criterion, "sense", None)  # optional (see Criterion)
         if sense is not None:
@@ -215,6 +218,10 @@ class TransitionSupervisor(Controller):
             self.friction_estimate_time_s = ctx.t_s
         if self.friction_estimate is None or not getattr(self.criterion, "uses_terrain", False):
             return  # optional (see Criterion)
+        key = (self.friction_estimate, bool(sig.stalled))
+        if key == self._terrain_key:
+            return
+        self._terrain_key = key
         terrain = {"ground_friction": self.friction_estimate}
         if sig.stalled and self.explain is not None:
             terrain = self.explain(self.perceived_height_m, terrain) or terrain

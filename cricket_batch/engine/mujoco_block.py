@@ -169,7 +169,7 @@ class BlockRunner:
         if k == 1:
             om_prev = np.concatenate([belts._applied[None], speeds[:-1]]) / belts.radius
             return self._block(sens, force, held_tau, held_om, om_prev, belts, every)
-        return self._sub_block(sens, force, speeds, belts, n, k, every)
+        return self._sub_block(sens, force, speeds, belts, n, k, every, held_tau, held_om)
 
     def engine_steps(self, n: int, start: int = 0) -> None:
         """The block's steps ``start`` to ``start + n`` from the data's state, in one call:
@@ -269,7 +269,7 @@ class BlockRunner:
         f = f.T
         return f, _within(f, speeds, belts, ramp)
 
-    def _sub_block(self, sens, force, speeds, belts, n: int, k: int, every: int) -> StepBlock:
+    def _sub_block(self, sens, force, speeds, belts, n, k, every, held_tau, held_om) -> StepBlock:
         """The block's record with ``k`` physics steps per step: each step's meter row is
         the report of the step before it (:func:`substep_reports` of its physics steps, as
         ``run_substeps`` gives it), the poses after the last physics step of each sample."""
@@ -284,7 +284,7 @@ class BlockRunner:
         self._reports = (rep_tau, rep_om)
         tau = np.empty((n, c))
         om = np.empty_like(tau)
-        tau[0], om[0] = self._held_report
+        tau[0], om[0] = held_tau, held_om  # the report before the block
         tau[1:], om[1:] = rep_tau[:-1], rep_om[:-1]
         self.eng._report = (rep_tau[-1].copy(), rep_om[-1].copy())
         return self._record(sens, tau, om, slice(every * k - 1, None, every * k))

@@ -128,7 +128,7 @@ def _nominal(rows: pd.DataFrame | None, cfg: Config) -> pd.DataFrame | None:
         if part is None or not hasattr(part, key):
             continue
         value = getattr(part, key)
-        if isinstance(value, bool) or isinstance(value, str):
+        if isinstance(value, bool | str):
             keep &= rows[col].astype(object) == value  # e.g. transition.criterion
         elif isinstance(value, int | float):
             keep &= (pd.to_numeric(rows[col], errors="coerce") - value).abs() < 1e-9

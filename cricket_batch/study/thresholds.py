@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 from scipy.interpolate import PchipInterpolator
 
+from ..control.criteria import FAILS_BELOW
 from ..control.registry import walking_gaits
 from . import terrain as T
 
@@ -268,7 +269,7 @@ class Thresholds:
         measured surface where rolling stalls stands in for it.  ``terrain`` where no
         measured floor explains the stall."""
         ok = self.success_rate("rolling", height_m, terrain)
-        if not ok >= 0.5:  # NaN too: the table predicts nothing
+        if not ok >= FAILS_BELOW:  # NaN too: the table predicts nothing
             return None if terrain is None else dict(terrain)
         g = self.query(terrain)[0]
         floors = sorted(
@@ -276,7 +277,7 @@ class Thresholds:
             key=lambda t: -t[0],
         )
         for t in floors:
-            if self.success_rate("rolling", height_m, T.as_dict(t)) < 0.5:
+            if self.success_rate("rolling", height_m, T.as_dict(t)) < FAILS_BELOW:
                 return T.as_dict(t)
         return None if terrain is None else dict(terrain)
 
