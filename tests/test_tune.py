@@ -46,7 +46,7 @@ class FakeExecutor:
 
     @staticmethod
     def row(cfg, spec) -> dict:
-        v = {k.removeprefix("gait."): x for k, x in spec.overrides}
+        v = {k.split(".")[-1]: x for k, x in spec.overrides}
         e = (
             40.0
             + 2000 * (v["sway_m"] - 0.05) ** 2
@@ -106,7 +106,7 @@ def test_score_orders_climbs_short_margins_and_failures():
 
 
 def test_space_maps_the_box_onto_the_bounds_and_starts_at_the_config():
-    sp = Space.of(CFG, KEYS)
+    sp = Space.of(CFG, KEYS, "rear_body")
     assert sp.values([0, 0, 0]) == sp.lo and sp.values([1, 1, 1]) == sp.hi
     assert sp.values(sp.start(CFG)) == tuple(getattr(CFG.gait, k) for k in KEYS)
     assert sp.values([-1, 2, 0.5])[:2] == (sp.lo[0], sp.hi[1])  # clipped
@@ -141,10 +141,12 @@ def test_finds_a_cheaper_feasible_set_and_writes_a_usable_config(tmp_path):
     tr = pd.read_parquet(tmp_path / "t" / TRIALS_FILE)
     assert len(tr) == tr["trial_id"].nunique() <= 25 * 4
     tuned = load_config(tmp_path / "t" / TUNED_FILE)
+    own = tuned.for_gait(settings().gait).gait
     for k in KEYS:
-        assert getattr(tuned.gait, k) == res.best[k]
-    # the rest is the tuned config's
-    assert tuned.gait.stability_margin_m == CFG.gait.stability_margin_m
+        assert getattr(own, k) == res.best[k]
+    # the gait's own section: [gait], and so the other gait, is the tuned config's
+    assert tuned.gait == CFG.gait and set(tuned.gaits) == {settings().gait}
+    assert own.stability_margin_m == CFG.gait.stability_margin_m
     assert tuned.motors == CFG.motors
     assert (tmp_path / "t" / "energy_per_evaluation.png").stat().st_size > 1000
 

@@ -72,8 +72,11 @@ EngineOpt = Annotated[
 
 
 def _config(path: Path | None, engine: str | None = None):
+    from ..control.registry import check_gait_sections
+
     try:
         cfg = load_config(path)
+        check_gait_sections(cfg)
     except ConfigError as exc:
         fail(str(exc))
     if engine is not None:

@@ -102,11 +102,13 @@ def _apply_sets(cfg, sets: list[str] | None):
     """``cfg`` with ``--set KEY=VALUE`` applied (one value per key; bad input: exit 2)."""
     if not sets:
         return cfg
+    from ..control.registry import check_gait_sections
     from ..model.config import ConfigError
     from ..model.overrides import apply_overrides, parse_set
 
     try:
         axes = parse_set(cfg, sets)
+        check_gait_sections(cfg, [k for k, _ in axes])
     except ConfigError as exc:
         fail(str(exc))
     for key, values in axes:

@@ -120,7 +120,7 @@ def tune(
         settings.check()
         if seeds > MAX_SEEDS:
             fail(f"--seeds must be between 1 and {MAX_SEEDS}, got {seeds}")
-        Space.of(cfg, keys).check(cfg)
+        Space.of(cfg, keys, gait).check(cfg)
         _check_urdf(cfg)
         _check_out_dir(out)
         check_out(out, cfg, settings, fresh)

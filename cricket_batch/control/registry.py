@@ -254,9 +254,26 @@ def gait_name(text: str) -> str:
     raise ValueError(f"unknown gait '{text}' ({hint}choose {choices()})")
 
 
+def check_gait_sections(cfg: Config, keys=None) -> None:
+    """Refuse a per-gait section (``[gaits.NAME]``, or a ``--set gaits.NAME.KEY`` among
+    ``keys``) whose NAME is not a walking gait: :class:`ConfigError`, one line."""
+    from ..model.config import ConfigError
+
+    names = list(cfg.gaits) + [k.split(".")[1] for k in keys or () if k.startswith("gaits.")]
+    walking = [g.name for g in REGISTRY.values() if g.walking]
+    for name in names:
+        if name not in walking:
+            raise ConfigError(
+                f"[gaits.{name}]: '{name}' is not a walking gait (choose {', '.join(walking)})"
+            )
+
+
 def make_controller(gait: str, cfg: Config, step_height_m: float | None = None) -> Controller:
+    """Gait ``gait``'s controller, reading the config as that gait does
+    (:meth:`Config.for_gait`: its own ``[gaits.NAME]`` values over ``[gait]``)."""
     try:
         entry = REGISTRY[gait]
     except KeyError:
         raise GaitUnavailable(f"unknown gait '{gait}' (choose {choices()})") from None
-    return entry.make(cfg, step_height_m)
+    check_gait_sections(cfg)
+    return entry.make(cfg.for_gait(gait), step_height_m)

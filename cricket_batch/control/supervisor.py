@@ -199,7 +199,7 @@ class TransitionSupervisor(Controller):
                 if not front_up and (not REGISTRY[d.gait].front_up_first or d.from_scratch):
                     self.preparing = True
                     ctx.phase = "prepare"
-                    ctx.set_belts(-self.cfg.gait.backup_speed_m_s)
+                    ctx.set_belts(-self.cfg.for_gait(d.gait).gait.backup_speed_m_s)
                 else:
                     self._start_gait(ctx)
         self._record(ctx, e_rw, e_rr)

@@ -48,6 +48,32 @@ class Config(_Frozen):
     gait: GaitConfig = GaitConfig()
     sweep: SweepConfig = SweepConfig()
     transition: TransitionConfig = TransitionConfig()
+    # one gait's own [gait] values ([gaits.rear_body] sway_m = 0.05): see :meth:`for_gait`
+    gaits: dict[str, dict[str, bool | int | float | str]] = {}
+
+    @model_validator(mode="after")
+    def _gait_sections(self):
+        base = self.gait.model_dump()
+        for name, over in self.gaits.items():
+            unknown = sorted(set(over) - set(GaitConfig.model_fields))
+            if unknown:
+                raise ValueError(f"unknown config key 'gaits.{name}.{unknown[0]}'")
+            try:
+                GaitConfig.model_validate({**base, **over})
+            except ValidationError as exc:
+                err = exc.errors()[0]
+                loc = ".".join(str(p) for p in err["loc"])
+                raise ValueError(f"invalid value for 'gaits.{name}.{loc}': {err['msg']}") from None
+        return self
+
+    def for_gait(self, name: str) -> Config:
+        """The config as gait ``name`` reads it: ``[gait]`` with that gait's own values
+        (``[gaits.NAME]``) over it; the config itself when it has none."""
+        over = self.gaits.get(name)
+        if not over:
+            return self
+        gait = GaitConfig.model_validate({**self.gait.model_dump(), **over})
+        return self.model_copy(update={"gait": gait})
 
     @model_validator(mode="after")
     def _shear_needs_speed_source(self):

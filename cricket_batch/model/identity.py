@@ -106,16 +106,35 @@ def hash_payload(cfg, with_terrain: bool = True) -> dict:
     if not with_terrain:
         exclude["world"] = True
     payload = cfg.model_dump(mode="json", exclude=exclude)
+    payload.pop("gaits", None)
+    gaits = _gait_sections(cfg)
     for section, values in payload.items():
         for key in list(values):
             if f"{section}.{key}" in HASH_V1_KEYS:
                 continue
             if values[key] == _default(cfg, section, key):
                 del values[key]
+    if gaits:
+        payload["gaits"] = gaits
     rev = ENGINE_REVISIONS.get(cfg.sim.engine, 1)
     if rev > 1:
         payload["engine_revision"] = rev
     return payload
+
+
+def _gait_sections(cfg) -> dict:
+    """The per-gait sections (``[gaits.NAME]``) that change something, as the gait reads
+    them (validated: ``1`` is ``1.0``): a value equal to ``[gait]``'s is the same physics,
+    and an empty section is none (so a config without per-gait values keeps the hash it
+    had before they existed)."""
+    base = cfg.gait.model_dump(mode="json")
+    out = {}
+    for name in sorted(cfg.gaits):
+        own = cfg.for_gait(name).gait.model_dump(mode="json")
+        kept = {k: own[k] for k in sorted(cfg.gaits[name]) if own[k] != base[k]}
+        if kept:
+            out[name] = kept
+    return out
 
 
 def files_read(cfg) -> list[Path]:

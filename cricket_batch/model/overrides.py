@@ -17,7 +17,7 @@ from collections.abc import Iterable, Sequence
 
 from pydantic import ValidationError
 
-from .config import Config, ConfigError
+from .config import Config, ConfigError, GaitConfig
 
 Override = tuple[tuple[str, object], ...]
 Axes = tuple[tuple[str, tuple[object, ...]], ...]
@@ -46,9 +46,13 @@ def _leaf_annotation(key: str):
     """The type annotation of a config key's field (None when not a plain field)."""
     from pydantic import BaseModel
 
+    parts = key.split(".")
+    if _gait_section_key(key):
+        field = GaitConfig.model_fields.get(parts[2])
+        return None if field is None else field.annotation
     model: type = Config
     ann = None
-    for part in key.split("."):
+    for part in parts:
         if not (isinstance(model, type) and issubclass(model, BaseModel)):
             return None
         field = model.model_fields.get(part)
@@ -101,6 +105,9 @@ def check_strict(key: str, raw: object, text: str, where: str) -> None:
 
 
 def get_key(cfg: Config, key: str) -> object:
+    if _gait_section_key(key):  # the value the gait reads
+        _, name, leaf = key.split(".")
+        return getattr(cfg.for_gait(name).gait, leaf)
     obj: object = cfg
     for part in key.split("."):
         obj = getattr(obj, part)
@@ -111,8 +118,15 @@ def _set_nested(data: dict, key: str, value: object) -> None:
     parts = key.split(".")
     node = data
     for p in parts[:-1]:
-        node = node[p]
+        node = node.setdefault(p, {}) if _gait_section_key(key) else node[p]
     node[parts[-1]] = value
+
+
+def _gait_section_key(key: str) -> bool:
+    """``gaits.NAME.KEY``: one gait's own value of a ``[gait]`` key (a section that need
+    not exist yet; the gait's name is checked by the gait registry)."""
+    parts = key.split(".")
+    return len(parts) == 3 and parts[0] == "gaits" and all(parts)
 
 
 def _check_key(cfg: Config, key: str, where: str) -> None:
@@ -120,6 +134,10 @@ def _check_key(cfg: Config, key: str, where: str) -> None:
         raise ConfigError(f"{where}: '{key}' is not a config key (use e.g. world.ground_friction)")
     if key.startswith(REFUSED_PREFIXES) or key in ("sweep", "transition.table"):
         raise ConfigError(f"{where}: '{key}' cannot be swept (the command sets it)")
+    if _gait_section_key(key):
+        if key.split(".")[2] not in GaitConfig.model_fields:
+            raise ConfigError(f"{where}: unknown config key '{key}' (not a [gait] key)")
+        return
     data = cfg.model_dump(mode="python")
     node: object = data
     for p in key.split("."):

@@ -151,11 +151,13 @@ def parse_axes(cfg: Config, sets: list[str] | None, times: int = 1, what: str = 
     model (:class:`SweepInputError` naming the key otherwise).  The size of the cross
     product, times ``times`` (the rest of the grid, ``what``), is checked against
     :data:`MAX_TRIALS` first, before any combination is made."""
+    from ..control.registry import check_gait_sections
     from ..model.config import ConfigError
     from ..model.overrides import check_combinations, parse_set
 
     try:
         axes = parse_set(cfg, sets)
+        check_gait_sections(cfg, [k for k, _ in axes])
     except ConfigError as exc:
         raise SweepInputError(str(exc)) from None
     size = times

@@ -1,4 +1,7 @@
-"""``cricket tune``: a walking gait's ``[gait]`` parameters tuned for energy by CMA-ES.
+"""``cricket tune``: a walking gait's parameters tuned for energy by CMA-ES.
+
+A parameter is a ``[gait]`` key as the tuned gait reads it: a candidate sets that gait's
+own values (``[gaits.GAIT]``, :meth:`Config.for_gait`), so the other gait is untouched.
 
 The search runs in [0, 1]^n (:mod:`.tune_params` maps it onto the parameters' bounds) with
 the ``cma`` package's ask/tell interface.  One candidate is one parameter set for all the
@@ -6,8 +9,8 @@ run's heights; its *evaluation* runs the gait at every height and seed (``seeds`
 friction, payload and start as in a sweep) and scores it by the energy its threshold
 uses (``study.table.THRESHOLD_GAIT``: the rear-body gait's phase energy ``energy_gait_j``
 for T_rb, the whole-body trial's ``energy_total_j`` for T_wb), averaged over the trials.
-A trial that fails, or whose measured stability margin falls below ``gait.stability_
-margin_m``, scores a penalty instead (:func:`score`), so the search moves away from it.
+A trial that fails, or whose measured stability margin falls below the gait's
+``stability_margin_m``, scores a penalty instead (:func:`score`), so the search moves away from it.
 Evaluation 0 is the config's own parameters (the hand-tuned reference), not told to CMA.
 
 A generation's trials are one batch for a sweep executor (local pool or Ray).  Every
@@ -125,7 +128,7 @@ def score(row: dict, cfg: Config, gait: str, penalty_j: float) -> tuple[float, b
     (or errored): 2 P + P (1 - distance / D), D = step distance + body length + pod
     length (a failure further along scores less).  P = ``penalty_j``."""
     _, col = energy_column(gait)
-    m_cfg = cfg.gait.stability_margin_m
+    m_cfg = cfg.for_gait(gait).gait.stability_margin_m
     if not row.get("success") or is_broken(row.get("failure_reason")):
         far = cfg.world.step_distance_m + cfg.robot.body_length_m + cfg.robot.dh[3].a_m
         d = _num(row.get("distance_m"))
@@ -358,7 +361,7 @@ def tune(
     (evaluations, path, threshold name) draws the figure of energy per evaluation (the
     caller's: :func:`cricket_batch.report.tune_figure.energy_per_evaluation`)."""
     s.check()
-    space = Space.of(cfg, s.keys)
+    space = Space.of(cfg, s.keys, s.gait)
     space.check(cfg)
     out = Path(out)
     done = _prepare(out, cfg, s, fresh)
@@ -410,7 +413,7 @@ def tuned_toml(run: _Run, config_path: Path | None, command: str) -> str | None:
         f"{best['margin_min_m']:.3f} m.",
         f'extends = "{extends_value(config_path, run.out)}"',
         "",
-        "[gait]",
+        f"[gaits.{s.gait}]",
     ]
     lines += [f"{k} = {best[k]!r}" for k in s.keys]
     return "\n".join(lines) + "\n"

@@ -120,16 +120,20 @@ def parse_params(gait: str, text: str | None) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class Space:
-    """The search space: ``keys`` with their bounds; ``x`` in [0, 1]^n maps linearly."""
+    """The search space of gait ``gait``: ``keys`` with their bounds; ``x`` in [0, 1]^n
+    maps linearly.  A point is that gait's own values (``[gaits.GAIT]``), so tuning one
+    gait leaves the other as it was."""
 
     keys: tuple[str, ...]
     lo: tuple[float, ...]
     hi: tuple[float, ...]
+    gait: str
 
     @classmethod
-    def of(cls, cfg: Config, keys: tuple[str, ...]) -> Space:
-        lo, hi = zip(*(PARAMS[k].bounds(cfg) for k in keys), strict=True)
-        return cls(tuple(keys), tuple(lo), tuple(hi))
+    def of(cls, cfg: Config, keys: tuple[str, ...], gait: str) -> Space:
+        own = cfg.for_gait(gait)
+        lo, hi = zip(*(PARAMS[k].bounds(own) for k in keys), strict=True)
+        return cls(tuple(keys), tuple(lo), tuple(hi), gait)
 
     def values(self, x) -> tuple[float, ...]:
         """Parameter values of a point (clipped to the box), rounded to 6 significant
@@ -141,13 +145,16 @@ class Space:
         return tuple(out)
 
     def overrides(self, x) -> tuple[tuple[str, float], ...]:
-        return tuple((f"gait.{k}", v) for k, v in zip(self.keys, self.values(x), strict=True))
+        pre = f"gaits.{self.gait}."
+        return tuple((pre + k, v) for k, v in zip(self.keys, self.values(x), strict=True))
 
     def start(self, cfg: Config) -> list[float]:
-        """The config's own values, normalised (clipped into the box)."""
+        """The config's own values (as the gait reads them), normalised (clipped into the
+        box)."""
+        own = cfg.for_gait(self.gait).gait
         out = []
         for k, lo, hi in zip(self.keys, self.lo, self.hi, strict=True):
-            v = float(getattr(cfg.gait, k))
+            v = float(getattr(own, k))
             out.append(min(1.0, max(0.0, (v - lo) / (hi - lo))) if hi > lo else 0.5)
         return out
 
