@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 BASE := $(VENV)/.installed-base
 DEV := $(VENV)/.installed-dev
 
-.PHONY: install install-dev test test-all reproduce timestep figures gallery bench lint format urdf clean
+.PHONY: install install-dev test test-all reproduce timestep tuned figures gallery bench lint format urdf clean
 
 install: $(BASE)
 
@@ -44,6 +44,9 @@ gallery: install
 
 timestep: install
 	$(BIN)/cricket timestep --config configs/paper.toml --out results/timestep --report docs/RESULTS.md --gallery docs/gallery
+
+tuned: install
+	$(BIN)/cricket tuned --tuned configs/tuned.toml --out results/tuned --report docs/RESULTS.md --gallery docs/gallery
 
 bench: install
 	$(BIN)/python -m cricket_batch.study.bench --out results/bench.json

@@ -17,7 +17,7 @@ except ImportError:  # pragma: no cover
     import click
 
 from ..study.row import SchemaError
-from . import replay, study, timestep, trials, tune  # noqa: F401 - register their commands on the app
+from . import replay, study, timestep, trials, tune, tuned  # noqa: F401 - register their commands on the app
 from .common import BadInput, app, check_path_args
 
 # errors of a path's form or place: bad input (2), when they reach main at all

@@ -167,7 +167,10 @@ def results_markdown(results: Path, cfg: Config, report_path: Path | None = None
 
     out += switch_section(paper_rule, cfg)
     out += criteria_section(study)
+    from .tuned import results_section
+
     out += cross_engine_markdown(results, cfg) + _timestep_section(results, cfg, report_path)
+    out += results_section(results, cfg.h_m, report_path)
     return "\n".join(out) + "\n"
 
 

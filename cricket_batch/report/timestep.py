@@ -15,6 +15,7 @@ import pandas as pd
 
 from ..control.registry import GAITS, REGISTRY, TRANSITION, TRANSITION_MARKER
 from ..study.timestep import NUDGE_M, PAIRS, SUBSTEP_KEYS, TOLERANCE_FRAC, compare
+from . import sections
 from .style import COL_W_IN, _save, plt
 
 SECTION = "## Time step"
@@ -177,39 +178,15 @@ def section(rows: pd.DataFrame | None, h_m: float, figure_path: str | None = Non
     return out
 
 
-def _bounds(src: list[str]) -> tuple[int, int] | None:
-    """The lines ``[i, j)`` of the "Time step" section in a report's lines, or None."""
-    try:
-        i = src.index(SECTION)
-    except ValueError:
-        return None
-    j = next((k for k in range(i + 1, len(src)) if src[k].startswith("## ")), len(src))
-    return i, j
-
-
 def existing_section(text: str) -> list[str] | None:
     """A report's "Time step" section (lines, as :func:`section` gives them), or None."""
-    src = text.split("\n")
-    b = _bounds(src)
-    if b is None:
-        return None
-    lines = src[b[0] : b[1]]
-    while lines and not lines[-1].strip():
-        lines.pop()
-    return ["", *lines]
+    return sections.existing(text, SECTION)
 
 
 def splice(text: str, lines: list[str]) -> str:
-    """``text`` (a report) with its "Time step" section replaced by ``lines`` (the
-    section up to the next ``## `` heading), or ``lines`` appended."""
-    body = "\n".join(lines).strip("\n") + "\n"
-    src = text.split("\n")
-    b = _bounds(src)
-    if b is None:
-        return text.rstrip("\n") + "\n\n" + body
-    i, j = b
-    tail = "\n".join(src[j:])
-    return "\n".join(src[:i]).rstrip("\n") + "\n\n" + body + ("\n" + tail if tail else "")
+    """``text`` (a report) with its "Time step" section replaced by ``lines``, or
+    ``lines`` appended."""
+    return sections.splice(text, lines, SECTION)
 
 
 YTICKS = (-30, -10, -5, -2, -1, 0, 1, 2, 5)  # per cent

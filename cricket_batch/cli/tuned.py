@@ -1,0 +1,100 @@
+"""``cricket tuned`` (registered on the app of :mod:`cricket_batch.cli`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .common import ConfigOpt, JobsOpt, SweepBar, _check_out_dir, _config, app, fail
+
+
+@app.command()
+def tuned(
+    tuned_config: Annotated[
+        Path, typer.Option("--tuned", help="the tuned config (beside --config's gaits)")
+    ] = Path("configs/tuned.toml"),
+    config: ConfigOpt = None,
+    out: Annotated[Path, typer.Option(help="output folder")] = Path("results/tuned"),
+    heights: Annotated[str, typer.Option(help="the grid's heights")] = "0.5h:4.5h:0.25h",
+    seeds: Annotated[int, typer.Option(help="seeds 0 .. N-1 on the grid")] = 5,
+    transition_heights: Annotated[
+        str, typer.Option(help="the transition study's heights")
+    ] = "1h:4.5h:0.5h",
+    transition_seeds: Annotated[int, typer.Option(help="seeds of the transition study")] = 3,
+    margin_m: Annotated[
+        float, typer.Option(help="the least measured margin a climb should keep (m)")
+    ] = 0.015,  # report.tuned.MARGIN_M
+    mujoco_heights: Annotated[
+        str, typer.Option(help="the walking gaits on MuJoCo at these heights, seed 0")
+    ] = "1h,2h,3h",
+    report: Annotated[
+        Path | None, typer.Option(help="a report whose 'Tuned gaits' section to (re)write")
+    ] = None,
+    gallery: Annotated[
+        Path | None, typer.Option(help="also write a small PNG copy of the figure here")
+    ] = None,
+    jobs: JobsOpt = None,
+) -> None:
+    """The tuned gaits beside the hand-tuned ones: for each config, rolling and both
+    walking gaits over the grid, the threshold table built from it, the transition study
+    with that table on the config's floor (beside each mode alone), and the walking gaits
+    on MuJoCo; writes OUT/tuned.md and OUT/figures/tuned_gaits.png (resumable).
+
+    Example: cricket tuned --out results/try/tuned --heights 1h,2h,3h --seeds 2
+
+    Example: cricket tuned --out results/tuned --report docs/RESULTS.md --gallery docs/gallery
+    """
+    from ..model.config import parse_heights_for
+    from ..report.tuned import figure, section, splice
+    from ..study.sweep import SweepInputError
+    from ..study.tuned import TunedStudy, run_tuned_study
+
+    hand = _config(config)
+    tcfg = _config(tuned_config)
+    if tcfg.robot_hash() == hand.robot_hash():
+        fail(f"--tuned {tuned_config} runs the same gaits as --config: nothing to compare")
+    try:
+        study = TunedStudy(
+            tuple(parse_heights_for(hand, heights)), seeds,
+            tuple(parse_heights_for(hand, transition_heights)), transition_seeds,
+            tuple(parse_heights_for(hand, mujoco_heights)),
+        )  # fmt: skip
+    except ValueError as exc:
+        fail(str(exc))
+    for name, n in (("--seeds", seeds), ("--transition-seeds", transition_seeds)):
+        if not 1 <= n <= 100:
+            fail(f"{name} must be between 1 and 100, got {n}")
+    if report is not None and not report.is_file():
+        fail(f"--report {report}: no such file (a report to put the section into)")
+    _check_out_dir(out)
+    if gallery is not None:
+        _check_out_dir(gallery)
+    try:
+        rows = run_tuned_study(
+            {"hand": hand, "tuned": tcfg}, out, study, jobs=jobs, bar=SweepBar, say=typer.echo
+        )
+    except SweepInputError as exc:
+        fail(str(exc))
+    paths = figure(rows, out / "figures")
+    lines = section(rows, hand.h_m, margin_m, None)
+    md = out / "tuned.md"
+    md.write_text("\n".join(lines).strip("\n") + "\n")
+    typer.echo(f"-> {md}, {paths[0]}")
+    rel = None
+    if gallery is not None:
+        from ..report.figures import write_gallery
+
+        g = write_gallery({"tuned_gaits": paths}, gallery, keys=("tuned_gaits",))
+        typer.echo(f"gallery: {g[0]}")
+        if report is not None:
+            import os
+
+            rel = os.path.relpath(g[0], report.parent)
+    if report is not None:
+        from ..io import atomic_write_text
+
+        lines = section(rows, hand.h_m, margin_m, rel)
+        atomic_write_text(report, splice(report.read_text(), lines))
+        typer.echo(f"'Tuned gaits' section -> {report}")
