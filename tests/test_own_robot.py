@@ -92,3 +92,30 @@ def test_own_robot_runs_from_the_cli(small, cricket_exe, tmp_path):
     row = pd.read_parquet(out / "trials.parquet").iloc[0]
     assert bool(row["success"]), row["failure_reason"]
     assert row["step_height_m"] == pytest.approx(SCALE * 0.06)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("gait", ["rear_body", "whole_body"])
+def test_tune_finds_gait_parameters_for_own_robot(small, gait, tmp_path):
+    """`cricket tune` on the small robot: a few evaluations at 1h and 2h find a parameter
+    set that climbs both (seed 0) with the margin kept and costs no more than the config's
+    own, written as a config that works as --config."""
+    from cricket_batch.study.tune import TUNED_FILE, TuneSettings, tune
+    from cricket_batch.study.tune_params import parse_params
+
+    cfg = load_config(small)
+    hs = (parse_height("1h", cfg.h_m), parse_height("2h", cfg.h_m))
+    s = TuneSettings(
+        gait=gait, heights_m=hs, seeds=1, budget=9, keys=parse_params(gait, None), seed=0,
+        sigma0=0.15, popsize=4, penalty_j=1000.0,
+    )  # fmt: skip
+    out = tmp_path / "tune"
+    res = tune(cfg, s, out, config_path=small, jobs=2)
+    assert res.best is not None and res.best["feasible"]
+    assert res.best["energy_mean_j"] <= res.reference["energy_mean_j"]
+    tuned = load_config(out / TUNED_FILE)
+    assert set(tuned.gaits) == {gait} and tuned.h_m == cfg.h_m
+    for h in hs:
+        row = run_trial(tuned, gait, h, 0).row
+        assert row["success"], (h, row["failure_reason"])
+        assert row["stability_margin_min_m"] >= cfg.gait.stability_margin_m
