@@ -70,6 +70,16 @@ COMMANDS = {
             "--gallery": "out-folder",
         },
     ),
+    "tuned": (
+        ["tuned", "--heights", "1h", "--seeds", "1", "--transition-heights", "1h"],
+        {
+            "--tuned": "in-file",
+            "--out": "out-folder",
+            "--config": "in-file",
+            "--report": "in-file",
+            "--gallery": "out-folder",
+        },
+    ),
 }
 ANY = ["empty", "blank", "long_name", "long_path", "not_utf8", "under_a_file"]
 FORMS = {

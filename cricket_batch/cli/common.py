@@ -131,6 +131,7 @@ PATH_OPTIONS = (
     "--gallery",
     "--report",
     "--reuse",
+    "--tuned",
 )
 NAME_MAX = 255  # bytes of one name in a path (Linux, macOS)
 PATH_MAX = 4095  # bytes of a whole path

@@ -12,8 +12,8 @@ from .common import ConfigOpt, JobsOpt, SweepBar, _check_out_dir, _config, app, 
 
 @app.command()
 def tuned(
-    tuned_config: Annotated[
-        Path, typer.Option("--tuned", help="the tuned config (beside --config's gaits)")
+    tuned: Annotated[
+        Path, typer.Option(help="the tuned config (beside --config's gaits)")
     ] = Path("configs/tuned.toml"),
     config: ConfigOpt = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/tuned"),
@@ -52,9 +52,9 @@ def tuned(
     from ..study.tuned import TunedStudy, run_tuned_study
 
     hand = _config(config)
-    tcfg = _config(tuned_config)
+    tcfg = _config(tuned)
     if tcfg.robot_hash() == hand.robot_hash():
-        fail(f"--tuned {tuned_config} runs the same gaits as --config: nothing to compare")
+        fail(f"--tuned {tuned} runs the same gaits as --config: nothing to compare")
     try:
         study = TunedStudy(
             tuple(parse_heights_for(hand, heights)), seeds,
