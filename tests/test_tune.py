@@ -257,18 +257,22 @@ def test_a_real_tiny_tuning_through_the_cli(tmp_path, capsys):
     assert "no tuned.toml" in cap.out
 
 
-def test_the_committed_tuned_config_only_retunes_the_gait():
-    """configs/tuned.toml (made by `cricket tune`, its command in its comment) extends the
-    default and changes [gait] only, within the tuner's bounds."""
+def test_the_committed_tuned_config_only_retunes_the_gaits():
+    """configs/tuned.toml (made by `cricket tune`, each gait's command in its comment)
+    extends the default and sets each walking gait's own section only, within the
+    tuner's bounds."""
     path = Path(__file__).resolve().parent.parent / "configs" / "tuned.toml"
     if not path.exists():
         pytest.skip("no configs/tuned.toml")
-    assert "cricket tune" in path.read_text()
+    text = path.read_text()
     tuned = load_config(path)
     a, b = tuned.model_dump(), CFG.model_dump()
-    assert {k for k in a if a[k] != b[k]} == {"gait"}
-    changed = [k for k in a["gait"] if a["gait"][k] != b["gait"][k]]
-    assert changed
-    for k in changed:
-        lo, hi = PARAMS[k].bounds(CFG)
-        assert lo <= a["gait"][k] <= hi, k
+    assert {k for k in a if a[k] != b[k]} == {"gaits"}
+    assert set(tuned.gaits) == {"whole_body", "rear_body"}
+    for gait, values in tuned.gaits.items():
+        assert f"cricket tune --gait {gait}" in text
+        assert values
+        for k, v in values.items():
+            assert PARAMS[k].tunable(gait), (gait, k)
+            lo, hi = PARAMS[k].bounds(CFG)
+            assert lo <= v <= hi, (gait, k)

@@ -12,9 +12,9 @@ from .common import ConfigOpt, JobsOpt, SweepBar, _check_out_dir, _config, app, 
 
 @app.command()
 def tuned(
-    tuned: Annotated[
-        Path, typer.Option(help="the tuned config (beside --config's gaits)")
-    ] = Path("configs/tuned.toml"),
+    tuned: Annotated[Path, typer.Option(help="the tuned config (beside --config's gaits)")] = Path(
+        "configs/tuned.toml"
+    ),
     config: ConfigOpt = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results/tuned"),
     heights: Annotated[str, typer.Option(help="the grid's heights")] = "0.5h:4.5h:0.25h",
