@@ -47,7 +47,6 @@ def tuned(
     Example: cricket tuned --out results/tuned --report docs/RESULTS.md --gallery docs/gallery
     """
     from ..model.config import parse_heights_for
-    from ..report.tuned import figure, section, splice
     from ..study.sweep import SweepInputError
     from ..study.tuned import TunedStudy, run_tuned_study
 
@@ -77,8 +76,15 @@ def tuned(
         )
     except SweepInputError as exc:
         fail(str(exc))
+    _write(rows, out, hand.h_m, margin_m, report, gallery)
+
+
+def _write(rows, out: Path, h_m: float, margin_m: float, report, gallery) -> None:
+    """OUT/tuned.md, the figure, its gallery copy and the report's section."""
+    from ..report.tuned import figure, section, splice
+
     paths = figure(rows, out / "figures")
-    lines = section(rows, hand.h_m, margin_m, None)
+    lines = section(rows, h_m, margin_m, None)
     md = out / "tuned.md"
     md.write_text("\n".join(lines).strip("\n") + "\n")
     typer.echo(f"-> {md}, {paths[0]}")
@@ -95,6 +101,6 @@ def tuned(
     if report is not None:
         from ..io import atomic_write_text
 
-        lines = section(rows, hand.h_m, margin_m, rel)
+        lines = section(rows, h_m, margin_m, rel)
         atomic_write_text(report, splice(report.read_text(), lines))
         typer.echo(f"'Tuned gaits' section -> {report}")

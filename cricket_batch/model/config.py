@@ -48,7 +48,7 @@ class Config(_Frozen):
     gait: GaitConfig = GaitConfig()
     sweep: SweepConfig = SweepConfig()
     transition: TransitionConfig = TransitionConfig()
-    # one gait's own [gait] values ([gaits.rear_body] sway_m = 0.05): see :meth:`for_gait`
+    # one gait's own [gait] values ([gaits.NAME] KEY = VALUE): see :meth:`for_gait`
     gaits: dict[str, dict[str, bool | int | float | str]] = {}
 
     @model_validator(mode="after")

@@ -161,17 +161,19 @@ def results_markdown(results: Path, cfg: Config, report_path: Path | None = None
         "(`urdf/cricket/README.md`) says which robot numbers were chosen, not published.",
         "",
     ]
-    out += _differences(trans, tab)
+    out += _differences(trans, tab) + _later_sections(results, cfg, report_path, paper_rule, study)
+    return "\n".join(out) + "\n"
+
+
+def _later_sections(results, cfg, report_path, paper_rule, study) -> list[str]:
+    """The switch, the criteria, the cross-engine check, the time step, the tuned gaits."""
     from .criteria import criteria_section
     from .switch import switch_section
-
-    out += switch_section(paper_rule, cfg)
-    out += criteria_section(study)
     from .tuned import results_section
 
+    out = switch_section(paper_rule, cfg) + criteria_section(study)
     out += cross_engine_markdown(results, cfg) + _timestep_section(results, cfg, report_path)
-    out += results_section(results, cfg.h_m, report_path)
-    return "\n".join(out) + "\n"
+    return out + results_section(results, cfg.h_m, report_path)
 
 
 def _timestep_section(results: Path, cfg: Config, report_path: Path | None) -> list[str]:
