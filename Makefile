@@ -46,7 +46,7 @@ timestep: install
 	$(BIN)/cricket timestep --config configs/paper.toml --out results/timestep --report docs/RESULTS.md --gallery docs/gallery
 
 tuned: install
-	$(BIN)/cricket tuned --tuned configs/tuned.toml --out results/tuned --report docs/RESULTS.md --gallery docs/gallery
+	$(BIN)/cricket tuned --tuned configs/tuned.toml --out results/tuned --report docs/RESULTS.md --gallery docs/gallery $(foreach d,results/paper results/dense,$(if $(wildcard $(d)),--reuse $(d)))
 
 bench: install
 	$(BIN)/python -m cricket_batch.study.bench --out results/bench.json

@@ -74,6 +74,7 @@ COMMANDS = {
         ["tuned", "--heights", "1h", "--seeds", "1", "--transition-heights", "1h"],
         {
             "--tuned": "in-file",
+            "--reuse": "in-folder",
             "--out": "out-folder",
             "--config": "in-file",
             "--report": "in-file",

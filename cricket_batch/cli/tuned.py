@@ -35,6 +35,10 @@ def tuned(
     gallery: Annotated[
         Path | None, typer.Option(help="also write a small PNG copy of the figure here")
     ] = None,
+    reuse: Annotated[
+        list[Path] | None,
+        typer.Option(help="sweep folder of either config whose trials are reused (repeatable)"),
+    ] = None,
     jobs: JobsOpt = None,
 ) -> None:
     """The tuned gaits beside the hand-tuned ones: for each config, rolling and both
@@ -65,6 +69,9 @@ def tuned(
     for name, n in (("--seeds", seeds), ("--transition-seeds", transition_seeds)):
         if not 1 <= n <= 100:
             fail(f"{name} must be between 1 and 100, got {n}")
+    for r in reuse or ():
+        if not r.is_dir():
+            fail(f"--reuse {r} is not a folder")
     if report is not None and not report.is_file():
         fail(f"--report {report}: no such file (a report to put the section into)")
     _check_out_dir(out)
@@ -72,8 +79,9 @@ def tuned(
         _check_out_dir(gallery)
     try:
         rows = run_tuned_study(
-            {"hand": hand, "tuned": tcfg}, out, study, jobs=jobs, bar=SweepBar, say=typer.echo
-        )
+            {"hand": hand, "tuned": tcfg}, out, study, jobs=jobs, bar=SweepBar,
+            say=typer.echo, reuse=tuple(reuse or ()),
+        )  # fmt: skip
     except SweepInputError as exc:
         fail(str(exc))
     _write(rows, out, hand.h_m, margin_m, report, gallery)

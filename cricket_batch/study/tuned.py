@@ -57,15 +57,20 @@ def run_tuned_study(
     jobs: int | None = None,
     bar: Callable[[str], contextlib.AbstractContextManager] = lambda label: _NoBar(),
     say: Callable[..., None] = _quiet,
+    reuse: tuple = (),
 ) -> TunedRows:
-    """Run the study of each config of ``configs`` (name -> config) into ``out/<name>``."""
+    """Run the study of each config of ``configs`` (name -> config) into ``out/<name>``;
+    a grid trial already finished in a ``reuse`` sweep folder of the same config (the same
+    trial id) is copied from there."""
     out = Path(out)
     gaits = ("rolling", *WALKING)
     for name, cfg in configs.items():
         base = out / name
         grid = Grid(tuple(study.heights_m), gaits, study.seeds)
         with bar(f"{name}: grid") as b:
-            res = run_sweep(cfg, grid, base / SWEEP, jobs=jobs, progress=b.update)
+            res = run_sweep(
+                cfg, grid, base / SWEEP, jobs=jobs, progress=b.update, reuse=tuple(reuse)
+            )
         say(f"{name}: grid: {counts(res)} -> {base / SWEEP}")
         rows, chash = load_sweep_rows([base / SWEEP])
         tpath = write_table(base / TABLE, build_table(rows, cfg.h_m, cfg), chash, cfg.h_m, cfg)
