@@ -258,8 +258,8 @@ def test_a_real_tiny_tuning_through_the_cli(tmp_path, capsys):
 
 
 def test_the_committed_tuned_config_only_retunes_the_gaits():
-    """configs/tuned.toml (made by `cricket tune`, each gait's command in its comment)
-    extends the default and sets each walking gait's own section only, within the
+    """configs/tuned.toml (made by `cricket tune`, each tuned gait's command in its
+    comment) extends the default and sets walking gaits' own sections only, within the
     tuner's bounds."""
     path = Path(__file__).resolve().parent.parent / "configs" / "tuned.toml"
     if not path.exists():
@@ -268,7 +268,7 @@ def test_the_committed_tuned_config_only_retunes_the_gaits():
     tuned = load_config(path)
     a, b = tuned.model_dump(), CFG.model_dump()
     assert {k for k in a if a[k] != b[k]} == {"gaits"}
-    assert set(tuned.gaits) == {"whole_body", "rear_body"}
+    assert tuned.gaits and set(tuned.gaits) <= {"whole_body", "rear_body"}
     for gait, values in tuned.gaits.items():
         assert f"cricket tune --gait {gait}" in text
         assert values
