@@ -47,6 +47,15 @@ class Controller:
             and cls.expects_progress is Controller.expects_progress
         )
 
+    def command_plan(self, ctx: TrialContext, n_max: int):
+        """What this controller will command at the next steps, as far as it knows now
+        (at most ``n_max`` of them): ``(q, qd)``, the leg servo targets (rad, rad/s; one row
+        of 16 per step), the belts as they are commanded now; or None.  A guess that only
+        saves time: a trial may step the engine through it in one block, and replays the
+        controller on the block's record step by step, its commands compared with these
+        (where they differ it goes on from that step one step at a time)."""
+        return None
+
     def finished(self, ctx: TrialContext) -> bool:
         """May the judge end the trial as a success now (all tips already on top)?"""
         return True

@@ -50,6 +50,9 @@ class Motion:
         self._reach: dict = {}  # standing leg -> [lost since (s) or None, lowered (m)]
         self._reach_t = 0.0
         self._reach_base = None
+        # what the script waiting for the next step does next (:meth:`plan_ahead`): set
+        # where it yields, cleared before each step's update
+        self.ahead: tuple | None = None
 
     # ------------------------------------------------------------------ planning from now
     def plan_q(self, ctx, targets=None, shift=(0.0, 0.0, 0.0), base=None, tilt_rad=0.0):
@@ -143,6 +146,7 @@ class Motion:
         while ctx.t_s - t0 < seconds - 1e-9:
             self.hold_reaching(ctx)
             ctx.set_belts(belts)
+            self.ahead = ("hold", True, t0, seconds)
             yield
         self.moving = False
 
@@ -160,6 +164,7 @@ class Motion:
             if keep:
                 self.hold_reaching(ctx)
             ctx.set_belts(belts)
+            self.ahead = ("open", bool(keep))
             yield
         return True
 
@@ -197,6 +202,7 @@ class Motion:
             keep = [x for x in self.sense.touching(ctx) if x not in self._pending]
         self.reach_start(ctx, keep)
         ts, Q, QD = self._move_table(tr, t0)
+        k_stop = next(j for j, t in enumerate(ts) if t >= T)  # the row that ends the move
         k = 0
         while True:
             t = ctx.t_s - t0
@@ -209,6 +215,7 @@ class Motion:
             ctx.set_belts(self._free_belts(ctx, belts, free) if free else belts)
             if t >= T:
                 break
+            self.ahead = None if free else ("move", True, Q, QD, k, k_stop)
             yield
         self._reach_base = np.asarray(q1, dtype=float).copy()
         self.q_cmd = self.reach_down(ctx, self._reach_base).copy()
@@ -218,6 +225,36 @@ class Motion:
         self.moving = True
         self._record_tracking(ctx)
         return True
+
+    def plan_ahead(self, ctx, n_max: int):
+        """The servo targets at the next steps (at most ``n_max``) if nothing but the clock
+        changes them: the rest of a keyframe move's table (to the step before the one
+        that ends it), or the targets as they are in a hold (to its end), a roll or a
+        touch-down wait; ``(q, qd)`` (rows of 16), or None (free belts follow the pods; a
+        standing pod being lowered moves with the body).  A guess: the trial checks it
+        step by step (``Controller.command_plan``)."""
+        a = self.ahead
+        if a is None or n_max < 1:
+            return None
+        kind, reaching = a[0], a[1]
+        if reaching and any(st[1] > 0 for st in self._reach.values()):
+            return None
+        if kind == "move":
+            Q, QD, k, k_stop = a[2:]
+            m = min(k_stop - k, n_max)
+            return (Q[k : k + m], QD[k : k + m]) if m > 0 else None
+        m = n_max
+        if kind == "hold":
+            t0, seconds = a[2:]
+            dt = self.cfg.sim.dt_s
+            n = int(round(ctx.t_s / dt))
+            m = 0
+            while m < n_max and (n + m + 1) * dt - t0 < seconds - 1e-9:
+                m += 1
+            if m == 0:
+                return None
+        q, qd = ctx.robot.q_target, ctx.robot.qd_target
+        return np.broadcast_to(q, (m, q.size)), np.broadcast_to(qd, (m, qd.size))
 
     def _move_table(self, tr: Quintic, t0: float):
         """The move's targets at each step it will take, computed once (``tr.eval_rows``:
@@ -324,6 +361,7 @@ class Motion:
         while not all(sense.pod_contacts(ctx).values()) and ctx.t_s - t0 < self.g.settle_max_s:
             self.hold_reaching(ctx)
             ctx.set_belts(0.0)
+            self.ahead = ("open", True)
             yield
         for _ in range(int(round(max_m / step_m))):
             cps = sense.pod_contacts(ctx)

@@ -374,4 +374,5 @@ def back_up_and_lift_rears(gait, ctx):
     motion.moving = False
     while True:
         ctx.set_belts(g.track_speed_m_s)
+        motion.ahead = ("open", False)
         yield

@@ -130,6 +130,7 @@ class WalkingGait(Controller):
             self.sense.remember_contacts(ctx)
         if moving:
             self._still_t = ctx.t_s
+        self.motion.ahead = None  # set again where the script waits for the next step
         if self._script is None or self.done or self.failure:
             return
         try:
@@ -142,6 +143,10 @@ class WalkingGait(Controller):
             self.failure = f.reason
             if f.detail is not None:
                 self.failure_detail = f.detail
+
+    def command_plan(self, ctx, n_max: int):
+        """The targets of the move or hold the script is in (:meth:`Motion.plan_ahead`)."""
+        return self.motion.plan_ahead(ctx, n_max)
 
     def finished(self, ctx) -> bool:
         return ctx.phase == "finish"

@@ -120,9 +120,10 @@ class BlockRunner:
         self._state = np.empty((1, n, self.nstate))
         self._sens = np.empty((1, n, m.nsensordata))
 
-    def run(self, n: int, every: int = 1) -> StepBlock | None:
+    def run(self, n: int, every: int = 1, ctrl: np.ndarray | None = None) -> StepBlock | None:
         """``n`` steps (``k = eng.physics_substeps`` physics steps each: ``n k`` engine
-        steps in one call), or None where a per-step rule would act (state unchanged)."""
+        steps in one call), or None where a per-step rule would act (state unchanged).
+        ``ctrl`` (n, 16): the leg servos' controls at each step (default: as they are)."""
         eng = self.eng
         m, d = eng.m, eng.d
         k = eng.physics_substeps
@@ -142,7 +143,12 @@ class BlockRunner:
         # what the servo reports before the next step (the last step's): kept for restore
         self._held_act = (d.actuator_force.copy(), d.actuator_velocity.copy())
         self._held_report = eng._report
+        self._belts0 = (belts.speed.copy(), belts.force.copy(), belts._steady)
         self._ctrl[0] = d.ctrl
+        self._ctrl0 = d.ctrl.copy()  # a planned block's controls change it: for restore
+        if ctrl is not None:
+            self._ctrl[0, :, :N_LEG_JOINTS] = np.repeat(ctrl, k, axis=0)
+        self._speeds, self._ramp_steps = speeds, ramp_steps
         ramp = ramp_steps > 0
         m.opt.disableflags &= ~_DSBL_SENSOR
         try:
@@ -165,6 +171,7 @@ class BlockRunner:
         belts._steady = bool(np.array_equal(belts.speed, belts.command))
         belts._applied = belts.speed.copy()
         belts.force = force[-1].copy()
+        self._force = force
         eng.steps += n
         if k == 1:
             om_prev = np.concatenate([belts._applied[None], speeds[:-1]]) / belts.radius
@@ -181,9 +188,10 @@ class BlockRunner:
             s0, w0 = self._mid_state, self._mid_warm
             mujoco.mj_getState(m, d, s0[0], self.FULL)
             w0[0] = d.qacc_warmstart
+        end = start + n
         self._roll.rollout_.rollout(  # the C++ call itself: no checks, no allocation
-            [m], [d], n, self.CTRL, s0, w0, self._ctrl[:, start:],
-            self._state[:, start:], self._sens[:, start:], None,
+            [m], [d], n, self.CTRL, s0, w0, self._ctrl[:, start:end],
+            self._state[:, start:end], self._sens[:, start:end], None,
         )  # fmt: skip
 
     def ramp_steps(self, n: int, speeds: np.ndarray, belts) -> None:
@@ -200,11 +208,38 @@ class BlockRunner:
         sv[:, belts.gids - lo] = belts.unit[None] * speeds[:n, belts.pod_of_geom, None]
         step, get, full = eng.mj_step, mujoco.mj_getState, self.FULL
         sens, state, sd = self._sens[0], self._state[0], d.sensordata
+        ctrl, dc = self._ctrl[0], d.ctrl  # the controls step by step (a planned block's)
         for i in range(n):
             surf[:] = sv[i]
+            dc[:] = ctrl[i]
             step(m, d)
             sens[i] = sd
             get(m, d, state[i], full)
+
+    def redo(self, i: int) -> None:
+        """The state after the last block's step ``i - 1`` (``i`` >= 1), stepped again from
+        the block's start: the same calls on the same states and controls as the block
+        (and as step by step), so the data is exactly as after that step, warm start
+        included; the belts and the meter's report as after it."""
+        eng = self.eng
+        m, d = eng.m, eng.d
+        belts = eng._belts
+        n_phys = i * eng.physics_substeps
+        mujoco.mj_setState(m, d, self._state0[0], self.FULL)
+        d.qacc_warmstart[:] = self._warm0[0]
+        speed0, force0, steady0 = self._belts0
+        belts.speed, belts.force, belts._steady = speed0.copy(), force0.copy(), steady0
+        belts._apply_speed()
+        ramped = min(self._ramp_steps, n_phys)
+        self.ramp_steps(ramped, self._speeds, belts)
+        if n_phys > ramped:
+            self.engine_steps(n_phys - ramped, ramped)
+        belts.speed = self._speeds[n_phys - 1].copy()
+        belts._steady = bool(np.array_equal(belts.speed, belts.command))
+        belts._applied = belts.speed.copy()
+        belts.force = self._force[n_phys - 1].copy()
+        rt, ro = self._reports
+        eng._report = (rt[i - 1].copy(), ro[i - 1].copy())
 
     @staticmethod
     def _servos_idle(qd: np.ndarray, servos) -> bool:
@@ -331,6 +366,7 @@ class BlockRunner:
         if row is None:
             mujoco.mj_setState(m, d, self._state0[0], self.FULL)
             d.qacc_warmstart[:] = self._warm0[0]
+            d.ctrl[:] = self._ctrl0
             d.actuator_force[:], d.actuator_velocity[:] = self._held_act
             eng._report = self._held_report
             eng._belts._apply_speed()  # the belts' surfaces as they were (a ramp moved them)

@@ -13,6 +13,7 @@ import mujoco
 
 from .base import BASE_LINK, JointInfo, JointKind
 from .mujoco_block import add_robot_sensors
+from .mujoco_replay import add_replay_sensors
 from .mujoco_model import robot_spec, set_robot_friction
 
 
@@ -129,6 +130,7 @@ class SpecCache:
         if entry is None:
             spec = robot_spec(cfg, str(urdf))
             add_robot_sensors(spec, cfg.mujoco.belt_contact_slots)
+            add_replay_sensors(spec, cfg.mujoco.belt_contact_slots)
             set_robot_friction(spec.compile(), cfg, spec=spec)
             if len(self.specs) >= self.size:
                 self.specs.pop(next(iter(self.specs)))

@@ -24,6 +24,7 @@ from ..model.kinematics import leg_base_transform, leg_frames
 from ..robot.energy import EnergyMeter, cost_of_transport
 from ..robot.robot import Robot, actuator_groups, actuator_names, make_tracks
 from .judge import Judge, Rules, Verdict
+from .walk_blocks import WalkBlocks
 from .row import SCHEMA_VERSION, TrialRow, check_summary, file_meta, identify, identity, trial_id
 
 __all__ = ["GAITS", "SCHEMA_VERSION", "TrialContext", "run_trial", "setup", "trial_id"]
@@ -292,6 +293,7 @@ class _Loop:
         self.run = _Run(None, 0, _Samples(), self.judge.xs, math.inf)
         self.touched_step = False
         self.n = 0
+        self.walk = WalkBlocks(self, cfg) if WalkBlocks.fits(cfg, ctx, observer) else None
 
     def settle(self, n_steps: int, samples: int) -> None:
         if not samples:
@@ -314,52 +316,70 @@ class _Loop:
             step()
 
     def steps(self, limit: int | None = None) -> Verdict | None:
-        """Step by step until the verdict, or until ``limit`` steps (a sample boundary)."""
-        ctx, ctrl, sim, run, judge = self.ctx, self.ctrl, self.sim, self.run, self.judge
+        """Step by step until the verdict, or until ``limit`` steps (a sample boundary).
+        Without a limit, where the controller plans its commands ahead and the engine can
+        take them in one block, that span runs as a walking block (:mod:`.walk_blocks`:
+        the same loop replayed on the block's record, exactly as step by step)."""
+        ctx, ctrl, sim = self.ctx, self.ctrl, self.sim
         servo, drive, step = self.servo, self.drive, sim.step
-        dt, sample_every, world, observer = self.dt, self.sample_every, self.world, self.observer
-        meter = self.meter
-        record, update = meter.record, ctrl.update
-        tip_links = self.tip_links
-
-        def tips():
-            return sim.link_positions(tip_links)
-
+        dt, sample_every = self.dt, self.sample_every
+        record, update, sample = self.meter.record, ctrl.update, self.sample
+        walk = self.walk if limit is None else None
         n = self.n
+        resume = False  # the step's update is done (a walking block stopped before it)
         while True:
             # ---- the per-step hot path: control, servo, traction, engine step, meter
-            ctx.t_s = n * dt
-            ctx.sample_due = (n + 1) % sample_every == 0
-            update(ctx)
+            if not resume:
+                ctx.t_s = n * dt
+                ctx.sample_due = (n + 1) % sample_every == 0
+                update(ctx)
+            resume = False
             tau, qd = servo()
             tau_d, om_d = drive(ctx.belt_speed_m_s)
+            if walk is not None and walk.cool <= n:
+                out = walk.run(n, tau + tau_d, qd + om_d)
+                if out is not None:
+                    n, verdict, resume = out
+                    if verdict is not None:
+                        self.n = n
+                        return verdict
+                    continue
             step()
             record(tau + tau_d, qd + om_d)
             n += 1
             if n % sample_every:
                 continue
-            # ---- sample and judge at the sample rate (plain Python on the engine's tuples)
-            pos, orn = sim.body_pose_raw()
-            if not self.touched_step and sim.contacts(world.step):
-                self._touched()
-            run.samples.add(
-                (n * dt, ctx.phase, *pos, *sim.euler(orn)), meter.joint_j.copy(), dict(ctx.extra)
-            )
-            ctx.torques_nm = tau + tau_d
-            if observer is not None:
-                observer(ctx)
-            margin = ctx.extra.get("stability_margin_m", math.inf)
-            if margin < run.min_margin_m:
-                run.min_margin_m = margin
-            v, w = sim.body_velocity_raw()
-            verdict = judge(n, pos, orn, v, w, tips, ctrl, ctx)
+            verdict = sample(n, tau + tau_d)
             if verdict is not None:
-                run.verdict, run.steps = verdict, n
                 self.n = n
                 return verdict
             if limit is not None and n >= limit:
                 self.n = n
                 return None
+
+    def sample(self, n: int, torques_nm: list) -> Verdict | None:
+        """Sample and judge after step ``n`` (plain Python on the engine's tuples)."""
+        ctx, sim, run, meter = self.ctx, self.sim, self.run, self.meter
+        pos, orn = sim.body_pose_raw()
+        if not self.touched_step and sim.contacts(self.world.step):
+            self._touched()
+        run.samples.add(
+            (n * self.dt, ctx.phase, *pos, *sim.euler(orn)), meter.joint_j.copy(), dict(ctx.extra)
+        )
+        ctx.torques_nm = torques_nm
+        if self.observer is not None:
+            self.observer(ctx)
+        margin = ctx.extra.get("stability_margin_m", math.inf)
+        if margin < run.min_margin_m:
+            run.min_margin_m = margin
+        v, w = sim.body_velocity_raw()
+        verdict = self.judge(n, pos, orn, v, w, self._tips, self.ctrl, ctx)
+        if verdict is not None:
+            run.verdict, run.steps = verdict, n
+        return verdict
+
+    def _tips(self):
+        return self.sim.link_positions(self.tip_links)
 
     def _touched(self) -> None:
         self.touched_step = True

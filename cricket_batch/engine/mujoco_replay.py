@@ -1,0 +1,257 @@
+"""MuJoCo walking in blocks: a planned control sequence stepped in one call, then the
+trial's per-step Python replayed on the block's record.
+
+A walking gait's commands are known ahead inside a keyframe move (the quintic's targets
+at each step), a hold or a roll (the targets as they are): :meth:`MujocoEngine.run_plan`
+steps that sequence in one block (``mujoco_block.BlockRunner.run`` with its control rows:
+the same ``mj_step`` calls on the same states and controls, the servos' speed rule and the
+belts' limits checked on the block's sensors as for rolling).  The gait's feedback rules (a
+standing pod that loses contact reaches down, a touch-down ends a move, a roll ends where
+its condition holds) are not checked by the engine: the trial replays its own loop on the
+block, step by step, with the engine's read side (:data:`READS`) answering from the block's
+record what the data would have said after each step, and compares each step's commands
+with the planned ones.  Where they differ, :meth:`Replay.redo` steps the block again from
+its start up to that step (in one call: exactly the state the step-by-step run has there)
+and the trial goes on step by step.  So the controller, the meter, the sampler and the
+judge run the same code on the same numbers as step by step, and the result is exactly the
+step-by-step one.
+
+What the data says after a step: ``qpos``, ``qvel`` of the state after it, and the
+kinematics and contacts of the state before its last physics step (``mj_step`` computes them
+before it integrates).  The block's sensors (:func:`add_replay_sensors`) record the base's
+rotation, every body's frame and inertial position and each pod's contact points at every
+physics step; anything else (a ray, link velocities) is read from the data put into that
+state (:meth:`Replay._materialize`), after which the block is redone at that step.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from ..model.config import LEGS
+from .base import JointStates
+
+_S = mujoco.mjtSensor
+_O = mujoco.mjtObj
+_POS_DATA = (1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND)) | (
+    1 << int(mujoco.mjtConDataField.mjCONDATA_POS)
+)
+_PT = 4  # a contact point slot: found, position (3)
+
+# the engine's read side that a replay answers (the rest of the engine is as it is)
+READS = (
+    "body_pose",
+    "body_pose_raw",
+    "body_velocity",
+    "body_velocity_raw",
+    "link_positions",
+    "link_com_positions",
+    "link_contact_points",
+    "contacts",
+    "ray_test",
+    "link_frames",
+    "link_kinematics",
+    "joint_states",
+    "joint_states_lists",
+)
+
+
+def add_replay_sensors(spec: mujoco.MjSpec, slots: int) -> None:
+    """The replay's sensors, after the block's: the base's x, y, z axes, each robot body's
+    frame position then each one's inertial (CoM) position, each pod's contact points."""
+    bodies = [b.name for b in spec.bodies if b.name != "world"]
+    for ax, kind in zip("xyz", (_S.mjSENS_FRAMEXAXIS, _S.mjSENS_FRAMEYAXIS, _S.mjSENS_FRAMEZAXIS)):
+        spec.add_sensor(name=f"replay_axis_{ax}", type=kind, objtype=_O.mjOBJ_XBODY, objname="body")
+    for objtype in (_O.mjOBJ_XBODY, _O.mjOBJ_BODY):
+        tag = "xpos" if objtype == _O.mjOBJ_XBODY else "xipos"
+        for b in bodies:
+            spec.add_sensor(
+                name=f"replay_{tag}_{b}", type=_S.mjSENS_FRAMEPOS, objtype=objtype, objname=b
+            )
+    for leg in LEGS:
+        spec.add_sensor(
+            name=f"{leg}_pod_points",
+            type=_S.mjSENS_CONTACT,
+            objtype=_O.mjOBJ_BODY,
+            objname=f"{leg}_l4",
+            intprm=[_POS_DATA, 0, slots],
+        )
+
+
+class _Columns:
+    """Where the replay's sensors are in ``sensordata``."""
+
+    def __init__(self, m: mujoco.MjModel, slots: int, pod_bodies):
+        adr = m.sensor_adr
+        self.axes = int(adr[m.sensor("replay_axis_x").id])  # x, y, z: nine in a row
+        self.xpos = np.zeros((m.nbody, 3), dtype=int)
+        self.xipos = np.zeros((m.nbody, 3), dtype=int)
+        for b in range(1, m.nbody):
+            for tag, cols in (("xpos", self.xpos), ("xipos", self.xipos)):
+                a = int(adr[m.sensor(f"replay_{tag}_{m.body(b).name}").id])
+                cols[b] = (a, a + 1, a + 2)
+        self.points = {
+            int(body): int(adr[m.sensor(f"{leg}_pod_points").id])
+            for leg, body in zip(LEGS, pod_bodies, strict=True)
+        }
+        self.slots = slots
+
+
+class Replay:
+    """The record of one planned block, and the engine's read side answering from it
+    (:meth:`start` to :meth:`stop`) at the step set by :meth:`at`."""
+
+    def __init__(self, eng, runner, n: int, ctrl: np.ndarray, s0: int):
+        self.eng, self.runner = eng, runner
+        self.n, self.ctrl, self.s0 = n, ctrl, s0  # control steps, their rows, steps before
+        self.k = eng.physics_substeps
+        self.sens, self.state = runner._sens[0], runner._state[0]
+        cols = getattr(runner, "_replay_cols", None)
+        if cols is None:
+            cols = runner._replay_cols = _Columns(eng.m, runner.slots, eng._belts.pod_bodies)
+        self.cols = cols
+        m = eng.m
+        self.nq, self.nv = m.nq, m.nv
+        self.dirty = False
+        self.row = None
+        self._pod_of_link = {
+            link: cols.points[body]
+            for link, body in eng._link_body.items()
+            if body in cols.points
+        }
+
+    # ------------------------------------------------------------------ the block's course
+    def start(self) -> None:
+        """The engine's read side answers from the record (until :meth:`stop`)."""
+        for name in READS:
+            self.eng.__dict__[name] = getattr(self, name)
+
+    def stop(self) -> None:
+        for name in READS:
+            self.eng.__dict__.pop(name, None)
+
+    def at(self, i: int) -> None:
+        """Read as after the block's control step ``i``."""
+        r = i * self.k + self.k - 1
+        self.row = r
+        self.srow = self.sens[r]
+        st = self.state[r]
+        self.qpos = st[1 : 1 + self.nq]
+        self.qvel = st[1 + self.nq : 1 + self.nq + self.nv]
+        self.eng.steps = self.s0 + i + 1
+
+    def matches(self, i: int) -> bool:
+        """The servo controls now (the servos' targets after the controller's update before
+        control step ``i``) are the block's at step ``i`` (bit for bit), and no read
+        needed the data."""
+        return not self.dirty and self.eng._servos.ctrl.tobytes() == self.ctrl[i].tobytes()
+
+    def report(self, i: int) -> None:
+        """The meter's report of control step ``i`` (what servo and drive return next)."""
+        rt, ro = self.runner._reports
+        self.eng._report = (rt[i], ro[i])
+
+    def redo(self, i: int) -> None:
+        """The state after control step ``i - 1`` exactly (the block stepped again from its
+        start, ``i`` control steps), the controls as the controller set them since."""
+        self.stop()
+        eng = self.eng
+        self.runner.redo(i)
+        eng.d.ctrl[: self.ctrl.shape[1]] = eng._servos.ctrl  # the speed rule was idle
+        eng.steps = self.s0 + i
+
+    def finish(self) -> None:
+        """The block ran to its end: the engine as after it."""
+        self.stop()
+        eng = self.eng
+        eng.steps = self.s0 + self.n
+        rt, ro = self.runner._reports
+        eng._report = (rt[-1].copy(), ro[-1].copy())
+
+    def end(self, i: int) -> None:
+        """The trial ended after control step ``i``: the state as after it."""
+        self.stop()
+        self.eng.steps = self.s0 + self.n
+        self.eng.end_block(i)
+
+    # ------------------------------------------------------------------ the read side
+    def body_pose(self):
+        q = self.qpos
+        return q[0:3].copy(), np.array([q[4], q[5], q[6], q[3]])
+
+    def body_pose_raw(self):
+        q = self.qpos
+        return (q[0], q[1], q[2]), (q[4], q[5], q[6], q[3])
+
+    def body_velocity(self):
+        v, w = self.body_velocity_raw()
+        return np.array(v), np.array(w)
+
+    def body_velocity_raw(self):
+        v = self.qvel
+        a = self.cols.axes
+        R = np.empty((3, 3))
+        R.T[:] = self.srow[a : a + 9].reshape(3, 3)  # the axes are the columns of xmat
+        w = R @ v[3:6]
+        return (v[0], v[1], v[2]), (w[0], w[1], w[2])
+
+    def link_positions(self, links) -> list[tuple]:
+        lb = self.eng._link_body
+        cols = self.cols.xpos[[lb[k] for k in links]]
+        return [tuple(p) for p in self.srow[cols].tolist()]
+
+    def link_com_positions(self, links) -> np.ndarray:
+        lb = self.eng._link_body
+        return self.srow[self.cols.xipos[[lb[k] for k in links]]]
+
+    def link_contact_points(self, links) -> list[list[tuple]]:
+        pods = self._pod_of_link
+        if any(int(k) not in pods for k in links):
+            return self._materialize("link_contact_points", links)
+        s = self.srow
+        out = []
+        for k in links:
+            a = pods[int(k)]
+            found = int(s[a])
+            block = s[a : a + found * _PT].reshape(-1, _PT)[:, 1:] if found else None
+            out.append([tuple(p) for p in block.tolist()] if found else [])
+        return out
+
+    def contacts(self, other: int | None = None):
+        """Only whether the robot touches a world body (the loop's test): one placeholder
+        per contact; any other question reads the data."""
+        touch = self.runner.touch
+        if other is None or other not in touch:
+            return self._materialize("contacts", other)
+        return [None] * int(self.srow[touch[other]])
+
+    def ray_test(self, starts, ends):
+        return self._materialize("ray_test", starts, ends)
+
+    def link_frames(self, links):
+        return self._materialize("link_frames", links)
+
+    def link_kinematics(self, links):
+        return self._materialize("link_kinematics", links)
+
+    def joint_states(self, indices) -> JointStates:
+        return self._materialize("joint_states", indices)
+
+    def joint_states_lists(self, indices) -> JointStates:
+        return self._materialize("joint_states_lists", indices)
+
+    def _materialize(self, name: str, *args):
+        """The engine's own ``name`` on the data put into the state it would be in after
+        the current step (the kinematics, contacts and velocities of the state before its
+        last physics step, then that step's ``qpos`` and ``qvel``); the constraint forces
+        are not those of the step, and the block must be redone here."""
+        eng = self.eng
+        m, d = eng.m, eng.d
+        full = self.runner.FULL
+        before = self.state[self.row - 1] if self.row > 0 else self.runner._state0[0]
+        mujoco.mj_setState(m, d, before, full)
+        mujoco.mj_forward(m, d)
+        mujoco.mj_setState(m, d, self.state[self.row], full)
+        self.dirty = True
+        return getattr(type(eng), name)(eng, *args)

@@ -1,0 +1,89 @@
+"""Walking in blocks: the trial's loop on a block of engine steps planned ahead.
+
+Where the controller knows its next commands (``Controller.command_plan``: a keyframe
+move's quintic targets, a hold, a roll) and the engine can take them in one call
+(``Engine.run_plan``, MuJoCo: ``engine.mujoco_replay``), the engine steps the whole span
+first; then the loop runs as it does step by step - the controller's update, the servo's
+and the drive's reports, the meter, the sampler and the judge - with the engine's read
+side answering from the block's record.  After each update the controller's commands are
+compared with the planned ones: where they differ (a standing pod reached down, a move or
+a roll ended, the script went on), the engine steps the block again up to that step and
+the loop goes on from there one step at a time.  Every number the loop sees is the one it
+sees step by step, so the trial is exactly the step-by-step one (tested).
+"""
+
+from __future__ import annotations
+
+# a block of fewer steps saves less than it costs
+MIN_STEPS = 4
+# after the engine refused a block (a per-step rule acts in it): samples step by step
+REFUSED_SAMPLES = 10
+
+
+class WalkBlocks:
+    """The walking blocks of one trial's loop (``trial._Loop``)."""
+
+    def __init__(self, loop, cfg):
+        self.loop = loop
+        self.cap = max(MIN_STEPS, cfg.mujoco.block_samples * loop.sample_every)
+        self.cool = 0  # no block before this step
+
+    @staticmethod
+    def fits(cfg, ctx, observer) -> bool:
+        """Blocks for this trial: no observer (it reads the engine at every sample), an
+        engine that takes planned blocks, blocks not switched off."""
+        run_plan = getattr(ctx.sim, "run_plan", None)
+        return observer is None and cfg.mujoco.block_samples > 0 and run_plan is not None
+
+    def run(self, n0: int, torques: list, speeds: list):
+        """Step ``n0`` (its update, servo and drive done: ``torques``, ``speeds``) and the
+        planned steps after it in one block.  None: no block (step ``n0`` as usual); else
+        ``(n, verdict, resume)``: the verdict after step ``n``, or the step ``n`` to go on
+        from (``resume``: its update done)."""
+        loop = self.loop
+        ctx, ctrl, sim = loop.ctx, loop.ctrl, loop.sim
+        plan = ctrl.command_plan(ctx, self.cap)
+        if plan is None or len(plan[0]) < MIN_STEPS - 1:
+            return None
+        rp = sim.run_plan(*plan)
+        if rp is None:
+            self.cool = n0 + REFUSED_SAMPLES * loop.sample_every
+            return None
+        return self._replay(rp, n0, torques, speeds)
+
+    def _replay(self, rp, n0: int, torques: list, speeds: list):
+        loop = self.loop
+        ctx, update = loop.ctx, loop.ctrl.update
+        servo, drive, record, sample = loop.servo, loop.drive, loop.meter.record, loop.sample
+        dt, every = loop.dt, loop.sample_every
+        belts = list(ctx.belt_speed_m_s)
+        rp.start()
+        record(torques, speeds)
+        n = n0 + 1
+        if n % every == 0:
+            rp.at(0)
+            verdict = sample(n, torques)
+            if verdict is not None:
+                rp.end(0)
+                return n, verdict, False
+        for i in range(1, rp.n):
+            rp.at(i - 1)  # the reads before step i: after step i - 1
+            ctx.t_s = n * dt
+            ctx.sample_due = (n + 1) % every == 0
+            update(ctx)
+            if not rp.matches(i) or ctx.belt_speed_m_s != belts:
+                rp.redo(i)
+                return n, None, True
+            rp.report(i - 1)
+            tau, qd = servo()
+            tau_d, om_d = drive(ctx.belt_speed_m_s)
+            record(tau + tau_d, qd + om_d)
+            n += 1
+            if n % every == 0:
+                rp.at(i)
+                verdict = sample(n, tau + tau_d)
+                if verdict is not None:
+                    rp.end(i)
+                    return n, verdict, False
+        rp.finish()
+        return n, None, False
