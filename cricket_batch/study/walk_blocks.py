@@ -18,6 +18,12 @@ from __future__ import annotations
 MIN_STEPS = 4
 # after the engine refused a block (a per-step rule acts in it): samples step by step
 REFUSED_SAMPLES = 10
+# the first block's samples, and again after a block the controller left early: a roll
+# ends where its condition holds, and the steps a block takes past that are stepped for
+# nothing (and the block again up to there); each block run to its end doubles the next,
+# up to MAX_SAMPLES (and ``mujoco.block_samples``)
+FIRST_SAMPLES = 5
+MAX_SAMPLES = 40
 
 
 class WalkBlocks:
@@ -25,7 +31,10 @@ class WalkBlocks:
 
     def __init__(self, loop, cfg):
         self.loop = loop
-        self.cap = max(MIN_STEPS, cfg.mujoco.block_samples * loop.sample_every)
+        samples = min(cfg.mujoco.block_samples, MAX_SAMPLES)
+        self.cap = max(MIN_STEPS, samples * loop.sample_every)
+        self.first = min(self.cap, FIRST_SAMPLES * loop.sample_every)
+        self.size = self.first  # the next block's steps at most
         self.cool = 0  # no block before this step
 
     @staticmethod
@@ -42,7 +51,7 @@ class WalkBlocks:
         from (``resume``: its update done)."""
         loop = self.loop
         ctx, ctrl, sim = loop.ctx, loop.ctrl, loop.sim
-        plan = ctrl.command_plan(ctx, self.cap)
+        plan = ctrl.command_plan(ctx, self.size - 1)
         if plan is None or len(plan[0]) < MIN_STEPS - 1:
             return None
         rp = sim.run_plan(*plan)
@@ -73,6 +82,7 @@ class WalkBlocks:
             update(ctx)
             if not rp.matches(i) or ctx.belt_speed_m_s != belts:
                 rp.redo(i)
+                self.size = self.first
                 return n, None, True
             rp.report(i - 1)
             tau, qd = servo()
@@ -86,4 +96,5 @@ class WalkBlocks:
                     rp.end(i)
                     return n, verdict, False
         rp.finish()
+        self.size = min(self.cap, 2 * self.size)
         return n, None, False
