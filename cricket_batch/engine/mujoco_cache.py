@@ -13,8 +13,8 @@ import mujoco
 
 from .base import BASE_LINK, JointInfo, JointKind
 from .mujoco_block import add_robot_sensors
-from .mujoco_replay import add_replay_sensors
 from .mujoco_model import robot_spec, set_robot_friction
+from .mujoco_replay import add_replay_sensors
 
 
 def file_key(path: Path) -> tuple[str, int, int]:

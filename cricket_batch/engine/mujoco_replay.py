@@ -61,7 +61,8 @@ def add_replay_sensors(spec: mujoco.MjSpec, slots: int) -> None:
     """The replay's sensors, after the block's: the base's x, y, z axes, each robot body's
     frame position then each one's inertial (CoM) position, each pod's contact points."""
     bodies = [b.name for b in spec.bodies if b.name != "world"]
-    for ax, kind in zip("xyz", (_S.mjSENS_FRAMEXAXIS, _S.mjSENS_FRAMEYAXIS, _S.mjSENS_FRAMEZAXIS)):
+    axes = (_S.mjSENS_FRAMEXAXIS, _S.mjSENS_FRAMEYAXIS, _S.mjSENS_FRAMEZAXIS)
+    for ax, kind in zip("xyz", axes, strict=True):
         spec.add_sensor(name=f"replay_axis_{ax}", type=kind, objtype=_O.mjOBJ_XBODY, objname="body")
     for objtype in (_O.mjOBJ_XBODY, _O.mjOBJ_BODY):
         tag = "xpos" if objtype == _O.mjOBJ_XBODY else "xipos"
@@ -116,9 +117,7 @@ class Replay:
         self.dirty = False
         self.row = None
         self._pod_of_link = {
-            link: cols.points[body]
-            for link, body in eng._link_body.items()
-            if body in cols.points
+            link: cols.points[body] for link, body in eng._link_body.items() if body in cols.points
         }
 
     # ------------------------------------------------------------------ the block's course

@@ -24,8 +24,8 @@ from ..model.kinematics import leg_base_transform, leg_frames
 from ..robot.energy import EnergyMeter, cost_of_transport
 from ..robot.robot import Robot, actuator_groups, actuator_names, make_tracks
 from .judge import Judge, Rules, Verdict
-from .walk_blocks import WalkBlocks
 from .row import SCHEMA_VERSION, TrialRow, check_summary, file_meta, identify, identity, trial_id
+from .walk_blocks import WalkBlocks
 
 __all__ = ["GAITS", "SCHEMA_VERSION", "TrialContext", "run_trial", "setup", "trial_id"]
 
