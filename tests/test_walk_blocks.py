@@ -1,0 +1,154 @@
+"""Walking blocks (``engine/mujoco_replay.py``, ``study/walk_blocks.py``): a planned span of
+engine steps in one call, the trial's loop replayed on its record, must give exactly the
+trial that step-by-step stepping gives - rows and series, the controller's own reads
+included - whether the plan holds (no rule fires) or the controller leaves it (a rule
+fires: the block is redone up to there and the trial goes on step by step)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+
+from cricket_batch.control.base import Controller  # noqa: E402
+from cricket_batch.control.trajectory import Quintic  # noqa: E402
+from cricket_batch.engine.mujoco_replay import Replay  # noqa: E402
+from cricket_batch.study.trial import run_trial  # noqa: E402
+
+
+def _mj(cfg, **mujoco):
+    return cfg.model_copy(
+        update={
+            "sim": cfg.sim.model_copy(update={"engine": "mujoco"}),
+            "mujoco": cfg.mujoco.model_copy(update=mujoco),
+            "trial": cfg.trial.model_copy(update={"max_duration_s": 0.6}),
+        }
+    )
+
+
+class Wiggle(Controller):
+    """A short keyframe move of the front legs along a quintic, then a hold; it reads the
+    engine at every step (pod contacts, tips, the CoM) and records what it read at every
+    sample.  ``nudge_at``: from that step on it adds a small offset to its targets, which
+    its plan does not know of (a feedback rule firing inside a block).  ``ray_at``: it casts
+    a ray at that step (a read the block does not record)."""
+
+    name = "wiggle"
+
+    def __init__(self, cfg, nudge_at=None, ray_at=None):
+        super().__init__(cfg)
+        self.nudge_at, self.ray_at = nudge_at, ray_at
+        self.dt = cfg.sim.dt_s
+
+    def start(self, ctx):
+        q0 = ctx.robot.q_target.copy()
+        q1 = q0.copy()
+        q1[1:3] += (0.15, -0.1)  # the front-left leg's shoulder 2 and knee
+        q1[5:7] += (0.15, -0.1)
+        tr = Quintic(q0, q1, 0.3)
+        ts = [k * self.dt for k in range(400)]
+        self.Q, self.QD = tr.eval_rows(ts)
+        self.q1 = q1
+        ctx.robot.hold(q0)
+
+    def _k(self, ctx) -> int:
+        return int(round(ctx.t_s / self.dt))
+
+    def update(self, ctx):
+        k = self._k(ctx)
+        sim, rob = ctx.sim, ctx.robot
+        cps = sim.link_contact_points(rob.pod_links)
+        tips = sim.link_positions(rob.tip_links)
+        if ctx.sample_due:
+            pos, _ = sim.body_pose()
+            com = sim.link_com_positions(list(range(20)))
+            v, w = sim.body_velocity_raw()
+            ctx.extra.update(
+                contacts=float(sum(len(c) for c in cps)),
+                tip_z_m=float(tips[0][2]),
+                com_x_m=float(com[3, 0]),
+                body_z_m=float(pos[2]),
+                rate_y=float(w[1]),
+            )
+        if k == self.ray_at:
+            pos, _ = sim.body_pose()
+            ((hit, frac, _p),) = sim.ray_test([[pos[0], pos[1], 0.5]], [[pos[0], pos[1], -1]])
+            ctx.extra["ray_frac"] = float(frac)
+        q, qd = self.Q[k], self.QD[k]
+        if k == self.nudge_at:
+            q = q + 0.002
+        ctx.robot.hold(q, qd)
+        ctx.set_belts(0.0)
+
+    def command_plan(self, ctx, n_max):
+        k = self._k(ctx)
+        if k == self.nudge_at:
+            return None  # not knowing what comes next: this step one at a time
+        m = min(n_max, len(self.Q) - 1 - k)
+        return (self.Q[k + 1 : k + 1 + m], self.QD[k + 1 : k + 1 + m]) if m > 0 else None
+
+    def expects_progress(self, ctx):
+        return False
+
+
+def _same_trial(a, b) -> None:
+    ra, rb = a.row, b.row
+    diff = [k for k in ra if ra[k] != rb[k] and ra[k] == ra[k]]
+    assert not diff, {k: (ra[k], rb[k]) for k in diff}
+    sa, sb = a.series, b.series
+    assert list(sa.columns) == list(sb.columns) and sa.shape == sb.shape
+    bad = [c for c in sa.columns if not sa[c].equals(sb[c])]
+    assert not bad, bad
+
+
+def _count(monkeypatch) -> dict:
+    seen = {"blocks": 0, "redone": 0}
+    start, redo = Replay.start, Replay.redo
+
+    def started(self):
+        seen["blocks"] += 1
+        start(self)
+
+    def redone(self, i):
+        seen["redone"] += 1
+        redo(self, i)
+
+    monkeypatch.setattr(Replay, "start", started)
+    monkeypatch.setattr(Replay, "redo", redone)
+    return seen
+
+
+@pytest.mark.parametrize(
+    ("nudge_at", "ray_at"), [(None, None), (37, None), (None, 52)], ids=["plan", "rule", "ray"]
+)
+def test_walking_blocks_give_the_step_by_step_trial(cfg, monkeypatch, nudge_at, ray_at):
+    """A move and a hold in blocks: the same row and series as step by step, when the plan
+    holds (no block redone), when the controller leaves it at step 37 (a rule fires:
+    that block is redone there), and when it reads what the block does not record (a
+    ray at step 52: read from the data put into that step's state, the block redone)."""
+    h = 1.0 * cfg.h_m
+    per_step = run_trial(
+        _mj(cfg, block_samples=0), "rolling", h, 0, controller=Wiggle(cfg, nudge_at, ray_at)
+    )
+    seen = _count(monkeypatch)
+    blocks = run_trial(_mj(cfg), "rolling", h, 0, controller=Wiggle(cfg, nudge_at, ray_at))
+    assert seen["blocks"] > 1
+    assert seen["redone"] == (0 if nudge_at is None and ray_at is None else 1)
+    _same_trial(per_step, blocks)
+    assert blocks.row["failure_reason"] == "timeout"  # a verdict inside a block
+    ex = blocks.series
+    assert ex["contacts"].max() > 0 and np.isfinite(ex["rate_y"]).all()
+    if ray_at is not None:
+        assert math.isfinite(ex["ray_frac"].dropna().iloc[0])
+
+
+def test_no_walking_blocks_at_one_physics_step(cfg, monkeypatch):
+    """At one physics step per control step the engine takes no planned block (the meter's
+    reports come from the data, not from the block's): step by step, the same trial."""
+    seen = _count(monkeypatch)
+    c = _mj(cfg, physics_substeps=1)
+    run_trial(c, "rolling", cfg.h_m, 0, controller=Wiggle(cfg))
+    assert seen["blocks"] == 0
