@@ -258,6 +258,14 @@ class Engine(Protocol):
 
     def end_block(self, row: int) -> None: ...
 
+    def run_plan(self, q_rad, qd_rad_s):
+        """Take this step (its commands as they are) and the next ``n`` with the leg servo
+        targets ``q_rad``, ``qd_rad_s`` ((n, 16) each) and the belt commands as they are,
+        in one block, when the engine can; then the step-by-step loop is replayed on the
+        block's record (``engine.mujoco_replay.Replay``; ``study.walk_blocks``).  None:
+        nothing happened (step one at a time)."""
+        ...
+
     def torque_control(self, indices, torques_nm) -> None: ...
     def velocity_control(self, indices, velocities_rad_s, forces_nm) -> None: ...
     def position_control(

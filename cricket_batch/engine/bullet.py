@@ -130,6 +130,10 @@ class BulletEngine(NamedParts):
     def end_block(self, row: int) -> None:
         raise SimError("PyBullet runs no blocks")
 
+    def run_plan(self, q_rad, qd_rad_s) -> None:
+        """No blocks (see :meth:`run_block`)."""
+        return None
+
     def step(self) -> None:
         p.stepSimulation(physicsClientId=self.client)
         self.steps += 1

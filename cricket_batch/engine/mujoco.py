@@ -37,7 +37,7 @@ from .mujoco_cache import DataPool, SpecCache, project_numbering
 from .mujoco_drives import N_LEG_JOINTS, MujocoBelts, MujocoServos, use_substeps
 from .mujoco_model import WORLD_GROUP, urdf_problem
 from .mujoco_query import xyzw as _xyzw
-from .mujoco_replay import Replay
+from .mujoco_replay import run_plan
 from .mujoco_world import claim_slot, fits, spare_slots, with_world_slots, world_geom
 
 
@@ -342,25 +342,7 @@ class MujocoEngine(NamedParts):
             return None
         return self._blocks.run(n_steps, every)
 
-    def run_plan(self, q_rad, qd_rad_s):
-        """The servo targets ``q_rad``, ``qd_rad_s`` ((n, 16) each) at the next ``n`` steps
-        after this one, this step's as they are, the belt commands as they are: ``n + 1``
-        steps in one block (``mujoco_replay``), or None (nothing happened: step one at a
-        time) where the engine cannot take them so (a per-step rule would act, the Python
-        servo, applied forces, no physics substeps)."""
-        if self.physics_substeps < 2 or self._belts is None:
-            return None
-        if self._python_servo or self._pending_force:
-            return None
-        sv = self._servos
-        rows = np.asarray(q_rad, dtype=float) + (sv.kd / sv.kp) * np.asarray(qd_rad_s, float)
-        ctrl = np.concatenate([sv.ctrl[None], rows])
-        if self._blocks is None:
-            self.run_block(0)  # makes the runner (no steps)
-        n = len(ctrl)
-        if self._blocks.run(n, 1, ctrl) is None:
-            return None
-        return Replay(self, self._blocks, n, ctrl, self.steps - n)
+    run_plan = run_plan
 
     def end_block(self, row: int) -> None:
         """Leave the state as it was after the last block's step ``row``."""

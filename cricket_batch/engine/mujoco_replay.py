@@ -80,6 +80,28 @@ def add_replay_sensors(spec: mujoco.MjSpec, slots: int) -> None:
         )
 
 
+def run_plan(eng, q_rad, qd_rad_s) -> Replay | None:
+    """``MujocoEngine.run_plan``: the servo targets ``q_rad``, ``qd_rad_s`` ((n, 16) each)
+    at the next ``n`` steps after this one, this step's as they are, the belt commands as
+    they are: ``n + 1`` steps in one block, its :class:`Replay`; or None (nothing
+    happened: step one at a time) where the engine cannot take them so (a per-step rule
+    would act, the Python servo, applied forces, one physics step per control step: the
+    meter's reports are then the data's)."""
+    if eng.physics_substeps < 2 or eng._belts is None:
+        return None
+    if eng._python_servo or eng._pending_force:
+        return None
+    sv = eng._servos
+    rows = np.asarray(q_rad, dtype=float) + (sv.kd / sv.kp) * np.asarray(qd_rad_s, float)
+    ctrl = np.concatenate([sv.ctrl[None], rows])
+    if eng._blocks is None:
+        eng.run_block(0)  # makes the runner (no steps)
+    n = len(ctrl)
+    if eng._blocks.run(n, 1, ctrl) is None:
+        return None
+    return Replay(eng, eng._blocks, n, ctrl, eng.steps - n)
+
+
 class _Columns:
     """Where the replay's sensors are in ``sensordata``."""
 

@@ -9,7 +9,8 @@ For each engine and gait (``engines.<name>.walking.<gait>`` in ``results/bench.j
 - ``breakdown_s`` and ``breakdown_frac``: where the time of one more run goes, each call
   charged to the innermost part it runs in (a part's own time, not its callees'):
   ``engine`` (the bare steps), ``engine_python`` (the engine layer's own per-step Python
-  around them: MuJoCo's belt metering), ``drives`` (servo and belt commands and reports),
+  around them: MuJoCo's belt metering; a block's record and checks), ``drives`` (servo
+  and belt commands and reports),
   ``controller`` (the gait's own Python: scripts, plans, kinematics, margins),
   ``sensing`` (the engine queries a controller or the judge makes: contacts, link
   states, poses, rays), ``meter``, ``judge``, and ``loop`` (the rest: the trial's loop,
@@ -126,6 +127,14 @@ def _wrap_parts(bd: _Breakdown, engine: str) -> None:
         bd.wrap(mj._ServoDrive, "step", "drives")
         bd.wrap(mj._ServoDrive, "hold", "drives")
         bd.wrap(mj._BeltDrive, "apply", "drives")
+        # walking blocks: the block's own Python (its record, its checks, a redo) and the
+        # reads the replay answers from the record
+        from ..engine.mujoco_replay import READS, Replay
+
+        for name in ("run", "redo"):
+            bd.wrap(BlockRunner, name, "engine_python")
+        for name in READS:
+            bd.wrap(Replay, name, "sensing")
     else:
         from ..engine.bullet import BulletEngine as eng
 

@@ -41,8 +41,8 @@ class WalkBlocks:
     def fits(cfg, ctx, observer) -> bool:
         """Blocks for this trial: no observer (it reads the engine at every sample), an
         engine that takes planned blocks, blocks not switched off."""
-        run_plan = getattr(ctx.sim, "run_plan", None)
-        return observer is None and cfg.mujoco.block_samples > 0 and run_plan is not None
+        sim = ctx.sim
+        return observer is None and cfg.mujoco.block_samples > 0 and sim.supports_blocks
 
     def run(self, n0: int, torques: list, speeds: list):
         """Step ``n0`` (its update, servo and drive done: ``torques``, ``speeds``) and the
