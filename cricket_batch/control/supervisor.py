@@ -293,6 +293,14 @@ class TransitionSupervisor(Controller):
             ctx.extra[g.threshold_column] = self.thresholds.get(g.threshold, math.nan)
         ctx.extra["mode"] = "rolling" if self.decision is None else self.decision.gait
 
+    def command_plan(self, ctx, n_max: int):
+        """The walking gait's plan once it runs (nothing else reads the engine then);
+        none while rolling, preparing or stopped."""
+        d = self.decision
+        if d is None or d.gait == STOP or self.preparing:
+            return None
+        return self.active.command_plan(ctx, n_max)
+
     def finished(self, ctx) -> bool:
         return self.active.finished(ctx)
 
