@@ -114,10 +114,12 @@ class _Columns:
             for tag, cols in (("xpos", self.xpos), ("xipos", self.xipos)):
                 a = int(adr[m.sensor(f"replay_{tag}_{m.body(b).name}").id])
                 cols[b] = (a, a + 1, a + 2)
-        self.points = {
-            int(body): int(adr[m.sensor(f"{leg}_pod_points").id])
-            for leg, body in zip(LEGS, pod_bodies, strict=True)
-        }
+        start = [int(adr[m.sensor(f"{leg}_pod_points").id]) for leg in LEGS]
+        self.points_start, self.points_len = start[0], 4 * slots * _PT
+        if start != [start[0] + p * slots * _PT for p in range(4)]:
+            raise ValueError("the pods' contact point sensors must be in a row")
+        # where each pod's slots are in the four pods' list
+        self.points = {int(body): a - start[0] for a, body in zip(start, pod_bodies, strict=True)}
         self.slots = slots
 
 
@@ -161,6 +163,7 @@ class Replay:
         self.qpos = st[1 : 1 + self.nq]
         self.qvel = st[1 + self.nq : 1 + self.nq + self.nv]
         self.eng.steps = self.s0 + i + 1
+        self._xpos = self._points = None  # the row's lists, made when first read
 
     def matches(self, i: int) -> bool:
         """The servo controls now (the servos' targets after the controller's update before
@@ -218,9 +221,11 @@ class Replay:
         return (v[0], v[1], v[2]), (w[0], w[1], w[2])
 
     def link_positions(self, links) -> list[tuple]:
+        X = self._xpos
+        if X is None:
+            X = self._xpos = self.srow[self.cols.xpos].tolist()  # every body's, one row
         lb = self.eng._link_body
-        cols = self.cols.xpos[[lb[k] for k in links]]
-        return [tuple(p) for p in self.srow[cols].tolist()]
+        return [tuple(X[lb[k]]) for k in links]
 
     def link_com_positions(self, links) -> np.ndarray:
         lb = self.eng._link_body
@@ -230,13 +235,15 @@ class Replay:
         pods = self._pod_of_link
         if any(int(k) not in pods for k in links):
             return self._materialize("link_contact_points", links)
-        s = self.srow
+        P = self._points
+        if P is None:  # the four pods' slots, one list (they are in a row)
+            a0 = self.cols.points_start
+            P = self._points = self.srow[a0 : a0 + self.cols.points_len].tolist()
         out = []
         for k in links:
             a = pods[int(k)]
-            found = int(s[a])
-            block = s[a : a + found * _PT].reshape(-1, _PT)[:, 1:] if found else None
-            out.append([tuple(p) for p in block.tolist()] if found else [])
+            found = int(P[a])
+            out.append([tuple(P[j + 1 : j + _PT]) for j in range(a, a + found * _PT, _PT)])
         return out
 
     def contacts(self, other: int | None = None):
