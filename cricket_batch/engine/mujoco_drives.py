@@ -77,9 +77,11 @@ def substep_reports(tau: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.
     ``max(tau w, 0)`` and ``tau^2`` are the means over the physics steps exactly (where the
     RMS torque is 0, the first physics step's speed).  The step-by-step path and blocks
     both report through this function (the same arithmetic, bit for bit)."""
-    rms = np.sqrt((tau * tau).mean(axis=-2))
-    sign = np.where(tau.sum(axis=-2) < 0.0, -1.0, 1.0)
-    pos = np.maximum(tau * omega, 0.0).mean(axis=-2)
+    k = tau.shape[-2]  # means as numpy's mean takes them (a sum, then / k), without its
+    add = np.add.reduce  # Python wrapper: one control step's report is on the hot path
+    rms = np.sqrt(add(tau * tau, axis=-2) / k)
+    sign = np.where(add(tau, axis=-2) < 0.0, -1.0, 1.0)
+    pos = add(np.maximum(tau * omega, 0.0), axis=-2) / k
     safe = np.where(rms > 0.0, rms, 1.0)
     return sign * rms, np.where(rms > 0.0, sign * pos / safe, omega[..., 0, :])
 
@@ -110,24 +112,25 @@ def run_substeps(eng, n: int) -> None:
     and the drive return before the next step as they return a single physics step's."""
     servos = None if eng._servos is None or eng._python_servo else eng._servos
     belts, m, d, mj_step = eng._belts, eng.m, eng.d, eng.mj_step
-    taus, oms = [], []
-    for _ in range(n):
+    c = N_LEG_JOINTS if belts is None else N_LEG_JOINTS + 4
+    taus, oms = np.empty((1, n, c)), np.empty((1, n, c))  # the physics steps' rows
+    for i in range(n):
         if servos is not None:
             servos.before_step()
         if belts is not None:
             belts.before_step()
         mj_step(m, d)
-        tau, om = d.actuator_force[:N_LEG_JOINTS], d.actuator_velocity[:N_LEG_JOINTS]
+        tau, om = taus[0, i], oms[0, i]
+        tau[:N_LEG_JOINTS] = d.actuator_force[:N_LEG_JOINTS]
+        om[:N_LEG_JOINTS] = d.actuator_velocity[:N_LEG_JOINTS]
         if belts is not None:
             belts.after_step()
-            bt, bo = belts.drive_torque_speed()
-            tau, om = np.concatenate((tau, bt)), np.concatenate((om, bo))
-        taus.append(tau.copy())
-        oms.append(om.copy())
+            tau[N_LEG_JOINTS:], om[N_LEG_JOINTS:] = belts.drive_torque_speed()
     if eng._pending_force:
         d.xfrc_applied[:] = 0.0
         eng._pending_force = False
-    eng._report = substep_report(np.array(taus), np.array(oms))
+    rep_tau, rep_om = substep_reports(taus, oms)
+    eng._report = (rep_tau[0], rep_om[0])
     eng.steps += 1
 
 
