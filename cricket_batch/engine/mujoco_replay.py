@@ -157,12 +157,14 @@ class Replay:
     def at(self, i: int) -> None:
         """Read as after the block's control step ``i``."""
         r = i * self.k + self.k - 1
+        self.eng.steps = self.s0 + i + 1
+        if r == self.row:
+            return  # read as it was (a sample's row is the next update's)
         self.row = r
         self.srow = self.sens[r]
         st = self.state[r]
         self.qpos = st[1 : 1 + self.nq]
         self.qvel = st[1 + self.nq : 1 + self.nq + self.nv]
-        self.eng.steps = self.s0 + i + 1
         self._xpos = self._points = None  # the row's lists, made when first read
 
     def matches(self, i: int) -> bool:
@@ -171,10 +173,12 @@ class Replay:
         needed the data."""
         return not self.dirty and self.eng._servos.ctrl.tobytes() == self.ctrl[i].tobytes()
 
-    def report(self, i: int) -> None:
-        """The meter's report of control step ``i`` (what servo and drive return next)."""
+    def report(self, i: int) -> tuple[list, list]:
+        """The meter's report of control step ``i``: what the servo and the drive return
+        before the next step (their torques then their speeds, as the meter takes them;
+        the belt command as it was: the drive would change nothing)."""
         rt, ro = self.runner._reports
-        self.eng._report = (rt[i], ro[i])
+        return rt[i].tolist(), ro[i].tolist()
 
     def redo(self, i: int) -> None:
         """The state after control step ``i - 1`` exactly (the block stepped again from its

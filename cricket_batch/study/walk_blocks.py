@@ -63,7 +63,7 @@ class WalkBlocks:
     def _replay(self, rp, n0: int, torques: list, speeds: list):
         loop = self.loop
         ctx, update = loop.ctx, loop.ctrl.update
-        servo, drive, record, sample = loop.servo, loop.drive, loop.meter.record, loop.sample
+        record, sample = loop.meter.record, loop.sample
         dt, every = loop.dt, loop.sample_every
         belts = list(ctx.belt_speed_m_s)
         rp.start()
@@ -84,14 +84,12 @@ class WalkBlocks:
                 rp.redo(i)
                 self.size = self.first
                 return n, None, True
-            rp.report(i - 1)
-            tau, qd = servo()
-            tau_d, om_d = drive(ctx.belt_speed_m_s)
-            record(tau + tau_d, qd + om_d)
+            tau, om = rp.report(i - 1)  # what servo() and drive() would return
+            record(tau, om)
             n += 1
             if n % every == 0:
                 rp.at(i)
-                verdict = sample(n, tau + tau_d)
+                verdict = sample(n, tau)
                 if verdict is not None:
                     rp.end(i)
                     return n, verdict, False
