@@ -152,3 +152,22 @@ def test_no_walking_blocks_at_one_physics_step(cfg, monkeypatch):
     c = _mj(cfg, physics_substeps=1)
     run_trial(c, "rolling", cfg.h_m, 0, controller=Wiggle(cfg))
     assert seen["blocks"] == 0
+
+
+def test_a_walking_gait_in_blocks_gives_the_step_by_step_trial(cfg, monkeypatch):
+    """The whole-body gait's first seconds (the approach roll, its end, the front pods
+    flattened by a keyframe, the holds): its own plans (``Motion.plan_ahead``) in blocks,
+    some left where a roll ends, and the same trial as step by step."""
+    c = _mj(cfg)
+    c = c.model_copy(update={"trial": c.trial.model_copy(update={"max_duration_s": 4.0})})
+    per_step = run_trial(
+        c.model_copy(update={"mujoco": c.mujoco.model_copy(update={"block_samples": 0})}),
+        "whole_body",
+        cfg.h_m,
+        0,
+    )
+    seen = _count(monkeypatch)
+    blocks = run_trial(c, "whole_body", cfg.h_m, 0)
+    assert seen["blocks"] > 5 and seen["redone"] > 0
+    _same_trial(per_step, blocks)
+    assert set(blocks.series["phase"]) >= {"approach", "lift_fr"}
