@@ -34,13 +34,14 @@ class Wiggle(Controller):
     engine at every step (pod contacts, tips, the CoM) and records what it read at every
     sample.  ``nudge_at``: from that step on it adds a small offset to its targets, which
     its plan does not know of (a feedback rule firing inside a block).  ``ray_at``: it casts
-    a ray at that step (a read the block does not record)."""
+    a ray at that step (a read the block does not record).  ``push_at``: it applies a
+    force at that step (a command the block does not know of)."""
 
     name = "wiggle"
 
-    def __init__(self, cfg, nudge_at=None, ray_at=None):
+    def __init__(self, cfg, nudge_at=None, ray_at=None, push_at=None):
         super().__init__(cfg)
-        self.nudge_at, self.ray_at = nudge_at, ray_at
+        self.nudge_at, self.ray_at, self.push_at = nudge_at, ray_at, push_at
         self.dt = cfg.sim.dt_s
 
     def start(self, ctx):
@@ -77,6 +78,9 @@ class Wiggle(Controller):
             pos, _ = sim.body_pose()
             ((hit, frac, _p),) = sim.ray_test([[pos[0], pos[1], 0.5]], [[pos[0], pos[1], -1]])
             ctx.extra["ray_frac"] = float(frac)
+        if k == self.push_at:  # a command to the engine the block does not know of
+            pos, _ = sim.body_pose()
+            sim.apply_force(rob.pod_links[0], (0.0, 0.0, 30.0), pos.tolist())
         q, qd = self.Q[k], self.QD[k]
         if k == self.nudge_at:
             q = q + 0.002
@@ -122,21 +126,26 @@ def _count(monkeypatch) -> dict:
 
 
 @pytest.mark.parametrize(
-    ("nudge_at", "ray_at"), [(None, None), (37, None), (None, 52)], ids=["plan", "rule", "ray"]
+    ("nudge_at", "ray_at", "push_at"),
+    [(None, None, None), (37, None, None), (None, 52, None), (None, None, 61)],
+    ids=["plan", "rule", "ray", "push"],
 )
-def test_walking_blocks_give_the_step_by_step_trial(cfg, monkeypatch, nudge_at, ray_at):
+def test_walking_blocks_give_the_step_by_step_trial(cfg, monkeypatch, nudge_at, ray_at, push_at):
     """A move and a hold in blocks: the same row and series as step by step, when the plan
     holds (no block redone), when the controller leaves it at step 37 (a rule fires:
-    that block is redone there), and when it reads what the block does not record (a
-    ray at step 52: read from the data put into that step's state, the block redone)."""
+    that block is redone there), when it reads what the block does not record (a ray at
+    step 52: read from the data put into that step's state, the block redone), and when
+    it gives the engine a command (a force at step 61: held, made after the redo)."""
     h = 1.0 * cfg.h_m
-    per_step = run_trial(
-        _mj(cfg, block_samples=0), "rolling", h, 0, controller=Wiggle(cfg, nudge_at, ray_at)
-    )
+
+    def wiggle():
+        return Wiggle(cfg, nudge_at, ray_at, push_at)
+
+    per_step = run_trial(_mj(cfg, block_samples=0), "rolling", h, 0, controller=wiggle())
     seen = _count(monkeypatch)
-    blocks = run_trial(_mj(cfg), "rolling", h, 0, controller=Wiggle(cfg, nudge_at, ray_at))
+    blocks = run_trial(_mj(cfg), "rolling", h, 0, controller=wiggle())
     assert seen["blocks"] > 1
-    assert seen["redone"] == (0 if nudge_at is None and ray_at is None else 1)
+    assert seen["redone"] == (0 if nudge_at is ray_at is push_at is None else 1)
     _same_trial(per_step, blocks)
     assert blocks.row["failure_reason"] == "timeout"  # a verdict inside a block
     ex = blocks.series

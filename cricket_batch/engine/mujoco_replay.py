@@ -21,7 +21,9 @@ kinematics and contacts of the state before its last physics step (``mj_step`` c
 before it integrates).  The block's sensors (:func:`add_replay_sensors`) record the base's
 rotation, every body's frame and inertial position and each pod's contact points at every
 physics step; anything else (a ray, link velocities) is read from the data put into that
-state (:meth:`Replay._materialize`), after which the block is redone at that step.
+state (:meth:`Replay._materialize`), after which the block is redone at that step.  Any
+other command to the engine (a force, a reset: :data:`WRITES`) is held and made once the
+block is redone up to its step.
 """
 
 from __future__ import annotations
@@ -54,6 +56,19 @@ READS = (
     "link_kinematics",
     "joint_states",
     "joint_states_lists",
+)
+
+# what else a controller may ask of the engine: held during a replay and made after the
+# block is redone up to that step (the data as it is there step by step)
+WRITES = (
+    "apply_force",
+    "apply_forces",
+    "torque_control",
+    "reset_joints",
+    "reset_base",
+    "set_link_mass_kg",
+    "set_link_friction",
+    "set_link_dynamics",
 )
 
 
@@ -138,21 +153,38 @@ class Replay:
         self.cols = cols
         m = eng.m
         self.nq, self.nv = m.nq, m.nv
-        self.dirty = False
+        self.dirty = False  # a read or a write needed the data: redo the block there
         self.row = None
+        self._writes: list[tuple] = []  # (name, args) held since the block started
         self._pod_of_link = {
             link: cols.points[body] for link, body in eng._link_body.items() if body in cols.points
         }
 
     # ------------------------------------------------------------------ the block's course
     def start(self) -> None:
-        """The engine's read side answers from the record (until :meth:`stop`)."""
+        """The engine's read side answers from the record, its other commands are held
+        (until :meth:`stop`)."""
         for name in READS:
             self.eng.__dict__[name] = getattr(self, name)
+        for name in WRITES:
+            self.eng.__dict__[name] = self._holder(name)
 
     def stop(self) -> None:
-        for name in READS:
+        for name in READS + WRITES:
             self.eng.__dict__.pop(name, None)
+
+    def _holder(self, name: str):
+        def held(*args):
+            self._writes.append((name, args))
+            self.dirty = True
+
+        return held
+
+    def _made(self) -> None:
+        """The commands held, made on the engine (after :meth:`stop`), in order."""
+        writes, self._writes = self._writes, []
+        for name, args in writes:
+            getattr(self.eng, name)(*args)
 
     def at(self, i: int) -> None:
         """Read as after the block's control step ``i``."""
@@ -182,15 +214,21 @@ class Replay:
 
     def redo(self, i: int) -> None:
         """The state after control step ``i - 1`` exactly (the block stepped again from its
-        start, ``i`` control steps), the controls as the controller set them since."""
+        start, ``i`` control steps), the controls as the controller set them since, and
+        the commands it gave the engine since (held: :data:`WRITES`) made."""
         self.stop()
         eng = self.eng
         self.runner.redo(i)
         eng.d.ctrl[: self.ctrl.shape[1]] = eng._servos.ctrl  # the speed rule was idle
         eng.steps = self.s0 + i
+        self._made()
 
     def finish(self) -> None:
-        """The block ran to its end: the engine as after it."""
+        """The block ran to its end: the engine as after it (redone if a read after its
+        last update needed the data)."""
+        if self.dirty:
+            self.redo(self.n)
+            return
         self.stop()
         eng = self.eng
         eng.steps = self.s0 + self.n
