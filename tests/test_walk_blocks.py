@@ -125,25 +125,29 @@ def _count(monkeypatch) -> dict:
     return seen
 
 
+@pytest.mark.parametrize("k", [2, 1], ids=["2-physics-steps", "1-physics-step"])
 @pytest.mark.parametrize(
     ("nudge_at", "ray_at", "push_at"),
     [(None, None, None), (37, None, None), (None, 52, None), (None, None, 61)],
     ids=["plan", "rule", "ray", "push"],
 )
-def test_walking_blocks_give_the_step_by_step_trial(cfg, monkeypatch, nudge_at, ray_at, push_at):
-    """A move and a hold in blocks: the same row and series as step by step, when the plan
-    holds (no block redone), when the controller leaves it at step 37 (a rule fires:
-    that block is redone there), when it reads what the block does not record (a ray at
-    step 52: read from the data put into that step's state, the block redone), and when
-    it gives the engine a command (a force at step 61: held, made after the redo)."""
+def test_walking_blocks_give_the_step_by_step_trial(cfg, monkeypatch, nudge_at, ray_at, push_at, k):
+    """A move and a hold in blocks, at two and at one physics step per control step: the
+    same row and series as step by step, when the plan holds (no block redone), when the
+    controller leaves it at step 37 (a rule fires: that block is redone there), when it
+    reads what the block does not record (a ray at step 52: read from the data put into
+    that step's state, the block redone), and when it gives the engine a command (a
+    force at step 61: held, made after the redo)."""
     h = 1.0 * cfg.h_m
 
     def wiggle():
         return Wiggle(cfg, nudge_at, ray_at, push_at)
 
-    per_step = run_trial(_mj(cfg, block_samples=0), "rolling", h, 0, controller=wiggle())
+    per_step = run_trial(
+        _mj(cfg, block_samples=0, physics_substeps=k), "rolling", h, 0, controller=wiggle()
+    )
     seen = _count(monkeypatch)
-    blocks = run_trial(_mj(cfg), "rolling", h, 0, controller=wiggle())
+    blocks = run_trial(_mj(cfg, physics_substeps=k), "rolling", h, 0, controller=wiggle())
     assert seen["blocks"] > 1
     assert seen["redone"] == (0 if nudge_at is ray_at is push_at is None else 1)
     _same_trial(per_step, blocks)
@@ -152,15 +156,6 @@ def test_walking_blocks_give_the_step_by_step_trial(cfg, monkeypatch, nudge_at, 
     assert ex["contacts"].max() > 0 and np.isfinite(ex["rate_y"]).all()
     if ray_at is not None:
         assert math.isfinite(ex["ray_frac"].dropna().iloc[0])
-
-
-def test_no_walking_blocks_at_one_physics_step(cfg, monkeypatch):
-    """At one physics step per control step the engine takes no planned block (the meter's
-    reports come from the data, not from the block's): step by step, the same trial."""
-    seen = _count(monkeypatch)
-    c = _mj(cfg, physics_substeps=1)
-    run_trial(c, "rolling", cfg.h_m, 0, controller=Wiggle(cfg))
-    assert seen["blocks"] == 0
 
 
 def test_a_walking_gait_in_blocks_gives_the_step_by_step_trial(cfg, monkeypatch):

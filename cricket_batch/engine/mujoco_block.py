@@ -238,8 +238,9 @@ class BlockRunner:
         belts._steady = bool(np.array_equal(belts.speed, belts.command))
         belts._applied = belts.speed.copy()
         belts.force = self._force[n_phys - 1].copy()
-        rt, ro = self._reports
-        eng._report = (rt[i - 1].copy(), ro[i - 1].copy())
+        if eng.physics_substeps > 1:  # else the servo and the drive read data and belts
+            rt, ro = self._reports
+            eng._report = (rt[i - 1].copy(), ro[i - 1].copy())
 
     @staticmethod
     def _servos_idle(qd: np.ndarray, servos) -> bool:
@@ -333,6 +334,14 @@ class BlockRunner:
         om[1:, :N_LEG_JOINTS] = sens[:-1, self.a_vel : self.a_vel + N_LEG_JOINTS]
         tau[1:, N_LEG_JOINTS:] = force[:-1] * belts.radius
         om[1:, N_LEG_JOINTS:] = om_prev[1:]
+        # each step's report after it (a replay's): the next step's row, and the last's
+        # as the data and the belts now give it
+        rt, ro = np.empty_like(tau), np.empty_like(om)
+        rt[:-1], ro[:-1] = tau[1:], om[1:]
+        rt[-1, :N_LEG_JOINTS] = sens[-1, self.a_frc : self.a_frc + N_LEG_JOINTS]
+        ro[-1, :N_LEG_JOINTS] = sens[-1, self.a_vel : self.a_vel + N_LEG_JOINTS]
+        rt[-1, N_LEG_JOINTS:], ro[-1, N_LEG_JOINTS:] = belts.drive_torque_speed()
+        self._reports = (rt, ro)
         return self._record(sens, tau, om, slice(every - 1, None, every))
 
     def _record(self, sens, tau, om, rows: slice) -> StepBlock:

@@ -100,9 +100,8 @@ def run_plan(eng, q_rad, qd_rad_s) -> Replay | None:
     at the next ``n`` steps after this one, this step's as they are, the belt commands as
     they are: ``n + 1`` steps in one block, its :class:`Replay`; or None (nothing
     happened: step one at a time) where the engine cannot take them so (a per-step rule
-    would act, the Python servo, applied forces, one physics step per control step: the
-    meter's reports are then the data's)."""
-    if eng.physics_substeps < 2 or eng._belts is None:
+    would act, the Python servo, applied forces)."""
+    if eng._belts is None:
         return None
     if eng._python_servo or eng._pending_force:
         return None
@@ -232,8 +231,9 @@ class Replay:
         self.stop()
         eng = self.eng
         eng.steps = self.s0 + self.n
-        rt, ro = self.runner._reports
-        eng._report = (rt[-1].copy(), ro[-1].copy())
+        if self.k > 1:  # else the servo and the drive read the data and the belts
+            rt, ro = self.runner._reports
+            eng._report = (rt[-1].copy(), ro[-1].copy())
 
     def end(self, i: int) -> None:
         """The trial ended after control step ``i``: the state as after it."""
