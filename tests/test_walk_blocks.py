@@ -135,9 +135,9 @@ def test_walking_blocks_give_the_step_by_step_trial(cfg, monkeypatch, nudge_at, 
     """A move and a hold in blocks, at two and at one physics step per control step: the
     same row and series as step by step, when the plan holds (no block redone), when the
     controller leaves it at step 37 (a rule fires: that block is redone there), when it
-    reads what the block does not record (a ray at step 52: read from the data put into
-    that step's state, the block redone), and when it gives the engine a command (a
-    force at step 61: held, made after the redo)."""
+    reads what the block does not record (a ray at step 52: the block redone there, the
+    engine itself answers), and when it gives the engine a command (a force at step 61:
+    likewise)."""
     h = 1.0 * cfg.h_m
 
     def wiggle():

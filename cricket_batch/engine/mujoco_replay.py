@@ -20,10 +20,10 @@ What the data says after a step: ``qpos``, ``qvel`` of the state after it, and t
 kinematics and contacts of the state before its last physics step (``mj_step`` computes them
 before it integrates).  The block's sensors (:func:`add_replay_sensors`) record the base's
 rotation, every body's frame and inertial position and each pod's contact points at every
-physics step; anything else (a ray, link velocities) is read from the data put into that
-state (:meth:`Replay._materialize`), after which the block is redone at that step.  Any
-other command to the engine (a force, a reset: :data:`WRITES`) is held and made once the
-block is redone up to its step.
+physics step.  At the first read the record does not hold (a ray, link velocities, the
+contacts' forces) or the first other command to the engine (a force, a reset:
+:data:`WRITES`), the block is redone up to that point and the engine itself answers from
+then on (:meth:`Replay._real`): the data is then exactly the step-by-step run's.
 """
 
 from __future__ import annotations
@@ -58,8 +58,8 @@ READS = (
     "joint_states_lists",
 )
 
-# what else a controller may ask of the engine: held during a replay and made after the
-# block is redone up to that step (the data as it is there step by step)
+# what else a controller may ask of the engine: made on the engine itself, once the block
+# is redone up to that point (the data as it is there step by step)
 WRITES = (
     "apply_force",
     "apply_forces",
@@ -152,38 +152,43 @@ class Replay:
         self.cols = cols
         m = eng.m
         self.nq, self.nv = m.nq, m.nv
-        self.dirty = False  # a read or a write needed the data: redo the block there
+        self.dirty = False  # a read or a write needed the data: the block redone there
         self.row = None
-        self._writes: list[tuple] = []  # (name, args) held since the block started
+        self._redone = None  # the block redone up to (before) this control step
         self._pod_of_link = {
             link: cols.points[body] for link, body in eng._link_body.items() if body in cols.points
         }
 
     # ------------------------------------------------------------------ the block's course
     def start(self) -> None:
-        """The engine's read side answers from the record, its other commands are held
-        (until :meth:`stop`)."""
+        """The engine's read side answers from the record (until :meth:`stop`), and its
+        other commands go to the engine itself after :meth:`_real`."""
         for name in READS:
             self.eng.__dict__[name] = getattr(self, name)
         for name in WRITES:
-            self.eng.__dict__[name] = self._holder(name)
+            self.eng.__dict__[name] = self._writer(name)
 
     def stop(self) -> None:
         for name in READS + WRITES:
             self.eng.__dict__.pop(name, None)
 
-    def _holder(self, name: str):
-        def held(*args):
-            self._writes.append((name, args))
-            self.dirty = True
+    def _writer(self, name: str):
+        def write(*args):
+            self._real()
+            return getattr(self.eng, name)(*args)
 
-        return held
+        return write
 
-    def _made(self) -> None:
-        """The commands held, made on the engine (after :meth:`stop`), in order."""
-        writes, self._writes = self._writes, []
-        for name, args in writes:
-            getattr(self.eng, name)(*args)
+    def _real(self) -> None:
+        """From now on the engine itself: the block redone up to the step read now (the
+        data exactly as step by step there), the record's reads off.  The trial then goes
+        on step by step from its next update (:meth:`matches` is False)."""
+        i = self.row // self.k + 1  # the state read now is the one after step i - 1
+        if self._redone != i:
+            self.runner.redo(i)
+            self._redone = i
+        self.stop()
+        self.dirty = True
 
     def at(self, i: int) -> None:
         """Read as after the block's control step ``i``."""
@@ -213,14 +218,15 @@ class Replay:
 
     def redo(self, i: int) -> None:
         """The state after control step ``i - 1`` exactly (the block stepped again from its
-        start, ``i`` control steps), the controls as the controller set them since, and
-        the commands it gave the engine since (held: :data:`WRITES`) made."""
+        start, ``i`` control steps; unless :meth:`_real` did so), the controls as the
+        controller set them since."""
         self.stop()
         eng = self.eng
-        self.runner.redo(i)
+        if self._redone != i:
+            self.runner.redo(i)
+            self._redone = i
         eng.d.ctrl[: self.ctrl.shape[1]] = eng._servos.ctrl  # the speed rule was idle
         eng.steps = self.s0 + i
-        self._made()
 
     def finish(self) -> None:
         """The block ran to its end: the engine as after it (redone if a read after its
@@ -312,16 +318,6 @@ class Replay:
         return self._materialize("joint_states_lists", indices)
 
     def _materialize(self, name: str, *args):
-        """The engine's own ``name`` on the data put into the state it would be in after
-        the current step (the kinematics, contacts and velocities of the state before its
-        last physics step, then that step's ``qpos`` and ``qvel``); the constraint forces
-        are not those of the step, and the block must be redone here."""
-        eng = self.eng
-        m, d = eng.m, eng.d
-        full = self.runner.FULL
-        before = self.state[self.row - 1] if self.row > 0 else self.runner._state0[0]
-        mujoco.mj_setState(m, d, before, full)
-        mujoco.mj_forward(m, d)
-        mujoco.mj_setState(m, d, self.state[self.row], full)
-        self.dirty = True
-        return getattr(type(eng), name)(eng, *args)
+        """The engine's own ``name`` (a read the record does not hold), after :meth:`_real`."""
+        self._real()
+        return getattr(self.eng, name)(*args)
