@@ -35,6 +35,10 @@ def tuned(
     gallery: Annotated[
         Path | None, typer.Option(help="also write a small PNG copy of the figure here")
     ] = None,
+    reuse: Annotated[
+        list[Path] | None,
+        typer.Option(help="sweep folder of either config whose trials are reused (repeatable)"),
+    ] = None,
     jobs: JobsOpt = None,
 ) -> None:
     """The tuned gaits beside the hand-tuned ones: for each config, rolling and both
@@ -47,7 +51,6 @@ def tuned(
     Example: cricket tuned --out results/tuned --report docs/RESULTS.md --gallery docs/gallery
     """
     from ..model.config import parse_heights_for
-    from ..report.tuned import figure, section, splice
     from ..study.sweep import SweepInputError
     from ..study.tuned import TunedStudy, run_tuned_study
 
@@ -66,6 +69,9 @@ def tuned(
     for name, n in (("--seeds", seeds), ("--transition-seeds", transition_seeds)):
         if not 1 <= n <= 100:
             fail(f"{name} must be between 1 and 100, got {n}")
+    for r in reuse or ():
+        if not r.is_dir():
+            fail(f"--reuse {r} is not a folder")
     if report is not None and not report.is_file():
         fail(f"--report {report}: no such file (a report to put the section into)")
     _check_out_dir(out)
@@ -73,12 +79,20 @@ def tuned(
         _check_out_dir(gallery)
     try:
         rows = run_tuned_study(
-            {"hand": hand, "tuned": tcfg}, out, study, jobs=jobs, bar=SweepBar, say=typer.echo
-        )
+            {"hand": hand, "tuned": tcfg}, out, study, jobs=jobs, bar=SweepBar,
+            say=typer.echo, reuse=tuple(reuse or ()),
+        )  # fmt: skip
     except SweepInputError as exc:
         fail(str(exc))
+    _write(rows, out, hand.h_m, margin_m, report, gallery)
+
+
+def _write(rows, out: Path, h_m: float, margin_m: float, report, gallery) -> None:
+    """OUT/tuned.md, the figure, its gallery copy and the report's section."""
+    from ..report.tuned import figure, section, splice
+
     paths = figure(rows, out / "figures")
-    lines = section(rows, hand.h_m, margin_m, None)
+    lines = section(rows, h_m, margin_m, None)
     md = out / "tuned.md"
     md.write_text("\n".join(lines).strip("\n") + "\n")
     typer.echo(f"-> {md}, {paths[0]}")
@@ -95,6 +109,6 @@ def tuned(
     if report is not None:
         from ..io import atomic_write_text
 
-        lines = section(rows, hand.h_m, margin_m, rel)
+        lines = section(rows, h_m, margin_m, rel)
         atomic_write_text(report, splice(report.read_text(), lines))
         typer.echo(f"'Tuned gaits' section -> {report}")
