@@ -37,6 +37,7 @@ from .mujoco_cache import DataPool, SpecCache, project_numbering
 from .mujoco_drives import N_LEG_JOINTS, MujocoBelts, MujocoServos, use_substeps
 from .mujoco_model import WORLD_GROUP, urdf_problem
 from .mujoco_query import xyzw as _xyzw
+from .mujoco_replay import run_plan
 from .mujoco_world import claim_slot, fits, spare_slots, with_world_slots, world_geom
 
 
@@ -337,7 +338,11 @@ class MujocoEngine(NamedParts):
             self.m  # noqa: B018 - compiles a new world geom first
             bodies = dict(self._world)
             self._blocks = BlockRunner(self, self.cfg.mujoco.belt_contact_slots, bodies)
+        if n_steps == 0:
+            return None
         return self._blocks.run(n_steps, every)
+
+    run_plan = run_plan
 
     def end_block(self, row: int) -> None:
         """Leave the state as it was after the last block's step ``row``."""
