@@ -129,3 +129,14 @@ def test_bad_input_is_one_line_exit_2_nothing_written(extra, words, tmp_path, ca
     err = capsys.readouterr().err.strip().splitlines()
     assert exc.value.code == 2 and len(err) == 1 and words in err[0], err
     assert not out.exists()
+
+
+def test_a_gait_the_tuned_config_leaves_as_it_was_is_marked_not_tuned(tmp_path):
+    from cricket_batch.report.tuned import figure, untuned
+
+    rows = _rows()
+    assert not untuned(rows, "rear_body")
+    same = TunedRows({"hand": _sweep(1.0), "tuned": _sweep(1.0)}, rows.transition, rows.mujoco)
+    assert untuned(same, "rear_body") and untuned(same, "whole_body")
+    assert energy_table(same).untuned.all() and not energy_table(rows).untuned.any()
+    assert figure(same, tmp_path)[0].stat().st_size > 1000

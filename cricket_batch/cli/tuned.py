@@ -91,7 +91,7 @@ def _write(rows, out: Path, h_m: float, margin_m: float, report, gallery) -> Non
     """OUT/tuned.md, the figure, its gallery copy and the report's section."""
     from ..report.tuned import figure, section, splice
 
-    paths = figure(rows, out / "figures")
+    paths = figure(rows, out / "figures", margin_m=margin_m)
     lines = section(rows, h_m, margin_m, None)
     md = out / "tuned.md"
     md.write_text("\n".join(lines).strip("\n") + "\n")

@@ -30,6 +30,16 @@ def _ok(rows: pd.DataFrame) -> pd.Series:
     return rows["success"].map(lambda v: v is True or v == 1 or v == 1.0)
 
 
+def untuned(rows: TunedRows, gait: str) -> bool:
+    """Whether the two configs ran gait ``gait`` alike (every grid energy the same: the
+    tuned config leaves that gait as it was)."""
+    a, b = (rows.sweep[n] for n in NAMES)
+    key = ["step_height_h", "seed"]
+    ea = a[a.gait == gait].set_index(key)["energy_total_j"].sort_index()
+    eb = b[b.gait == gait].set_index(key)["energy_total_j"].sort_index()
+    return len(ea) > 0 and ea.index.equals(eb.index) and bool((ea.values == eb.values).all())
+
+
 def energy_table(rows: TunedRows, heights_h=PAPER_HEIGHTS_H) -> pd.DataFrame:
     """Per walking gait and height: each config's mean threshold energy (T_wb: the whole
     trial; T_rb: the gait phase) over the seeds that climbed, the change, the durations."""
@@ -46,6 +56,7 @@ def energy_table(rows: TunedRows, heights_h=PAPER_HEIGHTS_H) -> pd.DataFrame:
                 rec[f"{name}_s"] = float(ok["duration_s"].mean()) if len(ok) else math.nan
                 rec[f"{name}_n"] = f"{len(ok)}/{len(g)}"
             rec["change_frac"] = rec["tuned_j"] / rec["hand_j"] - 1.0
+            rec["untuned"] = untuned(rows, gait)
             if any(rec[f"{n}_n"] != "0/0" for n in NAMES):
                 out.append(rec)
     return pd.DataFrame(out)
@@ -132,7 +143,8 @@ def _energy_lines(e: pd.DataFrame, seeds: int) -> list[str]:
     for r in e.itertuples():
         label = REGISTRY[r.gait].label.removesuffix(" gait")
         out.append(
-            f"| {label} ({r.threshold}) | {r.step_height_h:g}h | {_f(r.hand_j)} | "
+            f"| {label} ({r.threshold}){' (not tuned)' if r.untuned else ''} | "
+            f"{r.step_height_h:g}h | {_f(r.hand_j)} | "
             f"{_f(r.tuned_j)} | {_f(100 * r.change_frac, '+.0f')} % | {r.hand_n} / "
             f"{r.tuned_n} | {_f(r.hand_s)} / {_f(r.tuned_s)} |"
         )
@@ -269,19 +281,25 @@ def splice(text: str, lines: list[str]) -> str:
     return sections.splice(text, lines, SECTION)
 
 
-def figure(rows: TunedRows, out: Path, name: str = "tuned_gaits") -> list[Path]:
+def figure(
+    rows: TunedRows, out: Path, name: str = "tuned_gaits", margin_m: float = MARGIN_M
+) -> list[Path]:
     """Threshold energy and least measured margin per height, each walking gait, hand-
-    tuned (dashed) beside tuned (solid); mean over seeds with the range as a band."""
+    tuned (dashed) beside tuned (solid; one line for a gait the tuned config leaves as it
+    was); mean over seeds with the range as a band; the margin asked for dotted."""
     fig, axes = plt.subplots(2, 1, figsize=(COL_W_IN, 3.9), sharex=True)
     for gait in WALKING:
         thr, col = energy_column(gait)
         for cname, ls in zip(NAMES, ("--", "-"), strict=True):
+            if cname == "tuned" and untuned(rows, gait):
+                continue  # the same gait in both configs: one line
             t = rows.sweep[cname]
             g = t[t.gait == gait].assign(h=_h(t[t.gait == gait]))
             ok = g[_ok(g)]
             e = ok.groupby("h")[col].agg(["mean", "min", "max"])
             m = g.groupby("h")["stability_margin_min_m"].min() * 100
-            label = f"{REGISTRY[gait].label.removesuffix(' gait')} ({thr}), {LABEL[cname]}"
+            who = "hand-tuned = tuned" if untuned(rows, gait) else LABEL[cname]
+            label = f"{REGISTRY[gait].label.removesuffix(' gait')} ({thr}), {who}"
             c = GAIT_COLOR[gait]
             axes[0].plot(e.index, e["mean"], ls=ls, color=c, lw=1.1, label=label)
             axes[0].fill_between(e.index, e["min"], e["max"], color=c, alpha=0.12, lw=0)
@@ -290,6 +308,7 @@ def figure(rows: TunedRows, out: Path, name: str = "tuned_gaits") -> list[Path]:
     axes[0].legend(loc="upper left", ncol=1, frameon=False)
     axes[0].set_ylim(bottom=0)
     axes[1].axhline(0, color="k", lw=0.6)
+    axes[1].axhline(100 * margin_m, color="0.4", lw=0.6, ls=":")
     axes[1].set_ylabel("least measured\nmargin (cm)")
     axes[1].set_xlabel("step height (h)")
     xs = np.arange(0, 5)
