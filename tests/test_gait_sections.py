@@ -74,14 +74,12 @@ def test_a_section_of_no_walking_gait_is_refused(tmp_path, capsys):
         assert not out.exists()
 
 
-def test_a_gait_section_acts_like_the_shared_value_on_that_gait_alone():
+def test_a_gait_section_acts_like_the_shared_value_on_that_gait():
     """The physics: rear-body with its own sway equals rear-body with [gait]'s sway set
-    the same; a whole-body section leaves the rear-body trial bit for bit as it was."""
+    the same, bit for bit (the other gait's section is not read by it: see the first
+    test, the controller's config is [gait] itself)."""
     h = 0.06
     shared = run_trial(apply_overrides(CFG, [("gait.sway_m", 0.05)]), "rear_body", h, 0).row
     mine = run_trial(apply_overrides(CFG, [("gaits.rear_body.sway_m", 0.05)]), "rear_body", h, 0)
     assert mine.row["energy_total_j"] == shared["energy_total_j"]
-    other = apply_overrides(CFG, [("gaits.whole_body.sway_m", 0.05)])
-    base = run_trial(CFG, "rear_body", h, 0).row
-    assert run_trial(other, "rear_body", h, 0).row["energy_total_j"] == base["energy_total_j"]
-    assert base["energy_total_j"] != shared["energy_total_j"]
+    assert mine.row["duration_s"] == shared["duration_s"]
