@@ -14,6 +14,7 @@ from cricket_batch.study import bench, bench_walking
 ROOT = Path(__file__).resolve().parent.parent
 
 
+@pytest.mark.slow  # make bench runs it for real; test-all runs this smoke
 def test_bench_writes_every_figure(tmp_path, capsys):
     urdf = tmp_path / "cricket.urdf"
     shutil.copy(load_config(None).urdf_path, urdf)

@@ -259,7 +259,7 @@ def test_build_table_notes_name_the_missing_walking_gaits(gaits, missing):
         pytest.param("energy_mean_j", math.nan, marks=pytest.mark.slow),
         pytest.param("energy_gait_mean_j", -math.inf, marks=pytest.mark.slow),
         pytest.param("energy_gait_std_j", -2.0, marks=pytest.mark.slow),
-        ("n_success", 7),
+        pytest.param("n_success", 7, marks=pytest.mark.slow),
         pytest.param("step_height_m", math.nan, marks=pytest.mark.slow),
     ],
 )
