@@ -144,7 +144,10 @@ def test_breakdown_legends_beside_the_bars(fake_sweep, tmp_path, figs):
         assert leg.get_window_extent().x0 >= ax.get_window_extent().x1  # never over a bar
 
 
-@pytest.mark.parametrize("source", ["sweep", "reproduce", "sweeps_beside_a_table"])
+@pytest.mark.parametrize(
+    "source",
+    ["sweep", "reproduce", pytest.param("sweeps_beside_a_table", marks=pytest.mark.slow)],
+)
 def test_one_name_per_figure_whatever_the_folder(source, tmp_path):
     from cricket_batch.study.table import build_table, write_table
 

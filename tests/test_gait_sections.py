@@ -74,6 +74,7 @@ def test_a_section_of_no_walking_gait_is_refused(tmp_path, capsys):
         assert not out.exists()
 
 
+@pytest.mark.slow  # two walking trials; the fast tests check the controller's config
 def test_a_gait_section_acts_like_the_shared_value_on_that_gait():
     """The physics: rear-body with its own sway equals rear-body with [gait]'s sway set
     the same, bit for bit (the other gait's section is not read by it: see the first
