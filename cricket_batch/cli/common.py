@@ -256,3 +256,24 @@ class SweepBar(_RichBar):
             self.task = self.bar.add_task(self.label, total=p.total, completed=p.done, note=note)
         else:
             self.bar.update(self.task, completed=p.done, note=note)
+
+
+def publish(paths, key: str, gallery, report, section_lines, splice, name: str) -> None:
+    """A study's figure into the gallery (``key``) and its section into a report:
+    ``section_lines(figure)`` gives the section with the figure's path relative to the
+    report (None without a gallery), ``splice(text, lines)`` puts it in place."""
+    rel = None
+    if gallery is not None:
+        from ..report.figures import write_gallery
+
+        g = write_gallery({key: paths}, gallery, keys=(key,))
+        typer.echo(f"gallery: {g[0]}")
+        if report is not None:
+            import os
+
+            rel = os.path.relpath(g[0], report.parent)
+    if report is not None:
+        from ..io import atomic_write_text
+
+        atomic_write_text(report, splice(report.read_text(), section_lines(rel)))
+        typer.echo(f"'{name}' section -> {report}")

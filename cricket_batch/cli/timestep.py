@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .common import ConfigOpt, JobsOpt, SweepBar, _check_out_dir, _config, app, fail
+from .common import ConfigOpt, JobsOpt, SweepBar, _check_out_dir, _config, app, fail, publish
 
 
 @app.command()
@@ -69,18 +69,7 @@ def timestep(
     md.write_text(markdown(rows, cfg.h_m))
     paths = figure(rows, out / "figures")
     typer.echo(f"{len(rows)} trials -> {out}/timestep.parquet, {md}, {paths[0]}")
-    rel = None
-    if gallery is not None:
-        from ..report.figures import write_gallery
-
-        g = write_gallery({"timestep": paths}, gallery, keys=("timestep",))
-        typer.echo(f"gallery: {g[0]}")
-        if report is not None:
-            import os
-
-            rel = os.path.relpath(g[0], report.parent)
-    if report is not None:
-        from ..io import atomic_write_text
-
-        atomic_write_text(report, splice(report.read_text(), section(rows, cfg.h_m, rel)))
-        typer.echo(f"'Time step' section -> {report}")
+    publish(
+        paths, "timestep", gallery, report, lambda rel: section(rows, cfg.h_m, rel), splice,
+        "Time step",
+    )  # fmt: skip

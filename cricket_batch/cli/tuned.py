@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from .common import ConfigOpt, JobsOpt, SweepBar, _check_out_dir, _config, app, fail
+from .common import ConfigOpt, JobsOpt, SweepBar, _check_out_dir, _config, app, fail, publish
 
 
 @app.command()
@@ -96,19 +96,7 @@ def _write(rows, out: Path, h_m: float, margin_m: float, report, gallery) -> Non
     md = out / "tuned.md"
     md.write_text("\n".join(lines).strip("\n") + "\n")
     typer.echo(f"-> {md}, {paths[0]}")
-    rel = None
-    if gallery is not None:
-        from ..report.figures import write_gallery
-
-        g = write_gallery({"tuned_gaits": paths}, gallery, keys=("tuned_gaits",))
-        typer.echo(f"gallery: {g[0]}")
-        if report is not None:
-            import os
-
-            rel = os.path.relpath(g[0], report.parent)
-    if report is not None:
-        from ..io import atomic_write_text
-
-        lines = section(rows, h_m, margin_m, rel)
-        atomic_write_text(report, splice(report.read_text(), lines))
-        typer.echo(f"'Tuned gaits' section -> {report}")
+    publish(
+        paths, "tuned_gaits", gallery, report, lambda rel: section(rows, h_m, margin_m, rel),
+        splice, "Tuned gaits",
+    )  # fmt: skip
